@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.22)
+project(quadswarm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(SWARM_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+set(SWARM_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
+option(SWARM_BUILD_DDS "Build the Fast DDS agent and the mission server" ON)
+option(SWARM_BUILD_TESTS "Build the tests" ON)
+option(SWARM_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(SwarmWarnings)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(Threads REQUIRED)
+
+enable_testing()
+
+add_subdirectory(core)
+add_subdirectory(idl)
+add_subdirectory(sim)
+if(SWARM_BUILD_DDS)
+  add_subdirectory(agent)
+endif()
+if(SWARM_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,22 @@
+# swarm::core: the DDS-free flight math. Eigen and nlohmann-json only; no I/O (ARCHITECTURE.md).
+add_library(swarm_core STATIC
+  src/types.cpp
+  src/rng.cpp
+  src/plant.cpp
+  src/mixer.cpp
+  src/command_filter.cpp
+  src/controller.cpp
+  src/trajectory.cpp
+  src/mission.cpp
+  src/formation.cpp
+  src/agent_core.cpp
+  src/metrics.cpp
+)
+add_library(swarm::core ALIAS swarm_core)
+target_include_directories(swarm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(swarm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+                                 PRIVATE swarm::warnings)
+
+# The layer rule, enforced at configure time: nothing with I/O in core's link closure.
+include(SwarmLayerCheck)
+swarm_check_link_closure(swarm_core "fastrtps|fastcdr|fastdds|httplib|protobuf|sqlite|ssl|Threads")

@@ -1,0 +1,103 @@
+// The mission format, version 1: parsing and validation (no I/O; the caller reads the file).
+// JSON Schema: docs/mission.schema.json. Errors name the JSON path and the rule broken.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "swarm/core/controller.hpp"
+#include "swarm/core/plant.hpp"
+#include "swarm/core/trajectory.hpp"
+#include "swarm/core/types.hpp"
+
+namespace swarm::core {
+
+inline constexpr int kMaxAgents = 256;
+
+enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
+enum class FormationLawType : std::uint8_t { kIsmc, kSlot };
+
+std::string_view ToString(LeaderLossPolicy p);
+std::string_view ToString(FormationLawType f);
+
+/// One follower's place in the formation: an offset in the leader's yaw frame (7.2).
+struct SlotSpec {
+  int id = 1;                          ///< agent id flying this slot
+  Vec2 offset_m = Vec2::Zero();        ///< lambda^d = [lambda cos phi, lambda sin phi]
+  double dz_m = 0.0;                   ///< height offset relative to the leader
+  std::optional<Vec3> start_m;         ///< default: MATH.md §8
+};
+
+/// Formation-law gains, MATH.md §7 (not in the paper).
+struct FormationGains {
+  double k_f_1_s = 1.0;
+  double L_m_s = 0.2;
+  double delta_f = 0.05;
+  double leader_filter_tau_s = 0.1;  ///< low-pass of the leader's yaw and yaw rate
+};
+
+/// Plant parameter uncertainty: each agent's true mass and inertias are scaled by
+/// (1 + u), u uniform in [-fraction, fraction], seeded by (seed, agent id). Controllers keep
+/// the nominal values.
+struct UncertaintySpec {
+  double mass_fraction = 0.0;
+  double inertia_fraction = 0.0;
+  std::uint64_t seed = 1;
+};
+
+struct Mission {
+  int version = 1;
+  std::string name = "mission";
+  std::string description;
+  double duration_s = 30.0;
+  double steady_from_s = 15.0;  ///< start of the steady-state metric window (default duration/2)
+  int leader_id = 0;
+  Vec3 leader_start_m = Vec3::Zero();
+  TrajectorySpec trajectory{};
+  std::vector<SlotSpec> slots;  ///< in slot order (the promotion rank)
+  FormationLawType formation_law = FormationLawType::kIsmc;
+  FormationGains formation_gains{};
+  ControllerConfig controller{};
+  WindParams wind{};
+  UncertaintySpec uncertainty{};
+  LeaderLossPolicy on_leader_loss = LeaderLossPolicy::kHover;
+
+  /// Start position of a follower: explicit start_m, else initial slot + (-1, -1, 0) (MATH §8).
+  [[nodiscard]] Vec3 FollowerStart(const SlotSpec& slot) const;
+  /// Start position of any agent in the mission; throws std::out_of_range for an unknown id.
+  [[nodiscard]] Vec3 StartOf(int agent_id) const;
+  /// Leader id followed by the slot ids in slot order.
+  [[nodiscard]] std::vector<int> AgentIds() const;
+  /// The slot flown by agent_id, or nullptr (the leader has none).
+  [[nodiscard]] const SlotSpec* SlotOf(int agent_id) const;
+};
+
+/// Bad user input: `path` is a JSON pointer ("/formation/slots/1/id"), `rule` a short
+/// machine-readable name ("unknown_key", "wrong_type", "not_finite", "out_of_range",
+/// "duplicate_id", "too_many_agents", "unknown_value", "missing", "invalid_json", ...).
+class MissionError : public std::runtime_error {
+ public:
+  MissionError(std::string path, std::string rule, const std::string& message);
+  [[nodiscard]] const std::string& path() const { return path_; }
+  [[nodiscard]] const std::string& rule() const { return rule_; }
+
+ private:
+  std::string path_;
+  std::string rule_;
+};
+
+/// Parses and validates a version-1 mission. Throws MissionError; never returns a partially
+/// valid mission.
+Mission ParseMission(const nlohmann::json& doc);
+/// Same, from JSON text (syntax errors become rule "invalid_json" at path "").
+Mission ParseMissionText(std::string_view text);
+/// The effective mission with every default filled in; ParseMission(ToJson(m)) == m.
+nlohmann::json ToJson(const Mission& m);
+
+}  // namespace swarm::core
