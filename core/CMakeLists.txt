@@ -9,6 +9,7 @@ add_library(swarm_core STATIC
   src/trajectory.cpp
   src/mission.cpp
   src/formation.cpp
+  src/leader_estimator.cpp
   src/agent_core.cpp
   src/metrics.cpp
 )

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <cstddef>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -18,7 +20,11 @@
 
 namespace swarm::core {
 
-inline constexpr int kMaxAgents = 256;
+inline constexpr int kMaxAgents = 256;            ///< leader + followers
+inline constexpr int kMaxWaypoints = 10000;
+inline constexpr double kMaxCoordinate_m = 1e4;   ///< |every position coordinate| limit
+inline constexpr double kMinSeparation_m = 0.3;   ///< between slots, and between start points
+inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< ParseMissionText
 
 enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
 enum class FormationLawType : std::uint8_t { kIsmc, kSlot };
@@ -31,7 +37,7 @@ struct SlotSpec {
   int id = 1;                          ///< agent id flying this slot
   Vec2 offset_m = Vec2::Zero();        ///< lambda^d = [lambda cos phi, lambda sin phi]
   double dz_m = 0.0;                   ///< height offset relative to the leader
-  std::optional<Vec3> start_m;         ///< default: MATH.md §8
+  std::optional<Vec3> start_m;         ///< default: MATH.md §8 (ParseMission always fills it)
 };
 
 /// Formation-law gains, MATH.md §7 (not in the paper).
@@ -93,11 +99,26 @@ class MissionError : public std::runtime_error {
 };
 
 /// Parses and validates a version-1 mission. Throws MissionError; never returns a partially
-/// valid mission.
+/// valid mission. Presets are expanded, steady_from_s and every slot's start_m are filled in.
 Mission ParseMission(const nlohmann::json& doc);
-/// Same, from JSON text (syntax errors become rule "invalid_json" at path "").
+/// Same, from JSON text (syntax errors become rule "invalid_json" at path ""). Also rejects
+/// what a parsed document can no longer show: repeated keys ("duplicate_key"), numbers that
+/// overflow a double ("not_finite"), nesting deeper than 64 and texts over
+/// kMaxMissionTextBytes ("too_large").
 Mission ParseMissionText(std::string_view text);
 /// The effective mission with every default filled in; ParseMission(ToJson(m)) == m.
 nlohmann::json ToJson(const Mission& m);
+
+/// Exact equality of every field (doubles compared with ==; slot starts compared through
+/// FollowerStart, so an unset start_m equals its default). For round-trip tests.
+bool operator==(const Mission& a, const Mission& b);
+
+/// The keys the parser accepts in one kind of JSON object. `object` is a name used as a
+/// `$defs` entry in docs/mission.schema.json ("mission" is the root object), e.g. "leader",
+/// "trajectory_spiral", "formation_preset_line", "slot", "gusts". Empty for an unknown name.
+/// Lets tests keep the schema and the parser in sync.
+std::span<const std::string_view> MissionKeys(std::string_view object);
+/// Every name MissionKeys knows.
+std::span<const std::string_view> MissionObjectNames();
 
 }  // namespace swarm::core

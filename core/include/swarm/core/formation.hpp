@@ -1,0 +1,64 @@
+// Leader-follower formation law, MATH.md §7: integral SMC on a kinematic virtual follower
+// ('ismc', default) or the equivalent desired-slot reference ('slot').
+#pragma once
+
+#include "swarm/core/controller.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/core/types.hpp"
+
+namespace swarm::core {
+
+/// What a follower knows of its leader at the current time (already extrapolated and, for
+/// yaw and yaw rate, low-passed). MATH.md §7 "Information the followers get".
+struct LeaderEstimate {
+  Vec3 p_W = Vec3::Zero();
+  Vec3 v_W = Vec3::Zero();
+  Vec3 a_ref_W = Vec3::Zero();  ///< the leader's reference acceleration p_ddot_L,d
+  double yaw_rad = 0.0;
+  double yaw_rate_rad_s = 0.0;
+};
+
+struct FormationDebug {
+  Vec3 x = Vec3::Zero();  ///< [e_x, e_y, e_psi] of the virtual follower (7.3)
+  Vec3 s = Vec3::Zero();  ///< s = x + k_f int x (7.12)
+  Vec3 v_cmd = Vec3::Zero();  ///< [v_Fx, v_Fy, omega_F] (7.17)
+};
+
+/// Desired slot of a follower: p_slot = p_L + R(psi_L) lambda^d (+ dz), and its derivatives.
+struct SlotKinematics {
+  Vec3 p_W, v_W, a_W;
+};
+SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& offset_m, double dz_m);
+
+class FormationLaw {
+ public:
+  FormationLaw() = default;
+  FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m,
+               double dz_m);
+  /// Starts the virtual follower at the follower's own position and yaw, with s(0) = 0.
+  void Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader);
+  /// One control period: returns the follower's position/yaw reference.
+  FlightReference Update(const LeaderEstimate& leader, double dt_s);
+  void SetSlot(const Vec2& offset_m, double dz_m);
+  [[nodiscard]] const FormationDebug& debug() const { return dbg_; }
+  /// The desired slot computed by the last Update (against the leader estimate).
+  [[nodiscard]] const SlotKinematics& slot() const { return slot_; }
+  [[nodiscard]] const Vec2& offset_m() const { return offset_; }
+  [[nodiscard]] double dz_m() const { return dz_; }
+  [[nodiscard]] bool initialized() const { return initialized_; }
+
+ private:
+  [[nodiscard]] Vec3 ErrorOf(const LeaderEstimate& L) const;
+  FormationLawType type_ = FormationLawType::kIsmc;
+  FormationGains g_{};
+  Vec2 offset_ = Vec2::Zero();
+  double dz_ = 0.0;
+  Vec2 p_v_ = Vec2::Zero();  ///< virtual follower position (xy)
+  double yaw_v_ = 0.0;
+  Vec3 integral_ = Vec3::Zero();
+  FormationDebug dbg_{};
+  SlotKinematics slot_{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  bool initialized_ = false;
+};
+
+}  // namespace swarm::core

@@ -1,0 +1,263 @@
+#include "swarm/core/agent_core.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace swarm::core {
+
+std::string_view ToString(AgentRole r) {
+  switch (r) {
+    case AgentRole::kIdle: return "idle";
+    case AgentRole::kLeader: return "leader";
+    case AgentRole::kFollower: return "follower";
+  }
+  return "?";
+}
+
+std::string_view ToString(AgentStatus s) {
+  switch (s) {
+    case AgentStatus::kIdle: return "idle";
+    case AgentStatus::kFlying: return "flying";
+    case AgentStatus::kHovering: return "hovering";
+    case AgentStatus::kLanding: return "landing";
+    case AgentStatus::kLanded: return "landed";
+    case AgentStatus::kDone: return "done";
+  }
+  return "?";
+}
+
+namespace {
+
+/// Plant parameters perturbed by the mission's uncertainty spec; seeded by (seed, id).
+QuadrotorParams Perturbed(const QuadrotorParams& nominal, const UncertaintySpec& u, int id) {
+  QuadrotorParams p = nominal;
+  if (u.mass_fraction <= 0.0 && u.inertia_fraction <= 0.0) return p;
+  const std::uint64_t mix = 0x9E3779B97F4A7C15ULL;
+  Rng rng(u.seed * mix + static_cast<std::uint64_t>(id) + std::uint64_t{1});
+  p.mass_kg *= 1.0 + rng.Uniform(-u.mass_fraction, u.mass_fraction);
+  p.Ixx_kg_m2 *= 1.0 + rng.Uniform(-u.inertia_fraction, u.inertia_fraction);
+  p.Iyy_kg_m2 *= 1.0 + rng.Uniform(-u.inertia_fraction, u.inertia_fraction);
+  p.Izz_kg_m2 *= 1.0 + rng.Uniform(-u.inertia_fraction, u.inertia_fraction);
+  return p;
+}
+
+double EulerYawRate(const PlantVector& x) {
+  const double sf = std::sin(x[idx::kEuler]), cf = std::cos(x[idx::kEuler]);
+  const double ct = std::cos(x[idx::kEuler + 1]);
+  return (sf * x[idx::kOmega + 1] + cf * x[idx::kOmega + 2]) / ct;
+}
+
+}  // namespace
+
+AgentCore::AgentCore(int agent_id, const Vec3& start_W, const AgentConfig& cfg)
+    : id_(agent_id),
+      cfg_(cfg),
+      true_prm_(cfg.nominal),
+      x_(HoverState(cfg.nominal, start_W)),
+      wind_(WindParams{.mode = WindMode::kNone}),
+      ctrl_(cfg.nominal, ControllerConfig{}, cfg.limits),
+      estimator_(cfg.estimator) {
+  if (cfg.dt_s <= 0.0 || cfg.plant_substeps < 1) {
+    throw std::invalid_argument("AgentConfig: dt_s must be > 0 and plant_substeps >= 1");
+  }
+  ctrl_.Reset(x_);
+  HoldHere(AgentStatus::kIdle);
+}
+
+void AgentCore::SetMission(const Mission& m, bool place_at_start) {
+  const bool is_leader = m.leader_id == id_;
+  const SlotSpec* slot = m.SlotOf(id_);
+  if (!is_leader && slot == nullptr) {
+    throw std::invalid_argument("agent " + std::to_string(id_) + " is not in mission '" + m.name +
+                                "'");
+  }
+  mission_ = m;
+  true_prm_ = Perturbed(cfg_.nominal, m.uncertainty, id_);
+  wind_ = WindField(m.wind);
+  ctrl_ = FlightController(cfg_.nominal, m.controller, cfg_.limits);
+  traj_ = Trajectory(m.trajectory);
+  traj_offset_W_.setZero();
+  if (place_at_start) x_ = HoverState(true_prm_, m.StartOf(id_));
+  ctrl_.Reset(x_);
+  estimator_.Reset();
+  lost_ids_.clear();
+  verdicts_.fill(0);
+  loss_cause_ = LeaderLossCause::kNone;
+  leader_id_ = m.leader_id;
+  role_ = is_leader ? AgentRole::kLeader : AgentRole::kFollower;
+  if (slot != nullptr) formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
+  status_ = AgentStatus::kFlying;
+  t_ = 0.0;
+  step_ = 0;
+}
+
+void AgentCore::ClearMission() {
+  mission_.reset();
+  role_ = AgentRole::kIdle;
+  leader_id_ = -1;
+  HoldHere(AgentStatus::kIdle);
+}
+
+void AgentCore::HoldHere(AgentStatus status) {
+  hold_W_ = x_.segment<3>(idx::kP);
+  hold_yaw_ = x_[idx::kEuler + 2];
+  land_start_t_ = t_;
+  status_ = status;
+}
+
+void AgentCore::CommandHover() { HoldHere(AgentStatus::kHovering); }
+void AgentCore::CommandLand() { HoldHere(AgentStatus::kLanding); }
+
+void AgentCore::MarkAgentLost(int agent_id) {
+  if (std::find(lost_ids_.begin(), lost_ids_.end(), agent_id) == lost_ids_.end()) {
+    lost_ids_.push_back(agent_id);
+  }
+}
+
+void AgentCore::NotifyLeaderLost() {
+  if (role_ == AgentRole::kFollower && status_ == AgentStatus::kFlying) {
+    ApplyLeaderLoss(LeaderLossCause::kNotified);
+  }
+}
+
+void AgentCore::ApplyLeaderLoss(LeaderLossCause cause) {
+  loss_cause_ = cause;
+  MarkAgentLost(leader_id_);
+  if (!mission_) return HoldHere(AgentStatus::kHovering);
+  switch (mission_->on_leader_loss) {
+    case LeaderLossPolicy::kHover: return HoldHere(AgentStatus::kHovering);
+    case LeaderLossPolicy::kLand: return HoldHere(AgentStatus::kLanding);
+    case LeaderLossPolicy::kPromote: {
+      // The next follower by slot order that is not known to be lost takes over.
+      for (const SlotSpec& s : mission_->slots) {
+        if (std::find(lost_ids_.begin(), lost_ids_.end(), s.id) == lost_ids_.end()) {
+          return PromoteLeader(s.id);
+        }
+      }
+      return HoldHere(AgentStatus::kHovering);
+    }
+  }
+}
+
+void AgentCore::PromoteLeader(int new_leader_id) {
+  if (!mission_ || new_leader_id == leader_id_) return;
+  const SlotSpec* mine = mission_->SlotOf(id_);
+  const SlotSpec* theirs = mission_->SlotOf(new_leader_id);
+  leader_id_ = new_leader_id;
+  estimator_.Reset();
+  status_ = AgentStatus::kFlying;
+  if (new_leader_id == id_) {
+    // Take over the trajectory from where this agent is now.
+    role_ = AgentRole::kLeader;
+    traj_offset_W_ = x_.segment<3>(idx::kP) - traj_.Sample(std::min(t_, mission_->duration_s)).p_W;
+    return;
+  }
+  role_ = AgentRole::kFollower;
+  // Re-slot on the new leader, keeping the formation's geometry.
+  Vec2 offset = mine ? mine->offset_m : Vec2::Zero();
+  double dz = mine ? mine->dz_m : 0.0;
+  if (theirs) {
+    offset -= theirs->offset_m;
+    dz -= theirs->dz_m;
+  }
+  formation_.SetSlot(offset, dz);
+}
+
+FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
+  FlightReference ref;
+  const Vec3 p = x_.segment<3>(idx::kP);
+  const double dt = cfg_.dt_s;
+  if (role_ == AgentRole::kFollower && status_ == AgentStatus::kFlying) {
+    if (leader != nullptr) {
+      const SampleVerdict v = estimator_.Offer(*leader, leader_id_, t_);
+      ++verdicts_[static_cast<std::size_t>(v)];
+    }
+    const bool timed_out = estimator_.has_sample() ? estimator_.age_s(t_) > cfg_.leader_timeout_s
+                                                   : t_ > cfg_.leader_timeout_s;
+    if (timed_out) {
+      ApplyLeaderLoss(LeaderLossCause::kTimeout);
+      return ComputeReference(nullptr);  // now a hold, or the promoted role
+    }
+    if (!estimator_.has_sample()) {
+      ref.p_W = hold_W_ = p;  // waiting for the leader's first sample
+      ref.yaw_rad = x_[idx::kEuler + 2];
+      sample_.error_m.setZero();
+      return ref;
+    }
+    const LeaderEstimate L = estimator_.Estimate(t_, dt);
+    if (!formation_.initialized()) formation_.Reset(p, x_[idx::kEuler + 2], L);
+    return formation_.Update(L, dt);
+  }
+  if (role_ == AgentRole::kLeader && (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
+    const double T = mission_->duration_s;
+    if (t_ >= T) status_ = AgentStatus::kDone;
+    const TrajectoryPoint tp = traj_.Sample(std::min(t_, T));
+    ref.p_W = tp.p_W + traj_offset_W_;
+    if (t_ < T) {
+      ref.v_W = tp.v_W;
+      ref.a_W = tp.a_W;
+    }
+    return ref;  // MATH.md §4: psi_d = 0 for the leader
+  }
+  // Holding: idle, hovering, landing, landed.
+  ref.p_W = hold_W_;
+  ref.yaw_rad = hold_yaw_;
+  if (status_ == AgentStatus::kLanding) {
+    const double z = hold_W_.z() - cfg_.land_speed_m_s * (t_ - land_start_t_);
+    if (z <= 0.0) {
+      ref.p_W.z() = 0.0;
+      if (p.z() < 0.05) status_ = AgentStatus::kLanded;
+    } else {
+      ref.p_W.z() = z;
+      ref.v_W.z() = -cfg_.land_speed_m_s;
+    }
+  } else if (status_ == AgentStatus::kLanded) {
+    ref.p_W.z() = 0.0;
+  }
+  return ref;
+}
+
+const AgentSample& AgentCore::Step(const AgentSample* leader) {
+  ref_ = ComputeReference(leader);
+  const FlightCommand& cmd = ctrl_.Update(x_, ref_, cfg_.dt_s);
+
+  AgentSample& s = sample_;
+  s.agent_id = static_cast<std::uint16_t>(id_);
+  s.seq = static_cast<std::uint32_t>(step_);
+  s.t_s = t_;
+  s.role = role_;
+  s.status = status_;
+  s.leader_id = role_ == AgentRole::kFollower ? leader_id_ : -1;
+  s.p_W = x_.segment<3>(idx::kP);
+  s.v_W = x_.segment<3>(idx::kV);
+  s.a_ref_W = ref_.a_W;
+  s.euler_rad = x_.segment<3>(idx::kEuler);
+  s.yaw_rate_rad_s = EulerYawRate(x_);
+  s.omega_B_rad_s = x_.segment<3>(idx::kOmega);
+  s.rotor_rad_s = x_.segment<4>(idx::kRotor);
+  s.u = cmd.u;
+  s.euler_cmd_rad = cmd.euler_cmd_rad;
+  for (std::size_t i = 0; i < s.surface.size(); ++i) s.surface[i] = ctrl_.debug().axes[i].s;
+  s.p_ref_W = ref_.p_W;
+  if (role_ == AgentRole::kFollower && status_ == AgentStatus::kFlying && estimator_.has_sample()) {
+    s.error_m = s.p_W - formation_.slot().p_W;
+  } else {
+    s.error_m = s.p_W - ref_.p_W;
+  }
+  s.rotor_saturated = cmd.mix.saturated;
+  s.u_saturated = cmd.u_saturated;
+  s.leader_samples_rejected = estimator_.rejected();
+
+  const double h = cfg_.dt_s / cfg_.plant_substeps;
+  for (int i = 0; i < cfg_.plant_substeps; ++i) {
+    x_ = Rk4Step(true_prm_, x_, cmd.mix.omega_ref_rad_s, wind_, t_ + i * h, h);
+    wind_.Advance(h);
+  }
+  ++step_;
+  t_ = static_cast<double>(step_) * cfg_.dt_s;
+  return s;
+}
+
+}  // namespace swarm::core

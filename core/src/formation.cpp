@@ -1,0 +1,104 @@
+#include "swarm/core/formation.hpp"
+
+#include <cmath>
+
+namespace swarm::core {
+
+namespace {
+
+Mat2 Rot2(double a) {
+  Mat2 R;
+  R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  return R;
+}
+
+}  // namespace
+
+SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
+  // MATH.md §7: p_slot = p_L + R(psi_L) lambda^d; p_slot_dot = p_L_dot + w_L R S lambda^d;
+  // p_slot_ddot = p_ddot_L,d - w_L^2 R lambda^d.
+  const Mat2 R = Rot2(L.yaw_rad);
+  const Vec2 Rl = R * lam;
+  const Vec2 RSl(-Rl.y(), Rl.x());  // R S lambda = S R lambda for planar rotations
+  const double w = L.yaw_rate_rad_s;
+  SlotKinematics k;
+  k.p_W = Vec3(L.p_W.x() + Rl.x(), L.p_W.y() + Rl.y(), L.p_W.z() + dz);
+  k.v_W = Vec3(L.v_W.x() + w * RSl.x(), L.v_W.y() + w * RSl.y(), L.v_W.z());
+  k.a_W = Vec3(L.a_ref_W.x() - w * w * Rl.x(), L.a_ref_W.y() - w * w * Rl.y(), L.a_ref_W.z());
+  return k;
+}
+
+FormationLaw::FormationLaw(FormationLawType type, const FormationGains& gains,
+                           const Vec2& offset_m, double dz_m)
+    : type_(type), g_(gains), offset_(offset_m), dz_(dz_m) {}
+
+void FormationLaw::SetSlot(const Vec2& offset_m, double dz_m) {
+  offset_ = offset_m;
+  dz_ = dz_m;
+  initialized_ = false;  // re-slotting restarts the integral with s(0) = 0
+}
+
+Vec3 FormationLaw::ErrorOf(const LeaderEstimate& L) const {
+  // (7.1 fixed), (7.3): lambda = R(psi_L)^T (p_v - p_L), x = [lambda^d - lambda, psi_v - psi_L].
+  const double c = std::cos(L.yaw_rad), s = std::sin(L.yaw_rad);
+  const double dx = p_v_.x() - L.p_W.x(), dy = p_v_.y() - L.p_W.y();
+  const double lam_x = c * dx + s * dy;
+  const double lam_y = -s * dx + c * dy;
+  return {offset_.x() - lam_x, offset_.y() - lam_y, WrapAngle(yaw_v_ - L.yaw_rad)};
+}
+
+void FormationLaw::Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader) {
+  p_v_ = p_F_W.head<2>();
+  yaw_v_ = yaw_F_rad;
+  // int x(0) = -x(0) / k_f so that s(0) = 0 (MATH.md §7).
+  integral_ = -ErrorOf(leader) / g_.k_f_1_s;
+  initialized_ = true;
+}
+
+FlightReference FormationLaw::Update(const LeaderEstimate& L, double dt_s) {
+  const SlotKinematics slot = SlotOf(L, offset_, dz_);
+  slot_ = slot;
+  FlightReference ref;
+  if (type_ == FormationLawType::kSlot) {
+    ref.p_W = slot.p_W;
+    ref.v_W = slot.v_W;
+    ref.a_W = slot.a_W;
+    ref.yaw_rad = L.yaw_rad;
+    ref.yaw_rate_rad_s = L.yaw_rate_rad_s;
+    dbg_.x = ErrorOf(L);
+    return ref;
+  }
+
+  // (7.6)-(7.17): x_dot = M + N v; v = N^-1 (-M - k_f x - L sat(s / delta_f)).
+  const Vec3 x = ErrorOf(L);
+  integral_ += x * dt_s;
+  const Vec3 s = x + g_.k_f_1_s * integral_;
+  const double cL = std::cos(L.yaw_rad), sL = std::sin(L.yaw_rad);
+  const double vLx = cL * L.v_W.x() + sL * L.v_W.y();  // (7.5): R(psi_L)^T p_L_dot
+  const double vLy = -sL * L.v_W.x() + cL * L.v_W.y();
+  const double wL = L.yaw_rate_rad_s;
+  const Vec3 M(x.y() * wL + vLx - wL * offset_.y(), -x.x() * wL + vLy + wL * offset_.x(), -wL);
+  Vec3 rhs;
+  for (int i = 0; i < 3; ++i) {
+    rhs[i] = -M[i] - g_.k_f_1_s * x[i] - g_.L_m_s * Clamp(s[i] / g_.delta_f, -1.0, 1.0);
+  }
+  const double ce = std::cos(x.z()), se = std::sin(x.z());
+  const Vec3 v(-ce * rhs.x() - se * rhs.y(), se * rhs.x() - ce * rhs.y(), rhs.z());  // N^-1
+
+  // Virtual follower kinematics (7.4), Euler at the control rate.
+  const Vec2 pv_dot = Rot2(yaw_v_) * v.head<2>();
+  p_v_ += pv_dot * dt_s;
+  yaw_v_ = WrapAngle(yaw_v_ + v.z() * dt_s);
+
+  ref.p_W = Vec3(p_v_.x(), p_v_.y(), L.p_W.z() + dz_);
+  ref.v_W = Vec3(pv_dot.x(), pv_dot.y(), L.v_W.z());
+  const Vec2 a_xy = slot.a_W.head<2>() - g_.k_f_1_s * (pv_dot - slot.v_W.head<2>());
+  ref.a_W = Vec3(a_xy.x(), a_xy.y(), L.a_ref_W.z());
+  ref.yaw_rad = yaw_v_;
+  ref.yaw_rate_rad_s = v.z();
+  ref.yaw_accel_rad_s2 = 0.0;
+  dbg_ = {x, s, v};
+  return ref;
+}
+
+}  // namespace swarm::core

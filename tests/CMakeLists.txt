@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# swarm_add_gtest(NAME LABEL label SOURCES ... LIBS ...)
+function(swarm_add_gtest name)
+  cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main swarm::warnings)
+  target_compile_definitions(${name} PRIVATE
+    SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+swarm_add_gtest(test_core_unit LABEL unit
+  SOURCES core/test_physics.cpp core/test_controllers.cpp core/test_formation.cpp
+          core/test_alloc.cpp
+  LIBS swarm::core)
+swarm_add_gtest(test_mission LABEL unit
+  SOURCES core/test_mission.cpp core/test_trajectory.cpp
+  LIBS swarm::core)
