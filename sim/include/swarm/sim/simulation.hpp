@@ -1,0 +1,63 @@
+// The in-process swarm: N AgentCore steps over an InMemoryBus. Deterministic: the same
+// mission, options and seeds give identical results.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "swarm/core/agent_core.hpp"
+#include "swarm/core/metrics.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/sim/bus.hpp"
+
+namespace swarm::sim {
+
+/// Stops an agent (as kill -9 would): it no longer steps or publishes from t_s on.
+struct KillEvent {
+  int agent_id = 0;
+  double t_s = 0.0;
+};
+
+struct SimOptions {
+  DeliveryModel delivery{};
+  double log_period_s = 0.01;  ///< telemetry rate of the recording (100 Hz)
+  core::AgentConfig agent{};
+  std::vector<KillEvent> kills;
+  bool record = true;
+};
+
+void Validate(const SimOptions& o, const core::Mission& m);
+
+/// One logged sample: what the agent published plus the error measured against the truth
+/// (leader: p - p_ref; follower: formation error against the actual leader, MATH.md §7/§9).
+struct TelemetryRecord {
+  core::AgentSample s{};
+  core::Vec3 true_error_m = core::Vec3::Zero();
+};
+
+struct FlightRecording {
+  core::Mission mission{};
+  double dt_s = 0.001;
+  double log_period_s = 0.01;
+  std::vector<int> agent_ids;            ///< leader first, then slots in order
+  std::vector<TelemetryRecord> records;  ///< time-ordered; per tick in agent_ids order
+};
+
+struct SimResult {
+  core::RunMetrics metrics{};
+  FlightRecording recording{};
+  std::uint64_t bus_samples_lost = 0;
+};
+
+class Simulation {
+ public:
+  Simulation(const core::Mission& mission, const SimOptions& options);
+  /// Runs the whole mission. `progress` (optional) is called with the fraction done.
+  SimResult Run(const std::function<void(double)>& progress = {});
+
+ private:
+  core::Mission mission_;
+  SimOptions opt_;
+};
+
+}  // namespace swarm::sim
