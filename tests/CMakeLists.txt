@@ -22,3 +22,10 @@ swarm_add_gtest(test_core_unit LABEL unit
 swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_trajectory.cpp
   LIBS swarm::core)
+
+# Test groups owned by other parts of the tree.
+foreach(group outputs sim agent server)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${group}.cmake)
+  endif()
+endforeach()
