@@ -1,0 +1,3 @@
+if(SWARM_BUILD_DDS)
+  add_subdirectory(dds)
+endif()
