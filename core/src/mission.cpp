@@ -8,13 +8,14 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 namespace swarm::core {
 
@@ -89,27 +90,26 @@ constexpr double kTwoPi = 2.0 * kPi;
 // ---- key tables (names match the $defs of docs/mission.schema.json) -------------------------
 
 constexpr std::string_view kMissionKeys[] = {
-    "$schema",    "version",    "name",       "description", "duration_s",
-    "steady_from_s", "leader",  "trajectory", "formation",   "controller",
-    "wind",       "uncertainty", "on_leader_loss"};
+    "$schema",       "version",     "name",          "description", "duration_s",
+    "steady_from_s", "leader",      "trajectory",    "formation",   "controller",
+    "wind",          "uncertainty", "on_leader_loss"};
 constexpr std::string_view kLeaderKeys[] = {"id", "start_m"};
 constexpr std::string_view kSpiralKeys[] = {"type", "center_m", "radius_m", "angular_rate_rad_s",
                                             "climb_rate_m_s"};
-constexpr std::string_view kSPathKeys[] = {"type",           "center_m",           "radius_m",
-                                           "angular_rate_rad_s", "climb_rate_m_s",
-                                           "forward_rate_m_s"};
+constexpr std::string_view kSPathKeys[] = {
+    "type", "center_m", "radius_m", "angular_rate_rad_s", "climb_rate_m_s", "forward_rate_m_s"};
 constexpr std::string_view kLineKeys[] = {"type", "start_m", "velocity_m_s"};
 constexpr std::string_view kCircleKeys[] = {"type", "center_m", "radius_m", "angular_rate_rad_s"};
 constexpr std::string_view kHoverKeys[] = {"type", "center_m"};
 constexpr std::string_view kWaypointsKeys[] = {"type", "waypoints"};
 constexpr std::string_view kWaypointKeys[] = {"t_s", "p_m"};
 constexpr std::string_view kFormationSlotsKeys[] = {"law", "gains", "slots"};
-constexpr std::string_view kPresetKeys[] = {"law", "gains", "preset", "spacing_m", "follower_ids",
-                                            "count"};
-constexpr std::string_view kPresetAngleKeys[] = {"law",          "gains", "preset", "spacing_m",
+constexpr std::string_view kPresetKeys[] = {"law",       "gains",        "preset",
+                                            "spacing_m", "follower_ids", "count"};
+constexpr std::string_view kPresetAngleKeys[] = {"law",          "gains", "preset",   "spacing_m",
                                                  "follower_ids", "count", "angle_rad"};
-constexpr std::string_view kSlotKeys[] = {"id", "distance_m", "angle_rad", "offset_m", "dz_m",
-                                          "start_m"};
+constexpr std::string_view kSlotKeys[] = {"id",       "distance_m", "angle_rad",
+                                          "offset_m", "dz_m",       "start_m"};
 constexpr std::string_view kFormationGainsKeys[] = {"k_f_1_s", "L_m_s", "delta_f",
                                                     "leader_filter_tau_s"};
 constexpr std::string_view kControllerKeys[] = {"type", "switching", "gains", "gain_scale"};
@@ -162,9 +162,12 @@ struct EnumName {
 enum class Preset : std::uint8_t { kTriangle, kLine, kV, kRing };
 
 constexpr EnumName<TrajectoryType> kTrajectoryTypes[] = {
-    {"spiral", TrajectoryType::kSpiral},   {"s_path", TrajectoryType::kSPath},
-    {"line", TrajectoryType::kLine},       {"circle", TrajectoryType::kCircle},
-    {"figure_eight", TrajectoryType::kFigureEight}, {"hover", TrajectoryType::kHover},
+    {"spiral", TrajectoryType::kSpiral},
+    {"s_path", TrajectoryType::kSPath},
+    {"line", TrajectoryType::kLine},
+    {"circle", TrajectoryType::kCircle},
+    {"figure_eight", TrajectoryType::kFigureEight},
+    {"hover", TrajectoryType::kHover},
     {"waypoints", TrajectoryType::kWaypoints}};
 constexpr EnumName<ControllerType> kControllerTypes[] = {{"ntstsmc", ControllerType::kNtst},
                                                          {"stsmc", ControllerType::kSt},
@@ -196,6 +199,13 @@ std::string_view NameOf(const EnumName<E> (&table)[N], E value) {
 }
 
 // ---- messages ----------------------------------------------------------------------------------
+
+// Four significant digits, for computed quantities in messages.
+std::string Approx(double x) {
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.4g", x);
+  return buf.data();
+}
 
 std::string Quote(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
@@ -262,9 +272,16 @@ std::string Join(Keys keys) {
   return out;
 }
 
-std::string Num(double x) { return json(x).dump(); }
+// Shortest text that reads back as x; integral values without ".0".
+std::string Num(double x) {
+  if (std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15) {
+    return std::to_string(static_cast<long long>(x));
+  }
+  return json(x).dump();
+}
 
-// ---- typed readers -------------------------------------------------------------------------------
+// ---- typed readers
+// -------------------------------------------------------------------------------
 
 struct Range {
   double lo;
@@ -292,10 +309,8 @@ double ReadNumber(const json& v, const std::string& path, const Range& r) {
 }
 
 // Integers: JSON integers, or floats with an integral value (2.0), as JSON Schema's "integer".
-std::int64_t ReadInteger(const json& v, const std::string& path, std::int64_t lo,
-                         std::int64_t hi) {
-  const std::string want =
-      "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+std::int64_t ReadInteger(const json& v, const std::string& path, std::int64_t lo, std::int64_t hi) {
+  const std::string want = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
   if (!v.is_number()) Fail(path, "wrong_type", "expected " + want + ", found " + Describe(v));
   if (v.is_number_unsigned()) {
     const auto u = v.get<std::uint64_t>();
@@ -426,7 +441,8 @@ class Obj {
   std::string path_;
 };
 
-// ---- sections -------------------------------------------------------------------------------------
+// ---- sections
+// -------------------------------------------------------------------------------------
 
 Keys TrajectoryKeys(TrajectoryType t) {
   switch (t) {
@@ -529,7 +545,7 @@ TrajectorySpec ParseTrajectory(const json& j, const std::string& path, double du
   const double extent = TrajectoryExtent(spec, duration_s);
   if (extent > kMaxCoordinate_m) {
     Fail(path, "out_of_range",
-         "the path reaches |coordinate| = " + Num(extent) + " m within duration_s = " +
+         "the path reaches |coordinate| = " + Approx(extent) + " m within duration_s = " +
              Num(duration_s) + " s; allowed: at most " + Num(kMaxCoordinate_m) + " m");
   }
   return spec;
@@ -538,20 +554,21 @@ TrajectorySpec ParseTrajectory(const json& j, const std::string& path, double du
 // Slot ids: unique, never the leader's, and at most kMaxAgents agents in total.
 class IdSet {
  public:
-  explicit IdSet(int leader_id) : leader_id_(leader_id) { ids_.insert(leader_id); }
+  explicit IdSet(int leader_id) : leader_id_(leader_id) {}
   void Add(int id, const std::string& path) {
     if (id == leader_id_) {
       Fail(path, "duplicate_id",
-           "follower id " + std::to_string(id) + " is the leader's id (leader/id)");
+           "follower id " + std::to_string(id) + " is the leader's id (/leader/id)");
     }
-    if (!ids_.insert(id).second) {
-      Fail(path, "duplicate_id", "id " + std::to_string(id) + " is used by another slot");
+    const auto [it, inserted] = ids_.emplace(id, path);
+    if (!inserted) {
+      Fail(path, "duplicate_id", "id " + std::to_string(id) + " is already used at " + it->second);
     }
   }
 
  private:
   int leader_id_;
-  std::set<int> ids_;
+  std::map<int, std::string> ids_;
 };
 
 void CheckAgentCount(std::size_t followers, const std::string& path) {
@@ -575,14 +592,14 @@ SlotSpec ParseSlot(const json& j, const std::string& path, IdSet& ids) {
   if (polar) {
     const double d = ReadNumber(o.Require("distance_m", "lambda in m"), o.PathOf("distance_m"),
                                 {0.0, kMaxCoordinate_m, true, false});
-    const double a = ReadNumber(o.Require("angle_rad", "phi in rad"), o.PathOf("angle_rad"),
-                                {-kTwoPi, kTwoPi});
+    const double a =
+        ReadNumber(o.Require("angle_rad", "phi in rad"), o.PathOf("angle_rad"), {-kTwoPi, kTwoPi});
     s.offset_m = Vec2(d * std::cos(a), d * std::sin(a));  // (7.2)
   } else if (const json* off = o.Get("offset_m")) {
     const std::string p = o.PathOf("offset_m");
     if (!off->is_array() || (off->size() != 2 && off->size() != 3)) {
-      Fail(p, "wrong_type", "expected an array of 2 or 3 numbers ([x, y] or [x, y, dz]), found " +
-                                Describe(*off));
+      Fail(p, "wrong_type",
+           "expected an array of 2 or 3 numbers ([x, y] or [x, y, dz]), found " + Describe(*off));
     }
     s.offset_m = Vec2(ReadNumber((*off)[0], Child(p, 0), kCoordRange),
                       ReadNumber((*off)[1], Child(p, 1), kCoordRange));
@@ -598,7 +615,8 @@ SlotSpec ParseSlot(const json& j, const std::string& path, IdSet& ids) {
          "a slot needs \"offset_m\" or \"distance_m\" + \"angle_rad\"");
   }
   o.Number("dz_m", s.dz_m, kCoordRange);
-  if (const json* st = o.Get("start_m")) s.start_m = ReadVec3(*st, o.PathOf("start_m"), kCoordRange);
+  if (const json* st = o.Get("start_m"))
+    s.start_m = ReadVec3(*st, o.PathOf("start_m"), kCoordRange);
   return s;
 }
 
@@ -675,7 +693,7 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
     if (s.offset_m.cwiseAbs().maxCoeff() > kMaxCoordinate_m) {
       Fail(o.PathOf("spacing_m"), "out_of_range",
            "follower " + std::to_string(k) + " of the preset would sit " +
-               Num(s.offset_m.norm()) + " m from the leader; offsets must stay within " +
+               Approx(s.offset_m.norm()) + " m from the leader; offsets must stay within " +
                Num(kMaxCoordinate_m) + " m");
     }
     out.slots.push_back(s);
@@ -684,8 +702,7 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
   return out;
 }
 
-FormationResult ParseFormation(const json& j, const std::string& path, int leader_id,
-                               Mission& m) {
+FormationResult ParseFormation(const json& j, const std::string& path, int leader_id, Mission& m) {
   if (!j.is_object()) {
     Fail(path, "wrong_type", "expected the formation (an object), found " + Describe(j));
   }
@@ -704,7 +721,8 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
     o.emplace(j, path, kFormationSlotsKeys, "the formation");
     const json& arr = o->Require("slots", "an array of slots, or give \"preset\" instead");
     const std::string p = o->PathOf("slots");
-    if (!arr.is_array()) Fail(p, "wrong_type", "expected an array of slots, found " + Describe(arr));
+    if (!arr.is_array())
+      Fail(p, "wrong_type", "expected an array of slots, found " + Describe(arr));
     CheckAgentCount(arr.size(), p);  // before any element is parsed
     IdSet ids(leader_id);
     for (std::size_t i = 0; i < arr.size(); ++i) {
@@ -731,16 +749,15 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
     const Vec3 oi = off3(m.slots[i]);
     if (oi.norm() < kMinSeparation_m) {
       Fail(slot_paths[i], "slots_too_close",
-           "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Num(oi.norm()) +
-               " m from the leader; slots must be at least " + Num(kMinSeparation_m) +
-               " m apart");
+           "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Approx(oi.norm()) +
+               " m from the leader; slots must be at least " + Num(kMinSeparation_m) + " m apart");
     }
     for (std::size_t k = 0; k < i; ++k) {
       const double d = (oi - off3(m.slots[k])).norm();
       if (d < kMinSeparation_m) {
         Fail(slot_paths[i], "slots_too_close",
              "the slots of agents " + std::to_string(m.slots[k].id) + " and " +
-                 std::to_string(m.slots[i].id) + " are " + Num(d) +
+                 std::to_string(m.slots[i].id) + " are " + Approx(d) +
                  " m apart; slots must be at least " + Num(kMinSeparation_m) + " m apart");
       }
     }
@@ -767,7 +784,7 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
     if (d < kMinSeparation_m) {
       Fail(p, "starts_too_close",
            "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) +
-               " would start " + Num(d) + " m apart; start points must be at least " +
+               " would start " + Approx(d) + " m apart; start points must be at least " +
                Num(kMinSeparation_m) + " m apart (set \"start_m\")");
     }
   }
@@ -851,8 +868,8 @@ Mission ParseMission(const json& doc) {
     lo.Vector3("start_m", m.leader_start_m);
   }
 
-  m.trajectory = ParseTrajectory(top.Require("trajectory", "the leader's path"), "/trajectory",
-                                 m.duration_s);
+  m.trajectory =
+      ParseTrajectory(top.Require("trajectory", "the leader's path"), "/trajectory", m.duration_s);
 
   std::vector<std::string> slot_paths;
   if (const json* f = top.Get("formation")) {
@@ -1018,13 +1035,14 @@ json ToJson(const Mission& m) {
                      {"gains", NameOf(kGainSets, m.controller.gains)},
                      {"gain_scale", m.controller.gain_scale}};
   const WindParams& w = m.wind;
-  j["wind"] = {{"model", NameOf(kWindModes, w.mode)},
-               {"amplitude_m_s", w.amplitude_m_s},
-               {"frequency_rad_s", w.frequency_rad_s},
-               {"phase_rad", w.phase_rad},
-               {"rho_cd_a_kg_m", w.rho_cd_a_kg_m},
-               {"gusts",
-                {{"stddev_m_s", w.gust_stddev_m_s}, {"tau_s", w.gust_tau_s}, {"seed", w.gust_seed}}}};
+  j["wind"] = {
+      {"model", NameOf(kWindModes, w.mode)},
+      {"amplitude_m_s", w.amplitude_m_s},
+      {"frequency_rad_s", w.frequency_rad_s},
+      {"phase_rad", w.phase_rad},
+      {"rho_cd_a_kg_m", w.rho_cd_a_kg_m},
+      {"gusts",
+       {{"stddev_m_s", w.gust_stddev_m_s}, {"tau_s", w.gust_tau_s}, {"seed", w.gust_seed}}}};
   j["uncertainty"] = {{"mass_fraction", m.uncertainty.mass_fraction},
                       {"inertia_fraction", m.uncertainty.inertia_fraction},
                       {"seed", m.uncertainty.seed}};

@@ -140,15 +140,16 @@ TrajectoryPoint Trajectory::Sample(double t_s) const {
     case TrajectoryType::kWaypoints: {
       if (segments_.empty()) break;  // default-constructed spec without waypoints
       const auto& wp = s.waypoints;
-      if (t_s <= wp.front().t_s) {
+      // The spline covers [t_first, t_last]; outside it the end points are held (v = a = 0).
+      if (t_s < wp.front().t_s) {
         out.p_W = wp.front().p_m;
         break;
       }
-      if (t_s >= wp.back().t_s) {  // held at the last point: v = a = 0
+      if (t_s > wp.back().t_s) {
         out.p_W = wp.back().p_m;
         break;
       }
-      // Last segment whose start is <= t (binary search, no allocation).
+      // Last segment whose start is <= t (binary search, no allocation); t_last -> last one.
       const auto it = std::upper_bound(segments_.begin(), segments_.end(), t_s,
                                        [](double t, const Segment& g) { return t < g.t0; });
       const Segment& g = *(it - 1);

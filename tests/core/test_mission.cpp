@@ -1,0 +1,1046 @@
+// Mission format v1: the paper's missions (MATH.md §8), presets, the exact ToJson round trip,
+// schema/parser agreement, and a table of invalid documents (each with its rule and path).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "swarm/core/mission.hpp"
+
+namespace swarm::core {
+namespace {
+
+using nlohmann::json;
+
+std::string ReadFile(const std::string& relative) {
+  const std::string path = std::string(SWARM_SOURCE_DIR) + "/" + relative;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+Mission LoadMission(const std::string& file) {
+  return ParseMissionText(ReadFile("missions/" + file));
+}
+
+json Schema() { return json::parse(ReadFile("docs/mission.schema.json")); }
+
+// ---- a minimal JSON Schema (2020-12) validator for the keywords docs/mission.schema.json uses.
+// No validator library is installed; a test below fails if the schema uses another keyword, so
+// nothing is silently ignored.
+class MiniSchema {
+ public:
+  explicit MiniSchema(json root) : root_(std::move(root)) {}
+
+  /// Empty when `x` is valid, else "<instance path>: <failed keyword>".
+  [[nodiscard]] std::string Validate(const json& x) const {
+    std::string err;
+    Check(root_, x, "", err);
+    return err;
+  }
+
+  static const std::set<std::string>& Keywords() {
+    static const std::set<std::string> k = {"$schema",
+                                            "$id",
+                                            "$defs",
+                                            "$comment",
+                                            "title",
+                                            "description",
+                                            "default",  // annotations
+                                            "$ref",
+                                            "type",
+                                            "enum",
+                                            "const",
+                                            "properties",
+                                            "additionalProperties",
+                                            "required",
+                                            "items",
+                                            "minItems",
+                                            "maxItems",
+                                            "uniqueItems",
+                                            "minimum",
+                                            "maximum",
+                                            "exclusiveMinimum",
+                                            "exclusiveMaximum",
+                                            "minLength",
+                                            "maxLength",
+                                            "pattern",
+                                            "oneOf",
+                                            "anyOf",
+                                            "allOf",
+                                            "not"};
+    return k;
+  }
+
+ private:
+  static bool TypeIs(const std::string& t, const json& x) {
+    if (t == "object") return x.is_object();
+    if (t == "array") return x.is_array();
+    if (t == "string") return x.is_string();
+    if (t == "boolean") return x.is_boolean();
+    if (t == "null") return x.is_null();
+    if (t == "number") return x.is_number();
+    if (t == "integer") {
+      return x.is_number_integer() ||
+             (x.is_number_float() && std::floor(x.get<double>()) == x.get<double>());
+    }
+    return false;
+  }
+
+  const json& Resolve(const std::string& ref) const {
+    const std::string prefix = "#/$defs/";
+    if (ref.rfind(prefix, 0) != 0) throw std::runtime_error("unsupported $ref " + ref);
+    return root_.at("$defs").at(ref.substr(prefix.size()));
+  }
+
+  bool Check(const json& s, const json& x, const std::string& path, std::string& err) const {
+    auto fail = [&](const std::string& kw) {
+      if (err.empty()) err = (path.empty() ? "(root)" : path) + ": " + kw;
+      return false;
+    };
+    if (s.is_boolean()) return s.get<bool>() || fail("false schema");
+    for (auto it = s.begin(); it != s.end(); ++it) {
+      const std::string& k = it.key();
+      const json& v = it.value();
+      if (k == "$ref") {
+        if (!Check(Resolve(v.get<std::string>()), x, path, err)) return false;
+      } else if (k == "type") {
+        bool ok = false;
+        if (v.is_string()) ok = TypeIs(v.get<std::string>(), x);
+        for (const auto& t : v.is_array() ? v : json::array()) ok = ok || TypeIs(t, x);
+        if (!ok) return fail("type");
+      } else if (k == "enum") {
+        if (std::find(v.begin(), v.end(), x) == v.end()) return fail("enum");
+      } else if (k == "const") {
+        if (x != v) return fail("const");
+      } else if (k == "properties" && x.is_object()) {
+        for (auto p = v.begin(); p != v.end(); ++p) {
+          if (x.contains(p.key()) && !Check(p.value(), x.at(p.key()), path + "/" + p.key(), err)) {
+            return false;
+          }
+        }
+      } else if (k == "additionalProperties" && x.is_object()) {
+        const json props = s.value("properties", json::object());
+        for (auto p = x.begin(); p != x.end(); ++p) {
+          if (!props.contains(p.key()) && !Check(v, p.value(), path + "/" + p.key(), err)) {
+            return false;
+          }
+        }
+      } else if (k == "required" && x.is_object()) {
+        for (const auto& r : v) {
+          if (!x.contains(r.get<std::string>())) return fail("required " + r.get<std::string>());
+        }
+      } else if (k == "items" && x.is_array()) {
+        for (std::size_t i = 0; i < x.size(); ++i) {
+          if (!Check(v, x[i], path + "/" + std::to_string(i), err)) return false;
+        }
+      } else if (k == "minItems" && x.is_array()) {
+        if (x.size() < v.get<std::size_t>()) return fail("minItems");
+      } else if (k == "maxItems" && x.is_array()) {
+        if (x.size() > v.get<std::size_t>()) return fail("maxItems");
+      } else if (k == "uniqueItems" && x.is_array() && v.get<bool>()) {
+        for (std::size_t i = 0; i < x.size(); ++i) {
+          for (std::size_t j = 0; j < i; ++j) {
+            if (x[i] == x[j]) return fail("uniqueItems");
+          }
+        }
+      } else if (x.is_number() && (k == "minimum" || k == "maximum" || k == "exclusiveMinimum" ||
+                                   k == "exclusiveMaximum")) {
+        const double a = x.get<double>();
+        const double b = v.get<double>();
+        const bool ok = k == "minimum"            ? a >= b
+                        : k == "maximum"          ? a <= b
+                        : k == "exclusiveMinimum" ? a > b
+                                                  : a < b;
+        if (!ok) return fail(k);
+      } else if ((k == "minLength" || k == "maxLength") && x.is_string()) {
+        const auto& str = x.get_ref<const std::string&>();
+        const auto cps = static_cast<std::size_t>(std::count_if(str.begin(), str.end(), [](char c) {
+          return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+        }));
+        if (k == "minLength" ? cps < v.get<std::size_t>() : cps > v.get<std::size_t>())
+          return fail(k);
+      } else if (k == "pattern" && x.is_string()) {
+        if (!std::regex_search(x.get<std::string>(), std::regex(v.get<std::string>()))) {
+          return fail("pattern");
+        }
+      } else if (k == "oneOf" || k == "anyOf" || k == "allOf") {
+        std::size_t n = 0;
+        for (const auto& sub : v) {
+          std::string scratch;
+          if (Check(sub, x, path, scratch)) ++n;
+        }
+        const bool ok = k == "oneOf" ? n == 1 : k == "anyOf" ? n >= 1 : n == v.size();
+        if (!ok) return fail(k + " (" + std::to_string(n) + " matched)");
+      } else if (k == "not") {
+        std::string scratch;
+        if (Check(v, x, path, scratch)) return fail("not");
+      } else if (Keywords().count(k) == 0) {
+        return fail("unsupported keyword " + k);
+      }
+    }
+    return true;
+  }
+
+  json root_;
+};
+
+// Every keyword used anywhere in the schema is one MiniSchema implements.
+void CollectKeywords(const json& s, std::set<std::string>& out) {
+  if (!s.is_object()) return;
+  for (auto it = s.begin(); it != s.end(); ++it) {
+    out.insert(it.key());
+    const json& v = it.value();
+    if (it.key() == "properties" || it.key() == "$defs") {
+      for (const auto& sub : v) CollectKeywords(sub, out);
+    } else if (it.key() == "oneOf" || it.key() == "anyOf" || it.key() == "allOf") {
+      for (const auto& sub : v) CollectKeywords(sub, out);
+    } else if (it.key() == "items" || it.key() == "not" || it.key() == "additionalProperties") {
+      CollectKeywords(v, out);
+    }
+  }
+}
+
+std::set<std::string> KeySet(std::span<const std::string_view> keys) {
+  return {keys.begin(), keys.end()};
+}
+std::set<std::string> KeySet(const json& properties) {
+  std::set<std::string> out;
+  for (auto it = properties.begin(); it != properties.end(); ++it) out.insert(it.key());
+  return out;
+}
+
+// ---- the paper's missions -----------------------------------------------------------------------
+
+Vec2 Polar(double d, double a) { return Vec2(d * std::cos(a), d * std::sin(a)); }
+
+// MATH.md §8 Table 8: (lambda, phi) per follower.
+struct PaperMission {
+  const char* file;
+  TrajectoryType path;
+  std::vector<std::pair<double, double>> followers;
+};
+const std::vector<PaperMission> kPaper = {
+    {"paper_mission1.json", TrajectoryType::kSpiral, {{2, kPi / 3}, {2, 2 * kPi / 3}}},
+    {"paper_mission2.json", TrajectoryType::kSPath, {{2, kPi / 3}, {4, kPi / 3}}},
+    {"paper_mission3.json",
+     TrajectoryType::kSPath,
+     {{2, kPi / 3}, {4, kPi / 3}, {6, kPi / 3}, {8, kPi / 3}}},
+};
+
+TEST(Mission, PaperMissionsMatchTable8) {
+  for (const PaperMission& pm : kPaper) {
+    SCOPED_TRACE(pm.file);
+    const Mission m = LoadMission(pm.file);
+    EXPECT_EQ(m.version, 1);
+    EXPECT_EQ(m.duration_s, 30.0);
+    EXPECT_EQ(m.steady_from_s, 15.0);  // MATH.md §9: missions use t >= 15 s of T = 30 s
+    EXPECT_EQ(m.leader_id, 0);
+    EXPECT_EQ(m.leader_start_m, Vec3::Zero());
+    EXPECT_EQ(m.trajectory.type, pm.path);
+    EXPECT_EQ(m.trajectory.center_m, Vec3::Zero());
+    EXPECT_EQ(m.trajectory.radius_m, 3.0);
+    EXPECT_EQ(m.trajectory.angular_rate_rad_s, 1.0);
+    EXPECT_EQ(m.trajectory.climb_rate_m_s, 0.25);
+    if (pm.path == TrajectoryType::kSPath) {
+      EXPECT_EQ(m.trajectory.forward_rate_m_s, 0.25);
+    }
+    EXPECT_EQ(m.controller.type, ControllerType::kNtst);
+    EXPECT_EQ(m.controller.switching, Switching::kSat);
+    EXPECT_EQ(m.controller.gains, GainSet::kTuned);
+    EXPECT_EQ(m.wind.mode, WindMode::kDrag);
+    EXPECT_EQ(m.wind.phase_rad, -kPi);
+    EXPECT_EQ(m.formation_law, FormationLawType::kIsmc);
+    ASSERT_EQ(m.slots.size(), pm.followers.size());
+    std::vector<int> ids = {0};
+    for (std::size_t i = 0; i < m.slots.size(); ++i) {
+      const SlotSpec& s = m.slots[i];
+      const Vec2 want = Polar(pm.followers[i].first, pm.followers[i].second);
+      EXPECT_EQ(s.id, static_cast<int>(i) + 1);
+      // 1e-15: the file's angle is pi/3 printed with 17 digits, the same double as kPi / 3.
+      EXPECT_NEAR((s.offset_m - want).norm(), 0.0, 1e-15) << "slot " << i;
+      EXPECT_EQ(s.dz_m, 0.0);
+      // MATH.md §8: initial slot + (-1, -1, 0), at z = 0.
+      const Vec3 start(want.x() - 1.0, want.y() - 1.0, 0.0);
+      EXPECT_NEAR((m.FollowerStart(s) - start).norm(), 0.0, 1e-15);
+      EXPECT_NEAR((m.StartOf(s.id) - start).norm(), 0.0, 1e-15);
+      EXPECT_NEAR(
+          (m.FollowerStart(s) - m.leader_start_m - Vec3(s.offset_m.x(), s.offset_m.y(), 0)).norm(),
+          std::sqrt(2.0), 1e-12);
+      ids.push_back(s.id);
+    }
+    EXPECT_EQ(m.AgentIds(), ids);
+  }
+}
+
+TEST(Mission, EveryMissionFileParsesAndConformsToTheSchema) {
+  const MiniSchema schema(Schema());
+  int files = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/missions")) {
+    if (entry.path().extension() != ".json") continue;
+    ++files;
+    SCOPED_TRACE(entry.path().string());
+    const std::string text = ReadFile("missions/" + entry.path().filename().string());
+    EXPECT_NO_THROW((void)ParseMissionText(text));
+    EXPECT_EQ(schema.Validate(json::parse(text)), "");
+  }
+  EXPECT_GE(files, 5);
+}
+
+// ---- presets
+// ---------------------------------------------------------------------------------------
+
+Mission WithFormation(const json& formation, int leader_id = 0) {
+  json doc = {{"version", 1},
+              {"duration_s", 30},
+              {"leader", {{"id", leader_id}}},
+              {"trajectory", {{"type", "hover"}}},
+              {"formation", formation}};
+  return ParseMission(doc);
+}
+
+void ExpectOffsets(const Mission& m, const std::vector<Vec2>& want) {
+  ASSERT_EQ(m.slots.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_NEAR((m.slots[i].offset_m - want[i]).norm(), 0.0, 1e-12) << "slot " << i;
+  }
+}
+
+TEST(Mission, TrianglePresetWithTwoFollowersIsPaperMission1) {
+  const Mission preset = WithFormation({{"preset", "triangle"}, {"spacing_m", 2}, {"count", 2}});
+  const Mission paper = LoadMission("paper_mission1.json");
+  ExpectOffsets(preset, {paper.slots[0].offset_m, paper.slots[1].offset_m});
+  EXPECT_EQ(preset.slots[0].id, 1);
+  EXPECT_EQ(preset.slots[1].id, 2);
+}
+
+TEST(Mission, TrianglePresetGrowsByRows) {
+  const Mission m = WithFormation({{"preset", "triangle"}, {"spacing_m", 1.5}, {"count", 5}});
+  ExpectOffsets(m, {Polar(1.5, kPi / 3), Polar(1.5, 2 * kPi / 3), Polar(3.0, kPi / 3),
+                    Polar(3.0, 2 * kPi / 3), Polar(4.5, kPi / 3)});
+}
+
+TEST(Mission, LinePresetIsPaperMissions2And3) {
+  const Mission m2 = WithFormation({{"preset", "line"}, {"spacing_m", 2}, {"count", 2}});
+  const Mission m3 = WithFormation({{"preset", "line"}, {"count", 4}});  // spacing default 2
+  const Mission p2 = LoadMission("paper_mission2.json");
+  const Mission p3 = LoadMission("paper_mission3.json");
+  ExpectOffsets(m2, {p2.slots[0].offset_m, p2.slots[1].offset_m});
+  std::vector<Vec2> want3;
+  for (const SlotSpec& s : p3.slots) want3.push_back(s.offset_m);
+  ExpectOffsets(m3, want3);
+  const Mission flat = WithFormation({{"preset", "line"}, {"count", 2}, {"angle_rad", kPi}});
+  ExpectOffsets(flat, {Vec2(-2, 0), Vec2(-4, 0)});
+}
+
+TEST(Mission, VPresetOpensBehindTheLeader) {
+  const double a = kPi / 6;  // default half-angle
+  const Mission m = WithFormation({{"preset", "v"}, {"spacing_m", 2}, {"count", 3}});
+  ExpectOffsets(m,
+                {Vec2(-2 * std::cos(a), 2 * std::sin(a)), Vec2(-2 * std::cos(a), -2 * std::sin(a)),
+                 Vec2(-4 * std::cos(a), 4 * std::sin(a))});
+  const Mission wide =
+      WithFormation({{"preset", "v"}, {"spacing_m", 1}, {"count", 2}, {"angle_rad", kPi / 4}});
+  ExpectOffsets(wide, {Polar(1, 3 * kPi / 4), Polar(1, -3 * kPi / 4)});
+}
+
+TEST(Mission, RingPresetSpreadsFollowersEvenly) {
+  const Mission m = WithFormation({{"preset", "ring"}, {"spacing_m", 2.5}, {"count", 4}});
+  ExpectOffsets(m, {Vec2(2.5, 0), Vec2(0, 2.5), Vec2(-2.5, 0), Vec2(0, -2.5)});
+  const Mission three = WithFormation({{"preset", "ring"}, {"spacing_m", 1}, {"count", 3}});
+  ExpectOffsets(three, {Polar(1, 0), Polar(1, 2 * kPi / 3), Polar(1, 4 * kPi / 3)});
+}
+
+TEST(Mission, PresetIdsComeFromFollowerIdsOrCount) {
+  const Mission listed =
+      WithFormation({{"preset", "line"}, {"follower_ids", {7, 3, 9}}}, /*leader_id=*/5);
+  ASSERT_EQ(listed.slots.size(), 3u);
+  EXPECT_EQ(listed.AgentIds(), (std::vector<int>{5, 7, 3, 9}));  // preset order = rank
+  const Mission counted = WithFormation({{"preset", "ring"}, {"count", 2}}, /*leader_id=*/5);
+  EXPECT_EQ(counted.AgentIds(), (std::vector<int>{5, 6, 7}));
+}
+
+TEST(Mission, PresetIsWrittenBackAsExplicitSlots) {
+  const Mission m = WithFormation({{"preset", "v"}, {"count", 2}});
+  const json j = ToJson(m);
+  EXPECT_FALSE(j["formation"].contains("preset"));
+  ASSERT_EQ(j["formation"]["slots"].size(), 2u);
+  for (const auto& s : j["formation"]["slots"]) {
+    EXPECT_EQ(KeySet(s), (std::set<std::string>{"id", "offset_m", "dz_m", "start_m"}));
+  }
+  EXPECT_TRUE(ParseMission(j) == m);
+}
+
+// ---- defaults, API
+// ----------------------------------------------------------------------------------
+
+TEST(Mission, MinimalDocumentGetsTheDefaults) {
+  const Mission m = ParseMissionText(R"({"version": 1, "duration_s": 20,
+                                         "trajectory": {"type": "hover"}})");
+  EXPECT_EQ(m.name, "mission");
+  EXPECT_EQ(m.steady_from_s, 10.0);  // duration / 2
+  EXPECT_EQ(m.leader_id, 0);
+  EXPECT_TRUE(m.slots.empty());
+  EXPECT_EQ(m.AgentIds(), std::vector<int>{0});
+  EXPECT_EQ(m.controller.type, ControllerType::kNtst);
+  EXPECT_EQ(m.controller.switching, Switching::kSat);
+  EXPECT_EQ(m.controller.gains, GainSet::kTuned);
+  EXPECT_EQ(m.controller.gain_scale, 1.0);
+  EXPECT_EQ(m.wind.mode, WindMode::kDrag);
+  EXPECT_EQ(m.wind.gust_stddev_m_s, 0.0);
+  EXPECT_EQ(m.uncertainty.mass_fraction, 0.0);
+  EXPECT_EQ(m.on_leader_loss, LeaderLossPolicy::kHover);
+  EXPECT_EQ(m.formation_law, FormationLawType::kIsmc);
+  EXPECT_EQ(m.formation_gains.k_f_1_s, 1.0);
+  EXPECT_EQ(m.trajectory.center_m, Vec3::Zero());
+}
+
+TEST(Mission, SlotForms) {
+  const Mission m =
+      WithFormation({{"slots",
+                      {{{"id", 4}, {"offset_m", {-1, 1.7}}, {"dz_m", 0.5}},
+                       {{"id", 2}, {"offset_m", {1, -2, 1.5}}, {"start_m", {3, 3, 0}}},
+                       {{"id", 9}, {"distance_m", 2}, {"angle_rad", 0}}}}});
+  ASSERT_EQ(m.slots.size(), 3u);
+  EXPECT_EQ(m.slots[0].offset_m, Vec2(-1, 1.7));
+  EXPECT_EQ(m.slots[0].dz_m, 0.5);
+  EXPECT_EQ(m.FollowerStart(m.slots[0]), Vec3(-2, 0.7, 0.5));  // z = leader z + dz
+  EXPECT_EQ(m.slots[1].dz_m, 1.5);                             // offset_m[2] is dz_m
+  EXPECT_EQ(m.StartOf(2), Vec3(3, 3, 0));                      // explicit start_m
+  EXPECT_EQ(m.slots[2].offset_m, Vec2(2, 0));
+  EXPECT_EQ(m.SlotOf(9), &m.slots[2]);
+  EXPECT_EQ(m.SlotOf(0), nullptr);  // the leader has no slot
+  EXPECT_EQ(m.SlotOf(5), nullptr);
+  EXPECT_EQ(m.StartOf(0), Vec3::Zero());
+  EXPECT_THROW((void)m.StartOf(5), std::out_of_range);
+  EXPECT_EQ(m.AgentIds(), (std::vector<int>{0, 4, 2, 9}));
+}
+
+TEST(Mission, FollowerStartWithoutExplicitStart) {
+  Mission m;
+  m.leader_start_m = Vec3(1, 2, 3);
+  SlotSpec s;
+  s.offset_m = Vec2(2, -1);
+  s.dz_m = -0.5;
+  EXPECT_EQ(m.FollowerStart(s), Vec3(2, 0, 2.5));
+  s.start_m = Vec3(9, 9, 9);
+  EXPECT_EQ(m.FollowerStart(s), Vec3(9, 9, 9));
+}
+
+TEST(Mission, EnumNames) {
+  EXPECT_EQ(ToString(LeaderLossPolicy::kHover), "hover");
+  EXPECT_EQ(ToString(LeaderLossPolicy::kLand), "land");
+  EXPECT_EQ(ToString(LeaderLossPolicy::kPromote), "promote");
+  EXPECT_EQ(ToString(FormationLawType::kIsmc), "ismc");
+  EXPECT_EQ(ToString(FormationLawType::kSlot), "slot");
+  // Mission strings for the controller enums (the parser's own table, MATH.md names).
+  const auto c = [](const char* type, const char* sw, const char* gains) {
+    return ParseMission({{"version", 1},
+                         {"duration_s", 1},
+                         {"trajectory", {{"type", "hover"}}},
+                         {"controller", {{"type", type}, {"switching", sw}, {"gains", gains}}}})
+        .controller;
+  };
+  EXPECT_EQ(c("ntstsmc", "sat", "tuned").type, ControllerType::kNtst);
+  EXPECT_EQ(c("stsmc", "sign", "paper").type, ControllerType::kSt);
+  EXPECT_EQ(c("ntsmc", "tanh", "paper").type, ControllerType::kNtsm);
+  EXPECT_EQ(c("smc", "sat", "tuned").type, ControllerType::kSmc);
+  EXPECT_EQ(c("smc", "sign", "paper").switching, Switching::kSign);
+  EXPECT_EQ(c("smc", "tanh", "paper").switching, Switching::kTanh);
+  EXPECT_EQ(c("smc", "tanh", "paper").gains, GainSet::kPaper);
+}
+
+TEST(Mission, TwoHundredFiftySixAgentsAreAllowed) {
+  json slots = json::array();
+  for (int i = 0; i < kMaxAgents - 1; ++i) {
+    slots.push_back({{"id", i + 1}, {"offset_m", {2.0 + i % 16, 2.0 + i / 16}}});
+  }
+  const Mission m = WithFormation({{"slots", slots}});
+  EXPECT_EQ(m.AgentIds().size(), static_cast<std::size_t>(kMaxAgents));
+}
+
+TEST(Mission, IntegralFloatsAreIntegers) {
+  const Mission m = ParseMissionText(R"({"version": 1.0, "duration_s": 1,
+      "leader": {"id": 3.0}, "trajectory": {"type": "hover"},
+      "uncertainty": {"seed": 18446744073709551615}})");
+  EXPECT_EQ(m.leader_id, 3);
+  EXPECT_EQ(m.uncertainty.seed, std::numeric_limits<std::uint64_t>::max());
+}
+
+// ---- round trip
+// ---------------------------------------------------------------------------------------
+
+std::uint64_t Bits(double x) { return std::bit_cast<std::uint64_t>(x); }
+
+TEST(Mission, ToJsonRoundTripIsExactForEveryMissionFile) {
+  for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json",
+                        "example_waypoints.json", "example_ring_figure8.json"}) {
+    SCOPED_TRACE(f);
+    const Mission m = LoadMission(f);
+    const json j = ToJson(m);
+    const Mission back = ParseMission(j);
+    EXPECT_TRUE(back == m);
+    EXPECT_TRUE(ParseMissionText(j.dump()) == m);
+    EXPECT_EQ(ToJson(back), j);
+    EXPECT_EQ(ToJson(back).dump(), j.dump());
+  }
+}
+
+TEST(Mission, ToJsonRoundTripsAwkwardDoublesBitExactly) {
+  const double third = 1.0 / 3.0;
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  const double next = std::nextafter(2.0, 3.0);
+  json doc = {
+      {"version", 1},
+      {"name", "awkward"},
+      {"duration_s", 0.1 + 0.2},
+      {"steady_from_s", tiny},
+      {"trajectory",
+       {{"type", "s_path"},
+        {"center_m", {third, -third, 1e-300}},
+        {"radius_m", tiny},
+        {"angular_rate_rad_s", -next},
+        {"climb_rate_m_s", 0.1},
+        {"forward_rate_m_s", 2.0 / 3.0}}},
+      {"formation",
+       {{"gains", {{"L_m_s", 1e-300}}},
+        {"slots", {{{"id", 1}, {"distance_m", kPi}, {"angle_rad", -kPi / 7}, {"dz_m", -0.0}}}}}},
+      {"wind", {{"phase_rad", std::nextafter(-kPi, 0.0)}}},
+      {"controller", {{"gain_scale", 9.999999999999998}}}};
+  const Mission m = ParseMission(doc);
+  const Mission back = ParseMissionText(ToJson(m).dump());
+  EXPECT_TRUE(back == m);
+  EXPECT_EQ(Bits(back.duration_s), Bits(0.1 + 0.2));
+  EXPECT_EQ(Bits(back.steady_from_s), Bits(tiny));
+  EXPECT_EQ(Bits(back.trajectory.center_m.x()), Bits(third));
+  EXPECT_EQ(Bits(back.trajectory.radius_m), Bits(tiny));
+  EXPECT_EQ(Bits(back.trajectory.angular_rate_rad_s), Bits(-next));
+  EXPECT_EQ(Bits(back.slots[0].offset_m.x()), Bits(m.slots[0].offset_m.x()));
+  EXPECT_EQ(Bits(back.slots[0].offset_m.y()), Bits(m.slots[0].offset_m.y()));
+  EXPECT_EQ(Bits(back.slots[0].dz_m), Bits(-0.0));  // the sign of zero survives
+  EXPECT_EQ(Bits(back.formation_gains.L_m_s), Bits(1e-300));
+  EXPECT_EQ(Bits(back.wind.phase_rad), Bits(std::nextafter(-kPi, 0.0)));
+}
+
+TEST(Mission, DefaultMissionRoundTrips) {
+  Mission m;  // built in code: start_m unset, resolved by ToJson
+  SlotSpec s;
+  s.id = 1;
+  s.offset_m = Vec2(2, 0);
+  m.slots.push_back(s);
+  const Mission back = ParseMission(ToJson(m));
+  EXPECT_TRUE(back == m);
+  ASSERT_TRUE(back.slots[0].start_m.has_value());  // the parsed mission carries every start
+  EXPECT_EQ(*back.slots[0].start_m, Vec3(1, -1, 0));
+  Mission other = back;
+  other.wind.gust_seed = 2;
+  EXPECT_FALSE(other == back);
+}
+
+// ---- schema and parser in sync
+// ---------------------------------------------------------------------
+
+TEST(MissionSchema, UsesOnlyKeywordsTheTestValidatorImplements) {
+  std::set<std::string> used;
+  CollectKeywords(Schema(), used);
+  for (const std::string& k : used) EXPECT_EQ(MiniSchema::Keywords().count(k), 1u) << k;
+}
+
+TEST(MissionSchema, TopLevelPropertiesEqualTheParsersKeys) {
+  const json schema = Schema();
+  EXPECT_EQ(KeySet(schema.at("properties")), KeySet(MissionKeys("mission")));
+  EXPECT_EQ(schema.at("additionalProperties"), false);
+  EXPECT_EQ(schema.at("$schema"), "https://json-schema.org/draft/2020-12/schema");
+}
+
+// Every closed object of the schema ($defs entry with additionalProperties: false) has the key
+// set the parser accepts for it, and the parser knows no object the schema lacks.
+TEST(MissionSchema, EveryObjectLevelEqualsTheParsersKeys) {
+  const json schema = Schema();
+  std::set<std::string> closed = {"mission"};
+  for (auto it = schema.at("$defs").begin(); it != schema.at("$defs").end(); ++it) {
+    const json& def = it.value();
+    if (def.value("additionalProperties", json(true)) != false) continue;
+    closed.insert(it.key());
+    EXPECT_EQ(KeySet(def.at("properties")), KeySet(MissionKeys(it.key()))) << it.key();
+  }
+  const auto names = MissionObjectNames();
+  EXPECT_EQ(closed, (std::set<std::string>(names.begin(), names.end())));
+  EXPECT_TRUE(MissionKeys("no_such_object").empty());
+}
+
+// ---- invalid documents
+// ----------------------------------------------------------------------------
+
+json Base() {
+  return json::parse(R"({
+    "version": 1, "name": "base", "duration_s": 30, "steady_from_s": 15,
+    "leader": {"id": 0, "start_m": [0, 0, 0]},
+    "trajectory": {"type": "spiral", "center_m": [0, 0, 0], "radius_m": 3,
+                   "angular_rate_rad_s": 1, "climb_rate_m_s": 0.25},
+    "formation": {"law": "ismc", "gains": {"k_f_1_s": 1},
+                  "slots": [{"id": 1, "distance_m": 2, "angle_rad": 1.0471975511965976},
+                            {"id": 2, "offset_m": [-1, 1.7]}]},
+    "controller": {"type": "ntstsmc", "switching": "sat", "gains": "tuned", "gain_scale": 1},
+    "wind": {"model": "drag", "gusts": {"stddev_m_s": 0.3, "tau_s": 2, "seed": 7}},
+    "uncertainty": {"mass_fraction": 0.1, "inertia_fraction": 0.1, "seed": 3},
+    "on_leader_loss": "hover"})");
+}
+
+// Base() as text with one literal replaced (for what a json value cannot hold).
+std::string BaseTextWith(const std::string& from, const std::string& to) {
+  std::string t = Base().dump();
+  const auto at = t.find(from);
+  if (at == std::string::npos) throw std::runtime_error("no " + from + " in base text");
+  return t.replace(at, from.size(), to);
+}
+
+json& Slots(json& d) { return d["formation"]["slots"]; }
+
+json Waypoints(std::initializer_list<double> times) {
+  json w = json::array();
+  double x = 0;
+  for (double t : times) w.push_back({{"t_s", t}, {"p_m", {x++, 0, 1}}});
+  return json{{"type", "waypoints"}, {"waypoints", w}};
+}
+
+enum class SchemaToo : std::uint8_t { kRejects, kCannotTell };
+
+struct Invalid {
+  std::string name;
+  std::function<void(json&)> mutate;  // applied to Base(); or
+  std::function<std::string()> text;  // the text to parse
+  std::string rule;
+  std::string path;
+  SchemaToo schema = SchemaToo::kRejects;  // does docs/mission.schema.json reject it as well?
+  bool also_as_text = true;                // ParseMissionText(doc.dump()) gives the same error
+};
+
+void PrintTo(const Invalid& c, std::ostream* os) { *os << c.name; }
+
+Invalid J(std::string name, std::function<void(json&)> f, std::string rule, std::string path,
+          SchemaToo schema = SchemaToo::kRejects, bool as_text = true) {
+  return {std::move(name), std::move(f), nullptr, std::move(rule),
+          std::move(path), schema,       as_text};
+}
+Invalid T(std::string name, std::function<std::string()> f, std::string rule, std::string path,
+          SchemaToo schema = SchemaToo::kCannotTell) {
+  return {std::move(name), nullptr, std::move(f), std::move(rule), std::move(path), schema, false};
+}
+
+constexpr SchemaToo kCannot = SchemaToo::kCannotTell;
+const double kInf = std::numeric_limits<double>::infinity();
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const std::vector<Invalid> kInvalid = {
+    // unknown keys, at several levels; the message lists the allowed keys
+    J(
+        "UnknownTopLevelKey", [](json& d) { d["colour"] = "red"; }, "unknown_key", "/colour"),
+    J(
+        "UnknownNestedKey", [](json& d) { d["wind"]["gusts"]["speed"] = 1; }, "unknown_key",
+        "/wind/gusts/speed"),
+    J(
+        "UnknownSlotKey", [](json& d) { Slots(d)[0]["yaw_rad"] = 0; }, "unknown_key",
+        "/formation/slots/0/yaw_rad"),
+    J(
+        "KeyOfAnotherTrajectoryType",
+        [](json& d) {
+          d["trajectory"] = {{"type", "circle"}, {"climb_rate_m_s", 1}};
+        },
+        "unknown_key", "/trajectory/climb_rate_m_s"),
+    J(
+        "AngleForTrianglePreset",
+        [](json& d) {
+          d["formation"] = {{"preset", "triangle"}, {"count", 2}, {"angle_rad", 1}};
+        },
+        "unknown_key", "/formation/angle_rad"),
+    J(
+        "KeyWithSlashIsEscaped", [](json& d) { d["leader"]["a/b"] = 1; }, "unknown_key",
+        "/leader/a~1b"),
+    // types
+    J(
+        "StringForNumber", [](json& d) { d["duration_s"] = "30"; }, "wrong_type", "/duration_s"),
+    J(
+        "BooleanForNumber", [](json& d) { d["controller"]["gain_scale"] = true; }, "wrong_type",
+        "/controller/gain_scale"),
+    J(
+        "ArrayForObject", [](json& d) { d["leader"] = json::array(); }, "wrong_type", "/leader"),
+    J(
+        "NumberForEnum", [](json& d) { d["on_leader_loss"] = 1; }, "wrong_type", "/on_leader_loss"),
+    J(
+        "DocumentIsAnArray", [](json& d) { d = json::array({1}); }, "wrong_type", ""),
+    J(
+        "NonIntegerId", [](json& d) { Slots(d)[0]["id"] = 1.5; }, "wrong_type",
+        "/formation/slots/0/id"),
+    J(
+        "StringId", [](json& d) { d["leader"]["id"] = "0"; }, "wrong_type", "/leader/id"),
+    J(
+        "OffsetOfWrongLength",
+        [](json& d) {
+          Slots(d)[1]["offset_m"] = {1, 2, 3, 4};
+        },
+        "wrong_type", "/formation/slots/1/offset_m"),
+    J(
+        "Vec3OfWrongLength",
+        [](json& d) {
+          d["leader"]["start_m"] = {0, 0};
+        },
+        "wrong_type", "/leader/start_m"),
+    J(
+        "SeedNotInteger", [](json& d) { d["uncertainty"]["seed"] = 3.5; }, "wrong_type",
+        "/uncertainty/seed"),
+    // not finite: from text (1e999 overflows to inf) and from json values
+    T(
+        "InfViaText1e999", [] { return BaseTextWith("\"radius_m\":3", "\"radius_m\":1e999"); },
+        "not_finite", "/trajectory/radius_m"),
+    T(
+        "NegativeInfInArrayViaText",
+        [] { return BaseTextWith("\"start_m\":[0,0,0]", "\"start_m\":[0,-1e999,0]"); },
+        "not_finite", "/leader/start_m/1"),
+    J(
+        "NaNValue", [](json& d) { d["wind"]["amplitude_m_s"] = kNaN; }, "not_finite",
+        "/wind/amplitude_m_s", kCannot, false),
+    J(
+        "InfInArray", [](json& d) { d["trajectory"]["center_m"][2] = -kInf; }, "not_finite",
+        "/trajectory/center_m/2", kCannot, false),
+    // ranges
+    J(
+        "NegativeDuration", [](json& d) { d["duration_s"] = -5; }, "out_of_range", "/duration_s"),
+    J(
+        "ZeroDuration", [](json& d) { d["duration_s"] = 0; }, "out_of_range", "/duration_s"),
+    J(
+        "DurationOverAnHour", [](json& d) { d["duration_s"] = 3601; }, "out_of_range",
+        "/duration_s"),
+    J(
+        "SteadyWindowStartsAtTheEnd", [](json& d) { d["steady_from_s"] = 30; }, "out_of_range",
+        "/steady_from_s", kCannot),
+    J(
+        "GainScaleZero", [](json& d) { d["controller"]["gain_scale"] = 0; }, "out_of_range",
+        "/controller/gain_scale"),
+    J(
+        "GainScaleOverTen", [](json& d) { d["controller"]["gain_scale"] = 10.5; }, "out_of_range",
+        "/controller/gain_scale"),
+    J(
+        "MassFraction09", [](json& d) { d["uncertainty"]["mass_fraction"] = 0.9; }, "out_of_range",
+        "/uncertainty/mass_fraction"),
+    J(
+        "InertiaFractionNegative", [](json& d) { d["uncertainty"]["inertia_fraction"] = -0.1; },
+        "out_of_range", "/uncertainty/inertia_fraction"),
+    J(
+        "NegativeRadius", [](json& d) { d["trajectory"]["radius_m"] = -1; }, "out_of_range",
+        "/trajectory/radius_m"),
+    J(
+        "GustTauZero", [](json& d) { d["wind"]["gusts"]["tau_s"] = 0; }, "out_of_range",
+        "/wind/gusts/tau_s"),
+    J(
+        "FilterTauNegative", [](json& d) { d["formation"]["gains"]["leader_filter_tau_s"] = -1; },
+        "out_of_range", "/formation/gains/leader_filter_tau_s"),
+    J(
+        "DistanceZero", [](json& d) { Slots(d)[0]["distance_m"] = 0; }, "out_of_range",
+        "/formation/slots/0/distance_m"),
+    J(
+        "AngleInDegrees", [](json& d) { Slots(d)[0]["angle_rad"] = 60; }, "out_of_range",
+        "/formation/slots/0/angle_rad"),
+    J(
+        "Coordinates1e9",
+        [](json& d) {
+          d["leader"]["start_m"] = {1e9, 0, 0};
+        },
+        "out_of_range", "/leader/start_m/0"),
+    J(
+        "PathLeavesTheWorld",
+        [](json& d) {
+          d["duration_s"] = 3600;
+          d["trajectory"] = {{"type", "line"}, {"velocity_m_s", {10, 0, 0}}};
+        },
+        "out_of_range", "/trajectory", kCannot),
+    J(
+        "LeaderIdTooLarge", [](json& d) { d["leader"]["id"] = 70000; }, "out_of_range",
+        "/leader/id"),
+    J(
+        "NegativeSeed", [](json& d) { d["wind"]["gusts"]["seed"] = -1; }, "out_of_range",
+        "/wind/gusts/seed"),
+    J(
+        "WaypointTimesNotIncreasing",
+        [](json& d) {
+          d["trajectory"] = Waypoints({0, 5, 5, 9});
+        },
+        "out_of_range", "/trajectory/waypoints/2/t_s", kCannot),
+    J(
+        "WaypointTimesDecreasing",
+        [](json& d) {
+          d["trajectory"] = Waypoints({0, 5, 4});
+        },
+        "out_of_range", "/trajectory/waypoints/2/t_s", kCannot),
+    J(
+        "SingleWaypoint", [](json& d) { d["trajectory"] = Waypoints({0}); }, "out_of_range",
+        "/trajectory/waypoints"),
+    J(
+        "EmptyName", [](json& d) { d["name"] = ""; }, "out_of_range", "/name"),
+    J(
+        "NameWithPathCharacters", [](json& d) { d["name"] = "../etc"; }, "invalid_characters",
+        "/name"),
+    // enums
+    J(
+        "UnknownController", [](json& d) { d["controller"]["type"] = "pid"; }, "unknown_value",
+        "/controller/type"),
+    J(
+        "UnknownSwitching", [](json& d) { d["controller"]["switching"] = "sigmoid"; },
+        "unknown_value", "/controller/switching"),
+    J(
+        "UnknownGainSet", [](json& d) { d["controller"]["gains"] = "best"; }, "unknown_value",
+        "/controller/gains"),
+    J(
+        "UnknownTrajectory", [](json& d) { d["trajectory"]["type"] = "helix"; }, "unknown_value",
+        "/trajectory/type"),
+    J(
+        "UnknownWindModel", [](json& d) { d["wind"]["model"] = "dryden"; }, "unknown_value",
+        "/wind/model"),
+    J(
+        "UnknownPolicy", [](json& d) { d["on_leader_loss"] = "panic"; }, "unknown_value",
+        "/on_leader_loss"),
+    J(
+        "UnknownPreset",
+        [](json& d) {
+          d["formation"] = {{"preset", "diamond"}, {"count", 2}};
+        },
+        "unknown_value", "/formation/preset"),
+    J(
+        "UnknownLaw", [](json& d) { d["formation"]["law"] = "consensus"; }, "unknown_value",
+        "/formation/law"),
+    // required keys, version
+    J(
+        "MissingVersion", [](json& d) { d.erase("version"); }, "missing", "/version"),
+    J(
+        "Version2", [](json& d) { d["version"] = 2; }, "unsupported_version", "/version"),
+    J(
+        "Version2WithNewKeysStillSaysVersion",
+        [](json& d) {
+          d["version"] = 2;
+          d["obstacles"] = json::array();
+        },
+        "unsupported_version", "/version"),
+    J(
+        "MissingDuration", [](json& d) { d.erase("duration_s"); }, "missing", "/duration_s"),
+    J(
+        "MissingTrajectory", [](json& d) { d.erase("trajectory"); }, "missing", "/trajectory"),
+    J(
+        "MissingTrajectoryType", [](json& d) { d["trajectory"].erase("type"); }, "missing",
+        "/trajectory/type"),
+    J(
+        "MissingSlotId", [](json& d) { Slots(d)[1].erase("id"); }, "missing",
+        "/formation/slots/1/id"),
+    J(
+        "DistanceWithoutAngle", [](json& d) { Slots(d)[0].erase("angle_rad"); }, "missing",
+        "/formation/slots/0/angle_rad"),
+    J(
+        "SlotWithoutOffset", [](json& d) { Slots(d)[1].erase("offset_m"); }, "missing",
+        "/formation/slots/1/offset_m"),
+    J(
+        "FormationWithoutSlotsOrPreset",
+        [](json& d) {
+          d["formation"] = {{"law", "slot"}};
+        },
+        "missing", "/formation/slots"),
+    J(
+        "PresetWithoutCount",
+        [](json& d) {
+          d["formation"] = {{"preset", "line"}};
+        },
+        "missing", "/formation/count"),
+    // conflicts
+    J(
+        "DistanceAndOffset",
+        [](json& d) {
+          Slots(d)[0]["offset_m"] = {1, 1};
+        },
+        "conflicting_keys", "/formation/slots/0"),
+    J(
+        "OffsetZAndDz",
+        [](json& d) {
+          Slots(d)[1]["offset_m"] = {-1, 1.7, 0.5};
+          Slots(d)[1]["dz_m"] = 0.5;
+        },
+        "conflicting_keys", "/formation/slots/1", kCannot),
+    J(
+        "PresetAndSlots", [](json& d) { d["formation"]["preset"] = "line"; }, "conflicting_keys",
+        "/formation"),
+    J(
+        "CountAndFollowerIds",
+        [](json& d) {
+          d["formation"] = {{"preset", "line"}, {"count", 2}, {"follower_ids", {1, 2}}};
+        },
+        "conflicting_keys", "/formation"),
+    // ids and agent count
+    J(
+        "DuplicateSlotIds", [](json& d) { Slots(d)[1]["id"] = 1; }, "duplicate_id",
+        "/formation/slots/1/id", kCannot),
+    J(
+        "SlotIdIsTheLeaders", [](json& d) { d["leader"]["id"] = 2; }, "duplicate_id",
+        "/formation/slots/1/id", kCannot),
+    J(
+        "DuplicateFollowerIds",
+        [](json& d) {
+          d["formation"] = {{"preset", "ring"}, {"follower_ids", {4, 5, 4}}};
+        },
+        "duplicate_id", "/formation/follower_ids/2"),
+    J(
+        "TwoHundredFiftySevenAgents",
+        [](json& d) {
+          json s = json::array();
+          for (int i = 0; i < kMaxAgents; ++i) s.push_back({{"id", i + 1}, {"offset_m", {i, 1}}});
+          Slots(d) = s;
+        },
+        "too_many_agents", "/formation/slots"),
+    // Elements are null: rejecting with too_many_agents proves no element was parsed first.
+    J(
+        "MillionSlotsFailFast",
+        [](json& d) {
+          Slots(d) = json::array();
+          Slots(d).get_ref<json::array_t&>().resize(1000000);
+        },
+        "too_many_agents", "/formation/slots", SchemaToo::kRejects, false),
+    J(
+        "PresetCountMillion",
+        [](json& d) {
+          d["formation"] = {{"preset", "line"}, {"count", 1000000}};
+        },
+        "too_many_agents", "/formation/count"),
+    // geometry
+    J(
+        "SlotsTooClose",
+        [](json& d) {
+          Slots(d)[1]["offset_m"] = {1.1, 1.8};
+        },
+        "slots_too_close", "/formation/slots/1", kCannot),
+    J(
+        "SlotAtTheLeader",
+        [](json& d) {
+          Slots(d)[1]["offset_m"] = {0.1, 0.1};
+        },
+        "slots_too_close", "/formation/slots/1", kCannot),
+    J(
+        "PresetSpacingTooSmall",
+        [](json& d) {
+          d["formation"] = {{"preset", "ring"}, {"spacing_m", 0.2}, {"count", 3}};
+        },
+        "slots_too_close", "/formation", kCannot),
+    J(
+        "StartOnTheLeader",
+        [](json& d) {
+          Slots(d)[1]["start_m"] = {0, 0.1, 0};
+        },
+        "starts_too_close", "/formation/slots/1", kCannot),
+    // text-level problems
+    T(
+        "MalformedJson", [] { return std::string(R"({"version": 1, "duration_s": 30,)"); },
+        "invalid_json", ""),
+    T(
+        "NotJsonAtAll", [] { return std::string("version = 1"); }, "invalid_json", ""),
+    T(
+        "RepeatedKey",
+        [] { return BaseTextWith("\"duration_s\":30", "\"duration_s\":30,\"duration_s\":-1"); },
+        "duplicate_key", "/duration_s"),
+    T(
+        "RepeatedNestedKey", [] { return BaseTextWith("\"id\":2,", "\"id\":2,\"id\":3,"); },
+        "duplicate_key", "/formation/slots/1/id"),
+    // The array that opens at depth 65 is reported (its pointer has 65 segments).
+    T(
+        "TooDeep", [] { return std::string(100, '[') + std::string(100, ']'); }, "invalid_json",
+        [] {
+          std::string p;
+          for (int i = 0; i < 65; ++i) p += "/0";
+          return p;
+        }()),
+    T(
+        "TooLarge", [] { return std::string(kMaxMissionTextBytes + 1, ' '); }, "too_large", ""),
+};
+
+class InvalidMission : public ::testing::TestWithParam<Invalid> {};
+
+TEST_P(InvalidMission, IsRejectedWithRuleAndPath) {
+  const Invalid& c = GetParam();
+  json doc;
+  std::string text;
+  if (c.mutate) {
+    doc = Base();
+    c.mutate(doc);
+  } else {
+    text = c.text();
+  }
+  auto expect_error = [&](const std::function<void()>& parse, const char* how) {
+    try {
+      parse();
+      ADD_FAILURE() << how << ": accepted";
+    } catch (const MissionError& e) {
+      EXPECT_EQ(e.rule(), c.rule) << how << ": " << e.what();
+      EXPECT_EQ(e.path(), c.path) << how << ": " << e.what();
+      // The message names the path (or the root).
+      EXPECT_NE(std::string(e.what()).find(c.path.empty() ? "(root)" : c.path), std::string::npos)
+          << e.what();
+    }
+  };
+  if (c.mutate) {
+    expect_error([&] { (void)ParseMission(doc); }, "ParseMission");
+    if (c.also_as_text) {
+      expect_error([&] { (void)ParseMissionText(doc.dump()); }, "ParseMissionText");
+    }
+    if (c.schema == SchemaToo::kRejects) {
+      EXPECT_NE(MiniSchema(Schema()).Validate(doc), "") << "the schema accepts it";
+    }
+  } else {
+    expect_error([&] { (void)ParseMissionText(text); }, "ParseMissionText");
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, InvalidMission, ::testing::ValuesIn(kInvalid),
+                         [](const ::testing::TestParamInfo<Invalid>& i) { return i.param.name; });
+
+TEST(Mission, BaseOfTheInvalidTableIsValid) {
+  EXPECT_NO_THROW((void)ParseMission(Base()));
+  EXPECT_EQ(MiniSchema(Schema()).Validate(Base()), "");
+  EXPECT_GE(kInvalid.size(), 30u);
+}
+
+TEST(Mission, MessagesSayWhatWasFoundAndWhatIsAllowed) {
+  auto message = [](const std::function<void(json&)>& f) {
+    json d = Base();
+    f(d);
+    try {
+      (void)ParseMission(d);
+    } catch (const MissionError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string unknown = message([](json& d) { d["wind"]["colour"] = 1; });
+  EXPECT_NE(unknown.find("\"colour\""), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("\"amplitude_m_s\""), std::string::npos) << unknown;  // allowed keys
+  const std::string type = message([](json& d) { d["duration_s"] = "30"; });
+  EXPECT_NE(type.find("a string (\"30\")"), std::string::npos) << type;
+  const std::string range = message([](json& d) { d["uncertainty"]["mass_fraction"] = 0.9; });
+  EXPECT_NE(range.find("[0, 0.5]"), std::string::npos) << range;
+  EXPECT_NE(range.find("0.9"), std::string::npos) << range;
+  const std::string value = message([](json& d) { d["controller"]["type"] = "pid"; });
+  EXPECT_NE(value.find("\"ntstsmc\""), std::string::npos) << value;
+}
+
+}  // namespace
+}  // namespace swarm::core
