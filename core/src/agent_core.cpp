@@ -83,6 +83,7 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start) {
   ctrl_.Reset(x_);
   estimator_.Reset();
   lost_ids_.clear();
+  lost_ids_.reserve(m.slots.size() + 1);  // MarkAgentLost must not allocate inside Step
   verdicts_.fill(0);
   loss_cause_ = LeaderLossCause::kNone;
   leader_id_ = m.leader_id;

@@ -71,8 +71,8 @@ FlightReference FormationLaw::Update(const LeaderEstimate& L, double dt_s) {
 
   // (7.6)-(7.17): x_dot = M + N v; v = N^-1 (-M - k_f x - L sat(s / delta_f)).
   const Vec3 x = ErrorOf(L);
+  const Vec3 s = x + g_.k_f_1_s * integral_;  // (7.12); the integral is advanced below
   integral_ += x * dt_s;
-  const Vec3 s = x + g_.k_f_1_s * integral_;
   const double cL = std::cos(L.yaw_rad), sL = std::sin(L.yaw_rad);
   const double vLx = cL * L.v_W.x() + sL * L.v_W.y();  // (7.5): R(psi_L)^T p_L_dot
   const double vLy = -sL * L.v_W.x() + cL * L.v_W.y();

@@ -1,0 +1,277 @@
+// swarm_sim: the in-process swarm simulator and the paper's experiments.
+//   swarm_sim run MISSION.json --out DIR     fly a mission, write metrics, telemetry, log, plots
+//   swarm_sim compare [--out DIR]            the four controllers x three switching functions
+//   swarm_sim sweep [--out DIR]              gain sensitivity (Tables 3-8)
+//   swarm_sim validate MISSION.json          check a mission file
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "progress.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/sim/experiments.hpp"
+#include "swarm/sim/outputs.hpp"
+#include "swarm/sim/simulation.hpp"
+
+namespace fs = std::filesystem;
+using namespace swarm;
+
+namespace {
+
+constexpr const char* kVersion = "0.1.0";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw UsageError("cannot read '" + p.string() + "': " + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Writes text atomically: a temporary file in the same directory, then rename.
+void WriteText(const fs::path& p, const std::string& text) {
+  const fs::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error("write failed: '" + tmp.string() + "'");
+  }
+  fs::rename(tmp, p);
+}
+
+core::Mission LoadMission(const fs::path& p) {
+  const std::string text = ReadFile(p);
+  try {
+    return core::ParseMissionText(text);
+  } catch (const core::MissionError& e) {
+    throw UsageError(p.string() + ": " + e.what());
+  }
+}
+
+void MakeOutDir(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw UsageError("cannot create output directory '" + dir.string() + "': " + ec.message());
+  }
+}
+
+template <typename E>
+E ParseEnum(const std::map<std::string, E>& table, const std::string& v, const char* flag) {
+  auto it = table.find(v);
+  if (it == table.end()) {
+    std::string allowed;
+    for (auto& [k, _] : table) allowed += (allowed.empty() ? "" : ", ") + k;
+    throw UsageError(std::string(flag) + ": unknown value '" + v + "' (allowed: " + allowed + ")");
+  }
+  return it->second;
+}
+
+const std::map<std::string, core::GainSet> kGainSets = {{"paper", core::GainSet::kPaper},
+                                                        {"tuned", core::GainSet::kTuned}};
+const std::map<std::string, core::Switching> kSwitching = {
+    {"sign", core::Switching::kSign}, {"sat", core::Switching::kSat}, {"tanh", core::Switching::kTanh}};
+const std::map<std::string, core::ControllerType> kControllers = {{"smc", core::ControllerType::kSmc},
+                                                                  {"ntsmc", core::ControllerType::kNtsm},
+                                                                  {"stsmc", core::ControllerType::kSt},
+                                                                  {"ntstsmc", core::ControllerType::kNtst}};
+
+struct RunArgs {
+  std::string mission, out, controller, switching, gains;
+  double publish_period_s = 0.001, latency_s = 0.0, loss = 0.0, log_rate_hz = 100.0;
+  std::uint64_t bus_seed = 1;
+  std::vector<std::string> kills;
+  bool quiet = false, no_plots = false;
+};
+
+sim::KillEvent ParseKill(const std::string& s) {
+  const auto at = s.find('@');
+  try {
+    if (at == std::string::npos) throw std::invalid_argument("no @");
+    std::size_t n1 = 0, n2 = 0;
+    const int id = std::stoi(s.substr(0, at), &n1);
+    const double t = std::stod(s.substr(at + 1), &n2);
+    if (n1 != at || n2 != s.size() - at - 1) throw std::invalid_argument("trailing");
+    return {id, t};
+  } catch (const std::exception&) {
+    throw UsageError("--kill: expected ID@SECONDS (e.g. 0@12.5), got '" + s + "'");
+  }
+}
+
+int CmdRun(const RunArgs& a) {
+  core::Mission m = LoadMission(a.mission);
+  if (!a.controller.empty()) m.controller.type = ParseEnum(kControllers, a.controller, "--controller");
+  if (!a.switching.empty()) m.controller.switching = ParseEnum(kSwitching, a.switching, "--switching");
+  if (!a.gains.empty()) m.controller.gains = ParseEnum(kGainSets, a.gains, "--gains");
+
+  sim::SimOptions opt;
+  opt.delivery = {a.publish_period_s, a.latency_s, a.loss, a.bus_seed};
+  if (!(a.log_rate_hz > 0.0)) throw UsageError("--log-rate-hz must be > 0");
+  opt.log_period_s = 1.0 / a.log_rate_hz;
+  for (const auto& k : a.kills) opt.kills.push_back(ParseKill(k));
+  try {
+    sim::Validate(opt, m);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+
+  // Everything is validated before anything is written.
+  const fs::path out(a.out);
+  MakeOutDir(out);
+  sim::Simulation simulation(m, opt);
+  sim::SimResult r;
+  {
+    sim::ProgressBar bar("flying " + m.name, !a.quiet);
+    r = simulation.Run([&](double f) { bar.Update(f); });
+  }
+
+  nlohmann::json config = {
+      {"producer", std::string("swarm_sim ") + kVersion},
+      {"dt_s", opt.agent.dt_s},
+      {"integrator", "rk4"},
+      {"plant_substeps", opt.agent.plant_substeps},
+      {"log_period_s", r.recording.log_period_s},
+      {"delivery",
+       {{"publish_period_s", opt.delivery.publish_period_s},
+        {"latency_s", opt.delivery.latency_s},
+        {"loss_probability", opt.delivery.loss_probability},
+        {"seed", opt.delivery.seed}}},
+      {"leader_timeout_s", opt.agent.leader_timeout_s},
+      {"kills", nlohmann::json::array()},
+  };
+  for (const auto& k : opt.kills) config["kills"].push_back({{"agent_id", k.agent_id}, {"t_s", k.t_s}});
+
+  WriteText(out / "mission.json", core::ToJson(m).dump(2) + "\n");
+  WriteText(out / "config.json", config.dump(2) + "\n");
+  WriteText(out / "metrics.json", core::ToJson(r.metrics).dump(2) + "\n");
+  sim::WriteTelemetryCsv(r.recording, out / "telemetry.csv");
+  sim::WriteFlightLogFile(r.recording, out / "flight.swarmlog");
+  std::vector<std::string> plots;
+  if (!a.no_plots) {
+    MakeOutDir(out / "plots");
+    plots = sim::WritePlots(r.recording, out / "plots");
+  }
+
+  if (!a.quiet) {
+    std::printf("mission '%s': %zu agents, %.1f s simulated in %.2f s (%.2g agent steps/s)\n", m.name.c_str(),
+                r.metrics.agents.size(), m.duration_s, r.metrics.wall_time_s, r.metrics.agent_steps_per_s);
+    std::printf("  %-4s %-9s %10s %10s %11s %12s\n", "id", "role", "rms [mm]", "max [mm]", "settle [s]",
+                "rotor sat>1s");
+    for (const auto& ag : r.metrics.agents) {
+      std::printf("  %-4d %-9s %10.2f %10.2f %11.2f %11.2f%%\n", ag.id, std::string(core::ToString(ag.role)).c_str(),
+                  ag.rms_m * 1e3, ag.max_m * 1e3, ag.settling_time_s, ag.rotor_saturation_after_1s_fraction * 100);
+    }
+    std::printf("  (leader: tracking error; followers: formation error against the actual leader; "
+                "steady window t >= %.1f s)\n",
+                m.steady_from_s);
+    std::printf("results: %s\n", fs::absolute(out).string().c_str());
+    std::printf("  metrics.json telemetry.csv flight.swarmlog mission.json config.json\n");
+    if (!plots.empty()) {
+      std::printf("  plots/:");
+      for (const auto& p : plots) std::printf(" %s", p.c_str());
+      std::printf("\n");
+    }
+  }
+  return 0;
+}
+
+void WriteExperiment(const std::string& out, const std::string& stem, const std::vector<sim::ExperimentRow>& rows,
+                     bool scale) {
+  const std::string table = sim::FormatTable(rows, scale);
+  std::printf("%s", table.c_str());
+  if (out.empty()) return;
+  MakeOutDir(out);
+  WriteText(fs::path(out) / (stem + ".md"), table);
+  WriteText(fs::path(out) / (stem + ".csv"), sim::FormatCsv(rows));
+  WriteText(fs::path(out) / (stem + ".json"), sim::ToJson(rows).dump(2) + "\n");
+  std::printf("written: %s/%s.{md,csv,json}\n", fs::absolute(out).string().c_str(), stem.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"swarm_sim: in-process quadrotor swarm simulator (NTST-SMC leader-follower formation)"};
+  app.set_version_flag("--version", kVersion);
+  app.require_subcommand(1);
+
+  RunArgs ra;
+  auto* run = app.add_subcommand("run", "fly a mission in one process and write its results");
+  run->add_option("mission", ra.mission, "mission file (JSON, version 1)")->required()->check(CLI::ExistingFile);
+  run->add_option("--out,-o", ra.out, "output directory")->required();
+  run->add_option("--publish-period-s", ra.publish_period_s, "state publish period of the bus [s] (default: every 1 ms step)");
+  run->add_option("--latency-s", ra.latency_s, "bus latency [s]; a sample is seen no earlier than the next step");
+  run->add_option("--loss", ra.loss, "bus sample loss probability [0, 1)");
+  run->add_option("--bus-seed", ra.bus_seed, "seed of the loss process");
+  run->add_option("--log-rate-hz", ra.log_rate_hz, "telemetry rate of the recording [Hz]");
+  run->add_option("--kill", ra.kills, "stop agent ID at time T, as ID@T (repeatable)");
+  run->add_option("--controller", ra.controller, "override: smc, ntsmc, stsmc, ntstsmc");
+  run->add_option("--switching", ra.switching, "override: sign, sat, tanh");
+  run->add_option("--gains", ra.gains, "override: paper, tuned");
+  run->add_flag("--no-plots", ra.no_plots, "skip the SVG plots");
+  run->add_flag("--quiet,-q", ra.quiet, "no summary, no progress bar");
+
+  std::string cmp_out, cmp_gains = "tuned";
+  auto* compare = app.add_subcommand("compare", "the single-quadrotor spiral for each controller and switching function");
+  compare->add_option("--out,-o", cmp_out, "also write compare.{md,csv,json} here");
+  compare->add_option("--gains", cmp_gains, "gain set: paper or tuned");
+
+  std::string sw_out, sw_gains = "tuned", sw_switching = "sat";
+  auto* sweep = app.add_subcommand("sweep", "gain sensitivity: k (or k1, k2) x 1, 1.5, 2, 2.5 (Tables 3-8)");
+  sweep->add_option("--out,-o", sw_out, "also write sweep.{md,csv,json} here");
+  sweep->add_option("--gains", sw_gains, "gain set: paper or tuned");
+  sweep->add_option("--switching", sw_switching, "switching function: sign, sat or tanh");
+
+  std::string val_mission;
+  auto* validate = app.add_subcommand("validate", "check a mission file and print its effective form");
+  validate->add_option("mission", val_mission, "mission file")->required()->check(CLI::ExistingFile);
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run) return CmdRun(ra);
+    if (*compare) {
+      const auto gains = ParseEnum(kGainSets, cmp_gains, "--gains");
+      sim::ProgressBar bar("compare");
+      const auto rows = sim::RunCompare(gains, [&](double f) { bar.Update(f); });
+      bar.Finish();
+      WriteExperiment(cmp_out, "compare", rows, false);
+      return 0;
+    }
+    if (*sweep) {
+      const auto gains = ParseEnum(kGainSets, sw_gains, "--gains");
+      const auto sw = ParseEnum(kSwitching, sw_switching, "--switching");
+      sim::ProgressBar bar("sweep");
+      const auto rows = sim::RunSweep(sw, gains, {1.0, 1.5, 2.0, 2.5}, [&](double f) { bar.Update(f); });
+      bar.Finish();
+      WriteExperiment(sw_out, "sweep", rows, true);
+      return 0;
+    }
+    if (*validate) {
+      const core::Mission m = LoadMission(val_mission);
+      std::printf("%s\n", core::ToJson(m).dump(2).c_str());
+      std::fprintf(stderr, "%s: valid (%zu agents)\n", val_mission.c_str(), m.AgentIds().size());
+      return 0;
+    }
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "swarm_sim: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "swarm_sim: failed: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
