@@ -1,0 +1,79 @@
+// Core speed: the full agent step (RK4 plant + NTST + formation law) and the in-process swarm
+// at 1, 10, 100 and 1000 agents. Run: build/bench/bench_core --benchmark_repetitions=5
+// --benchmark_report_aggregates_only=true (docs/benchmarks.md).
+#include <cmath>
+
+#include <benchmark/benchmark.h>
+
+#include "swarm/core/agent_core.hpp"
+#include "swarm/sim/simulation.hpp"
+
+namespace {
+
+using namespace swarm;
+
+core::Mission LineMission(int followers, double duration_s) {
+  core::Mission m;
+  m.name = "bench";
+  m.duration_s = duration_s;
+  m.steady_from_s = duration_s / 2;
+  m.trajectory.type = core::TrajectoryType::kSPath;
+  for (int i = 1; i <= followers; ++i) {
+    core::SlotSpec s;
+    s.id = i;
+    const double d = 2.0 * i;
+    s.offset_m = core::Vec2(d * std::cos(core::kPi / 3), d * std::sin(core::kPi / 3));
+    m.slots.push_back(s);
+  }
+  return m;
+}
+
+void BM_LeaderStep(benchmark::State& state) {
+  const core::Mission m = LineMission(1, 1e9);
+  core::AgentCore a(0, core::Vec3::Zero());
+  a.SetMission(m);
+  for (auto _ : state) benchmark::DoNotOptimize(a.Step(nullptr));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LeaderStep);
+
+void BM_FollowerStep(benchmark::State& state) {
+  // The full follower step: leader sample validation + extrapolation, formation law (ismc),
+  // NTST position and attitude loops, mixer, RK4 plant with drag.
+  const core::Mission m = LineMission(1, 1e9);
+  core::AgentCore leader(0, core::Vec3::Zero()), follower(1, core::Vec3::Zero());
+  leader.SetMission(m);
+  follower.SetMission(m);
+  core::AgentSample ls = leader.Step(nullptr);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(follower.Step(&ls));
+    ls = leader.Step(nullptr);  // keeps the leader moving; counted separately below
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel("includes one leader step per iteration");
+}
+BENCHMARK(BM_FollowerStep);
+
+void BM_SwarmSim(benchmark::State& state) {
+  // Agent steps per second of the whole in-process swarm (bus, truth metrics, no recording).
+  const int agents = static_cast<int>(state.range(0));
+  const double duration = std::max(0.05, 20.0 / agents);  // ~20k agent steps per run
+  const core::Mission m = LineMission(agents - 1, duration);
+  sim::SimOptions opt;
+  opt.record = false;
+  double steps = 0;
+  for (auto _ : state) {
+    sim::Simulation s(m, opt);
+    auto r = s.Run();
+    benchmark::DoNotOptimize(r);
+    steps += agents * (duration / 1e-3 + 1);
+  }
+  state.counters["agent_steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
+  state.counters["ns_per_agent_step"] =
+      benchmark::Counter(steps / 1e9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_SwarmSim)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
