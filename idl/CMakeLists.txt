@@ -1,3 +1,4 @@
+add_subdirectory(flightlog)
 if(SWARM_BUILD_DDS)
   add_subdirectory(dds)
 endif()
