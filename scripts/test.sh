@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Runs every test: installs what is missing, builds with warnings as errors, runs ctest.
+# Pass ctest arguments to narrow it down, e.g. `scripts/test.sh -L unit`.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export SWARM_BUILD_DIR="${SWARM_BUILD_DIR:-$root/build}"
+bash "$root/scripts/setup.sh"
+bash "$root/scripts/build.sh" -DSWARM_WERROR=ON
+cd "$SWARM_BUILD_DIR"
+ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 "$@"

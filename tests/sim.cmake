@@ -1,0 +1,13 @@
+# In-process simulator: mission targets (closed_loop), determinism (regression), CLI.
+swarm_add_gtest(test_sim_missions LABEL closed_loop
+  SOURCES sim/test_missions.cpp
+  LIBS swarm::simlib)
+swarm_add_gtest(test_sim_regression LABEL regression
+  SOURCES sim/test_determinism.cpp sim/test_cli.cpp
+  LIBS swarm::simlib)
+add_dependencies(test_sim_regression swarm_sim)
+
+# The layer rule at test time too: no forbidden header is included anywhere under core/.
+add_test(NAME core_has_no_io_headers
+  COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/core -P ${PROJECT_SOURCE_DIR}/cmake/CheckCoreHeaders.cmake)
+set_tests_properties(core_has_no_io_headers PROPERTIES LABELS unit)

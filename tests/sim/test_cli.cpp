@@ -1,0 +1,129 @@
+// swarm_sim as a user runs it: real process, real files.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result Run(const std::string& args) {
+  const std::string cmd = std::string(SWARM_BINARY_DIR) + "/sim/swarm_sim " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class SimCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("swarm_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  const std::string missions_ = std::string(SWARM_SOURCE_DIR) + "/missions/";
+};
+
+TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
+  const Result r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "m1").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"metrics.json", "telemetry.csv", "mission.json", "config.json", "flight.swarmlog",
+                        "plots/trajectories_3d.svg", "plots/formation_error.svg", "plots/position.svg",
+                        "plots/attitude.svg", "plots/controls.svg", "plots/surfaces.svg"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "m1" / f)) << f;
+  }
+  EXPECT_NE(r.out.find("results: "), std::string::npos);
+  const auto metrics = nlohmann::json::parse(Slurp(dir_ / "m1" / "metrics.json"));
+  EXPECT_EQ(metrics["integrator"], "rk4");
+  EXPECT_EQ(metrics["agents"].size(), 3u);
+  EXPECT_EQ(metrics["agents"][1]["role"], "follower");
+  EXPECT_LE(metrics["agents"][1]["formation_rms_m"].get<double>(), 0.010);
+  EXPECT_GT(metrics["agent_steps_per_s"].get<double>(), 0.0);
+}
+
+TEST_F(SimCli, TwoRunsAreByteIdenticalApartFromWallClockFields) {
+  for (const char* sub : {"a", "b"}) {
+    const Result r = Run("run " + missions_ + "paper_mission2.json -q --out " + (dir_ / sub).string());
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  for (const char* f : {"telemetry.csv", "flight.swarmlog", "mission.json", "config.json",
+                        "plots/trajectories_3d.svg", "plots/controls.svg"}) {
+    EXPECT_TRUE(Slurp(dir_ / "a" / f) == Slurp(dir_ / "b" / f)) << f;
+  }
+  auto strip = [](nlohmann::json j) {
+    j.erase("wall_time_s");
+    j.erase("agent_steps_per_s");
+    return j.dump();
+  };
+  EXPECT_EQ(strip(nlohmann::json::parse(Slurp(dir_ / "a" / "metrics.json"))),
+            strip(nlohmann::json::parse(Slurp(dir_ / "b" / "metrics.json"))));
+}
+
+TEST_F(SimCli, InvalidMissionNamesThePathAndWritesNothing) {
+  std::ofstream(dir_ / "bad.json") << R"({"version":1,"duration_s":30,"trajectory":{"type":"spiral"},
+    "formation":{"slots":[{"id":1,"distance_m":2,"angle_rad":1.0},{"id":1,"distance_m":4,"angle_rad":1.0}]}})";
+  const Result r = Run("run " + (dir_ / "bad.json").string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("/formation/slots/1/id"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+TEST_F(SimCli, BadFlagsAreRejectedClearly) {
+  Result r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --loss 1.5");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("loss"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
+  r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --kill 7@3");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("agent 7"), std::string::npos) << r.out;
+  r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --controller pid");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("pid"), std::string::npos) << r.out;
+  r = Run("fly");
+  EXPECT_NE(r.code, 0);
+}
+
+TEST_F(SimCli, CompareWritesItsTable) {
+  const Result r = Run("compare --out " + dir_.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("| ntstsmc | sat |"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_ / "compare.md"));
+  const auto rows = nlohmann::json::parse(Slurp(dir_ / "compare.json"));
+  EXPECT_EQ(rows.size(), 12u);
+}
+
+TEST_F(SimCli, ValidateAcceptsTheShippedMissions) {
+  for (const auto& e : fs::directory_iterator(missions_)) {
+    if (e.path().extension() != ".json") continue;
+    const Result r = Run("validate " + e.path().string());
+    EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.out;
+  }
+}
+
+}  // namespace
