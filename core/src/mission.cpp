@@ -974,6 +974,7 @@ Mission ParseMissionText(std::string_view text) {
     Fail("", "invalid_json", std::string("not valid JSON: ") + e.what());
   } catch (const json::out_of_range& e) {
     // 406: a number literal overflows a double (e.g. 1e999), i.e. it would be +-inf.
+    if (e.id != 406) Fail("", "invalid_json", std::string("not valid JSON: ") + e.what());
     Fail(current_path(false), "not_finite", std::string("number overflows a double: ") + e.what());
   }
   return ParseMission(doc);

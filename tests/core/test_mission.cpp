@@ -304,7 +304,23 @@ TEST(Mission, EveryMissionFileParsesAndConformsToTheSchema) {
   EXPECT_GE(files, 5);
 }
 
-// ---- presets
+// The complete missions shown in docs/missions.md (```json blocks with a "version") are valid.
+TEST(Mission, ExamplesInTheDocumentationAreValid) {
+  const std::string md = ReadFile("docs/missions.md");
+  const std::regex block("```json\\n([\\s\\S]*?)```");
+  int missions = 0;
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), block); it != std::sregex_iterator();
+       ++it) {
+    const std::string text = (*it)[1].str();
+    const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.is_object() || !j.contains("version")) continue;  // a fragment
+    ++missions;
+    EXPECT_NO_THROW((void)ParseMissionText(text)) << text;
+  }
+  EXPECT_GE(missions, 3);
+}
+
+// ---- presets ---------------------------------------------------------------------------------
 // ---------------------------------------------------------------------------------------
 
 Mission WithFormation(const json& formation, int leader_id = 0) {

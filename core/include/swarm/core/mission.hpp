@@ -2,16 +2,15 @@
 // JSON Schema: docs/mission.schema.json. Errors name the JSON path and the rule broken.
 #pragma once
 
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json_fwd.hpp>
 
 #include "swarm/core/controller.hpp"
 #include "swarm/core/plant.hpp"
@@ -20,10 +19,10 @@
 
 namespace swarm::core {
 
-inline constexpr int kMaxAgents = 256;            ///< leader + followers
+inline constexpr int kMaxAgents = 256;  ///< leader + followers
 inline constexpr int kMaxWaypoints = 10000;
-inline constexpr double kMaxCoordinate_m = 1e4;   ///< |every position coordinate| limit
-inline constexpr double kMinSeparation_m = 0.3;   ///< between slots, and between start points
+inline constexpr double kMaxCoordinate_m = 1e4;  ///< |every position coordinate| limit
+inline constexpr double kMinSeparation_m = 0.3;  ///< between slots, and between start points
 inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< ParseMissionText
 
 enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
@@ -34,10 +33,10 @@ std::string_view ToString(FormationLawType f);
 
 /// One follower's place in the formation: an offset in the leader's yaw frame (7.2).
 struct SlotSpec {
-  int id = 1;                          ///< agent id flying this slot
-  Vec2 offset_m = Vec2::Zero();        ///< lambda^d = [lambda cos phi, lambda sin phi]
-  double dz_m = 0.0;                   ///< height offset relative to the leader
-  std::optional<Vec3> start_m;         ///< default: MATH.md §8 (ParseMission always fills it)
+  int id = 1;                    ///< agent id flying this slot
+  Vec2 offset_m = Vec2::Zero();  ///< lambda^d = [lambda cos phi, lambda sin phi]
+  double dz_m = 0.0;             ///< height offset relative to the leader
+  std::optional<Vec3> start_m;   ///< default: MATH.md §8 (ParseMission always fills it)
 };
 
 /// Formation-law gains, MATH.md §7 (not in the paper).
