@@ -348,7 +348,8 @@ std::uint64_t ReadSeed(const json& v, const std::string& path) {
   // Floats are exact integers only up to 2^53.
   if (x < 0.0 || x > 9007199254740992.0) {
     Fail(path, "out_of_range",
-         "expected " + want + " (written as an integer above 2^53), found " + Short(v));
+         "expected " + want + " (above 2^53 write it as an integer, not a float), found " +
+             Short(v));
   }
   return static_cast<std::uint64_t>(x);
 }
