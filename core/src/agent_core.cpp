@@ -91,6 +91,7 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start) {
   if (slot != nullptr) formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
   status_ = AgentStatus::kFlying;
   t_ = 0.0;
+  waiting_since_t_ = 0.0;
   step_ = 0;
 }
 
@@ -148,6 +149,7 @@ void AgentCore::PromoteLeader(int new_leader_id) {
   const SlotSpec* theirs = mission_->SlotOf(new_leader_id);
   leader_id_ = new_leader_id;
   estimator_.Reset();
+  waiting_since_t_ = t_;
   status_ = AgentStatus::kFlying;
   if (new_leader_id == id_) {
     // Take over the trajectory from where this agent is now.
@@ -175,8 +177,9 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
       const SampleVerdict v = estimator_.Offer(*leader, leader_id_, t_);
       ++verdicts_[static_cast<std::size_t>(v)];
     }
+    // Without any sample yet, the wait counts from the mission start or the last promotion.
     const bool timed_out = estimator_.has_sample() ? estimator_.age_s(t_) > cfg_.leader_timeout_s
-                                                   : t_ > cfg_.leader_timeout_s;
+                                                   : t_ - waiting_since_t_ > cfg_.leader_timeout_s;
     if (timed_out) {
       ApplyLeaderLoss(LeaderLossCause::kTimeout);
       return ComputeReference(nullptr);  // now a hold, or the promoted role

@@ -85,15 +85,16 @@ FlightReference FormationLaw::Update(const LeaderEstimate& L, double dt_s) {
   const double ce = std::cos(x.z()), se = std::sin(x.z());
   const Vec3 v(-ce * rhs.x() - se * rhs.y(), se * rhs.x() - ce * rhs.y(), rhs.z());  // N^-1
 
-  // Virtual follower kinematics (7.4), Euler at the control rate.
+  // Virtual follower kinematics (7.4) at the control rate. The reference is the state at the
+  // start of the step; the update is a second-order Taylor step with p_ddot_d of MATH.md §7:
+  // forward Euler alone lags the slot by dt a / (2 k_f) (~1.5 mm on the spiral at 1 kHz).
   const Vec2 pv_dot = Rot2(yaw_v_) * v.head<2>();
-  p_v_ += pv_dot * dt_s;
-  yaw_v_ = WrapAngle(yaw_v_ + v.z() * dt_s);
-
+  const Vec2 a_xy = slot.a_W.head<2>() - g_.k_f_1_s * (pv_dot - slot.v_W.head<2>());
   ref.p_W = Vec3(p_v_.x(), p_v_.y(), L.p_W.z() + dz_);
   ref.v_W = Vec3(pv_dot.x(), pv_dot.y(), L.v_W.z());
-  const Vec2 a_xy = slot.a_W.head<2>() - g_.k_f_1_s * (pv_dot - slot.v_W.head<2>());
   ref.a_W = Vec3(a_xy.x(), a_xy.y(), L.a_ref_W.z());
+  p_v_ += pv_dot * dt_s + 0.5 * a_xy * dt_s * dt_s;
+  yaw_v_ = WrapAngle(yaw_v_ + v.z() * dt_s);
   ref.yaw_rad = yaw_v_;
   ref.yaw_rate_rad_s = v.z();
   ref.yaw_accel_rad_s2 = 0.0;

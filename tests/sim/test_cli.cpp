@@ -20,7 +20,7 @@ struct Result {
   std::string out;
 };
 
-Result Run(const std::string& args) {
+Result RunSim(const std::string& args) {
   const std::string cmd = std::string(SWARM_BINARY_DIR) + "/sim/swarm_sim " + args + " 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
   std::string out;
@@ -51,7 +51,7 @@ class SimCli : public ::testing::Test {
 };
 
 TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
-  const Result r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "m1").string());
+  const Result r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "m1").string());
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* f : {"metrics.json", "telemetry.csv", "mission.json", "config.json", "flight.swarmlog",
                         "plots/trajectories_3d.svg", "plots/formation_error.svg", "plots/position.svg",
@@ -69,7 +69,7 @@ TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
 
 TEST_F(SimCli, TwoRunsAreByteIdenticalApartFromWallClockFields) {
   for (const char* sub : {"a", "b"}) {
-    const Result r = Run("run " + missions_ + "paper_mission2.json -q --out " + (dir_ / sub).string());
+    const Result r = RunSim("run " + missions_ + "paper_mission2.json -q --out " + (dir_ / sub).string());
     ASSERT_EQ(r.code, 0) << r.out;
   }
   for (const char* f : {"telemetry.csv", "flight.swarmlog", "mission.json", "config.json",
@@ -88,29 +88,29 @@ TEST_F(SimCli, TwoRunsAreByteIdenticalApartFromWallClockFields) {
 TEST_F(SimCli, InvalidMissionNamesThePathAndWritesNothing) {
   std::ofstream(dir_ / "bad.json") << R"({"version":1,"duration_s":30,"trajectory":{"type":"spiral"},
     "formation":{"slots":[{"id":1,"distance_m":2,"angle_rad":1.0},{"id":1,"distance_m":4,"angle_rad":1.0}]}})";
-  const Result r = Run("run " + (dir_ / "bad.json").string() + " --out " + (dir_ / "out").string());
+  const Result r = RunSim("run " + (dir_ / "bad.json").string() + " --out " + (dir_ / "out").string());
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("/formation/slots/1/id"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
 TEST_F(SimCli, BadFlagsAreRejectedClearly) {
-  Result r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --loss 1.5");
+  Result r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --loss 1.5");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("loss"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "o"));
-  r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --kill 7@3");
+  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --kill 7@3");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("agent 7"), std::string::npos) << r.out;
-  r = Run("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --controller pid");
+  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --controller pid");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("pid"), std::string::npos) << r.out;
-  r = Run("fly");
+  r = RunSim("fly");
   EXPECT_NE(r.code, 0);
 }
 
 TEST_F(SimCli, CompareWritesItsTable) {
-  const Result r = Run("compare --out " + dir_.string());
+  const Result r = RunSim("compare --out " + dir_.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("| ntstsmc | sat |"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir_ / "compare.md"));
@@ -121,7 +121,7 @@ TEST_F(SimCli, CompareWritesItsTable) {
 TEST_F(SimCli, ValidateAcceptsTheShippedMissions) {
   for (const auto& e : fs::directory_iterator(missions_)) {
     if (e.path().extension() != ".json") continue;
-    const Result r = Run("validate " + e.path().string());
+    const Result r = RunSim("validate " + e.path().string());
     EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.out;
   }
 }

@@ -103,6 +103,7 @@ class AgentCore {
   double land_start_t_ = 0.0;
   double hold_yaw_ = 0.0;
   double t_ = 0.0;
+  double waiting_since_t_ = 0.0;
   std::uint64_t step_ = 0;
   FlightReference ref_{};
   AgentSample sample_{};
