@@ -6,11 +6,10 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <system_error>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/flightlog.hpp"
@@ -75,7 +74,8 @@ void AppendInt(std::string& out, Int v) {
 /// Fixed-point text with `decimals` digits; "-0.00" becomes "0.00".
 std::string Fixed(double v, int decimals) {
   std::array<char, 64> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  const auto r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
   if (r.ec != std::errc{}) return "0";
   std::string s(buf.data(), r.ptr);
   if (s.front() == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
@@ -89,12 +89,23 @@ std::string XmlEscape(std::string_view s) {
   out.reserve(s.size());
   for (const char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -226,15 +237,17 @@ class Svg {
     s_ += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + Px(w) + "\" height=\"" + Px(h) +
           "\" viewBox=\"0 0 " + Px(w) + " " + Px(h) +
           "\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"12\">\n";
-    s_ += "<rect x=\"0\" y=\"0\" width=\"" + Px(w) + "\" height=\"" + Px(h) + "\" fill=\"white\"/>\n";
+    s_ +=
+        "<rect x=\"0\" y=\"0\" width=\"" + Px(w) + "\" height=\"" + Px(h) + "\" fill=\"white\"/>\n";
   }
   void Line(double x1, double y1, double x2, double y2, std::string_view color, double width,
             bool dashed = false) {
-    s_ += "<line x1=\"" + Px(x1) + "\" y1=\"" + Px(y1) + "\" x2=\"" + Px(x2) + "\" y2=\"" +
-          Px(y2) + "\" stroke=\"" + std::string(color) + "\" stroke-width=\"" + Fixed(width, 2) +
-          "\"" + (dashed ? " stroke-dasharray=\"6,4\"" : "") + "/>\n";
+    s_ += "<line x1=\"" + Px(x1) + "\" y1=\"" + Px(y1) + "\" x2=\"" + Px(x2) + "\" y2=\"" + Px(y2) +
+          "\" stroke=\"" + std::string(color) + "\" stroke-width=\"" + Fixed(width, 2) + "\"" +
+          (dashed ? " stroke-dasharray=\"6,4\"" : "") + "/>\n";
   }
-  void Rect(double x, double y, double w, double h, std::string_view stroke, std::string_view fill) {
+  void Rect(double x, double y, double w, double h, std::string_view stroke,
+            std::string_view fill) {
     s_ += "<rect x=\"" + Px(x) + "\" y=\"" + Px(y) + "\" width=\"" + Px(w) + "\" height=\"" +
           Px(h) + "\" fill=\"" + std::string(fill) + "\" stroke=\"" + std::string(stroke) +
           "\"/>\n";
@@ -242,8 +255,8 @@ class Svg {
   /// anchor: start | middle | end; rotate: degrees about (x, y).
   void Text(double x, double y, std::string_view text, std::string_view anchor = "start",
             int size = 12, double rotate = 0.0) {
-    s_ += "<text x=\"" + Px(x) + "\" y=\"" + Px(y) + "\" text-anchor=\"" + std::string(anchor) +
-          "\"";
+    s_ +=
+        "<text x=\"" + Px(x) + "\" y=\"" + Px(y) + "\" text-anchor=\"" + std::string(anchor) + "\"";
     if (size != 12) s_ += " font-size=\"" + std::to_string(size) + "\"";
     if (rotate != 0.0) {
       s_ += " transform=\"rotate(" + Fixed(rotate, 1) + " " + Px(x) + " " + Px(y) + ")\"";
@@ -287,8 +300,9 @@ class Svg {
     double yy = y;
     for (const LegendEntry& e : entries) {
       if (e.area) {
-        s_ += "<rect x=\"" + Px(x) + "\" y=\"" + Px(yy - 7.0) + "\" width=\"24.00\" height=\"10.00\" fill=\"" +
-              e.color + "\" fill-opacity=\"0.25\" stroke=\"#444444\" stroke-width=\"0.8\"/>\n";
+        s_ += "<rect x=\"" + Px(x) + "\" y=\"" + Px(yy - 7.0) +
+              "\" width=\"24.00\" height=\"10.00\" fill=\"" + e.color +
+              "\" fill-opacity=\"0.25\" stroke=\"#444444\" stroke-width=\"0.8\"/>\n";
       } else if (!e.color.empty()) {
         Line(x, yy - 2.0, x + 24.0, yy - 2.0, e.color, 2.0, e.dashed);
       }
@@ -326,7 +340,8 @@ void DrawPanel(Svg& svg, const Panel& p, double ox, double oy) {
   if (std::isfinite(xmin) && xmax > xmin) {  // time axes: the data range, ticks inside it
     ax.lo = xmin;
     ax.hi = xmax;
-    std::erase_if(ax.ticks, [&](double t) { return t < xmin - 1e-9 * ax.step || t > xmax + 1e-9 * ax.step; });
+    std::erase_if(ax.ticks,
+                  [&](double t) { return t < xmin - 1e-9 * ax.step || t > xmax + 1e-9 * ax.step; });
   }
   const NiceAxis ay = MakeAxis(ymin, ymax, 5);
   auto X = [&](double v) { return x0 + (v - ax.lo) / (ax.hi - ax.lo) * w; };
@@ -380,13 +395,15 @@ std::string AgentLabel(const FlightRecording& rec, int id) {
   return "agent " + std::to_string(id) + (id == rec.mission.leader_id ? " (leader)" : "");
 }
 
-std::vector<LegendEntry> AgentLegend(const FlightRecording& rec, const std::vector<AgentTrack>& tracks) {
+std::vector<LegendEntry> AgentLegend(const FlightRecording& rec,
+                                     const std::vector<AgentTrack>& tracks) {
   std::vector<LegendEntry> l;
   for (std::size_t i = 0; i < tracks.size() && i < kMaxLegendAgents; ++i) {
     l.push_back({AgentLabel(rec, tracks[i].id), ColorOf(i), false, false});
   }
   if (tracks.size() > kMaxLegendAgents) {
-    l.push_back({"... " + std::to_string(tracks.size() - kMaxLegendAgents) + " more", "", false, false});
+    l.push_back(
+        {"... " + std::to_string(tracks.size() - kMaxLegendAgents) + " more", "", false, false});
   }
   return l;
 }
@@ -421,8 +438,10 @@ std::string PositionPlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = std::string(kAxis[static_cast<std::size_t>(k)]) + " [m]";
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.p_W[k]; }));
-      p.series.push_back(TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) { return r.s.p_ref_W[k]; }));
+      p.series.push_back(
+          TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.p_W[k]; }));
+      p.series.push_back(
+          TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) { return r.s.p_ref_W[k]; }));
     }
     panels.push_back(std::move(p));
   }
@@ -441,10 +460,12 @@ std::string AttitudePlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = name + " [deg]";
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(TimeSeries(tracks[i], i, false,
-                                    [k](const TelemetryRecord& r) { return r.s.euler_rad[k] * kRadToDeg; }));
-      p.series.push_back(TimeSeries(tracks[i], i, true,
-                                    [k](const TelemetryRecord& r) { return r.s.euler_cmd_rad[k] * kRadToDeg; }));
+      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) {
+        return r.s.euler_rad[k] * kRadToDeg;
+      }));
+      p.series.push_back(TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) {
+        return r.s.euler_cmd_rad[k] * kRadToDeg;
+      }));
     }
     panels.push_back(std::move(p));
   }
@@ -459,7 +480,8 @@ std::string FormationErrorPlot(const FlightRecording& rec, const std::vector<Age
   p.x_label = "t [s]";
   p.y_label = "|e| [m]";
   for (std::size_t i = 0; i < tracks.size(); ++i) {
-    p.series.push_back(TimeSeries(tracks[i], i, false, [](const TelemetryRecord& r) { return r.true_error_m.norm(); }));
+    p.series.push_back(TimeSeries(tracks[i], i, false,
+                                  [](const TelemetryRecord& r) { return r.true_error_m.norm(); }));
   }
   return RenderFigure(FigureTitle(rec, "Formation error"), {p}, 1, AgentLegend(rec, tracks));
 }
@@ -475,7 +497,8 @@ std::string ControlsPlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = kLabel[static_cast<std::size_t>(k)];
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.u[k]; }));
+      p.series.push_back(
+          TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.u[k]; }));
     }
     panels.push_back(std::move(p));
   }
@@ -485,7 +508,8 @@ std::string ControlsPlot(const FlightRecording& rec, const std::vector<AgentTrac
 std::string SurfacesPlot(const FlightRecording& rec, const std::vector<AgentTrack>& tracks) {
   // Row-major in a 2-column grid: translation on the left, rotation on the right.
   static constexpr std::array<std::size_t, 6> kOrder{0, 3, 1, 4, 2, 5};
-  static constexpr std::array<const char*, 6> kName{"s_x", "s_y", "s_z", "s_phi", "s_theta", "s_psi"};
+  static constexpr std::array<const char*, 6> kName{"s_x",   "s_y",     "s_z",
+                                                    "s_phi", "s_theta", "s_psi"};
   std::vector<Panel> panels;
   for (const std::size_t k : kOrder) {
     Panel p;
@@ -493,7 +517,8 @@ std::string SurfacesPlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = std::string(kName[k]) + " (controller units)";
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.surface[k]; }));
+      p.series.push_back(TimeSeries(tracks[i], i, false,
+                                    [k](const TelemetryRecord& r) { return r.s.surface[k]; }));
     }
     panels.push_back(std::move(p));
   }
@@ -506,7 +531,8 @@ std::string SurfacesPlot(const FlightRecording& rec, const std::vector<AgentTrac
 /// so a flat path still reads), camera azimuth -60 deg, elevation 25 deg.
 class View3d {
  public:
-  View3d(const NiceAxis& x, const NiceAxis& y, const NiceAxis& z, double ox, double oy, double w, double h)
+  View3d(const NiceAxis& x, const NiceAxis& y, const NiceAxis& z, double ox, double oy, double w,
+         double h)
       : x_(x), y_(y), z_(z) {
     const double az = -60.0 * core::kPi / 180.0, el = 25.0 * core::kPi / 180.0;
     ru_ = {-std::sin(az), std::cos(az), 0.0};
@@ -530,7 +556,9 @@ class View3d {
   [[nodiscard]] std::pair<double, double> ScreenOfBox(const Vec3& b) const {
     return {cu_ + scale_ * b.dot(ru_), cv_ - scale_ * b.dot(rv_)};
   }
-  [[nodiscard]] std::pair<double, double> Screen(const Vec3& p) const { return ScreenOfBox(Box(p)); }
+  [[nodiscard]] std::pair<double, double> Screen(const Vec3& p) const {
+    return ScreenOfBox(Box(p));
+  }
   /// Screen-right direction in box coordinates; its sign tells which walls are far.
   [[nodiscard]] const Vec3& ru() const { return ru_; }
 
@@ -573,7 +601,8 @@ std::string Trajectories3dPlot(const FlightRecording& rec, const std::vector<Age
 
   const double W = kPanelW + kLegendW + 80.0, H = 640.0;
   Svg svg(W, H);
-  svg.Text(W / 2.0, 22.0, FigureTitle(rec, "3-D trajectories with formation snapshots"), "middle", 15);
+  svg.Text(W / 2.0, 22.0, FigureTitle(rec, "3-D trajectories with formation snapshots"), "middle",
+           15);
   const View3d view(ax, ay, az, 70.0, 50.0, W - kLegendW - 140.0, H - 120.0);
 
   // The box: floor grid, two far walls, tick labels on the near edges.
@@ -659,8 +688,8 @@ std::string Trajectories3dPlot(const FlightRecording& rec, const std::vector<Age
   constexpr int kSnapshots = 5;
   std::size_t last_tick = ticks.size();
   for (int k = 0; k < kSnapshots && !ticks.empty(); ++k) {
-    const auto ti = static_cast<std::size_t>(
-        std::llround(static_cast<double>(k) * static_cast<double>(ticks.size() - 1) / (kSnapshots - 1)));
+    const auto ti = static_cast<std::size_t>(std::llround(
+        static_cast<double>(k) * static_cast<double>(ticks.size() - 1) / (kSnapshots - 1)));
     if (ti == last_tick) continue;
     last_tick = ti;
     std::vector<const TelemetryRecord*> at;
@@ -680,8 +709,8 @@ std::string Trajectories3dPlot(const FlightRecording& rec, const std::vector<Age
       svg.Circle(px, py, is_leader ? 4.5 : 3.2, ColorOf(color_index[r->s.agent_id]));
     }
     if (!pts.empty()) {
-      svg.Text(pts.front().first + 8.0, pts.front().second - 8.0, "t = " + Fixed(at.front()->s.t_s, 1) + " s",
-               "start", 10);
+      svg.Text(pts.front().first + 8.0, pts.front().second - 8.0,
+               "t = " + Fixed(at.front()->s.t_s, 1) + " s", "start", 10);
     }
   }
 
@@ -705,14 +734,15 @@ std::vector<std::string> MakeColumns() {
   for (const char* a : {"phi_rad", "theta_rad", "psi_rad", "yaw_rate_rad_s"}) c.emplace_back(a);
   vec3("omega_b", "rad_s");
   for (int i = 1; i <= 4; ++i) c.push_back("rotor" + std::to_string(i) + "_rad_s");
-  for (const char* a : {"u1_n", "u2_n", "u3_n", "u4_n_m", "phi_cmd_rad", "theta_cmd_rad", "psi_cmd_rad",
-                        "s_x", "s_y", "s_z", "s_phi", "s_theta", "s_psi"}) {
+  for (const char* a : {"u1_n", "u2_n", "u3_n", "u4_n_m", "phi_cmd_rad", "theta_cmd_rad",
+                        "psi_cmd_rad", "s_x", "s_y", "s_z", "s_phi", "s_theta", "s_psi"}) {
     c.emplace_back(a);
   }
   vec3("p_ref", "m");
   vec3("error", "m");
   vec3("true_error", "m");
-  for (const char* a : {"rotor_saturated", "u_saturated", "leader_samples_rejected"}) c.emplace_back(a);
+  for (const char* a : {"rotor_saturated", "u_saturated", "leader_samples_rejected"})
+    c.emplace_back(a);
   return c;
 }
 
@@ -783,7 +813,8 @@ void WriteTelemetryCsv(const FlightRecording& rec, const fs::path& file) {
   });
 }
 
-void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file, std::string_view producer) {
+void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file,
+                        std::string_view producer) {
   EnsureParent(file);
   const fs::path tmp = TempPath(file);
   try {

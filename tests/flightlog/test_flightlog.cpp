@@ -1,11 +1,10 @@
 // swarm::flightlog: proto conversions, Writer/Reader round trip, truncation and corruption.
 // Tolerances: none; every value must come back bit for bit (doubles are stored as doubles).
-#include <gtest/gtest.h>
-
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/zero_copy_stream_impl.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/util/delimited_message_util.h>
+#include <gtest/gtest.h>
 #include <stdlib.h>
 
 #include <cmath>
@@ -74,7 +73,8 @@ void ExpectSameSample(const AgentSample& a, const AgentSample& b) {
   EXPECT_TRUE(SameBits(a.rotor_rad_s, b.rotor_rad_s));
   EXPECT_TRUE(SameBits(a.u, b.u));
   EXPECT_TRUE(SameBits(a.euler_cmd_rad, b.euler_cmd_rad));
-  for (std::size_t i = 0; i < a.surface.size(); ++i) EXPECT_TRUE(SameBits(a.surface[i], b.surface[i])) << i;
+  for (std::size_t i = 0; i < a.surface.size(); ++i)
+    EXPECT_TRUE(SameBits(a.surface[i], b.surface[i])) << i;
   EXPECT_TRUE(SameBits(a.p_ref_W, b.p_ref_W));
   EXPECT_TRUE(SameBits(a.error_m, b.error_m));
   EXPECT_EQ(a.rotor_saturated, b.rotor_saturated);
@@ -314,7 +314,8 @@ void CheckTruncationAtEveryByte(bool last_is_event) {
       const Vec3 te(0.1, 0.2, 0.3);
       w.Write(MakeSample(k), &te);
     }
-    if (last_is_event) w.WriteEvent(2.5, "status_change", R"({"agent_id":3,"from":"flying","to":"hovering"})");
+    if (last_is_event)
+      w.WriteEvent(2.5, "status_change", R"({"agent_id":3,"from":"flying","to":"hovering"})");
   }
   const std::string bytes = ReadAll(full);
   const std::vector<std::uint64_t> starts = MessageStarts(full);
@@ -383,7 +384,8 @@ TEST(FlightLog, GarbageThrowsWithTheByteOffset) {
       ADD_FAILURE() << what << ": no FlightLogError";
     } catch (const fl::FlightLogError& e) {
       EXPECT_EQ(e.offset(), offset) << what << ": " << e.what();
-      EXPECT_NE(std::string(e.what()).find("byte offset " + std::to_string(offset)), std::string::npos)
+      EXPECT_NE(std::string(e.what()).find("byte offset " + std::to_string(offset)),
+                std::string::npos)
           << e.what();
     }
   };
@@ -464,7 +466,7 @@ TEST(FlightLog, WriterMisuseAndBadInput) {
   w.WriteHeader(MakeHeader());
   EXPECT_THROW(w.WriteHeader(MakeHeader()), std::logic_error);
   EXPECT_THROW(w.WriteEvent(0.0, "k", "\xed\xa0\x80"), std::invalid_argument);  // a surrogate
-  w.WriteEvent(0.0, "k", "\xf0\x9f\x9a\x81");  // U+1F681, fine
+  w.WriteEvent(0.0, "k", "\xf0\x9f\x9a\x81");                                   // U+1F681, fine
 
   fl::Writer moved = std::move(w);
   moved.Write(MakeSample(1));

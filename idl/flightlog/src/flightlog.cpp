@@ -85,8 +85,8 @@ void PutVec(const Vec& v, Field* out) {
 template <int N, class Field>
 Eigen::Matrix<double, N, 1> GetVec(const Field& f, const char* name) {
   if (f.size() != N) {
-    throw BadSample(std::string("state sample field ") + name + " has " +
-                    std::to_string(f.size()) + " values, expected " + std::to_string(N));
+    throw BadSample(std::string("state sample field ") + name + " has " + std::to_string(f.size()) +
+                    " values, expected " + std::to_string(N));
   }
   Eigen::Matrix<double, N, 1> v;
   for (int i = 0; i < N; ++i) v[i] = f.Get(i);
@@ -183,7 +183,8 @@ Walk WalkMessage(const std::uint8_t* p, std::size_t n, const Descriptor* d, int 
     if (number == 0 || number > static_cast<std::uint64_t>(FieldDescriptor::kMaxNumber)) {
       return Walk::kBad;
     }
-    const FieldDescriptor* f = d != nullptr ? d->FindFieldByNumber(static_cast<int>(number)) : nullptr;
+    const FieldDescriptor* f =
+        d != nullptr ? d->FindFieldByNumber(static_cast<int>(number)) : nullptr;
     const int expected = f != nullptr ? WireTypeOf(*f) : wire;
     if (wire != expected && !(f != nullptr && f->is_packable() && wire == 2)) return Walk::kBad;
     std::uint64_t v = 0;
@@ -286,8 +287,7 @@ core::AgentSample SampleFromProto(const pb::StateSample& in,
                                   std::optional<core::Vec3>* true_error_m) {
   core::AgentSample s;
   if (in.agent_id() > kMaxAgentId) {
-    throw BadSample("state sample agent_id " + std::to_string(in.agent_id()) +
-                    " outside 0..65535");
+    throw BadSample("state sample agent_id " + std::to_string(in.agent_id()) + " outside 0..65535");
   }
   if (in.role() < pb::ROLE_IDLE || in.role() > pb::ROLE_FOLLOWER) {
     throw BadSample("state sample has unknown role " + std::to_string(in.role()));
@@ -311,7 +311,8 @@ core::AgentSample SampleFromProto(const pb::StateSample& in,
   s.u = core::Vec4(in.u1_n(), in.u2_n(), in.u3_n(), in.u4_n_m());
   s.euler_cmd_rad = GetVec<3>(in.euler_cmd_rad(), "euler_cmd_rad");
   const Eigen::Matrix<double, 6, 1> surf = GetVec<6>(in.surfaces(), "surfaces");
-  for (std::size_t i = 0; i < s.surface.size(); ++i) s.surface[i] = surf[static_cast<Eigen::Index>(i)];
+  for (std::size_t i = 0; i < s.surface.size(); ++i)
+    s.surface[i] = surf[static_cast<Eigen::Index>(i)];
   s.p_ref_W = GetVec<3>(in.p_ref_m(), "p_ref_m");
   s.error_m = GetVec<3>(in.error_m(), "error_m");
   std::optional<core::Vec3> te;
@@ -468,7 +469,8 @@ struct Reader::Impl {
         return Got::kTruncated;  // every prefix byte so far had its continuation bit set
       }
       const auto b = static_cast<std::uint32_t>(c);
-      if (np == 4 && b > 0x0Fu) throw FlightLogError("message size prefix overflows 32 bits", start);
+      if (np == 4 && b > 0x0Fu)
+        throw FlightLogError("message size prefix overflows 32 bits", start);
       size |= (b & 0x7Fu) << (7 * np);
       if ((b & 0x80u) == 0) {
         ++np;
@@ -484,9 +486,9 @@ struct Reader::Impl {
     if (got < size) {
       const auto* p = reinterpret_cast<const std::uint8_t*>(buf.data());
       if (WalkMessage(p, got, type, 0) == Walk::kBad) {
-        throw FlightLogError("corrupt message (not a " + type->name() + " prefix) at the end of " +
-                                 path.string(),
-                             start);
+        throw FlightLogError(
+            "corrupt message (not a " + type->name() + " prefix) at the end of " + path.string(),
+            start);
       }
       return Got::kTruncated;
     }
