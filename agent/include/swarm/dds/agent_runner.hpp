@@ -1,0 +1,57 @@
+// One agent process: the DDS participant and endpoints around core's AgentCore, paced in
+// real time or driven by the lockstep clock (docs/agents.md). swarm_agent's main only
+// parses flags and calls this.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "swarm/core/types.hpp"
+#include "swarm/dds/health.hpp"
+#include "swarm/dds/participant.hpp"
+
+namespace swarm::dds {
+
+struct AgentOptions {
+  int agent_id = 0;
+  Mode mode = Mode::kRealtime;
+  double rate_hz = 100.0;          ///< state publish rate = loop wake rate (real time)
+  int deadline_periods = 3;        ///< leader deadline, in publish periods
+  int lease_periods = 3;           ///< state liveliness lease, in publish periods
+  core::Vec3 start_m = core::Vec3::Zero();  ///< where an agent without mission hovers
+  double announce_period_s = 1.0;
+  /// A follower with no leader sample at all (mission start, after a promotion, late join)
+  /// declares its leader lost after this long. Covers endpoint matching.
+  double first_sample_grace_s = 1.0;
+  double lockstep_timeout_s = 30.0;  ///< waiting for a frame or the leader's sample
+  std::string record_path;           ///< CSV of every published sample (record.hpp)
+  std::string stats_path;            ///< JSON written at exit: counters, latency, CPU
+  ParticipantOptions dds{};
+};
+
+/// Exit codes of Run().
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitLockstepTimeout = 3;
+
+class AgentRunner {
+ public:
+  /// Creates the participant and the fixed endpoints; throws DdsError or std::runtime_error.
+  explicit AgentRunner(const AgentOptions& options);
+  ~AgentRunner();
+  AgentRunner(const AgentRunner&) = delete;
+  AgentRunner& operator=(const AgentRunner&) = delete;
+
+  /// Runs the loop until `stop` becomes true (checked at least once per publish period).
+  int Run(const std::atomic<bool>& stop);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Validates options; throws std::invalid_argument naming the option.
+void Validate(const AgentOptions& o);
+
+}  // namespace swarm::dds

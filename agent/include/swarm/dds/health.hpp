@@ -1,0 +1,52 @@
+// What an agent says about itself on swarm/announce: identity plus health counters.
+// A plain C++ struct so that tools and the mission server never touch generated IDL types.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "swarm/core/agent_sample.hpp"
+
+namespace swarm::dds {
+
+enum class Mode : std::uint8_t { kRealtime, kLockstep };
+
+std::string_view ToString(Mode m);
+
+struct AgentHealth {
+  int agent_id = 0;
+  std::string host;
+  int pid = 0;
+  std::string version;
+  std::string controller;  ///< e.g. "ntstsmc/sat/tuned"; empty without a mission
+  Mode mode = Mode::kRealtime;
+  core::AgentRole role = core::AgentRole::kIdle;
+  core::AgentStatus status = core::AgentStatus::kIdle;
+  int leader_id = -1;
+  std::uint64_t mission_id = 0;  ///< 0: no mission
+  std::string mission_name;
+  double mission_time_s = 0.0;
+  std::int64_t stamp_ns = 0;  ///< CLOCK_REALTIME when written
+  bool ready = false;         ///< lockstep: holds the mission and waits for frames
+  std::uint64_t lockstep_frame = 0;  ///< frames completed
+
+  std::uint64_t steps = 0;
+  std::uint64_t loop_overruns = 0;       ///< wakes later than one publish period
+  std::uint64_t deadline_misses = 0;     ///< wakes whose leader sample was older than the deadline
+  std::uint64_t dds_deadline_missed = 0; ///< requested-deadline-missed total of the leader reader
+  std::uint64_t leader_samples_received = 0;
+  std::uint32_t leader_accepted = 0;
+  std::uint32_t leader_non_finite = 0;
+  std::uint32_t leader_out_of_order = 0;
+  std::uint32_t leader_implausible = 0;
+  std::uint32_t leader_wrong_sender = 0;
+  std::uint32_t leader_losses = 0;
+  std::string leader_loss_cause;  ///< "", "timeout", "deadline", "liveliness"
+  std::uint32_t missions_rejected = 0;
+  std::uint32_t qos_incompatible = 0;
+  std::string last_error;
+
+  bool operator==(const AgentHealth&) const = default;
+};
+
+}  // namespace swarm::dds

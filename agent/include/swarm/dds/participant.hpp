@@ -1,0 +1,259 @@
+// One DDS participant per process (ARCHITECTURE.md "DDS"), created in a constructor that
+// checks every entity and torn down in order: the Writer/Reader objects (data writers and
+// readers) go first, then ~Participant deletes publisher, subscriber, topics, participant,
+// so that Fast DDS removes its shared-memory segments under /dev/shm.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "swarm/dds/qos.hpp"
+#include "swarm/idl/swarmPubSubTypes.h"
+
+namespace swarm::dds {
+
+/// A DDS entity could not be created or configured (bad profile, bad domain, ...).
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ParticipantOptions {
+  int domain_id = 0;
+  std::string name = "swarm";
+  /// Fast DDS XML profiles file; profiles named as in qos.hpp replace the code defaults.
+  std::string profile_file;
+  /// "HOST:PORT" of a Fast DDS Discovery Server (`fastdds discovery -i ID -l HOST -p PORT`);
+  /// empty: simple (multicast) discovery or whatever the profile says.
+  std::string discovery_server;
+  int discovery_server_id = 0;  ///< the server's -i; gives its GUID prefix
+};
+
+/// Parses "HOST:PORT" (HOST a name or dotted IPv4 address) into an IPv4 address and port.
+/// Throws std::invalid_argument.
+std::pair<std::string, std::uint16_t> ParseHostPort(std::string_view s);
+
+class Participant {
+ public:
+  explicit Participant(const ParticipantOptions& options);  ///< throws DdsError
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// The topic `name` of type T (registered on first use); owned by the participant.
+  template <typename PubSubType>
+  eprosima::fastdds::dds::Topic* GetTopic(const std::string& name);
+
+  /// `fallback` unless the loaded XML file defines a data writer/reader profile `profile`.
+  WriterQos WriterQosFor(std::string_view profile, const WriterQos& fallback) const;
+  ReaderQos ReaderQosFor(std::string_view profile, const ReaderQos& fallback) const;
+
+  [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* raw() const { return participant_; }
+  [[nodiscard]] eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  [[nodiscard]] eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  [[nodiscard]] int domain_id() const { return domain_id_; }
+
+ private:
+  eprosima::fastdds::dds::Topic* GetTopic(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
+  void Teardown();
+
+  int domain_id_ = 0;
+  bool have_profiles_ = false;
+  std::string profile_text_;  ///< to know which profile names the file defines
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::mutex mu_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+template <typename PubSubType>
+eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
+  return GetTopic(name, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
+}
+
+/// Status callbacks of an endpoint. They run on DDS threads: they may only copy, count or
+/// enqueue (STYLE.md: listeners only enqueue).
+struct EndpointEvents {
+  std::function<void(int current_count)> on_matched;
+  std::function<void(std::string_view policy)> on_incompatible_qos;
+  std::function<void(std::uint32_t total_count)> on_deadline_missed;  ///< readers
+  /// Readers: number of alive / not-alive writers after a liveliness change.
+  std::function<void(int alive_count, int not_alive_count)> on_liveliness_changed;
+};
+
+namespace detail {
+template <typename T> struct PubSubOf;
+template <> struct PubSubOf<idl::AgentState> { using type = idl::AgentStatePubSubType; };
+template <> struct PubSubOf<idl::AgentAnnounce> { using type = idl::AgentAnnouncePubSubType; };
+template <> struct PubSubOf<idl::MissionSpec> { using type = idl::MissionSpecPubSubType; };
+template <> struct PubSubOf<idl::Command> { using type = idl::CommandPubSubType; };
+template <> struct PubSubOf<idl::ClockFrame> { using type = idl::ClockFramePubSubType; };
+template <> struct PubSubOf<idl::ClockAck> { using type = idl::ClockAckPubSubType; };
+}  // namespace detail
+
+/// A data writer of T on one topic; deleted (before the participant) by the destructor.
+template <typename T>
+class Writer {
+ public:
+  Writer(Participant& p, const std::string& topic, std::string_view profile, const WriterQos& qos,
+         EndpointEvents events = {});
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Publishes one sample; false if Fast DDS refused it (logged by the caller).
+  bool Write(T& sample) { return writer_->write(&sample); }
+  /// Matched readers.
+  [[nodiscard]] int matched() const;
+  /// Blocks until every matched reliable reader acknowledged, or the timeout.
+  bool WaitForAcks(double timeout_s);
+  [[nodiscard]] eprosima::fastdds::dds::DataWriter* raw() const { return writer_; }
+
+ private:
+  class Listener : public eprosima::fastdds::dds::DataWriterListener {
+   public:
+    explicit Listener(EndpointEvents ev) : ev_(std::move(ev)) {}
+    void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                                const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+      if (ev_.on_matched) ev_.on_matched(s.current_count);
+    }
+    void on_offered_incompatible_qos(eprosima::fastdds::dds::DataWriter*,
+                                     const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& s) override {
+      if (ev_.on_incompatible_qos) ev_.on_incompatible_qos(QosPolicyName(s.last_policy_id));
+    }
+
+   private:
+    EndpointEvents ev_;
+  };
+
+  Participant& p_;
+  Listener listener_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
+/// A data reader of T. `on_sample` runs on a DDS thread for every sample taken (including
+/// instance-state changes: check info.valid_data before using the data).
+template <typename T>
+class Reader {
+ public:
+  using OnSample = std::function<void(const T& data, const eprosima::fastdds::dds::SampleInfo& info)>;
+  Reader(Participant& p, const std::string& topic, std::string_view profile, const ReaderQos& qos,
+         OnSample on_sample, EndpointEvents events = {});
+  ~Reader();
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  [[nodiscard]] int matched() const;
+  [[nodiscard]] eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
+
+ private:
+  class Listener : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    Listener(OnSample f, EndpointEvents ev) : f_(std::move(f)), ev_(std::move(ev)) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+      eprosima::fastdds::dds::SampleInfo info;
+      while (r->take_next_sample(&buf_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (f_) f_(buf_, info);
+      }
+    }
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+      if (ev_.on_matched) ev_.on_matched(s.current_count);
+    }
+    void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                      const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override {
+      if (ev_.on_deadline_missed) ev_.on_deadline_missed(static_cast<std::uint32_t>(s.total_count));
+    }
+    void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+      if (ev_.on_liveliness_changed) ev_.on_liveliness_changed(s.alive_count, s.not_alive_count);
+    }
+    void on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,
+                                       const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& s) override {
+      if (ev_.on_incompatible_qos) ev_.on_incompatible_qos(QosPolicyName(s.last_policy_id));
+    }
+
+   private:
+    OnSample f_;
+    EndpointEvents ev_;
+    T buf_{};  // taken into; only touched by the one DDS thread that calls the listener
+  };
+
+  Participant& p_;
+  Listener listener_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+// ---- implementation ----
+
+template <typename T>
+Writer<T>::Writer(Participant& p, const std::string& topic, std::string_view profile,
+                  const WriterQos& qos, EndpointEvents events)
+    : p_(p), listener_(std::move(events)) {
+  auto* t = p.GetTopic<typename detail::PubSubOf<T>::type>(topic);
+  writer_ = p.publisher()->create_datawriter(t, p.WriterQosFor(profile, qos), &listener_,
+                                             eprosima::fastdds::dds::StatusMask::all());
+  if (writer_ == nullptr) throw DdsError("cannot create a data writer on '" + topic + "'");
+}
+
+template <typename T>
+Writer<T>::~Writer() {
+  writer_->set_listener(nullptr);
+  p_.publisher()->delete_datawriter(writer_);
+}
+
+template <typename T>
+int Writer<T>::matched() const {
+  eprosima::fastdds::dds::PublicationMatchedStatus s;
+  writer_->get_publication_matched_status(s);
+  return s.current_count;
+}
+
+template <typename T>
+bool Writer<T>::WaitForAcks(double timeout_s) {
+  return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(static_cast<long double>(timeout_s))) ==
+         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+}
+
+template <typename T>
+Reader<T>::Reader(Participant& p, const std::string& topic, std::string_view profile,
+                  const ReaderQos& qos, OnSample on_sample, EndpointEvents events)
+    : p_(p), listener_(std::move(on_sample), std::move(events)) {
+  auto* t = p.GetTopic<typename detail::PubSubOf<T>::type>(topic);
+  reader_ = p.subscriber()->create_datareader(t, p.ReaderQosFor(profile, qos), &listener_,
+                                              eprosima::fastdds::dds::StatusMask::all());
+  if (reader_ == nullptr) throw DdsError("cannot create a data reader on '" + topic + "'");
+}
+
+template <typename T>
+Reader<T>::~Reader() {
+  reader_->set_listener(nullptr);
+  p_.subscriber()->delete_datareader(reader_);
+}
+
+template <typename T>
+int Reader<T>::matched() const {
+  eprosima::fastdds::dds::SubscriptionMatchedStatus s;
+  reader_->get_subscription_matched_status(s);
+  return s.current_count;
+}
+
+}  // namespace swarm::dds

@@ -1,0 +1,80 @@
+// Topic names and QoS of the swarm (ARCHITECTURE.md "DDS"; the table is in docs/agents.md).
+// These are the code defaults; an XML profile file (--profile) can replace any of them by
+// defining a profile of the same name (kProfile* below).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include "swarm/dds/health.hpp"
+
+namespace swarm::dds {
+
+/// swarm/agent/<id>/state: one keyless topic per agent.
+std::string StateTopic(int agent_id);
+inline constexpr std::string_view kAnnounceTopic = "swarm/announce";
+inline constexpr std::string_view kMissionTopic = "swarm/mission";
+inline constexpr std::string_view kCommandTopic = "swarm/command";
+inline constexpr std::string_view kClockTopic = "swarm/clock";
+inline constexpr std::string_view kClockAckTopic = "swarm/clock_ack";
+
+// XML profile names (agent/profiles/*.xml).
+inline constexpr std::string_view kProfileParticipant = "swarm_participant";
+inline constexpr std::string_view kProfileStateWriter = "state_writer";
+inline constexpr std::string_view kProfileStateReader = "state_reader";
+inline constexpr std::string_view kProfileStateWriterLockstep = "state_writer_lockstep";
+inline constexpr std::string_view kProfileStateReaderLockstep = "state_reader_lockstep";
+inline constexpr std::string_view kProfileAnnounceWriter = "announce_writer";
+inline constexpr std::string_view kProfileAnnounceReader = "announce_reader";
+inline constexpr std::string_view kProfileMissionWriter = "mission_writer";
+inline constexpr std::string_view kProfileMissionReader = "mission_reader";
+inline constexpr std::string_view kProfileCommandWriter = "command_writer";
+inline constexpr std::string_view kProfileCommandReader = "command_reader";
+inline constexpr std::string_view kProfileClockWriter = "clock_writer";
+inline constexpr std::string_view kProfileClockReader = "clock_reader";
+inline constexpr std::string_view kProfileClockAckWriter = "clock_ack_writer";
+inline constexpr std::string_view kProfileClockAckReader = "clock_ack_reader";
+
+/// Timing of the state topic, derived from the publish rate.
+struct StateTiming {
+  double publish_period_s = 0.01;
+  int deadline_periods = 3;  ///< deadline = deadline_periods * publish period
+  int lease_periods = 3;     ///< MANUAL_BY_TOPIC liveliness lease, asserted by every write
+  [[nodiscard]] double deadline_s() const { return deadline_periods * publish_period_s; }
+  [[nodiscard]] double lease_s() const { return lease_periods * publish_period_s; }
+};
+
+/// Depth of the lockstep state history: the clock lets no agent run more than a frame or
+/// two ahead of another, so this never drops an unread sample.
+inline constexpr int kLockstepStateDepth = 64;
+
+using WriterQos = eprosima::fastdds::dds::DataWriterQos;
+using ReaderQos = eprosima::fastdds::dds::DataReaderQos;
+
+/// Real time: best-effort, volatile, keep-last 1, deadline and MANUAL_BY_TOPIC liveliness.
+/// Lockstep: reliable, transient-local, keep-last kLockstepStateDepth, no deadline.
+WriterQos StateWriterQos(Mode mode, const StateTiming& t);
+ReaderQos StateReaderQos(Mode mode, const StateTiming& t);
+/// Keyed by agent id; reliable, transient-local, keep-last 1 per key.
+WriterQos AnnounceWriterQos();
+ReaderQos AnnounceReaderQos();
+/// Reliable, transient-local, keep-last 1: a late joiner gets the current mission.
+WriterQos MissionWriterQos();
+ReaderQos MissionReaderQos();
+/// Reliable, volatile, keep-last 32.
+WriterQos CommandWriterQos();
+ReaderQos CommandReaderQos();
+/// Reliable, transient-local, keep-last 1 (the latest frame; a late match still gets it).
+WriterQos ClockWriterQos();
+ReaderQos ClockReaderQos();
+/// Keyed by agent id; reliable, transient-local, keep-last 1 per key.
+WriterQos ClockAckWriterQos();
+ReaderQos ClockAckReaderQos();
+
+/// Name of a QoS policy id (for incompatible-QoS logs).
+std::string_view QosPolicyName(std::uint32_t policy_id);
+
+}  // namespace swarm::dds

@@ -1,0 +1,812 @@
+#include "swarm/dds/agent_runner.hpp"
+
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "swarm/core/agent_core.hpp"
+#include "swarm/dds/convert.hpp"
+#include "swarm/dds/record.hpp"
+
+#ifndef SWARM_VERSION
+#define SWARM_VERSION "0.0.0"
+#endif
+
+namespace swarm::dds {
+
+namespace {
+
+using core::AgentRole;
+using core::AgentSample;
+using core::AgentStatus;
+
+std::int64_t MonoNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::int64_t RealNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+/// Sleeps until the absolute monotonic time, or until `stop` (signals interrupt the sleep).
+void SleepUntil(std::int64_t mono_ns, const std::atomic<bool>& stop) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(mono_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(mono_ns % 1'000'000'000);
+  while (!stop.load(std::memory_order_relaxed) &&
+         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+double CpuSeconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  auto s = [](const timeval& tv) { return static_cast<double>(tv.tv_sec) + static_cast<double>(tv.tv_usec) * 1e-6; };
+  return s(ru.ru_utime) + s(ru.ru_stime);
+}
+
+std::string HostName() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "?";
+  return buf;
+}
+
+/// Log at most once per period per limiter (STYLE.md: logging rate-limited in the loop).
+class RateLimit {
+ public:
+  explicit RateLimit(double period_s) : period_ns_(static_cast<std::int64_t>(period_s * 1e9)) {}
+  bool operator()() {
+    const std::int64_t now = MonoNs();
+    if (now - last_ns_ < period_ns_) {
+      ++suppressed_;
+      return false;
+    }
+    last_ns_ = now;
+    suppressed_ = 0;
+    return true;
+  }
+  [[nodiscard]] std::uint64_t suppressed() const { return suppressed_; }
+
+ private:
+  std::int64_t period_ns_;
+  std::int64_t last_ns_ = std::numeric_limits<std::int64_t>::min() / 2;
+  std::uint64_t suppressed_ = 0;
+};
+
+struct LeaderMsg {
+  AgentSample s{};
+  std::uint64_t mission_id = 0;
+  std::int64_t stamp_ns = 0;
+};
+
+constexpr std::size_t kMaxPendingLeaderSamples = 64;
+
+}  // namespace
+
+void Validate(const AgentOptions& o) {
+  auto bad = [](const std::string& m) { throw std::invalid_argument(m); };
+  if (o.agent_id < 0 || o.agent_id >= core::kMaxAgents * 256) bad("--id must be in [0, 65535]");
+  if (!std::isfinite(o.rate_hz) || o.rate_hz < 1.0 || o.rate_hz > 1000.0) bad("--rate-hz must be in [1, 1000]");
+  if (o.deadline_periods < 1 || o.deadline_periods > 100) bad("--deadline-periods must be in [1, 100]");
+  if (o.lease_periods < 1 || o.lease_periods > 100) bad("--lease-periods must be in [1, 100]");
+  if (!o.start_m.allFinite()) bad("--start-m must be finite");
+  if (o.dds.domain_id < 0 || o.dds.domain_id > 232) bad("--domain must be in [0, 232]");
+}
+
+struct AgentRunner::Impl {
+  explicit Impl(const AgentOptions& o);
+  ~Impl();
+
+  int Run(const std::atomic<bool>& stop);
+  int RunRealtime(const std::atomic<bool>& stop);
+  int RunLockstep(const std::atomic<bool>& stop);
+
+  // Inbox handling (control thread).
+  void Drain();
+  void ApplyMission(const idl::MissionSpec& spec);
+  void ApplyCommand(const CommandMessage& c);
+  void UpdateLeaderReader();
+  void DeclareLeaderLost(const char* cause);
+  // Real-time stepping.
+  void StepTo(double t_target_s);
+  const AgentSample* NextLeaderSample(double t_s, double t_target_s);
+  void Publish(const AgentSample& s);
+  bool FrameDueLocked() const;  // in_.mu held
+  void Announce();
+  AgentHealth Health() const;
+  void WriteStats();
+  core::AgentConfig ConfigFor(const core::Mission* m) const;
+
+  AgentOptions opt_;
+  StateTiming timing_;
+  std::int64_t period_ns_;
+  std::int64_t boot_mono_ns_;
+  std::int64_t boot_real_ns_;
+  double boot_cpu_s_;
+
+  // ---- inbox: written by DDS listener threads, read by the control thread ----
+  struct Inbox {
+    std::mutex mu;
+    std::condition_variable cv;
+    std::optional<idl::MissionSpec> mission;
+    std::deque<CommandMessage> commands;
+    std::deque<LeaderMsg> leader;
+    std::map<std::uint64_t, LeaderMsg> lockstep_samples;  // by seq (lockstep mode)
+    std::optional<idl::ClockFrame> clock;
+    std::uint64_t leader_received = 0;
+    std::uint64_t leader_malformed = 0;
+    std::uint64_t leader_overflow = 0;
+    std::uint32_t dds_deadline_missed = 0;
+    bool leader_liveliness_lost = false;
+    std::vector<int> lost_agents;
+    std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids;
+    std::uint32_t qos_incompatible = 0;
+    std::vector<std::string> events;
+    std::vector<std::int64_t> latency_ns;
+  } in_;
+  std::atomic<int> current_leader_{-1};  // the leader whose samples the listeners keep
+
+  // ---- control-thread state ----
+  std::optional<core::AgentCore> core_;
+  std::optional<MissionMessage> mission_;
+  std::uint64_t mission_id_ = 0;
+  std::int64_t mono0_ns_ = 0;     ///< monotonic time of mission time 0 (idle: boot)
+  std::int64_t phase_ns_ = 0;     ///< wake offset (followers wake half a period after the leader)
+  double since_t_s_ = 0.0;        ///< mission time from which the current leader is awaited
+  std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
+  LeaderMsg offer_{};
+  bool announce_now_ = true;
+  bool ready_ = false;
+  std::uint64_t frame_ = 0;        // next lockstep frame
+  std::int64_t last_announce_ns_ = 0;
+  std::optional<SampleRecorder> recorder_;
+  idl::AgentState out_state_{};
+
+  // Health.
+  std::uint64_t steps_ = 0, wakes_ = 0, overruns_ = 0, deadline_misses_ = 0;
+  std::uint64_t leader_received_ = 0, leader_malformed_ = 0, leader_other_mission_ = 0;
+  std::uint32_t dds_deadline_missed_ = 0;
+  std::uint32_t leader_losses_ = 0, missions_rejected_ = 0, qos_incompatible_ = 0;
+  std::string leader_loss_cause_, last_error_;
+  nlohmann::json loss_events_ = nlohmann::json::array();
+  std::uint64_t verdicts_total_[6] = {};  // of earlier missions (core resets its counts)
+  std::atomic<bool> count_dds_deadline_{false};
+  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0};
+
+  // ---- DDS (declared last: destroyed first, participant after its endpoints) ----
+  std::unique_ptr<Participant> participant_;
+  std::unique_ptr<Writer<idl::AgentState>> state_writer_;
+  std::unique_ptr<Writer<idl::AgentAnnounce>> announce_writer_;
+  std::unique_ptr<Writer<idl::ClockAck>> ack_writer_;
+  std::unique_ptr<Reader<idl::MissionSpec>> mission_reader_;
+  std::unique_ptr<Reader<idl::Command>> command_reader_;
+  std::unique_ptr<Reader<idl::ClockFrame>> clock_reader_;
+  std::unique_ptr<Reader<idl::AgentAnnounce>> announce_reader_;
+  /// Leader state readers by agent id. Kept until shutdown (a promotion adds one) so that no
+  /// listener is deleted while it may run; listeners drop samples of a non-current leader.
+  std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;
+};
+
+AgentRunner::Impl::Impl(const AgentOptions& o)
+    : opt_(o),
+      period_ns_(static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz))),
+      boot_mono_ns_(MonoNs()),
+      boot_real_ns_(RealNs()),
+      boot_cpu_s_(CpuSeconds()) {
+  Validate(o);
+  timing_.publish_period_s = static_cast<double>(period_ns_) * 1e-9;
+  timing_.deadline_periods = o.deadline_periods;
+  timing_.lease_periods = o.lease_periods;
+  mono0_ns_ = boot_mono_ns_;
+  in_.latency_ns.reserve(1 << 16);
+  core_.emplace(o.agent_id, o.start_m, ConfigFor(nullptr));
+  if (!o.record_path.empty()) recorder_.emplace(o.record_path);
+
+  ParticipantOptions po = o.dds;
+  po.name = "swarm_agent_" + std::to_string(o.agent_id);
+  participant_ = std::make_unique<Participant>(po);
+  const bool lockstep = o.mode == Mode::kLockstep;
+
+  auto incompatible = [this](const char* what) {
+    return [this, what](std::string_view policy) {
+      std::lock_guard<std::mutex> lock(in_.mu);
+      ++in_.qos_incompatible;
+      in_.events.push_back(std::string("incompatible QoS on ") + what + ": policy " + std::string(policy));
+    };
+  };
+  EndpointEvents wev;
+  wev.on_incompatible_qos = incompatible("own state writer");
+  state_writer_ = std::make_unique<Writer<idl::AgentState>>(
+      *participant_, StateTopic(o.agent_id),
+      lockstep ? kProfileStateWriterLockstep : kProfileStateWriter, StateWriterQos(o.mode, timing_), wev);
+  EndpointEvents aev;
+  aev.on_incompatible_qos = incompatible("announce writer");
+  announce_writer_ = std::make_unique<Writer<idl::AgentAnnounce>>(
+      *participant_, std::string(kAnnounceTopic), kProfileAnnounceWriter, AnnounceWriterQos(), aev);
+
+  EndpointEvents mev;
+  mev.on_incompatible_qos = incompatible("mission reader");
+  mission_reader_ = std::make_unique<Reader<idl::MissionSpec>>(
+      *participant_, std::string(kMissionTopic), kProfileMissionReader, MissionReaderQos(),
+      [this](const idl::MissionSpec& m, const eprosima::fastdds::dds::SampleInfo& info) {
+        if (!info.valid_data) return;
+        std::lock_guard<std::mutex> lock(in_.mu);
+        in_.mission = m;
+        in_.cv.notify_all();
+      },
+      mev);
+  EndpointEvents cev;
+  cev.on_incompatible_qos = incompatible("command reader");
+  command_reader_ = std::make_unique<Reader<idl::Command>>(
+      *participant_, std::string(kCommandTopic), kProfileCommandReader, CommandReaderQos(),
+      [this](const idl::Command& c, const eprosima::fastdds::dds::SampleInfo& info) {
+        if (!info.valid_data) return;
+        std::lock_guard<std::mutex> lock(in_.mu);
+        if (auto m = FromIdl(c)) {
+          in_.commands.push_back(*m);
+        } else {
+          in_.events.push_back("ignored a command with an unknown kind");
+        }
+        in_.cv.notify_all();
+      },
+      cev);
+  EndpointEvents nev;
+  nev.on_incompatible_qos = incompatible("announce reader");
+  announce_reader_ = std::make_unique<Reader<idl::AgentAnnounce>>(
+      *participant_, std::string(kAnnounceTopic), kProfileAnnounceReader, AnnounceReaderQos(),
+      [this](const idl::AgentAnnounce& a, const eprosima::fastdds::dds::SampleInfo& info) {
+        std::lock_guard<std::mutex> lock(in_.mu);
+        if (info.valid_data) {
+          in_.announce_ids[info.instance_handle] = a.agent_id();
+        } else if (info.instance_state != eprosima::fastdds::dds::ALIVE_INSTANCE_STATE) {
+          // The agent's writer is gone (its participant left or its lease expired).
+          auto it = in_.announce_ids.find(info.instance_handle);
+          if (it != in_.announce_ids.end() && it->second != opt_.agent_id) {
+            in_.lost_agents.push_back(it->second);
+          }
+        }
+      },
+      nev);
+  if (lockstep) {
+    EndpointEvents kev;
+    kev.on_incompatible_qos = incompatible("clock reader");
+    clock_reader_ = std::make_unique<Reader<idl::ClockFrame>>(
+        *participant_, std::string(kClockTopic), kProfileClockReader, ClockReaderQos(),
+        [this](const idl::ClockFrame& f, const eprosima::fastdds::dds::SampleInfo& info) {
+          if (!info.valid_data) return;
+          std::lock_guard<std::mutex> lock(in_.mu);
+          in_.clock = f;
+          in_.cv.notify_all();
+        },
+        kev);
+    EndpointEvents xev;
+    xev.on_incompatible_qos = incompatible("clock ack writer");
+    ack_writer_ = std::make_unique<Writer<idl::ClockAck>>(
+        *participant_, std::string(kClockAckTopic), kProfileClockAckWriter, ClockAckWriterQos(), xev);
+  }
+  spdlog::info("agent {} up: domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
+               o.agent_id, o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
+               timing_.lease_s() * 1e3, o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
+               o.dds.discovery_server.empty() ? "" : ", discovery server " + o.dds.discovery_server);
+}
+
+AgentRunner::Impl::~Impl() {
+  // Endpoints first, then the participant (member order does the same; explicit for clarity).
+  leader_readers_.clear();
+  announce_reader_.reset();
+  clock_reader_.reset();
+  command_reader_.reset();
+  mission_reader_.reset();
+  ack_writer_.reset();
+  announce_writer_.reset();
+  state_writer_.reset();
+  participant_.reset();
+}
+
+core::AgentConfig AgentRunner::Impl::ConfigFor(const core::Mission* /*m*/) const {
+  core::AgentConfig cfg;  // lockstep: exactly the in-process sim's defaults
+  if (opt_.mode == Mode::kRealtime) {
+    // The deadline is enforced by this runner (DeclareLeaderLost, before the stale estimate
+    // is flown for longer than the deadline). core's own timeout is measured from mission
+    // time 0 when no sample has arrived and re-fires right after a promotion (cascading
+    // promotions), so it is set out of the way here; see docs/agents.md "Leader loss".
+    cfg.leader_timeout_s = 1e9;
+  }
+  return cfg;
+}
+
+void AgentRunner::Impl::UpdateLeaderReader() {
+  const int want = (core_ && core_->has_mission() && core_->role() == AgentRole::kFollower) ? core_->leader_id() : -1;
+  if (want == current_leader_.load()) return;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    current_leader_.store(want);
+    in_.leader.clear();
+    in_.lockstep_samples.clear();
+    in_.leader_liveliness_lost = false;
+  }
+  pending_.clear();
+  if (want < 0 || leader_readers_.count(want) != 0) return;
+  EndpointEvents ev;
+  ev.on_incompatible_qos = [this, want](std::string_view policy) {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    ++in_.qos_incompatible;
+    in_.events.push_back("incompatible QoS with the state writer of agent " + std::to_string(want) +
+                         ": policy " + std::string(policy));
+  };
+  ev.on_deadline_missed = [this, want](std::uint32_t) {
+    if (current_leader_.load() != want || !count_dds_deadline_.load()) return;
+    std::lock_guard<std::mutex> lock(in_.mu);
+    ++in_.dds_deadline_missed;
+  };
+  ev.on_liveliness_changed = [this, want](int alive, int /*not_alive*/) {
+    if (current_leader_.load() != want) return;
+    std::lock_guard<std::mutex> lock(in_.mu);
+    in_.leader_liveliness_lost = alive == 0;
+    in_.cv.notify_all();
+  };
+  const bool lockstep = opt_.mode == Mode::kLockstep;
+  leader_readers_[want] = std::make_unique<Reader<idl::AgentState>>(
+      *participant_, StateTopic(want), lockstep ? kProfileStateReaderLockstep : kProfileStateReader,
+      StateReaderQos(opt_.mode, timing_),
+      [this, want, lockstep](const idl::AgentState& st, const eprosima::fastdds::dds::SampleInfo& info) {
+        if (!info.valid_data || current_leader_.load() != want) return;
+        const std::int64_t recv = RealNs();
+        std::lock_guard<std::mutex> lock(in_.mu);
+        ++in_.leader_received;
+        auto s = FromIdl(st);
+        if (!s) {
+          ++in_.leader_malformed;
+          return;
+        }
+        if (st.stamp_ns() > 0 && in_.latency_ns.size() < in_.latency_ns.capacity()) {
+          in_.latency_ns.push_back(recv - st.stamp_ns());
+        }
+        LeaderMsg m{*s, st.mission_id(), st.stamp_ns()};
+        if (lockstep) {
+          in_.lockstep_samples[s->seq] = m;
+        } else {
+          if (in_.leader.size() >= kMaxPendingLeaderSamples) {
+            in_.leader.pop_front();
+            ++in_.leader_overflow;
+          }
+          in_.leader.push_back(m);
+        }
+        in_.cv.notify_all();
+      },
+      ev);
+  spdlog::info("agent {}: following agent {} on {}", opt_.agent_id, want, StateTopic(want));
+}
+
+void AgentRunner::Impl::Drain() {
+  std::optional<idl::MissionSpec> mission;
+  std::deque<CommandMessage> commands;
+  std::vector<int> lost;
+  std::vector<std::string> events;
+  bool liveliness_lost = false;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    mission.swap(in_.mission);
+    commands.swap(in_.commands);
+    lost.swap(in_.lost_agents);
+    events.swap(in_.events);
+    liveliness_lost = in_.leader_liveliness_lost;
+    in_.leader_liveliness_lost = false;
+    leader_received_ = in_.leader_received;
+    leader_malformed_ = in_.leader_malformed;
+    dds_deadline_missed_ = in_.dds_deadline_missed;
+    qos_incompatible_ = in_.qos_incompatible;
+    while (!in_.leader.empty()) {
+      LeaderMsg& m = in_.leader.front();
+      if (m.mission_id == mission_id_ && mission_id_ != 0) {
+        if (pending_.size() >= kMaxPendingLeaderSamples) pending_.pop_front();
+        pending_.push_back(m);
+      } else {
+        ++leader_other_mission_;
+      }
+      in_.leader.pop_front();
+    }
+  }
+  for (const std::string& e : events) spdlog::warn("agent {}: {}", opt_.agent_id, e);
+  if (mission) ApplyMission(*mission);
+  for (const CommandMessage& c : commands) ApplyCommand(c);
+  for (int id : lost) {
+    if (core_ && core_->has_mission()) {
+      spdlog::warn("agent {}: agent {} left (announce instance gone)", opt_.agent_id, id);
+      core_->MarkAgentLost(id);
+    }
+  }
+  // Only once this leader has been heard in this mission (before the start it does not write).
+  if (liveliness_lost && core_ && core_->role() == AgentRole::kFollower &&
+      core_->status() == AgentStatus::kFlying && core_->leader_estimator().has_sample() &&
+      opt_.mode == Mode::kRealtime) {
+    DeclareLeaderLost("liveliness");
+  }
+}
+
+void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
+  if (spec.mission_id() == mission_id_ && mission_id_ != 0) return;
+  MissionMessage m;
+  try {
+    m = FromIdl(spec);
+  } catch (const core::MissionError& e) {
+    ++missions_rejected_;
+    last_error_ = e.what();
+    announce_now_ = true;
+    spdlog::error("agent {}: rejected mission {} (path '{}', rule {}): {}; keeping the current one",
+                  opt_.agent_id, spec.mission_id(), e.path(), e.rule(), e.what());
+    return;
+  }
+  const auto ids = m.mission.AgentIds();
+  if (std::find(ids.begin(), ids.end(), opt_.agent_id) == ids.end()) {
+    spdlog::info("agent {}: not in mission '{}' ({}); idle", opt_.agent_id, m.mission.name, m.mission_id);
+    if (core_->has_mission()) core_->ClearMission();
+    mission_.reset();
+    mission_id_ = 0;
+    announce_now_ = true;
+    UpdateLeaderReader();
+    return;
+  }
+  for (std::size_t i = 0; i < 6; ++i) verdicts_total_[i] += core_->verdict_counts()[i];
+  core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
+  core_->SetMission(m.mission, /*place_at_start=*/true);
+  mission_id_ = m.mission_id;
+  const std::int64_t now_mono = MonoNs();
+  mono0_ns_ = now_mono + (m.start_time_ns - RealNs());
+  phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
+  const double t_now = static_cast<double>(now_mono - mono0_ns_) * 1e-9;
+  since_t_s_ = opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0;
+  frame_ = 0;
+  ready_ = false;
+  mission_ = std::move(m);
+  announce_now_ = true;
+  spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name,
+               mission_id_, core::ToString(core_->role()),
+               core_->role() == AgentRole::kFollower ? " of agent " + std::to_string(core_->leader_id()) : "",
+               opt_.mode == Mode::kLockstep ? std::string("on the lockstep clock")
+                                            : (t_now < 0 ? "in " : "") + std::to_string(std::abs(t_now)) +
+                                                  (t_now < 0 ? " s" : " s ago (late join)"));
+  current_leader_.store(-2);  // force a reader update (and clear queued samples)
+  UpdateLeaderReader();
+}
+
+void AgentRunner::Impl::ApplyCommand(const CommandMessage& c) {
+  if (c.kind == CommandKind::kPromote) {
+    if (!core_->has_mission()) return;
+    spdlog::warn("agent {}: command promote: agent {} leads", opt_.agent_id, c.target_id);
+    core_->PromoteLeader(c.target_id);
+    since_t_s_ = std::max(0.0, core_->time_s());
+    UpdateLeaderReader();
+    announce_now_ = true;
+    return;
+  }
+  if (c.target_id != -1 && c.target_id != opt_.agent_id) return;
+  spdlog::warn("agent {}: command {}", opt_.agent_id, ToString(c.kind));
+  if (c.kind == CommandKind::kLand) {
+    core_->CommandLand();
+  } else {
+    core_->CommandHover();  // abort and hover: hold where it is
+  }
+  announce_now_ = true;
+}
+
+void AgentRunner::Impl::DeclareLeaderLost(const char* cause) {
+  const int old_leader = core_->leader_id();
+  const auto& est = core_->leader_estimator();
+  const double t = core_->time_s();
+  ++leader_losses_;
+  if (std::string_view(cause) == "deadline") ++deadline_misses_;
+  leader_loss_cause_ = cause;
+  core_->NotifyLeaderLost();
+  nlohmann::json ev = {{"t_s", t},
+                       {"cause", cause},
+                       {"lost_leader", old_leader},
+                       {"last_leader_sample_t_s", est.has_sample() ? est.last().t_s : -1.0},
+                       {"status", core::ToString(core_->status())},
+                       {"new_leader", core_->role() == AgentRole::kLeader ? opt_.agent_id : core_->leader_id()}};
+  loss_events_.push_back(ev);
+  spdlog::warn("agent {}: leader {} lost ({}) at t={:.3f} s, last sample t={:.3f} s: now {} {}",
+               opt_.agent_id, old_leader, cause, t, est.has_sample() ? est.last().t_s : -1.0,
+               core::ToString(core_->role()), core::ToString(core_->status()));
+  if (core_->leader_id() != old_leader || core_->role() != AgentRole::kFollower) since_t_s_ = t;
+  announce_now_ = true;
+}
+
+const AgentSample* AgentRunner::Impl::NextLeaderSample(double t_s, double t_target_s) {
+  if (pending_.empty()) return nullptr;
+  const double ts = pending_.front().s.t_s;
+  // Not before its time if it lies within this wake (the follower is catching up); anything
+  // beyond now or non-finite is offered at once for core's estimator to judge.
+  if (ts > t_s && ts <= t_target_s) return nullptr;
+  offer_ = pending_.front();
+  pending_.pop_front();
+  return &offer_.s;
+}
+
+void AgentRunner::Impl::StepTo(double t_target_s) {
+  const AgentSample* last = nullptr;
+  const double deadline = timing_.deadline_s();
+  while (core_->time_s() <= t_target_s + 1e-9) {
+    const double t = core_->time_s();
+    const bool follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
+    const AgentSample* offer = follower ? NextLeaderSample(t, t_target_s) : nullptr;
+    last = &core_->Step(offer);
+    ++steps_;
+    const bool flying_follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
+    count_dds_deadline_.store(flying_follower && core_->leader_estimator().has_sample(), std::memory_order_relaxed);
+    if (flying_follower) {
+      // Declare the loss before the next step would fly an estimate older than the deadline.
+      const auto& est = core_->leader_estimator();
+      const double t_next = core_->time_s();
+      if (est.has_sample() && t_next - est.last().t_s > deadline + 1e-9) {
+        DeclareLeaderLost("deadline");
+      } else if (!est.has_sample() && t_next - since_t_s_ > opt_.first_sample_grace_s) {
+        DeclareLeaderLost("timeout");
+      }
+      if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
+        UpdateLeaderReader();
+      }
+    }
+  }
+  if (last != nullptr) Publish(*last);
+}
+
+void AgentRunner::Impl::Publish(const AgentSample& s) {
+  const std::int64_t stamp = RealNs();
+  ToIdl(s, mission_id_, stamp, out_state_);
+  if (!state_writer_->Write(out_state_) && log_write_fail_()) {
+    spdlog::warn("agent {}: state write failed", opt_.agent_id);
+  }
+  if (recorder_) recorder_->Add(s, mission_id_, stamp);
+}
+
+AgentHealth AgentRunner::Impl::Health() const {
+  AgentHealth h;
+  h.agent_id = opt_.agent_id;
+  h.host = HostName();
+  h.pid = static_cast<int>(getpid());
+  h.version = SWARM_VERSION;
+  if (mission_) {
+    const auto& c = mission_->mission.controller;
+    h.controller = std::string(core::ToString(c.type)) + "/" + std::string(core::ToString(c.switching)) + "/" +
+                   std::string(core::ToString(c.gains));
+    h.mission_name = mission_->mission.name;
+  }
+  h.mode = opt_.mode;
+  h.role = core_->role();
+  h.status = core_->status();
+  h.leader_id = core_->role() == AgentRole::kFollower ? core_->leader_id() : -1;
+  h.mission_id = mission_id_;
+  h.mission_time_s = opt_.mode == Mode::kRealtime && mission_
+                         ? static_cast<double>(MonoNs() - mono0_ns_) * 1e-9
+                         : core_->time_s();
+  h.stamp_ns = RealNs();
+  h.ready = ready_;
+  h.lockstep_frame = frame_;
+  h.steps = steps_;
+  h.loop_overruns = overruns_;
+  h.deadline_misses = deadline_misses_;
+  h.dds_deadline_missed = dds_deadline_missed_;
+  h.leader_samples_received = leader_received_;
+  const auto& v = core_->verdict_counts();
+  auto total = [&](core::SampleVerdict x) {
+    const auto i = static_cast<std::size_t>(x);
+    return static_cast<std::uint32_t>(verdicts_total_[i] + v[i]);
+  };
+  h.leader_accepted = total(core::SampleVerdict::kAccepted);
+  h.leader_non_finite = total(core::SampleVerdict::kNonFinite);
+  h.leader_out_of_order = total(core::SampleVerdict::kOutOfOrder);
+  h.leader_implausible = total(core::SampleVerdict::kImplausible);
+  h.leader_wrong_sender = total(core::SampleVerdict::kWrongSender);
+  h.leader_losses = leader_losses_;
+  h.leader_loss_cause = leader_loss_cause_;
+  h.missions_rejected = missions_rejected_;
+  h.qos_incompatible = qos_incompatible_;
+  h.last_error = last_error_;
+  return h;
+}
+
+void AgentRunner::Impl::Announce() {
+  idl::AgentAnnounce a = ToIdl(Health());
+  announce_writer_->Write(a);
+  last_announce_ns_ = MonoNs();
+  announce_now_ = false;
+  if (recorder_) recorder_->Flush();
+}
+
+void AgentRunner::Impl::WriteStats() {
+  if (opt_.stats_path.empty()) return;
+  const AgentHealth h = Health();
+  std::vector<std::int64_t> lat;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    lat = in_.latency_ns;
+  }
+  std::sort(lat.begin(), lat.end());
+  auto pct = [&](double p) -> double {
+    if (lat.empty()) return 0.0;
+    const auto i = static_cast<std::size_t>(std::min<double>(static_cast<double>(lat.size() - 1),
+                                                             std::floor(p * static_cast<double>(lat.size()))));
+    return static_cast<double>(lat[i]) * 1e-3;
+  };
+  const double wall = static_cast<double>(MonoNs() - boot_mono_ns_) * 1e-9;
+  nlohmann::json j = {
+      {"agent_id", h.agent_id},
+      {"mode", ToString(h.mode)},
+      {"role", core::ToString(h.role)},
+      {"status", core::ToString(h.status)},
+      {"leader_id", h.leader_id},
+      {"mission_id", h.mission_id},
+      {"mission_time_s", h.mission_time_s},
+      {"wall_s", wall},
+      {"cpu_s", CpuSeconds() - boot_cpu_s_},
+      {"wakes", wakes_},
+      {"steps", h.steps},
+      {"loop_overruns", h.loop_overruns},
+      {"deadline_misses", h.deadline_misses},
+      {"dds_deadline_missed", h.dds_deadline_missed},
+      {"leader_samples_received", h.leader_samples_received},
+      {"leader_samples_malformed", leader_malformed_},
+      {"leader_samples_other_mission", leader_other_mission_},
+      {"leader_accepted", h.leader_accepted},
+      {"leader_non_finite", h.leader_non_finite},
+      {"leader_out_of_order", h.leader_out_of_order},
+      {"leader_implausible", h.leader_implausible},
+      {"leader_wrong_sender", h.leader_wrong_sender},
+      {"leader_losses", h.leader_losses},
+      {"leader_loss_events", loss_events_},
+      {"missions_rejected", h.missions_rejected},
+      {"qos_incompatible", h.qos_incompatible},
+      {"last_error", h.last_error},
+      {"lockstep_frames", h.lockstep_frame},
+      {"latency_us", {{"samples", lat.size()}, {"p50", pct(0.5)}, {"p90", pct(0.9)}, {"p99", pct(0.99)},
+                      {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
+  };
+  std::ofstream out(opt_.stats_path);
+  out << j.dump(2) << "\n";
+  if (!out) spdlog::error("agent {}: cannot write stats '{}'", opt_.agent_id, opt_.stats_path);
+}
+
+int AgentRunner::Impl::Run(const std::atomic<bool>& stop) {
+  const int rc = opt_.mode == Mode::kLockstep ? RunLockstep(stop) : RunRealtime(stop);
+  spdlog::info("agent {}: stopping after {} steps ({} overruns, {} deadline misses, {} leader losses)",
+               opt_.agent_id, steps_, overruns_, deadline_misses_, leader_losses_);
+  // Tell watchers we are gone before the participant disappears.
+  WriteStats();
+  return rc;
+}
+
+int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
+  std::int64_t next = MonoNs();
+  while (!stop.load()) {
+    SleepUntil(next, stop);
+    if (stop.load()) break;
+    std::int64_t now = MonoNs();
+    ++wakes_;
+    if (now - next > period_ns_) {
+      ++overruns_;
+      if (log_late_()) {
+        spdlog::warn("agent {}: loop overrun, woke {:.1f} ms late ({} overruns so far)", opt_.agent_id,
+                     static_cast<double>(now - next) * 1e-6, overruns_);
+      }
+      // Let the DDS receive threads deliver what arrived while this process was stalled.
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      now = MonoNs();
+    }
+    Drain();
+    const double t_target = static_cast<double>(now - mono0_ns_) * 1e-9;
+    if (t_target >= 0.0) StepTo(t_target);
+    if (announce_now_ || now - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
+      Announce();
+    }
+    // Next wake: on the mission's grid (mission time 0 + phase + k periods).
+    const std::int64_t base = mono0_ns_ + phase_ns_;
+    const std::int64_t k = (now - base) >= 0 ? (now - base) / period_ns_ + 1 : -((base - now) / period_ns_);
+    next = base + k * period_ns_;
+    if (next <= now) next += period_ns_;
+  }
+  return kExitOk;
+}
+
+bool AgentRunner::Impl::FrameDueLocked() const {
+  return ready_ && in_.clock && in_.clock->mission_id() == mission_id_ && in_.clock->frame() >= frame_;
+}
+
+int AgentRunner::Impl::RunLockstep(const std::atomic<bool>& stop) {
+  const auto announce_ns = static_cast<std::int64_t>(opt_.announce_period_s * 1e9);
+  while (!stop.load()) {
+    {
+      std::unique_lock<std::mutex> lock(in_.mu);
+      in_.cv.wait_for(lock, std::chrono::milliseconds(20), [this] {
+        return in_.mission || !in_.commands.empty() || !in_.events.empty() || !in_.lost_agents.empty() ||
+               FrameDueLocked();
+      });
+    }
+    Drain();
+    if (announce_now_ || MonoNs() - last_announce_ns_ >= announce_ns) {
+      // Ready once the mission is applied and its endpoints exist: the clock may start.
+      if (mission_ && !ready_) ready_ = true;
+      Announce();
+    }
+    if (!mission_ || !ready_) continue;
+    // Run every frame that is due (the clock issues them one at a time).
+    for (;;) {
+      std::optional<idl::ClockFrame> f;
+      {
+        std::lock_guard<std::mutex> lock(in_.mu);
+        if (FrameDueLocked()) f = in_.clock;
+      }
+      if (!f) break;
+      if (f->frame() > frame_) {
+        spdlog::error("agent {}: the lockstep clock is at frame {}, expected {} (joined a running clock?)",
+                      opt_.agent_id, f->frame(), frame_);
+        return kExitLockstepTimeout;
+      }
+      const std::uint64_t P = f->period_steps();
+      // A follower needs exactly its leader's sample from step (n-1) P (one-sample delay).
+      std::optional<LeaderMsg> leader;
+      if (core_->role() == AgentRole::kFollower && frame_ > 0) {
+        const std::uint64_t want = (frame_ - 1) * P;
+        const auto until = std::chrono::steady_clock::now() +
+                           std::chrono::milliseconds(static_cast<std::int64_t>(opt_.lockstep_timeout_s * 1e3));
+        std::unique_lock<std::mutex> lock(in_.mu);
+        for (;;) {
+          auto it = in_.lockstep_samples.find(want);
+          if (it != in_.lockstep_samples.end() && it->second.mission_id == mission_id_) {
+            leader = it->second;
+            in_.lockstep_samples.erase(in_.lockstep_samples.begin(), std::next(it));
+            break;
+          }
+          if (stop.load()) return kExitOk;
+          if (std::chrono::steady_clock::now() > until) {
+            spdlog::error("agent {}: no sample of step {} from leader {} within {:.0f} s", opt_.agent_id, want,
+                          core_->leader_id(), opt_.lockstep_timeout_s);
+            return kExitLockstepTimeout;
+          }
+          in_.cv.wait_for(lock, std::chrono::milliseconds(20));
+        }
+      }
+      for (std::uint64_t i = 0; i < P; ++i) {
+        const AgentSample* offer = (i == 0 && leader) ? &leader->s : nullptr;
+        const AgentSample& s = core_->Step(offer);
+        ++steps_;
+        if (i == 0) Publish(s);
+      }
+      idl::ClockAck ack;
+      ack.agent_id(static_cast<std::uint16_t>(opt_.agent_id));
+      ack.mission_id(mission_id_);
+      ack.frame(frame_);
+      ack_writer_->Write(ack);
+      ++frame_;
+      if (MonoNs() - last_announce_ns_ >= announce_ns) Announce();
+      if (stop.load()) break;
+    }
+  }
+  return kExitOk;
+}
+
+AgentRunner::AgentRunner(const AgentOptions& options) : impl_(std::make_unique<Impl>(options)) {}
+AgentRunner::~AgentRunner() = default;
+int AgentRunner::Run(const std::atomic<bool>& stop) { return impl_->Run(stop); }
+
+}  // namespace swarm::dds
