@@ -122,7 +122,22 @@ void ValidateGains(ControllerType type, const std::array<AxisGains, kNumAxes>& g
 }
 
 AxisController::AxisController(ControllerType type, Switching sw, const AxisGains& g)
-    : type_(type), sw_(sw), g_(g) {}
+    : type_(type), gamma_is_4_3_(std::abs(g.gamma - 4.0 / 3.0) < 1e-15), sw_(sw), g_(g) {}
+
+// sig(x)^gamma and sig(x)^(2 - gamma); for gamma = 4/3 these are x |x|^(1/3) and
+// sign(x) |x|^(2/3), computed with cbrt (about 3x cheaper than pow).
+double AxisController::SigGamma(double x) const {
+  if (gamma_is_4_3_) return x * std::cbrt(std::abs(x));
+  return Sig(x, g_.gamma);
+}
+
+double AxisController::SigTwoMinusGamma(double x) const {
+  if (gamma_is_4_3_) {
+    const double c = std::cbrt(x);
+    return c * std::abs(c);
+  }
+  return Sig(x, 2.0 - g_.gamma);
+}
 
 void AxisController::Reset() {
   w_ = 0.0;
@@ -143,8 +158,8 @@ double AxisController::Update(double e, double e_dot, double dt_s) {
   double s = 0.0, nu_eq = 0.0;
   if (IsTerminal(type_)) {
     // NTSM surface (4.1 fixed): s = e + c sig(e_dot)^gamma; nonsingular nu_eq uses 2 - gamma > 0.
-    s = e + g_.c * Sig(e_dot, g_.gamma);
-    nu_eq = -Sig(e_dot, 2.0 - g_.gamma) / (g_.c * g_.gamma);
+    s = e + g_.c * SigGamma(e_dot);
+    nu_eq = -SigTwoMinusGamma(e_dot) / (g_.c * g_.gamma);
   } else {
     // Linear surface (3.5): s = e_dot + lambda e.
     s = e_dot + g_.lambda * e;
@@ -163,9 +178,9 @@ double AxisController::Update(double e, double e_dot, double dt_s) {
     }
     double root = 0.0;
     switch (sw_) {
-      case Switching::kSign: root = Sig(s, 0.5); break;
+      case Switching::kSign: root = Sign(s) * std::sqrt(std::abs(s)); break;
       case Switching::kSat:
-        root = std::abs(s) < g_.delta ? std::sqrt(g_.delta) * (s / g_.delta) : Sig(s, 0.5);
+        root = std::abs(s) < g_.delta ? std::sqrt(g_.delta) * (s / g_.delta) : Sign(s) * std::sqrt(std::abs(s));
         break;
       case Switching::kTanh: root = std::sqrt(std::abs(s)) * std::tanh(s / g_.delta); break;
     }

@@ -80,7 +80,7 @@ std::string FormatTable(const std::vector<ExperimentRow>& rows, bool show_scale)
       std::snprintf(buf, sizeof buf, " x%.1f |", r.controller.gain_scale);
       os << buf;
     }
-    std::snprintf(buf, sizeof buf, " %.2f | %.2f | %.2f | %.1f | %.1f | %.1f | %.1f | %.3f | %.2f |\n",
+    std::snprintf(buf, sizeof buf, " %.2f | %.2f | %.2f | %.1f | %.3g | %.3g | %.3g | %.3g | %.2f |\n",
                   m.rms_m * 1e3, m.max_m * 1e3, m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0],
                   m.control_tv_per_s[1], m.control_tv_per_s[2], m.control_tv_per_s[3],
                   m.rotor_saturation_fraction * 100.0);

@@ -73,7 +73,10 @@ class AxisController {
 
  private:
   [[nodiscard]] double SwitchFn(double s) const;
+  [[nodiscard]] double SigGamma(double x) const;
+  [[nodiscard]] double SigTwoMinusGamma(double x) const;
   ControllerType type_ = ControllerType::kNtst;
+  bool gamma_is_4_3_ = false;  ///< the default exponent: cbrt instead of pow (hot path)
   Switching sw_ = Switching::kSat;
   AxisGains g_{};
   double w_ = 0.0;
