@@ -12,6 +12,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 namespace swarm::dds {
@@ -96,6 +97,12 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     disc.m_DiscoveryServers.clear();
     disc.m_DiscoveryServers.push_back(server);
   }
+  // Without the shared-memory transport (udp_only.xml) data-sharing is switched off too:
+  // both need /dev/shm, which the profile says is not there.
+  shm_ = qos.transport().use_builtin_transports;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) shm_ = true;
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain_id), qos);
   if (participant_ == nullptr) {
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(o.domain_id));
@@ -144,20 +151,22 @@ fdds::Topic* Participant::GetTopic(const std::string& name, fdds::TypeSupport ty
 }
 
 WriterQos Participant::WriterQosFor(std::string_view profile, const WriterQos& fallback) const {
-  if (!have_profiles_ || !DefinesProfile(profile_text_, profile)) return fallback;
   WriterQos q = fallback;
-  if (publisher_->get_datawriter_qos_from_profile(std::string(profile), q) != ReturnCode_t::RETCODE_OK) {
+  if (have_profiles_ && DefinesProfile(profile_text_, profile) &&
+      publisher_->get_datawriter_qos_from_profile(std::string(profile), q) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("bad data_writer profile '" + std::string(profile) + "'");
   }
+  if (!shm_) q.data_sharing().off();
   return q;
 }
 
 ReaderQos Participant::ReaderQosFor(std::string_view profile, const ReaderQos& fallback) const {
-  if (!have_profiles_ || !DefinesProfile(profile_text_, profile)) return fallback;
   ReaderQos q = fallback;
-  if (subscriber_->get_datareader_qos_from_profile(std::string(profile), q) != ReturnCode_t::RETCODE_OK) {
+  if (have_profiles_ && DefinesProfile(profile_text_, profile) &&
+      subscriber_->get_datareader_qos_from_profile(std::string(profile), q) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("bad data_reader profile '" + std::string(profile) + "'");
   }
+  if (!shm_) q.data_sharing().off();
   return q;
 }
 

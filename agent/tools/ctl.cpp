@@ -3,6 +3,7 @@
 //   swarm_ctl command abort|land|hover|promote --target ID|all
 //   swarm_ctl clock [--frames N] [--period-steps 10]              (lockstep driver)
 //   swarm_ctl watch [--duration-s S] [--json]
+//   swarm_ctl ids FILE.json [--duration]                          (for scripts; no DDS)
 // Common: --domain D --profile FILE.xml --discovery-server HOST:PORT --log-level LEVEL
 #include <time.h>
 
@@ -477,6 +478,12 @@ int CtlMain(int argc, char** argv) {
   watch->add_flag("--json", watch_json, "one JSON object per line");
   AddCommon(watch, common);
 
+  std::string ids_file;
+  bool ids_duration = false;
+  auto* ids = app.add_subcommand("ids", "print a mission's agent ids (leader first, then slot order); no DDS");
+  ids->add_option("file", ids_file, "mission JSON file")->required()->check(CLI::ExistingFile);
+  ids->add_flag("--duration", ids_duration, "print the mission duration [s] instead");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -492,10 +499,24 @@ int CtlMain(int argc, char** argv) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   try {
+    if (*ids) {
+      const core::Mission m = core::ParseMissionText(ReadFile(ids_file));
+      if (ids_duration) {
+        std::printf("%g\n", m.duration_s);
+      } else {
+        std::string line;
+        for (int id : m.AgentIds()) line += (line.empty() ? "" : " ") + std::to_string(id);
+        std::printf("%s\n", line.c_str());
+      }
+      return 0;
+    }
     if (*mission) return RunMission(common, ma);
     if (*command) return RunCommand(common, kind, target, cmd_wait_s);
     if (*clock) return RunClock(common, ca);
     if (*watch) return RunWatch(common, watch_s, watch_json);
+  } catch (const core::MissionError& e) {
+    std::fprintf(stderr, "swarm_ctl: %s\n", e.what());
+    return 1;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "swarm_ctl: %s\n", e.what());
     return 2;

@@ -76,6 +76,7 @@ class Participant {
 
   int domain_id_ = 0;
   bool have_profiles_ = false;
+  bool shm_ = true;  ///< the shared-memory transport is in use
   std::string profile_text_;  ///< to know which profile names the file defines
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

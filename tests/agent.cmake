@@ -1,0 +1,14 @@
+# Agent tests (tests/agent/): IDL<->core conversions (unit) and multi-process DDS runs
+# (integration; each test on its own DDS domain id, 50-69, so parallel runs cannot collide).
+if(TARGET swarm::dds)
+  swarm_add_gtest(test_agent_convert LABEL unit
+    SOURCES agent/test_convert.cpp
+    LIBS swarm::dds)
+
+  if(TARGET swarm::simlib)
+    swarm_add_gtest(test_agent_integration LABEL integration TIMEOUT 240
+      SOURCES agent/test_realtime.cpp agent/test_lockstep.cpp agent/test_faults.cpp
+      LIBS swarm::dds swarm::simlib)
+    add_dependencies(test_agent_integration swarm_agent swarm_ctl)
+  endif()
+endif()

@@ -1,0 +1,381 @@
+// Helpers for the multi-process agent tests: spawn/stop processes by PID, watch
+// announce/health over DDS, check /dev/shm, and measure formation errors from the agents'
+// CSV records against the leader's recorded truth. No gtest here: bench/ uses it too.
+#pragma once
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "swarm/core/formation.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/dds/convert.hpp"
+#include "swarm/dds/participant.hpp"
+#include "swarm/dds/record.hpp"
+
+extern char** environ;
+
+namespace swarm::test {
+
+namespace fs = std::filesystem;
+
+inline std::string Bin(const std::string& name) { return std::string(SWARM_BINARY_DIR) + "/agent/" + name; }
+inline std::string Src(const std::string& rel) { return std::string(SWARM_SOURCE_DIR) + "/" + rel; }
+
+inline std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// A fresh directory under the build tree for one test's logs and records (kept for
+/// inspection after a failure).
+inline std::string TestDir(const std::string& name) {
+  const fs::path d = fs::path(SWARM_BINARY_DIR) / "test-agent-runs" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+/// A child process started with posix_spawn; killed (SIGKILL) by the destructor if still
+/// running, so every exit path of a test stops it.
+class Proc {
+ public:
+  Proc() = default;
+  Proc(const std::vector<std::string>& argv, const std::string& log_path) { Start(argv, log_path); }
+  Proc(const Proc&) = delete;
+  Proc& operator=(const Proc&) = delete;
+  Proc(Proc&& o) noexcept : pid_(o.pid_), status_(o.status_), log_(std::move(o.log_)) { o.pid_ = -1; }
+  ~Proc() {
+    if (pid_ > 0 && Running()) {
+      ::kill(pid_, SIGKILL);
+      Wait(5.0);
+    }
+  }
+
+  void Start(const std::vector<std::string>& argv, const std::string& log_path) {
+    log_ = log_path;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) throw std::runtime_error("posix_spawn " + argv[0] + " failed: " + std::to_string(rc));
+    pid_ = pid;
+  }
+
+  [[nodiscard]] int pid() const { return pid_; }
+  [[nodiscard]] const std::string& log() const { return log_; }
+
+  bool Running() {
+    if (pid_ <= 0 || exited_) return false;
+    int st = 0;
+    const pid_t r = waitpid(pid_, &st, WNOHANG);
+    if (r == pid_) {
+      exited_ = true;
+      status_ = st;
+      return false;
+    }
+    return r == 0;
+  }
+
+  void Signal(int sig) {
+    if (Running()) ::kill(pid_, sig);
+  }
+
+  /// Waits for the exit; returns the exit code (128+signal if killed), or -1 on timeout.
+  int Wait(double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Running()) {
+      if (std::chrono::steady_clock::now() > until) return -1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (!exited_) return -1;
+    if (WIFEXITED(status_)) return WEXITSTATUS(status_);
+    if (WIFSIGNALED(status_)) return 128 + WTERMSIG(status_);
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int status_ = 0;
+  bool exited_ = false;
+  std::string log_;
+};
+
+/// Every /dev/shm path a process maps or holds open.
+inline std::set<std::string> ShmFilesOf(int pid) {
+  std::set<std::string> out;
+  std::ifstream maps("/proc/" + std::to_string(pid) + "/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    const auto p = line.find("/dev/shm/");
+    if (p != std::string::npos) {
+      std::string path = line.substr(p);
+      if (const auto d = path.find(" (deleted)"); d != std::string::npos) path.resize(d);
+      out.insert(path);
+    }
+  }
+  const std::string fd_dir = "/proc/" + std::to_string(pid) + "/fd";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fd_dir, ec)) {
+    std::error_code ec2;
+    const auto target = fs::read_symlink(e.path(), ec2);
+    if (!ec2 && target.string().rfind("/dev/shm/", 0) == 0) out.insert(target.string());
+  }
+  return out;
+}
+
+/// Paths in `files` that still exist and that no running process maps or holds open.
+inline std::vector<std::string> LeftoverShm(const std::set<std::string>& files) {
+  std::set<std::string> in_use;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    for (const auto& f : ShmFilesOf(std::stoi(name))) in_use.insert(f);
+  }
+  std::vector<std::string> left;
+  for (const auto& f : files) {
+    if (fs::exists(f) && in_use.count(f) == 0) left.push_back(f);
+  }
+  return left;
+}
+
+/// Announce/health of every agent on a domain, seen by a participant in the test process.
+class Watcher {
+ public:
+  explicit Watcher(int domain, const std::string& profile = "", dds::ParticipantOptions o = {}) {
+    o.domain_id = domain;
+    o.name = "test_watcher";
+    if (!profile.empty()) o.profile_file = profile;
+    p_ = std::make_unique<dds::Participant>(o);
+    r_ = std::make_unique<dds::Reader<idl::AgentAnnounce>>(
+        *p_, std::string(dds::kAnnounceTopic), dds::kProfileAnnounceReader, dds::AnnounceReaderQos(),
+        [this](const idl::AgentAnnounce& a, const eprosima::fastdds::dds::SampleInfo& info) {
+          if (!info.valid_data) return;
+          auto h = dds::FromIdl(a);
+          if (!h) return;
+          std::lock_guard<std::mutex> lock(mu_);
+          agents_[h->agent_id] = *h;
+          cv_.notify_all();
+        });
+  }
+  ~Watcher() {
+    r_.reset();
+    p_.reset();
+  }
+
+  std::map<int, dds::AgentHealth> Agents() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return agents_;
+  }
+
+  /// Polls `pred` on every announce until true or timeout.
+  bool WaitFor(const std::function<bool(const std::map<int, dds::AgentHealth>&)>& pred, double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!pred(agents_)) {
+      if (cv_.wait_until(lock, until) == std::cv_status::timeout && !pred(agents_)) return false;
+    }
+    return true;
+  }
+
+  /// Every id in `ids` announces mission `mission_id` != 0 (any if 0) with time >= t_s.
+  bool WaitMissionTime(const std::vector<int>& ids, double t_s, double timeout_s) {
+    return WaitFor(
+        [&](const std::map<int, dds::AgentHealth>& a) {
+          for (int id : ids) {
+            auto it = a.find(id);
+            if (it == a.end() || it->second.mission_id == 0 || it->second.mission_time_s < t_s) return false;
+          }
+          return true;
+        },
+        timeout_s);
+  }
+
+  dds::Participant& participant() { return *p_; }
+
+ private:
+  std::unique_ptr<dds::Participant> p_;
+  std::unique_ptr<dds::Reader<idl::AgentAnnounce>> r_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<int, dds::AgentHealth> agents_;
+};
+
+/// A mission file with some top-level keys replaced (e.g. on_leader_loss), written to dir.
+inline std::string MissionVariant(const std::string& base_rel, const std::string& dir, const std::string& name,
+                                  const std::map<std::string, std::string>& replace_json) {
+  auto j = nlohmann::json::parse(ReadText(Src(base_rel)));
+  for (const auto& [k, v] : replace_json) j[k] = nlohmann::json::parse(v);
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << j.dump(2);
+  return path;
+}
+
+/// The leader's recorded state at time t, interpolated between the bracketing samples.
+inline std::optional<core::LeaderEstimate> LeaderAt(const std::vector<dds::RecordRow>& L, double t) {
+  if (L.empty() || t < L.front().s.t_s || t > L.back().s.t_s) return std::nullopt;
+  auto it = std::lower_bound(L.begin(), L.end(), t, [](const dds::RecordRow& r, double x) { return r.s.t_s < x; });
+  if (it == L.begin()) ++it;
+  if (it == L.end()) return std::nullopt;
+  const auto& b = it->s;
+  const auto& a = std::prev(it)->s;
+  if (b.t_s - a.t_s > 0.05) return std::nullopt;  // a gap (the leader was not running)
+  const double w = b.t_s > a.t_s ? (t - a.t_s) / (b.t_s - a.t_s) : 0.0;
+  core::LeaderEstimate e;
+  e.p_W = a.p_W + w * (b.p_W - a.p_W);
+  e.v_W = a.v_W + w * (b.v_W - a.v_W);
+  e.a_ref_W = a.a_ref_W + w * (b.a_ref_W - a.a_ref_W);
+  e.yaw_rad = core::WrapAngle(a.euler_rad.z() + w * core::WrapAngle(b.euler_rad.z() - a.euler_rad.z()));
+  e.yaw_rate_rad_s = a.yaw_rate_rad_s + w * (b.yaw_rate_rad_s - a.yaw_rate_rad_s);
+  return e;
+}
+
+struct ErrorSample {
+  double t_s;
+  double error_m;
+};
+
+/// A follower's true formation error against the leader's recorded state, at every follower
+/// sample inside the leader's record. offset/dz: the follower's slot relative to `L`.
+inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow>& F,
+                                                const std::vector<dds::RecordRow>& L, const core::Vec2& offset_m,
+                                                double dz_m, double t_from = -1e9, double t_to = 1e9) {
+  std::vector<ErrorSample> out;
+  for (const auto& r : F) {
+    if (r.s.t_s < t_from || r.s.t_s > t_to) continue;
+    const auto e = LeaderAt(L, r.s.t_s);
+    if (!e) continue;
+    const core::SlotKinematics slot = core::SlotOf(*e, offset_m, dz_m);
+    out.push_back({r.s.t_s, (r.s.p_W - slot.p_W).norm()});
+  }
+  return out;
+}
+
+inline double Rms(const std::vector<ErrorSample>& e) {
+  if (e.empty()) return NAN;
+  double s = 0;
+  for (const auto& x : e) s += x.error_m * x.error_m;
+  return std::sqrt(s / static_cast<double>(e.size()));
+}
+
+inline double MaxOf(const std::vector<ErrorSample>& e) {
+  double m = 0;
+  for (const auto& x : e) m = std::max(m, x.error_m);
+  return m;
+}
+
+inline nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(ReadText(path)); }
+
+/// A set of agent processes on one domain; stops them all (SIGTERM, then SIGKILL) on exit.
+class Swarm {
+ public:
+  Swarm(int domain, std::string dir) : domain_(domain), dir_(std::move(dir)) {}
+  ~Swarm() { StopAll(1.0); }
+
+  Proc& StartAgent(int id, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv = {Bin("swarm_agent"), "--id", std::to_string(id), "--domain",
+                                     std::to_string(domain_), "--record", Record(id), "--stats", Stats(id),
+                                     "--announce-period-s", "0.2"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    agents_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
+    return *agents_[id];
+  }
+
+  Proc& StartCtl(const std::string& name, const std::vector<std::string>& args) {
+    std::vector<std::string> argv = {Bin("swarm_ctl")};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.push_back("--domain");
+    argv.push_back(std::to_string(domain_));
+    ctls_.push_back(std::make_unique<Proc>(argv, dir_ + "/" + name + ".log"));
+    return *ctls_.back();
+  }
+
+  Proc& agent(int id) { return *agents_.at(id); }
+  [[nodiscard]] std::string Record(int id) const { return dir_ + "/agent" + std::to_string(id) + ".csv"; }
+  [[nodiscard]] std::string Stats(int id) const { return dir_ + "/agent" + std::to_string(id) + ".json"; }
+  [[nodiscard]] const std::string& dir() const { return dir_; }
+  [[nodiscard]] int domain() const { return domain_; }
+
+  /// /dev/shm files of every running agent (call before stopping them).
+  std::set<std::string> ShmFiles() {
+    std::set<std::string> all;
+    for (auto& [id, p] : agents_) {
+      if (p->Running()) {
+        for (const auto& f : ShmFilesOf(p->pid())) all.insert(f);
+      }
+    }
+    return all;
+  }
+
+  /// SIGTERM to everyone, then waits; returns the longest time to exit [s] (or a negative
+  /// value if someone had to be killed). Exit codes land in exit_codes().
+  double StopAll(double timeout_s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (auto& p : ctls_) p->Signal(SIGTERM);
+    for (auto& [id, p] : agents_) p->Signal(SIGTERM);
+    double worst = 0.0;
+    for (auto& [id, p] : agents_) {
+      const int rc = p->Wait(timeout_s);
+      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (rc < 0) {
+        p->Signal(SIGKILL);
+        p->Wait(5.0);
+        worst = -1.0;
+      } else if (worst >= 0.0) {
+        worst = std::max(worst, dt);
+      }
+      if (!exit_codes_.count(id)) exit_codes_[id] = rc;
+    }
+    for (auto& p : ctls_) {
+      if (p->Wait(timeout_s) < 0) {
+        p->Signal(SIGKILL);
+        p->Wait(5.0);
+      }
+    }
+    return worst;
+  }
+
+  [[nodiscard]] const std::map<int, int>& exit_codes() const { return exit_codes_; }
+
+ private:
+  int domain_;
+  std::string dir_;
+  std::map<int, std::unique_ptr<Proc>> agents_;
+  std::vector<std::unique_ptr<Proc>> ctls_;
+  std::map<int, int> exit_codes_;
+};
+
+}  // namespace swarm::test

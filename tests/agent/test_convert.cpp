@@ -1,0 +1,272 @@
+// IDL <-> core conversions (STYLE.md practice 9: free functions with round-trip tests), the
+// CDR wire format of the generated types, and the CSV record. Exact equality throughout:
+// conversions copy doubles, nothing may change a bit.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "swarm/dds/convert.hpp"
+#include "swarm/dds/qos.hpp"
+#include "swarm/dds/record.hpp"
+#include "swarm/idl/swarmPubSubTypes.h"
+
+namespace swarm::dds {
+namespace {
+
+core::AgentSample RandomSample(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  core::AgentSample s;
+  s.agent_id = static_cast<std::uint16_t>(rng() % 65536);
+  s.seq = static_cast<std::uint32_t>(rng());
+  s.t_s = std::abs(u(rng));
+  s.role = static_cast<core::AgentRole>(rng() % 3);
+  s.status = static_cast<core::AgentStatus>(rng() % 6);
+  s.leader_id = static_cast<std::int32_t>(rng() % 300) - 1;
+  s.p_W = {u(rng), u(rng), u(rng)};
+  s.v_W = {u(rng), u(rng), u(rng)};
+  s.a_ref_W = {u(rng), u(rng), u(rng)};
+  s.euler_rad = {u(rng), u(rng), u(rng)};
+  s.yaw_rate_rad_s = u(rng);
+  s.omega_B_rad_s = {u(rng), u(rng), u(rng)};
+  s.rotor_rad_s = {u(rng), u(rng), u(rng), u(rng)};
+  s.u = {u(rng), u(rng), u(rng), u(rng)};
+  s.euler_cmd_rad = {u(rng), u(rng), u(rng)};
+  for (double& x : s.surface) x = u(rng);
+  s.p_ref_W = {u(rng), u(rng), u(rng)};
+  s.error_m = {u(rng), u(rng), u(rng)};
+  s.rotor_saturated = (rng() & 1) != 0;
+  s.u_saturated = (rng() & 2) != 0;
+  s.leader_samples_rejected = static_cast<std::uint32_t>(rng());
+  return s;
+}
+
+/// Serializes with the generated type support and reads it back (the bytes on the wire).
+template <typename PubSub, typename T>
+T ThroughCdr(const T& in) {
+  PubSub ts;
+  const auto size = ts.getSerializedSizeProvider(const_cast<T*>(&in))();
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(size);
+  EXPECT_TRUE(ts.serialize(const_cast<T*>(&in), &payload));
+  T out;
+  EXPECT_TRUE(ts.deserialize(&payload, &out));
+  return out;
+}
+
+TEST(ConvertState, RoundTripIsExact) {
+  std::mt19937_64 rng(42);
+  for (int i = 0; i < 200; ++i) {
+    const core::AgentSample s = RandomSample(rng);
+    const std::uint64_t mission_id = rng();
+    const auto stamp = static_cast<std::int64_t>(rng() >> 1);
+    const idl::AgentState wire = ToIdl(s, mission_id, stamp);
+    EXPECT_EQ(wire.mission_id(), mission_id);
+    EXPECT_EQ(wire.stamp_ns(), stamp);
+    const auto back = FromIdl(wire);
+    ASSERT_TRUE(back.has_value());
+    EXPECT_TRUE(SameSample(s, *back)) << "sample " << i;
+    const auto via_cdr = FromIdl(ThroughCdr<idl::AgentStatePubSubType>(wire));
+    ASSERT_TRUE(via_cdr.has_value());
+    EXPECT_TRUE(SameSample(s, *via_cdr)) << "sample " << i << " through CDR";
+  }
+}
+
+TEST(ConvertState, FieldsLandWhereTheirNamesSay) {
+  core::AgentSample s;
+  s.p_W = {1, 2, 3};
+  s.v_W = {4, 5, 6};
+  s.a_ref_W = {7, 8, 9};
+  s.u = {10, 11, 12, 13};
+  s.t_s = 2.5;
+  const idl::AgentState w = ToIdl(s, 7, 0);
+  EXPECT_EQ(w.position_m()[2], 3.0);
+  EXPECT_EQ(w.velocity_m_s()[0], 4.0);
+  EXPECT_EQ(w.accel_ref_m_s2()[1], 8.0);
+  EXPECT_EQ(w.thrust_N(), 10.0);
+  EXPECT_EQ(w.roll_input_N(), 11.0);
+  EXPECT_EQ(w.pitch_input_N(), 12.0);
+  EXPECT_EQ(w.yaw_torque_N_m(), 13.0);
+  EXPECT_EQ(w.mission_time_s(), 2.5);
+}
+
+TEST(ConvertState, NonFiniteNumbersPassThroughForTheEstimatorToReject) {
+  core::AgentSample s;
+  s.p_W.x() = std::numeric_limits<double>::quiet_NaN();
+  s.v_W.y() = std::numeric_limits<double>::infinity();
+  const auto back = FromIdl(ThroughCdr<idl::AgentStatePubSubType>(ToIdl(s, 1, 0)));
+  ASSERT_TRUE(back.has_value());
+  EXPECT_TRUE(std::isnan(back->p_W.x()));
+  EXPECT_TRUE(std::isinf(back->v_W.y()));
+}
+
+TEST(ConvertState, OutOfRangeEnumsAreRejected) {
+  idl::AgentState w = ToIdl(core::AgentSample{}, 1, 0);
+  w.role(static_cast<idl::AgentRole>(7));
+  EXPECT_FALSE(FromIdl(w).has_value());
+  w = ToIdl(core::AgentSample{}, 1, 0);
+  w.status(static_cast<idl::AgentStatus>(99));
+  EXPECT_FALSE(FromIdl(w).has_value());
+}
+
+TEST(ConvertEnums, EveryValueRoundTrips) {
+  for (auto r : {core::AgentRole::kIdle, core::AgentRole::kLeader, core::AgentRole::kFollower}) {
+    EXPECT_EQ(FromIdl(ToIdl(r)), r);
+  }
+  for (auto s : {core::AgentStatus::kIdle, core::AgentStatus::kFlying, core::AgentStatus::kHovering,
+                 core::AgentStatus::kLanding, core::AgentStatus::kLanded, core::AgentStatus::kDone}) {
+    EXPECT_EQ(FromIdl(ToIdl(s)), s);
+  }
+  for (auto m : {Mode::kRealtime, Mode::kLockstep}) EXPECT_EQ(FromIdl(ToIdl(m)), m);
+}
+
+std::string ReadText(const std::string& p) {
+  std::ifstream in(p);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class ConvertMission : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ConvertMission, RoundTripsThroughTheWire) {
+  const std::string path = std::string(SWARM_SOURCE_DIR) + "/missions/" + GetParam();
+  MissionMessage m;
+  m.mission = core::ParseMissionText(ReadText(path));
+  m.mission_id = 0x0123456789abcdefULL;
+  m.start_time_ns = 1'700'000'000'123'456'789LL;
+  const idl::MissionSpec wire = ToIdl(m);
+  const MissionMessage back = FromIdl(ThroughCdr<idl::MissionSpecPubSubType>(wire));
+  EXPECT_EQ(back.mission_id, m.mission_id);
+  EXPECT_EQ(back.start_time_ns, m.start_time_ns);
+  EXPECT_TRUE(back.mission == m.mission);
+}
+
+INSTANTIATE_TEST_SUITE_P(Missions, ConvertMission,
+                         ::testing::Values("paper_mission1.json", "paper_mission2.json", "paper_mission3.json",
+                                           "example_ring_figure8.json", "example_waypoints.json"));
+
+TEST(ConvertMissionErrors, InvalidDocumentIsRejectedWithItsPath) {
+  auto j = nlohmann::json::parse(ReadText(std::string(SWARM_SOURCE_DIR) + "/missions/paper_mission1.json"));
+  j["formation"]["slots"][1]["id"] = 1;  // duplicate of slot 0
+  idl::MissionSpec spec;
+  spec.mission_id(5);
+  spec.mission_json(j.dump());
+  try {
+    (void)FromIdl(spec);
+    FAIL() << "accepted a mission with a duplicate slot id";
+  } catch (const core::MissionError& e) {
+    EXPECT_EQ(e.path(), "/formation/slots/1/id");
+    EXPECT_EQ(e.rule(), "duplicate_id");
+  }
+  spec.mission_json("{ not json");
+  EXPECT_THROW((void)FromIdl(spec), core::MissionError);
+}
+
+TEST(ConvertMissionErrors, MissionIdZeroIsRejected) {
+  MissionMessage m;
+  m.mission = core::ParseMissionText(ReadText(std::string(SWARM_SOURCE_DIR) + "/missions/paper_mission1.json"));
+  idl::MissionSpec spec = ToIdl(m);
+  spec.mission_id(0);
+  EXPECT_THROW((void)FromIdl(spec), core::MissionError);
+}
+
+TEST(ConvertCommand, RoundTripsEveryKind) {
+  for (auto k : {CommandKind::kAbort, CommandKind::kLand, CommandKind::kHover, CommandKind::kPromote}) {
+    CommandMessage c{123456789ULL, k, 3, -42};
+    const auto back = FromIdl(ThroughCdr<idl::CommandPubSubType>(ToIdl(c)));
+    ASSERT_TRUE(back.has_value());
+    EXPECT_EQ(*back, c);
+    EXPECT_EQ(ParseCommandKind(ToString(k)), k);
+  }
+  EXPECT_FALSE(ParseCommandKind("explode").has_value());
+  idl::Command bad = ToIdl(CommandMessage{});
+  bad.kind(static_cast<idl::CommandKind>(17));
+  EXPECT_FALSE(FromIdl(bad).has_value());
+}
+
+TEST(ConvertHealth, RoundTrips) {
+  AgentHealth h;
+  h.agent_id = 17;
+  h.host = "host-a";
+  h.pid = 4242;
+  h.version = "0.1.0";
+  h.controller = "ntstsmc/sat/tuned";
+  h.mode = Mode::kLockstep;
+  h.role = core::AgentRole::kFollower;
+  h.status = core::AgentStatus::kLanding;
+  h.leader_id = 3;
+  h.mission_id = 99;
+  h.mission_name = "m";
+  h.mission_time_s = 12.25;
+  h.stamp_ns = 123;
+  h.ready = true;
+  h.lockstep_frame = 1000;
+  h.steps = 1;
+  h.loop_overruns = 2;
+  h.deadline_misses = 3;
+  h.dds_deadline_missed = 4;
+  h.leader_samples_received = 5;
+  h.leader_accepted = 6;
+  h.leader_non_finite = 7;
+  h.leader_out_of_order = 8;
+  h.leader_implausible = 9;
+  h.leader_wrong_sender = 10;
+  h.leader_losses = 11;
+  h.leader_loss_cause = "liveliness";
+  h.missions_rejected = 12;
+  h.qos_incompatible = 13;
+  h.last_error = "mission /x: bad";
+  const auto back = FromIdl(ThroughCdr<idl::AgentAnnouncePubSubType>(ToIdl(h)));
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(*back, h);
+}
+
+TEST(Record, CsvRoundTripIsExact) {
+  const std::string path = std::string(SWARM_BINARY_DIR) + "/test_record_roundtrip.csv";
+  std::mt19937_64 rng(7);
+  std::vector<core::AgentSample> in;
+  {
+    SampleRecorder rec(path);
+    for (int i = 0; i < 50; ++i) {
+      in.push_back(RandomSample(rng));
+      rec.Add(in.back(), 0xfedcba9876543210ULL, 1'800'000'000'000'000'001LL + i);
+    }
+  }
+  const auto rows = ReadRecord(path);
+  ASSERT_EQ(rows.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    EXPECT_TRUE(SameSample(rows[i].s, in[i])) << i;
+    EXPECT_EQ(rows[i].mission_id, 0xfedcba9876543210ULL);
+    EXPECT_EQ(rows[i].stamp_ns, 1'800'000'000'000'000'001LL + static_cast<std::int64_t>(i));
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(Qos, StateReaderAndWriterAreCompatible) {
+  const StateTiming t{0.01, 3, 3};
+  namespace fdds = eprosima::fastdds::dds;
+  const auto w = StateWriterQos(Mode::kRealtime, t);
+  const auto r = StateReaderQos(Mode::kRealtime, t);
+  EXPECT_EQ(w.reliability().kind, fdds::BEST_EFFORT_RELIABILITY_QOS);
+  EXPECT_EQ(w.history().depth, 1);
+  EXPECT_LE(w.deadline().period, r.deadline().period);  // offered <= requested
+  EXPECT_EQ(w.liveliness().kind, fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS);
+  EXPECT_LE(w.liveliness().lease_duration, r.liveliness().lease_duration);
+  EXPECT_NEAR(static_cast<double>(r.deadline().period.to_ns()) * 1e-9, 0.03, 1e-9);
+  const auto wl = StateWriterQos(Mode::kLockstep, t);
+  EXPECT_EQ(wl.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(wl.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_EQ(MissionWriterQos().durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_EQ(MissionReaderQos().reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(CommandWriterQos().durability().kind, fdds::VOLATILE_DURABILITY_QOS);
+  EXPECT_EQ(StateTopic(12), "swarm/agent/12/state");
+}
+
+}  // namespace
+}  // namespace swarm::dds

@@ -1,0 +1,61 @@
+// Lockstep: paper mission 2 with three agent processes driven by swarm_ctl clock must
+// reproduce the in-process simulation with the same delivery model (publish period 0.01 s,
+// one-sample delay: swarm_sim run --publish-period-s 0.01 --latency-s 0.01) at every logged
+// sample. Domain 55.
+#include <gtest/gtest.h>
+
+#include "agent_harness.hpp"
+#include "swarm/sim/simulation.hpp"
+
+namespace swarm::test {
+namespace {
+
+TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
+  const int domain = 55;
+  Swarm swarm(domain, TestDir("lockstep_mission2"));
+  Watcher watch(domain);
+  const std::string mission_file = Src("missions/paper_mission2.json");
+  const core::Mission m = core::ParseMissionText(ReadText(mission_file));
+  for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
+  swarm.StartCtl("ctl_mission", {"mission", mission_file, "--start-in", "0"});
+  Proc& clock = swarm.StartCtl("ctl_clock", {"clock", "--period-steps", "10", "--timeout-s", "60"});
+  const int rc = clock.Wait(180.0);
+  ASSERT_EQ(rc, 0) << ReadText(clock.log());
+  std::printf("%s", ReadText(clock.log()).c_str());
+  swarm.StopAll(5.0);
+  for (const auto& [id, code] : swarm.exit_codes()) EXPECT_EQ(code, 0) << "agent " << id;
+
+  sim::SimOptions o;
+  o.delivery.publish_period_s = 0.01;
+  o.delivery.latency_s = 0.01;
+  o.log_period_s = 0.01;
+  const sim::SimResult ref = sim::Simulation(m, o).Run();
+  std::map<std::pair<int, std::uint32_t>, const core::AgentSample*> by_key;
+  for (const auto& r : ref.recording.records) by_key[{r.s.agent_id, r.s.seq}] = &r.s;
+
+  const std::size_t expected = static_cast<std::size_t>(std::llround(m.duration_s / 0.001)) / 10 + 1;
+  for (int id : m.AgentIds()) {
+    const auto rows = dds::ReadRecord(swarm.Record(id));
+    EXPECT_EQ(rows.size(), expected) << "agent " << id << " published samples";
+    std::size_t common = 0;
+    double worst = 0.0;
+    for (const auto& row : rows) {
+      auto it = by_key.find({id, row.s.seq});
+      if (it == by_key.end()) continue;
+      ++common;
+      EXPECT_EQ(row.s.t_s, it->second->t_s);
+      const double d = (row.s.p_W - it->second->p_W).norm();
+      worst = std::max(worst, d);
+      if (d > 1e-6) {
+        ADD_FAILURE() << "agent " << id << " t=" << row.s.t_s << " s: |p_dds - p_sim| = " << d << " m";
+        break;
+      }
+    }
+    EXPECT_EQ(common, expected) << "agent " << id;
+    std::printf("agent %d: %zu samples compared, max |p_dds - p_sim| = %.3g m\n", id, common, worst);
+  }
+}
+
+}  // namespace
+}  // namespace swarm::test
