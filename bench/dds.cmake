@@ -1,0 +1,10 @@
+# DDS agent benchmarks (docs/benchmarks.md "DDS agents"); included by bench/CMakeLists.txt.
+# They start swarm_agent/swarm_ctl processes from the build tree, like the integration tests.
+foreach(b dds_latency dds_scale)
+  add_executable(swarm_bench_${b} ${CMAKE_CURRENT_LIST_DIR}/${b}.cpp)
+  target_link_libraries(swarm_bench_${b} PRIVATE swarm::dds CLI11::CLI11 nlohmann_json::nlohmann_json
+                                                 swarm::warnings)
+  target_compile_definitions(swarm_bench_${b} PRIVATE
+    SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(swarm_bench_${b} swarm_agent swarm_ctl)
+endforeach()

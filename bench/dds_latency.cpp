@@ -1,0 +1,192 @@
+// DDS agents: leader-to-follower one-way latency, p50 and p99, from the timestamps in the
+// samples (stamp_ns at write, CLOCK_REALTIME at the follower's listener), beside a raw
+// Fast DDS probe that publishes the same payload type at the same rate in the same run.
+// Results and how to reproduce them: docs/benchmarks.md "DDS agents".
+//
+//   swarm_bench_dds_latency [--domain 70] [--duration-s 20] [--out FILE.json]
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <nlohmann/json.hpp>
+
+#include "../tests/agent/agent_harness.hpp"
+#include "swarm/idl/swarmPubSubTypes.h"
+
+namespace swarm::bench {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using test::Proc;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+std::int64_t RealNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+constexpr const char* kProbeTopic = "bench/probe";
+
+/// The raw probe: plain Fast DDS entities (no swarm::dds wrappers, no AgentCore), the same
+/// payload type and state QoS as the agents. Publisher at `rate_hz`, or subscriber that
+/// records recv - stamp and writes p50/p99 to `out` at exit.
+int Probe(bool publisher, int domain, double rate_hz, const std::string& out) {
+  auto* f = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipant* p = f->create_participant(static_cast<fdds::DomainId_t>(domain), fdds::PARTICIPANT_QOS_DEFAULT);
+  fdds::TypeSupport type(new idl::AgentStatePubSubType());
+  type.register_type(p);
+  fdds::Topic* topic = p->create_topic(kProbeTopic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  const dds::StateTiming timing{1.0 / rate_hz, 3, 3};
+  int rc = 0;
+  if (publisher) {
+    fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::DataWriter* w = pub->create_datawriter(topic, dds::StateWriterQos(dds::Mode::kRealtime, timing));
+    idl::AgentState s;
+    s.agent_id(999);
+    const auto period = static_cast<std::int64_t>(1e9 / rate_hz);
+    timespec next{};
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    std::uint32_t seq = 0;
+    while (!g_stop.load()) {
+      next.tv_nsec += period;
+      while (next.tv_nsec >= 1'000'000'000) {
+        next.tv_nsec -= 1'000'000'000;
+        ++next.tv_sec;
+      }
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+      s.seq(seq++);
+      s.mission_time_s(seq * 1e-2);
+      s.position_m()[0] = seq;
+      s.stamp_ns(RealNs());
+      w->write(&s);
+    }
+    pub->delete_datawriter(w);
+    p->delete_publisher(pub);
+  } else {
+    struct Listener : fdds::DataReaderListener {
+      std::mutex mu;
+      std::vector<std::int64_t> lat;
+      idl::AgentState buf;
+      void on_data_available(fdds::DataReader* r) override {
+        fdds::SampleInfo info;
+        while (r->take_next_sample(&buf, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+          if (!info.valid_data) continue;
+          const std::int64_t now = RealNs();
+          std::lock_guard<std::mutex> lock(mu);
+          lat.push_back(now - buf.stamp_ns());
+        }
+      }
+    } listener;
+    listener.lat.reserve(1 << 20);
+    fdds::Subscriber* sub = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    fdds::DataReader* r = sub->create_datareader(topic, dds::StateReaderQos(dds::Mode::kRealtime, timing), &listener);
+    while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    r->set_listener(nullptr);
+    sub->delete_datareader(r);
+    p->delete_subscriber(sub);
+    std::vector<std::int64_t> lat;
+    {
+      std::lock_guard<std::mutex> lock(listener.mu);
+      lat = listener.lat;
+    }
+    std::sort(lat.begin(), lat.end());
+    auto pct = [&](double q) {
+      return lat.empty() ? 0.0
+                         : static_cast<double>(lat[std::min(lat.size() - 1, static_cast<std::size_t>(q * static_cast<double>(lat.size())))]) * 1e-3;
+    };
+    nlohmann::json j = {{"latency_us",
+                         {{"samples", lat.size()}, {"p50", pct(0.5)}, {"p90", pct(0.9)}, {"p99", pct(0.99)},
+                          {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}}};
+    std::ofstream(out) << j.dump(2) << "\n";
+    rc = lat.empty() ? 1 : 0;
+  }
+  p->delete_topic(topic);
+  f->delete_participant(p);
+  return rc;
+}
+
+int Run(int domain, double duration_s, const std::string& out_path) {
+  const std::string dir = test::TestDir("bench_dds_latency");
+  const std::string mission = test::MissionVariant("missions/paper_mission1.json", dir, "mission.json",
+                                                   {{"duration_s", std::to_string(duration_s)},
+                                                    {"steady_from_s", std::to_string(duration_s / 2)}});
+  test::Swarm swarm(domain, dir);
+  test::Watcher watch(domain);
+  for (int id : {0, 1, 2}) swarm.StartAgent(id);
+  const std::string self = "/proc/self/exe";
+  char exe[4096] = {};
+  const ssize_t n = readlink(self.c_str(), exe, sizeof exe - 1);
+  if (n <= 0) return 1;
+  Proc sub({exe, "--probe-sub", dir + "/probe.json", "--domain", std::to_string(domain)}, dir + "/probe_sub.log");
+  Proc pub({exe, "--probe-pub", "--domain", std::to_string(domain)}, dir + "/probe_pub.log");
+  if (!watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30)) {
+    std::fprintf(stderr, "agents did not come up\n");
+    return 1;
+  }
+  swarm.StartCtl("ctl_mission", {"mission", mission, "--start-in", "2"});
+  if (!watch.WaitMissionTime({0, 1, 2}, duration_s + 0.2, duration_s + 40)) {
+    std::fprintf(stderr, "mission did not finish\n");
+    return 1;
+  }
+  pub.Signal(SIGTERM);
+  sub.Signal(SIGTERM);
+  pub.Wait(5);
+  sub.Wait(5);
+  swarm.StopAll(5.0);
+  const auto probe = test::ReadJson(dir + "/probe.json")["latency_us"];
+  nlohmann::json result = {{"duration_s", duration_s}, {"probe", probe}, {"agents", nlohmann::json::object()}};
+  std::printf("| path | samples | p50 [us] | p90 [us] | p99 [us] | max [us] |\n|---|---|---|---|---|---|\n");
+  std::printf("| raw Fast DDS probe (same payload, same QoS) | %zu | %.0f | %.0f | %.0f | %.0f |\n",
+              probe["samples"].get<std::size_t>(), probe["p50"].get<double>(), probe["p90"].get<double>(),
+              probe["p99"].get<double>(), probe["max"].get<double>());
+  double worst50 = 0, worst99 = 0;
+  for (int id : {1, 2}) {
+    const auto st = test::ReadJson(swarm.Stats(id));
+    const auto& l = st["latency_us"];
+    result["agents"][std::to_string(id)] = l;
+    worst50 = std::max(worst50, l["p50"].get<double>());
+    worst99 = std::max(worst99, l["p99"].get<double>());
+    std::printf("| agent 0 -> agent %d (swarm_agent) | %zu | %.0f | %.0f | %.0f | %.0f |\n", id,
+                l["samples"].get<std::size_t>(), l["p50"].get<double>(), l["p90"].get<double>(),
+                l["p99"].get<double>(), l["max"].get<double>());
+  }
+  const double r50 = worst50 / probe["p50"].get<double>(), r99 = worst99 / probe["p99"].get<double>();
+  result["ratio_p50"] = r50;
+  result["ratio_p99"] = r99;
+  std::printf("\nagent / raw: p50 %.2fx, p99 %.2fx (target <= 1.5x)\n", r50, r99);
+  if (!out_path.empty()) std::ofstream(out_path) << result.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+}  // namespace swarm::bench
+
+int main(int argc, char** argv) {
+  CLI::App app{"DDS agents: leader-to-follower latency vs a raw Fast DDS probe"};
+  int domain = 70;
+  double duration_s = 20.0;
+  std::string out, probe_sub;
+  bool probe_pub = false;
+  app.add_option("--domain", domain)->check(CLI::Range(0, 232));
+  app.add_option("--duration-s", duration_s)->check(CLI::Range(5.0, 600.0));
+  app.add_option("--out", out, "also write the results as JSON");
+  app.add_flag("--probe-pub", probe_pub, "(internal) run the raw probe publisher");
+  app.add_option("--probe-sub", probe_sub, "(internal) run the raw probe subscriber, write stats here");
+  CLI11_PARSE(app, argc, argv);
+  struct sigaction sa {};
+  sa.sa_handler = swarm::bench::OnSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  if (probe_pub) return swarm::bench::Probe(true, domain, 100.0, "");
+  if (!probe_sub.empty()) return swarm::bench::Probe(false, domain, 100.0, probe_sub);
+  return swarm::bench::Run(domain, duration_s, out);
+}

@@ -1,0 +1,131 @@
+// DDS agents at scale on one machine: N agent processes (1 leader + N-1 followers in a grid
+// formation on paper mission 1's spiral) at 100 Hz in real time. Reports CPU per agent,
+// deadline misses, loop overruns, latency and the followers' steady formation RMS.
+// Results and how to reproduce them: docs/benchmarks.md "DDS agents".
+//
+//   swarm_bench_dds_scale [--agents 10,25,50] [--duration-s 30] [--domain 71] [--out FILE.json]
+#include <algorithm>
+#include <cstdio>
+#include <numeric>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "../tests/agent/agent_harness.hpp"
+
+namespace swarm::bench {
+namespace {
+
+/// Paper mission 1 with `followers` slots in rows of 7, 1 m apart, behind the leader.
+std::string GridMission(const std::string& dir, int followers, double duration_s) {
+  auto j = nlohmann::json::parse(test::ReadText(test::Src("missions/paper_mission1.json")));
+  j["name"] = "scale-" + std::to_string(followers + 1);
+  j["duration_s"] = duration_s;
+  j["steady_from_s"] = duration_s / 2;
+  nlohmann::json slots = nlohmann::json::array();
+  for (int i = 0; i < followers; ++i) {
+    const int row = i / 7, col = i % 7;
+    slots.push_back({{"id", i + 1}, {"offset_m", {-1.0 * (row + 1), 1.0 * (col - 3)}}});
+  }
+  j["formation"] = {{"law", "ismc"}, {"slots", slots}};
+  const std::string path = dir + "/mission.json";
+  std::ofstream(path) << j.dump(2);
+  return path;
+}
+
+nlohmann::json RunOne(int n, double duration_s, int domain) {
+  const std::string dir = test::TestDir("bench_dds_scale_" + std::to_string(n));
+  const std::string file = GridMission(dir, n - 1, duration_s);
+  const core::Mission m = core::ParseMissionText(test::ReadText(file));
+  test::Swarm swarm(domain, dir);
+  test::Watcher watch(domain);
+  for (int id : m.AgentIds()) swarm.StartAgent(id, {"--announce-period-s", "1"});
+  if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 60)) {
+    std::fprintf(stderr, "N=%d: only %zu agents announced\n", n, watch.Agents().size());
+  }
+  swarm.StartCtl("ctl_mission", {"mission", file, "--start-in", std::to_string(3 + n / 10)});
+  const bool done = watch.WaitMissionTime(m.AgentIds(), duration_s + 0.3, duration_s + 60);
+  swarm.StopAll(10.0);
+
+  const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
+  double cpu_sum = 0, cpu_max = 0, worst_rms = 0;
+  std::uint64_t wakes = 0, overruns = 0, misses = 0, dds_missed = 0, losses = 0;
+  std::vector<double> p50, p99;
+  for (int id : m.AgentIds()) {
+    const auto st = test::ReadJson(swarm.Stats(id));
+    const double cpu = st["cpu_s"].get<double>() / st["wall_s"].get<double>();
+    cpu_sum += cpu;
+    cpu_max = std::max(cpu_max, cpu);
+    wakes += st["wakes"].get<std::uint64_t>();
+    overruns += st["loop_overruns"].get<std::uint64_t>();
+    if (id == m.leader_id) continue;
+    misses += st["deadline_misses"].get<std::uint64_t>();
+    dds_missed += st["dds_deadline_missed"].get<std::uint64_t>();
+    losses += st["leader_losses"].get<std::uint64_t>();
+    p50.push_back(st["latency_us"]["p50"].get<double>());
+    p99.push_back(st["latency_us"]["p99"].get<double>());
+    const core::SlotSpec* slot = m.SlotOf(id);
+    const auto e = test::FormationErrors(dds::ReadRecord(swarm.Record(id)), L, slot->offset_m, slot->dz_m,
+                                         m.steady_from_s, m.duration_s);
+    worst_rms = std::max(worst_rms, e.empty() ? 1e9 : test::Rms(e));
+  }
+  std::sort(p50.begin(), p50.end());
+  const double followers = n - 1;
+  // DDS deadline windows a follower had during the mission (deadline = 3 periods).
+  const double windows = followers * duration_s / 0.03;
+  // Leader samples each follower stepped with: one per publish period.
+  const double leader_samples = followers * duration_s * 100.0;
+  nlohmann::json r = {{"agents", n},
+                      {"completed", done},
+                      {"cpu_per_agent_mean_pct", 100.0 * cpu_sum / n},
+                      {"cpu_per_agent_max_pct", 100.0 * cpu_max},
+                      {"cpu_total_pct", 100.0 * cpu_sum},
+                      {"wakes", wakes},
+                      {"loop_overruns", overruns},
+                      {"loop_overrun_pct", wakes ? 100.0 * static_cast<double>(overruns) / static_cast<double>(wakes) : 0.0},
+                      {"deadline_misses", misses},
+                      {"deadline_miss_pct", 100.0 * static_cast<double>(misses) / leader_samples},
+                      {"dds_deadline_missed", dds_missed},
+                      {"dds_deadline_missed_pct", 100.0 * static_cast<double>(dds_missed) / windows},
+                      {"leader_losses", losses},
+                      {"latency_p50_us_median", p50.empty() ? 0.0 : p50[p50.size() / 2]},
+                      {"latency_p99_us_max", p99.empty() ? 0.0 : *std::max_element(p99.begin(), p99.end())},
+                      {"formation_rms_worst_mm", worst_rms * 1e3}};
+  return r;
+}
+
+}  // namespace
+}  // namespace swarm::bench
+
+int main(int argc, char** argv) {
+  CLI::App app{"DDS agents at scale: N agent processes at 100 Hz on this machine"};
+  std::vector<int> agents{10, 25, 50};
+  double duration_s = 30.0;
+  int domain = 71;
+  std::string out;
+  app.add_option("--agents", agents, "agent counts to run")->delimiter(',');
+  app.add_option("--duration-s", duration_s)->check(CLI::Range(5.0, 600.0));
+  app.add_option("--domain", domain)->check(CLI::Range(0, 232));
+  app.add_option("--out", out, "also write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  nlohmann::json all = nlohmann::json::array();
+  std::printf("| agents | CPU/agent mean [%% core] | CPU/agent max | deadline misses | DDS deadline missed | "
+              "loop overruns | leader losses | latency p50 / p99 [us] | worst formation RMS [mm] |\n"
+              "|---|---|---|---|---|---|---|---|---|\n");
+  std::fflush(stdout);
+  for (int n : agents) {
+    const auto r = swarm::bench::RunOne(n, duration_s, domain);
+    all.push_back(r);
+    std::printf("| %d%s | %.1f | %.1f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %llu | %.0f / %.0f | %.2f |\n",
+                n, r["completed"].get<bool>() ? "" : " (incomplete)", r["cpu_per_agent_mean_pct"].get<double>(),
+                r["cpu_per_agent_max_pct"].get<double>(), r["deadline_misses"].get<unsigned long long>(),
+                r["deadline_miss_pct"].get<double>(), r["dds_deadline_missed"].get<unsigned long long>(),
+                r["dds_deadline_missed_pct"].get<double>(), r["loop_overruns"].get<unsigned long long>(),
+                r["loop_overrun_pct"].get<double>(), r["leader_losses"].get<unsigned long long>(),
+                r["latency_p50_us_median"].get<double>(), r["latency_p99_us_max"].get<double>(),
+                r["formation_rms_worst_mm"].get<double>());
+    std::fflush(stdout);
+  }
+  if (!out.empty()) std::ofstream(out) << all.dump(2) << "\n";
+  return 0;
+}
