@@ -173,6 +173,28 @@ TEST(Plant, DragOpposesAirRelativeVelocity) {
   EXPECT_NEAR(-dx[idx::kV], 0.17, 0.005);
 }
 
+TEST(Wind, ModesEnterWhereMathSaysTheyDo) {
+  // MATH.md §2: 'velocity' adds V_w to p_dot, 'accel' adds it to v_dot, 'none' ignores it,
+  // 'drag' acts through the air-relative velocity.
+  const PlantVector x = HoverState(kP, Vec3::Zero());
+  const Vec4 w = x.segment<4>(idx::kRotor);
+  const Vec3 Vw(0.4, -0.3, 0.0);
+  WindParams vel{.mode = WindMode::kVelocity}, acc{.mode = WindMode::kAccel}, none{.mode = WindMode::kNone};
+  WindParams drag{.mode = WindMode::kDrag};
+  PlantVector d = PlantDerivative(kP, x, w, Vw, vel);
+  EXPECT_NEAR(d[idx::kP], 0.4, 1e-12);
+  EXPECT_NEAR(d[idx::kV], 0.0, 1e-12);
+  d = PlantDerivative(kP, x, w, Vw, acc);
+  EXPECT_NEAR(d[idx::kP], 0.0, 1e-12);
+  EXPECT_NEAR(d[idx::kV + 1], -0.3, 1e-12);
+  d = PlantDerivative(kP, x, w, Vw, none);
+  EXPECT_NEAR(d.segment<3>(idx::kV).norm(), 0.0, 1e-12);
+  d = PlantDerivative(kP, x, w, Vw, drag);  // at rest in a 0.5 m/s wind: pushed downwind
+  EXPECT_GT(d[idx::kV], 0.0);
+  EXPECT_LT(d[idx::kV + 1], 0.0);
+  EXPECT_NEAR(d[idx::kV] * kP.mass_kg, 0.5 * 0.1225 * 0.5 * 0.4, 1e-12);
+}
+
 TEST(Mixer, InvertsTheRotorMapInsideLimits) {
   const Vec4 u(33.0, 2.0, -1.5, 0.05);  // [U1, tau_phi/l, tau_theta/l, tau_psi]
   const MixerOutput m = Mix(kP, u);

@@ -95,6 +95,29 @@ TEST(PaperMission, CoarserBusStillHoldsTheFormation) {
   }
 }
 
+TEST(Robustness, ParameterUncertaintyAndGustsKeepTheFormation) {
+  // Not an issue target: measured margins (docs/controllers.md "Robustness"). 10 % mass and
+  // inertia error (controllers keep the nominal model): followers measured 10.7 and 15.0 mm;
+  // 0.3 m/s gusts: 8.6 and 8.4 mm. Bounds are twice the measured values.
+  core::Mission m = Load("paper_mission1.json");
+  m.uncertainty = {0.1, 0.1, 5};
+  SimResult r = Fly(m);
+  for (const auto& a : r.metrics.agents) {
+    if (a.role == core::AgentRole::kFollower) {
+      EXPECT_LE(a.rms_m, 0.030) << a.id;
+    }
+  }
+  m = Load("paper_mission1.json");
+  m.wind.gust_stddev_m_s = 0.3;
+  m.wind.gust_seed = 3;
+  r = Fly(m);
+  for (const auto& a : r.metrics.agents) {
+    if (a.role == core::AgentRole::kFollower) {
+      EXPECT_LE(a.rms_m, 0.018) << a.id;
+    }
+  }
+}
+
 TEST(LeaderLoss, PromoteReformsOnTheNextFollower) {
   // Kill the leader at 12 s; with 'promote' the first slot's follower takes over the path and
   // the other re-slots on it: its error against the new leader is back under 5 cm within 10 s.
