@@ -1,0 +1,272 @@
+// Mission documents (docs/missions.md, format version 1): the pieces of the format the UI
+// needs to preview a mission before the server sees it: ids, slot geometry (presets
+// expanded exactly as core/src/mission.cpp PresetOffset does), start positions, and the
+// paper presets. Pure functions, no DOM.
+
+import mission1 from '../../missions/paper_mission1.json';
+import mission2 from '../../missions/paper_mission2.json';
+import mission3 from '../../missions/paper_mission3.json';
+import exampleWaypoints from '../../missions/example_waypoints.json';
+import exampleRing from '../../missions/example_ring_figure8.json';
+
+export type Vec2 = [number, number];
+export type Vec3 = [number, number, number];
+// eslint-disable-next-line @typescript-eslint/no-explicit-any
+export type JsonObject = Record<string, any>;
+
+export const PRESET_NAMES = ['triangle', 'line', 'v', 'ring'] as const;
+export type PresetName = (typeof PRESET_NAMES)[number];
+
+export const TRAJECTORY_TYPES = ['spiral', 's_path', 'line', 'circle', 'figure_eight', 'hover', 'waypoints'] as const;
+export type TrajectoryType = (typeof TRAJECTORY_TYPES)[number];
+
+export const CONTROLLERS = ['ntstsmc', 'stsmc', 'ntsmc', 'smc'] as const;
+export const SWITCHINGS = ['sat', 'sign', 'tanh'] as const;
+export const GAIN_SETS = ['tuned', 'paper'] as const;
+export const WIND_MODELS = ['drag', 'velocity', 'accel', 'none'] as const;
+export const LEADER_LOSS = ['hover', 'land', 'promote'] as const;
+export const LAWS = ['ismc', 'slot'] as const;
+
+/** Default start offset of a follower from its slot, docs/missions.md "Start positions". */
+export const START_OFFSET_M: Vec3 = [-1, -1, 0];
+/** Minimum distance between slots and between start points (MissionError slots_too_close). */
+export const MIN_SEPARATION_M = 0.3;
+
+/** One follower's slot: offset in the leader's yaw frame (x forward, y left) and height. */
+export interface Slot {
+  id: number;
+  offset: Vec2;
+  dz: number;
+  start: Vec3;
+  /** JSON pointer of the slot in the document (the preset formation for a preset). */
+  path: string;
+}
+
+function isObject(v: unknown): v is JsonObject {
+  return typeof v === 'object' && v !== null && !Array.isArray(v);
+}
+
+function num(v: unknown, fallback: number): number {
+  return typeof v === 'number' && Number.isFinite(v) ? v : fallback;
+}
+
+function vec3(v: unknown, fallback: Vec3): Vec3 {
+  if (Array.isArray(v) && v.length === 3 && v.every((x) => typeof x === 'number')) return [v[0], v[1], v[2]];
+  return [...fallback] as Vec3;
+}
+
+export function deepCopy<T>(v: T): T {
+  return JSON.parse(JSON.stringify(v)) as T;
+}
+
+/** Offset of follower k (1-based) of n in a preset; core/src/mission.cpp PresetOffset. */
+export function presetOffset(preset: PresetName, k: number, n: number, spacing: number, angle: number): Vec2 {
+  const row = Math.ceil(k / 2);
+  switch (preset) {
+    case 'line':
+      return [k * spacing * Math.cos(angle), k * spacing * Math.sin(angle)];
+    case 'triangle': {
+      const a = k % 2 === 1 ? Math.PI / 3 : (2 * Math.PI) / 3;
+      return [row * spacing * Math.cos(a), row * spacing * Math.sin(a)];
+    }
+    case 'v': {
+      const side = k % 2 === 1 ? 1 : -1;
+      return [-row * spacing * Math.cos(angle), side * row * spacing * Math.sin(angle)];
+    }
+    case 'ring': {
+      const a = (2 * Math.PI * (k - 1)) / n;
+      return [spacing * Math.cos(a), spacing * Math.sin(a)];
+    }
+  }
+}
+
+/** Default half-angle / direction of a preset (π/3 for line, π/6 for v). */
+export function presetDefaultAngle(preset: PresetName): number {
+  return preset === 'v' ? Math.PI / 6 : Math.PI / 3;
+}
+
+export function presetTakesAngle(preset: string): boolean {
+  return preset === 'line' || preset === 'v';
+}
+
+export function leaderId(m: JsonObject): number {
+  return isObject(m.leader) ? num(m.leader.id, 0) : 0;
+}
+
+export function leaderStart(m: JsonObject): Vec3 {
+  return isObject(m.leader) ? vec3(m.leader.start_m, [0, 0, 0]) : [0, 0, 0];
+}
+
+/**
+ * The follower slots of a mission in rank order, presets expanded, start positions
+ * resolved. Best effort for previews: malformed parts are skipped, never thrown; the
+ * server's validation is authoritative.
+ */
+export function formationSlots(m: JsonObject): Slot[] {
+  const f = m.formation;
+  if (!isObject(f)) return [];
+  const lead = leaderId(m);
+  const ls = leaderStart(m);
+  const out: Slot[] = [];
+  const withStart = (id: number, offset: Vec2, dz: number, path: string, start?: unknown): Slot => ({
+    id,
+    offset,
+    dz,
+    path,
+    start: Array.isArray(start)
+      ? vec3(start, [0, 0, 0])
+      : [ls[0] + offset[0] + START_OFFSET_M[0], ls[1] + offset[1] + START_OFFSET_M[1], ls[2] + dz + START_OFFSET_M[2]],
+  });
+  if (typeof f.preset === 'string' && (PRESET_NAMES as readonly string[]).includes(f.preset)) {
+    const preset = f.preset as PresetName;
+    const spacing = num(f.spacing_m, 2);
+    const angle = presetTakesAngle(preset) ? num(f.angle_rad, presetDefaultAngle(preset)) : 0;
+    let ids: number[] = [];
+    if (Array.isArray(f.follower_ids)) ids = f.follower_ids.filter((x: unknown) => typeof x === 'number');
+    else if (typeof f.count === 'number' && f.count >= 1) {
+      const n = Math.min(Math.floor(f.count), 255);
+      for (let k = 1; k <= n; ++k) ids.push(lead + k);
+    }
+    const n = ids.length;
+    ids.forEach((id, i) => out.push(withStart(id, presetOffset(preset, i + 1, n, spacing, angle), 0, '/formation')));
+    return out;
+  }
+  if (!Array.isArray(f.slots)) return out;
+  f.slots.forEach((s: unknown, i: number) => {
+    if (!isObject(s)) return;
+    let offset: Vec2 | undefined;
+    let dz = num(s.dz_m, 0);
+    if (typeof s.distance_m === 'number' && typeof s.angle_rad === 'number') {
+      offset = [s.distance_m * Math.cos(s.angle_rad), s.distance_m * Math.sin(s.angle_rad)];
+    } else if (Array.isArray(s.offset_m) && (s.offset_m.length === 2 || s.offset_m.length === 3)) {
+      offset = [num(s.offset_m[0], 0), num(s.offset_m[1], 0)];
+      if (s.offset_m.length === 3) dz = num(s.offset_m[2], 0);
+    }
+    if (!offset) return;
+    out.push(withStart(num(s.id, -1), offset, dz, `/formation/slots/${i}`, s.start_m));
+  });
+  return out;
+}
+
+/** Leader id first, then every follower id in slot order. */
+export function agentIds(m: JsonObject): number[] {
+  return [leaderId(m), ...formationSlots(m).map((s) => s.id)];
+}
+
+/** Slot position in the world for a leader at p with yaw psi (MATH.md §7, (7.2)). */
+export function slotWorld(p: Vec3, psi: number, s: Pick<Slot, 'offset' | 'dz'>): Vec3 {
+  const c = Math.cos(psi);
+  const sn = Math.sin(psi);
+  return [p[0] + c * s.offset[0] - sn * s.offset[1], p[1] + sn * s.offset[0] + c * s.offset[1], p[2] + s.dz];
+}
+
+/** Geometry problems the server would reject (slots_too_close), for an early hint. */
+export function geometryWarnings(m: JsonObject): string[] {
+  const slots = formationSlots(m);
+  const w: string[] = [];
+  const d3 = (a: number[], b: number[]) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  slots.forEach((s, i) => {
+    const o = [s.offset[0], s.offset[1], s.dz];
+    if (d3(o, [0, 0, 0]) < MIN_SEPARATION_M) w.push(`slot of agent ${s.id} is closer than 0.3 m to the leader`);
+    for (let k = 0; k < i; ++k) {
+      const q = slots[k];
+      if (d3(o, [q.offset[0], q.offset[1], q.dz]) < MIN_SEPARATION_M)
+        w.push(`slots of agents ${q.id} and ${s.id} are closer than 0.3 m`);
+    }
+  });
+  return w;
+}
+
+export function missionDuration(m: JsonObject): number {
+  return num(m.duration_s, 30);
+}
+
+function clean(m: JsonObject): JsonObject {
+  const c = deepCopy(m);
+  delete c.$schema; // a relative path that means nothing to the server; ignored anyway
+  return c;
+}
+
+export interface MissionPreset {
+  key: string;
+  label: string;
+  mission: JsonObject;
+}
+
+/** The paper's three missions and the two examples, as shipped in missions/. */
+export const MISSION_PRESETS: MissionPreset[] = [
+  { key: 'paper1', label: 'Paper mission 1 (triangle, spiral)', mission: clean(mission1) },
+  { key: 'paper2', label: 'Paper mission 2 (line of 3, S path)', mission: clean(mission2) },
+  { key: 'paper3', label: 'Paper mission 3 (line of 5, S path)', mission: clean(mission3) },
+  { key: 'waypoints', label: 'Example: V on waypoints', mission: clean(exampleWaypoints) },
+  { key: 'ring', label: 'Example: ring on a figure eight', mission: clean(exampleRing) },
+];
+
+export function presetMission(key: string): JsonObject {
+  const p = MISSION_PRESETS.find((x) => x.key === key);
+  if (!p) throw new Error(`unknown mission preset ${key}`);
+  return deepCopy(p.mission);
+}
+
+/** Default parameters of each trajectory type (docs/missions.md "trajectory"). */
+export function defaultTrajectory(type: TrajectoryType): JsonObject {
+  switch (type) {
+    case 'spiral':
+      return { type, center_m: [0, 0, 0], radius_m: 3, angular_rate_rad_s: 1, climb_rate_m_s: 0.25 };
+    case 's_path':
+      return { type, center_m: [0, 0, 0], forward_rate_m_s: 0.25, radius_m: 3, angular_rate_rad_s: 1, climb_rate_m_s: 0.25 };
+    case 'line':
+      return { type, start_m: [0, 0, 1], velocity_m_s: [0.5, 0, 0] };
+    case 'circle':
+      return { type, center_m: [0, 0, 1], radius_m: 3, angular_rate_rad_s: 0.5 };
+    case 'figure_eight':
+      return { type, center_m: [0, 0, 1], radius_m: 4, angular_rate_rad_s: 0.3 };
+    case 'hover':
+      return { type, center_m: [0, 0, 1] };
+    case 'waypoints':
+      return {
+        type,
+        waypoints: [
+          { t_s: 0, p_m: [0, 0, 0] },
+          { t_s: 8, p_m: [0, 0, 2] },
+          { t_s: 18, p_m: [6, 0, 2] },
+        ],
+      };
+  }
+}
+
+/** A preset formation object for the shape picker (keeps law and gains). */
+export function presetFormation(preset: PresetName, prev: JsonObject | undefined, count = 2): JsonObject {
+  const f: JsonObject = {};
+  if (prev?.law) f.law = prev.law;
+  if (prev?.gains) f.gains = prev.gains;
+  f.preset = preset;
+  f.spacing_m = typeof prev?.spacing_m === 'number' ? prev.spacing_m : 2;
+  if (Array.isArray(prev?.follower_ids)) f.follower_ids = prev!.follower_ids;
+  else f.count = typeof prev?.count === 'number' ? prev.count : count;
+  if (presetTakesAngle(preset)) f.angle_rad = presetDefaultAngle(preset);
+  return f;
+}
+
+/**
+ * Explicit slots equal to the mission's current formation (expanded preset), in the
+ * given form, for switching the picker to "custom".
+ */
+export function explicitSlots(m: JsonObject, form: 'polar' | 'offset'): JsonObject[] {
+  return formationSlots(m).map((s) => {
+    const o: JsonObject = { id: s.id };
+    if (form === 'polar') {
+      o.distance_m = round(Math.hypot(s.offset[0], s.offset[1]), 9);
+      o.angle_rad = round(Math.atan2(s.offset[1], s.offset[0]), 12);
+    } else {
+      o.offset_m = [round(s.offset[0], 9), round(s.offset[1], 9)];
+    }
+    if (s.dz !== 0) o.dz_m = s.dz;
+    return o;
+  });
+}
+
+export function round(x: number, digits: number): number {
+  const f = 10 ** digits;
+  return Math.round(x * f) / f;
+}
