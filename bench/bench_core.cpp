@@ -1,9 +1,9 @@
 // Core speed: the full agent step (RK4 plant + NTST + formation law) and the in-process swarm
 // at 1, 10, 100 and 1000 agents. Run: build/bench/bench_core --benchmark_repetitions=5
 // --benchmark_report_aggregates_only=true (docs/benchmarks.md).
-#include <cmath>
-
 #include <benchmark/benchmark.h>
+
+#include <cmath>
 
 #include "swarm/core/agent_core.hpp"
 #include "swarm/sim/simulation.hpp"

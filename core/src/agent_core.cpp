@@ -9,21 +9,30 @@ namespace swarm::core {
 
 std::string_view ToString(AgentRole r) {
   switch (r) {
-    case AgentRole::kIdle: return "idle";
-    case AgentRole::kLeader: return "leader";
-    case AgentRole::kFollower: return "follower";
+    case AgentRole::kIdle:
+      return "idle";
+    case AgentRole::kLeader:
+      return "leader";
+    case AgentRole::kFollower:
+      return "follower";
   }
   return "?";
 }
 
 std::string_view ToString(AgentStatus s) {
   switch (s) {
-    case AgentStatus::kIdle: return "idle";
-    case AgentStatus::kFlying: return "flying";
-    case AgentStatus::kHovering: return "hovering";
-    case AgentStatus::kLanding: return "landing";
-    case AgentStatus::kLanded: return "landed";
-    case AgentStatus::kDone: return "done";
+    case AgentStatus::kIdle:
+      return "idle";
+    case AgentStatus::kFlying:
+      return "flying";
+    case AgentStatus::kHovering:
+      return "hovering";
+    case AgentStatus::kLanding:
+      return "landing";
+    case AgentStatus::kLanded:
+      return "landed";
+    case AgentStatus::kDone:
+      return "done";
   }
   return "?";
 }
@@ -88,7 +97,8 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start) {
   loss_cause_ = LeaderLossCause::kNone;
   leader_id_ = m.leader_id;
   role_ = is_leader ? AgentRole::kLeader : AgentRole::kFollower;
-  if (slot != nullptr) formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
+  if (slot != nullptr)
+    formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
   status_ = AgentStatus::kFlying;
   t_ = 0.0;
   waiting_since_t_ = 0.0;
@@ -129,8 +139,10 @@ void AgentCore::ApplyLeaderLoss(LeaderLossCause cause) {
   MarkAgentLost(leader_id_);
   if (!mission_) return HoldHere(AgentStatus::kHovering);
   switch (mission_->on_leader_loss) {
-    case LeaderLossPolicy::kHover: return HoldHere(AgentStatus::kHovering);
-    case LeaderLossPolicy::kLand: return HoldHere(AgentStatus::kLanding);
+    case LeaderLossPolicy::kHover:
+      return HoldHere(AgentStatus::kHovering);
+    case LeaderLossPolicy::kLand:
+      return HoldHere(AgentStatus::kLanding);
     case LeaderLossPolicy::kPromote: {
       // The next follower by slot order that is not known to be lost takes over.
       for (const SlotSpec& s : mission_->slots) {
@@ -194,7 +206,8 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
     if (!formation_.initialized()) formation_.Reset(p, x_[idx::kEuler + 2], L);
     return formation_.Update(L, dt);
   }
-  if (role_ == AgentRole::kLeader && (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
+  if (role_ == AgentRole::kLeader &&
+      (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
     const double T = mission_->duration_s;
     if (t_ >= T) status_ = AgentStatus::kDone;
     const TrajectoryPoint tp = traj_.Sample(std::min(t_, T));

@@ -8,19 +8,26 @@ namespace swarm::core {
 
 std::string_view ToString(ControllerType t) {
   switch (t) {
-    case ControllerType::kSmc: return "smc";
-    case ControllerType::kNtsm: return "ntsmc";
-    case ControllerType::kSt: return "stsmc";
-    case ControllerType::kNtst: return "ntstsmc";
+    case ControllerType::kSmc:
+      return "smc";
+    case ControllerType::kNtsm:
+      return "ntsmc";
+    case ControllerType::kSt:
+      return "stsmc";
+    case ControllerType::kNtst:
+      return "ntstsmc";
   }
   return "?";
 }
 
 std::string_view ToString(Switching s) {
   switch (s) {
-    case Switching::kSign: return "sign";
-    case Switching::kSat: return "sat";
-    case Switching::kTanh: return "tanh";
+    case Switching::kSign:
+      return "sign";
+    case Switching::kSat:
+      return "sat";
+    case Switching::kTanh:
+      return "tanh";
   }
   return "?";
 }
@@ -147,9 +154,12 @@ void AxisController::Reset() {
 double AxisController::SwitchFn(double s) const {
   // MATH.md §5: sign, sat(s/delta) ((3.33) fixed), tanh(s/delta) ((3.34) kept).
   switch (sw_) {
-    case Switching::kSign: return Sign(s);
-    case Switching::kSat: return Clamp(s / g_.delta, -1.0, 1.0);
-    case Switching::kTanh: return std::tanh(s / g_.delta);
+    case Switching::kSign:
+      return Sign(s);
+    case Switching::kSat:
+      return Clamp(s / g_.delta, -1.0, 1.0);
+    case Switching::kTanh:
+      return std::tanh(s / g_.delta);
   }
   return 0.0;
 }
@@ -178,11 +188,16 @@ double AxisController::Update(double e, double e_dot, double dt_s) {
     }
     double root = 0.0;
     switch (sw_) {
-      case Switching::kSign: root = Sign(s) * std::sqrt(std::abs(s)); break;
-      case Switching::kSat:
-        root = std::abs(s) < g_.delta ? std::sqrt(g_.delta) * (s / g_.delta) : Sign(s) * std::sqrt(std::abs(s));
+      case Switching::kSign:
+        root = Sign(s) * std::sqrt(std::abs(s));
         break;
-      case Switching::kTanh: root = std::sqrt(std::abs(s)) * std::tanh(s / g_.delta); break;
+      case Switching::kSat:
+        root = std::abs(s) < g_.delta ? std::sqrt(g_.delta) * (s / g_.delta)
+                                      : Sign(s) * std::sqrt(std::abs(s));
+        break;
+      case Switching::kTanh:
+        root = std::sqrt(std::abs(s)) * std::tanh(s / g_.delta);
+        break;
     }
     nu_r = -g_.k1 * root + w_;
   } else {
@@ -198,7 +213,8 @@ FlightController::FlightController(const QuadrotorParams& nominal, const Control
     : prm_(nominal), cfg_(cfg), lim_(limits) {
   const auto gains = MakeGains(cfg);
   ValidateGains(cfg.type, gains);
-  for (std::size_t i = 0; i < axis_.size(); ++i) axis_[i] = AxisController(cfg.type, cfg.switching, gains[i]);
+  for (std::size_t i = 0; i < axis_.size(); ++i)
+    axis_[i] = AxisController(cfg.type, cfg.switching, gains[i]);
 }
 
 void FlightController::Reset(const PlantVector& x) {
@@ -221,7 +237,8 @@ const FlightCommand& FlightController::Update(const PlantVector& x, const Flight
   // --- Position loop, MATH.md §4-5: a = p_ddot_d + nu per axis (f_x = f_y = 0, f_z = -g).
   Vec3 a;
   for (int i = 0; i < 3; ++i) {
-    const double nu = axis_[static_cast<std::size_t>(i)].Update(p[i] - ref.p_W[i], v[i] - ref.v_W[i], dt_s);
+    const double nu =
+        axis_[static_cast<std::size_t>(i)].Update(p[i] - ref.p_W[i], v[i] - ref.v_W[i], dt_s);
     a[i] = ref.a_W[i] + nu;
   }
   bool sat = false;
@@ -272,7 +289,8 @@ const FlightCommand& FlightController::Update(const PlantVector& x, const Flight
   const double f_theta = (Izz - Ixx) / Iyy * ed.x() * ed.z() + Jtp / Iyy * ed.x() * Om;
   const double f_psi = (Ixx - Iyy) / Izz * ed.x() * ed.y();
 
-  const double nu_phi = axis_[kPhi].Update(eul.x() - phi_filter_.value(), ed.x() - phi_filter_.rate(), dt_s);
+  const double nu_phi =
+      axis_[kPhi].Update(eul.x() - phi_filter_.value(), ed.x() - phi_filter_.rate(), dt_s);
   const double nu_theta =
       axis_[kTheta].Update(eul.y() - theta_filter_.value(), ed.y() - theta_filter_.rate(), dt_s);
   const double nu_psi =

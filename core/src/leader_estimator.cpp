@@ -6,12 +6,18 @@ namespace swarm::core {
 
 std::string_view ToString(SampleVerdict v) {
   switch (v) {
-    case SampleVerdict::kAccepted: return "accepted";
-    case SampleVerdict::kDuplicate: return "duplicate";
-    case SampleVerdict::kNonFinite: return "non_finite";
-    case SampleVerdict::kOutOfOrder: return "out_of_order";
-    case SampleVerdict::kImplausible: return "implausible";
-    case SampleVerdict::kWrongSender: return "wrong_sender";
+    case SampleVerdict::kAccepted:
+      return "accepted";
+    case SampleVerdict::kDuplicate:
+      return "duplicate";
+    case SampleVerdict::kNonFinite:
+      return "non_finite";
+    case SampleVerdict::kOutOfOrder:
+      return "out_of_order";
+    case SampleVerdict::kImplausible:
+      return "implausible";
+    case SampleVerdict::kWrongSender:
+      return "wrong_sender";
   }
   return "?";
 }
@@ -27,8 +33,8 @@ void LeaderEstimator::Reset() {
 namespace {
 
 bool AllFinite(const AgentSample& s) {
-  return std::isfinite(s.t_s) && s.p_W.allFinite() && s.v_W.allFinite() &&
-         s.a_ref_W.allFinite() && s.euler_rad.allFinite() && std::isfinite(s.yaw_rate_rad_s);
+  return std::isfinite(s.t_s) && s.p_W.allFinite() && s.v_W.allFinite() && s.a_ref_W.allFinite() &&
+         s.euler_rad.allFinite() && std::isfinite(s.yaw_rate_rad_s);
 }
 
 }  // namespace
@@ -43,7 +49,8 @@ SampleVerdict LeaderEstimator::Offer(const AgentSample& s, int expected_leader_i
     return SampleVerdict::kDuplicate;
   } else if (has_sample_ && s.t_s < last_.t_s) {
     v = SampleVerdict::kOutOfOrder;
-  } else if (s.t_s > t_now + p_.max_future_s || s.p_W.cwiseAbs().maxCoeff() > p_.max_abs_position_m ||
+  } else if (s.t_s > t_now + p_.max_future_s ||
+             s.p_W.cwiseAbs().maxCoeff() > p_.max_abs_position_m ||
              s.v_W.norm() > p_.max_speed_m_s || s.a_ref_W.norm() > p_.max_accel_m_s2 ||
              std::abs(s.yaw_rate_rad_s) > 20.0) {
     v = SampleVerdict::kImplausible;

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <nlohmann/json.hpp>
 
 namespace swarm::core {
 
-ErrorMetrics::ErrorMetrics(int id, AgentRole role, double steady_from_s) : steady_from_(steady_from_s) {
+ErrorMetrics::ErrorMetrics(int id, AgentRole role, double steady_from_s)
+    : steady_from_(steady_from_s) {
   m_.id = id;
   m_.role = role;
 }
@@ -54,9 +54,11 @@ AgentMetrics ErrorMetrics::Result() const {
     for (int i = 0; i < 4; ++i) r.control_tv_per_s[static_cast<std::size_t>(i)] = tv_[i] / window;
   }
   r.overshoot_pct = 100.0 * max_overshoot_;
-  if (m_.samples > 0) r.rotor_saturation_fraction = static_cast<double>(sat_n_) / static_cast<double>(m_.samples);
+  if (m_.samples > 0)
+    r.rotor_saturation_fraction = static_cast<double>(sat_n_) / static_cast<double>(m_.samples);
   if (after1_n_ > 0) {
-    r.rotor_saturation_after_1s_fraction = static_cast<double>(sat_after1_n_) / static_cast<double>(after1_n_);
+    r.rotor_saturation_after_1s_fraction =
+        static_cast<double>(sat_after1_n_) / static_cast<double>(after1_n_);
   }
   return r;
 }

@@ -46,8 +46,8 @@ Vec4 RotorWrench(const QuadrotorParams& prm, const Vec4& w) {
 
 double ResidualRotorSpeed(const Vec4& w) { return -w[0] + w[1] - w[2] + w[3]; }  // (2.27)
 
-PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x,
-                            const Vec4& omega_ref, const Vec3& wind_W, const WindParams& wind) {
+PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x, const Vec4& omega_ref,
+                            const Vec3& wind_W, const WindParams& wind) {
   const Vec3 v = x.segment<3>(idx::kV);
   const Vec3 e = x.segment<3>(idx::kEuler);
   const Vec3 w = x.segment<3>(idx::kOmega);

@@ -53,7 +53,8 @@ void InMemoryBus::Deliver(std::uint64_t tick) {
 }
 
 const core::AgentSample* InMemoryBus::Latest(int id) const {
-  if (id < 0 || static_cast<std::size_t>(id) >= latest_.size() || !has_[static_cast<std::size_t>(id)]) {
+  if (id < 0 || static_cast<std::size_t>(id) >= latest_.size() ||
+      !has_[static_cast<std::size_t>(id)]) {
     return nullptr;
   }
   return &latest_[static_cast<std::size_t>(id)];

@@ -1,9 +1,8 @@
 #include "swarm/sim/experiments.hpp"
 
 #include <cstdio>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "swarm/sim/simulation.hpp"
 
@@ -31,7 +30,8 @@ ExperimentRow RunOne(const core::ControllerConfig& cfg) {
   return {cfg, r.metrics.agents.at(0)};
 }
 
-std::vector<ExperimentRow> RunAll(const std::vector<core::ControllerConfig>& cfgs, const Progress& progress) {
+std::vector<ExperimentRow> RunAll(const std::vector<core::ControllerConfig>& cfgs,
+                                  const Progress& progress) {
   std::vector<ExperimentRow> rows;
   for (std::size_t i = 0; i < cfgs.size(); ++i) {
     rows.push_back(RunOne(cfgs[i]));
@@ -67,12 +67,14 @@ std::vector<ExperimentRow> RunSweep(core::Switching switching, core::GainSet gai
 std::string FormatTable(const std::vector<ExperimentRow>& rows, bool show_scale) {
   std::ostringstream os;
   os << "| controller | switching | gains |" << (show_scale ? " scale |" : "")
-     << " rms [mm] | max [mm] | settle 5cm [s] | overshoot [%] | TV u1 [N/s] | TV u2 [N/s] | TV u3 [N/s] | TV u4 [N m/s] | rotor sat [%] |\n";
+     << " rms [mm] | max [mm] | settle 5cm [s] | overshoot [%] | TV u1 [N/s] | TV u2 [N/s] | TV u3 "
+        "[N/s] | TV u4 [N m/s] | rotor sat [%] |\n";
   os << "|---|---|---|" << (show_scale ? "---|" : "") << "---|---|---|---|---|---|---|---|---|\n";
   char buf[512];
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    std::snprintf(buf, sizeof buf, "| %s | %s | %s |", std::string(core::ToString(r.controller.type)).c_str(),
+    std::snprintf(buf, sizeof buf, "| %s | %s | %s |",
+                  std::string(core::ToString(r.controller.type)).c_str(),
                   std::string(core::ToString(r.controller.switching)).c_str(),
                   std::string(core::ToString(r.controller.gains)).c_str());
     os << buf;
@@ -80,10 +82,11 @@ std::string FormatTable(const std::vector<ExperimentRow>& rows, bool show_scale)
       std::snprintf(buf, sizeof buf, " x%.1f |", r.controller.gain_scale);
       os << buf;
     }
-    std::snprintf(buf, sizeof buf, " %.2f | %.2f | %.2f | %.1f | %.3g | %.3g | %.3g | %.3g | %.2f |\n",
-                  m.rms_m * 1e3, m.max_m * 1e3, m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0],
-                  m.control_tv_per_s[1], m.control_tv_per_s[2], m.control_tv_per_s[3],
-                  m.rotor_saturation_fraction * 100.0);
+    std::snprintf(buf, sizeof buf,
+                  " %.2f | %.2f | %.2f | %.1f | %.3g | %.3g | %.3g | %.3g | %.2f |\n",
+                  m.rms_m * 1e3, m.max_m * 1e3, m.settling_time_s, m.overshoot_pct,
+                  m.control_tv_per_s[0], m.control_tv_per_s[1], m.control_tv_per_s[2],
+                  m.control_tv_per_s[3], m.rotor_saturation_fraction * 100.0);
     os << buf;
   }
   return os.str();
@@ -96,12 +99,13 @@ std::string FormatCsv(const std::vector<ExperimentRow>& rows) {
   char buf[512];
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    std::snprintf(buf, sizeof buf, "%s,%s,%s,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                  std::string(core::ToString(r.controller.type)).c_str(),
-                  std::string(core::ToString(r.controller.switching)).c_str(),
-                  std::string(core::ToString(r.controller.gains)).c_str(), r.controller.gain_scale, m.rms_m,
-                  m.max_m, m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0], m.control_tv_per_s[1],
-                  m.control_tv_per_s[2], m.control_tv_per_s[3], m.rotor_saturation_fraction);
+    std::snprintf(
+        buf, sizeof buf, "%s,%s,%s,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+        std::string(core::ToString(r.controller.type)).c_str(),
+        std::string(core::ToString(r.controller.switching)).c_str(),
+        std::string(core::ToString(r.controller.gains)).c_str(), r.controller.gain_scale, m.rms_m,
+        m.max_m, m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0], m.control_tv_per_s[1],
+        m.control_tv_per_s[2], m.control_tv_per_s[3], m.rotor_saturation_fraction);
     os << buf;
   }
   return os.str();

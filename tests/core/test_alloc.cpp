@@ -1,10 +1,10 @@
 // No heap allocation inside AgentCore::Step (STYLE.md practice 7). Global operator new is
 // replaced in this test binary and counts while armed.
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
-
-#include <gtest/gtest.h>
 
 #include "swarm/core/agent_core.hpp"
 

@@ -1,8 +1,8 @@
 // Controller checks, MATH.md §4-6.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <tuple>
-
-#include <gtest/gtest.h>
 
 #include "swarm/core/command_filter.hpp"
 #include "swarm/core/controller.hpp"
@@ -48,11 +48,12 @@ TEST_P(AxisConvergence, DoubleIntegratorWithBoundedDisturbance) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllControllers, AxisConvergence,
-    ::testing::Combine(::testing::Values(ControllerType::kSmc, ControllerType::kNtsm, ControllerType::kSt,
-                                         ControllerType::kNtst),
+    ::testing::Combine(::testing::Values(ControllerType::kSmc, ControllerType::kNtsm,
+                                         ControllerType::kSt, ControllerType::kNtst),
                        ::testing::Values(Switching::kSign, Switching::kSat, Switching::kTanh)),
     [](const auto& tp) {
-      return std::string(ToString(std::get<0>(tp.param))) + "_" + std::string(ToString(std::get<1>(tp.param)));
+      return std::string(ToString(std::get<0>(tp.param))) + "_" +
+             std::string(ToString(std::get<1>(tp.param)));
     });
 
 class PlantConvergence : public ::testing::TestWithParam<ControllerType> {};
@@ -73,8 +74,10 @@ TEST_P(PlantConvergence, EachAxisOnTheFullPlant) {
     ctrl.Reset(x);
     FlightReference ref;
     ref.p_W = Vec3(0, 0, 5);
-    if (axis < 3) ref.p_W[axis] += 1.0;
-    else ref.yaw_rad = 0.3;
+    if (axis < 3)
+      ref.p_W[axis] += 1.0;
+    else
+      ref.yaw_rad = 0.3;
     for (int k = 0; k < 12000; ++k) {
       const FlightCommand& c = ctrl.Update(x, ref, 1e-3);
       x = Rk4Step(prm, x, c.mix.omega_ref_rad_s, wind, k * 1e-3, 1e-3);
@@ -87,8 +90,8 @@ TEST_P(PlantConvergence, EachAxisOnTheFullPlant) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllControllers, PlantConvergence,
-                         ::testing::Values(ControllerType::kSmc, ControllerType::kNtsm, ControllerType::kSt,
-                                           ControllerType::kNtst),
+                         ::testing::Values(ControllerType::kSmc, ControllerType::kNtsm,
+                                           ControllerType::kSt, ControllerType::kNtst),
                          [](const auto& tp) { return std::string(ToString(tp.param)); });
 
 TEST(Controller, NtsmSurfaceAndNonsingularEquivalentControl) {

@@ -19,12 +19,12 @@
 namespace swarm::core {
 
 struct AgentConfig {
-  double dt_s = 0.001;             ///< control period (= RK4 step h, MATH.md §5 numerics)
-  int plant_substeps = 1;          ///< RK4 steps per control period
-  double leader_timeout_s = 0.1;   ///< leader declared lost after this age without a sample
+  double dt_s = 0.001;            ///< control period (= RK4 step h, MATH.md §5 numerics)
+  int plant_substeps = 1;         ///< RK4 steps per control period
+  double leader_timeout_s = 0.1;  ///< leader declared lost after this age without a sample
   double land_speed_m_s = 0.5;
   LeaderEstimatorParams estimator{};
-  QuadrotorParams nominal{};       ///< what the controller believes
+  QuadrotorParams nominal{};  ///< what the controller believes
   CommandLimits limits{};
 };
 

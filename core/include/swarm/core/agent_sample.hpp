@@ -11,12 +11,12 @@ namespace swarm::core {
 
 enum class AgentRole : std::uint8_t { kIdle, kLeader, kFollower };
 enum class AgentStatus : std::uint8_t {
-  kIdle,        ///< no mission: hovering where it is
-  kFlying,      ///< flying its mission
-  kHovering,    ///< leader lost, policy hover (or holding after the mission)
-  kLanding,     ///< leader lost, policy land
+  kIdle,      ///< no mission: hovering where it is
+  kFlying,    ///< flying its mission
+  kHovering,  ///< leader lost, policy hover (or holding after the mission)
+  kLanding,   ///< leader lost, policy land
   kLanded,
-  kDone,        ///< mission time is over; holding the last reference
+  kDone,  ///< mission time is over; holding the last reference
 };
 
 std::string_view ToString(AgentRole r);

@@ -25,14 +25,14 @@ std::string_view ToString(GainSet g);
 /// Gains of one axis; which ones are used depends on the controller type. All are
 /// acceleration-level (MATH.md §5: the reaching part sits inside b^-1).
 struct AxisGains {
-  double lambda = 1.5;   ///< linear surface slope (SMC, ST)                    [1/s]
-  double c = 0.7;        ///< NTSM surface coefficient (NTSM, NTST)
+  double lambda = 1.5;       ///< linear surface slope (SMC, ST)                    [1/s]
+  double c = 0.7;            ///< NTSM surface coefficient (NTSM, NTST)
   double gamma = 4.0 / 3.0;  ///< NTSM exponent beta/alpha, 1 < gamma < 2
-  double k = 1.0;        ///< switching gain (SMC, NTSM)
-  double k1 = 0.0;       ///< proportional reaching gain (SMC, NTSM) or ST k1
-  double k2 = 0.0;       ///< ST integral gain
-  double delta = 0.1;    ///< boundary layer width
-  double w_max = 10.0;   ///< ST integrator clamp (anti-windup)
+  double k = 1.0;            ///< switching gain (SMC, NTSM)
+  double k1 = 0.0;           ///< proportional reaching gain (SMC, NTSM) or ST k1
+  double k2 = 0.0;           ///< ST integral gain
+  double delta = 0.1;        ///< boundary layer width
+  double w_max = 10.0;       ///< ST integrator clamp (anti-windup)
 };
 
 /// Axis order everywhere: x, y, z, phi, theta, psi.
@@ -53,11 +53,11 @@ std::array<AxisGains, kNumAxes> MakeGains(const ControllerConfig& cfg);
 void ValidateGains(ControllerType type, const std::array<AxisGains, kNumAxes>& gains);
 
 struct AxisDebug {
-  double e = 0.0;       ///< q - q_d
+  double e = 0.0;  ///< q - q_d
   double e_dot = 0.0;
-  double s = 0.0;       ///< sliding surface
-  double nu = 0.0;      ///< nu_eq + nu_r
-  double w = 0.0;       ///< ST integrator state
+  double s = 0.0;   ///< sliding surface
+  double nu = 0.0;  ///< nu_eq + nu_r
+  double w = 0.0;   ///< ST integrator state
   bool w_clamped = false;
 };
 

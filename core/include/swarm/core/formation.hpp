@@ -19,8 +19,8 @@ struct LeaderEstimate {
 };
 
 struct FormationDebug {
-  Vec3 x = Vec3::Zero();  ///< [e_x, e_y, e_psi] of the virtual follower (7.3)
-  Vec3 s = Vec3::Zero();  ///< s = x + k_f int x (7.12)
+  Vec3 x = Vec3::Zero();      ///< [e_x, e_y, e_psi] of the virtual follower (7.3)
+  Vec3 s = Vec3::Zero();      ///< s = x + k_f int x (7.12)
   Vec3 v_cmd = Vec3::Zero();  ///< [v_Fx, v_Fy, omega_F] (7.17)
 };
 

@@ -11,7 +11,7 @@ namespace swarm::core {
 
 enum class SampleVerdict : std::uint8_t {
   kAccepted,
-  kDuplicate,   ///< already seen (same time stamp): ignored, not counted
+  kDuplicate,  ///< already seen (same time stamp): ignored, not counted
   kNonFinite,
   kOutOfOrder,
   kImplausible,  ///< out of range, from the future, or a jump no quadrotor can make
@@ -25,8 +25,8 @@ struct LeaderEstimatorParams {
   double max_speed_m_s = 30.0;
   double max_accel_m_s2 = 50.0;
   double max_abs_position_m = 1e4;
-  double max_jump_m = 0.5;          ///< allowed deviation from the extrapolated last sample
-  double max_future_s = 1.0;        ///< tolerated clock skew
+  double max_jump_m = 0.5;    ///< allowed deviation from the extrapolated last sample
+  double max_future_s = 1.0;  ///< tolerated clock skew
 };
 
 class LeaderEstimator {

@@ -3,10 +3,9 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json_fwd.hpp>
 
 #include "swarm/core/agent_sample.hpp"
 #include "swarm/core/types.hpp"
@@ -16,15 +15,15 @@ namespace swarm::core {
 struct AgentMetrics {
   int id = 0;
   AgentRole role = AgentRole::kIdle;
-  double rms_m = 0.0;              ///< steady-window RMS of |e|
-  double max_m = 0.0;              ///< steady-window max of |e|
-  double settling_time_s = 0.0;    ///< last time |e| >= 5 cm (0 if never)
+  double rms_m = 0.0;            ///< steady-window RMS of |e|
+  double max_m = 0.0;            ///< steady-window max of |e|
+  double settling_time_s = 0.0;  ///< last time |e| >= 5 cm (0 if never)
   double settling_time_10cm_s = 0.0;
-  double overshoot_pct = 0.0;      ///< max(-e . e0_hat) / |e0|
-  double rotor_saturation_fraction = 0.0;          ///< over the whole flight
+  double overshoot_pct = 0.0;                       ///< max(-e . e0_hat) / |e0|
+  double rotor_saturation_fraction = 0.0;           ///< over the whole flight
   double rotor_saturation_after_1s_fraction = 0.0;  ///< for t >= 1 s
-  std::array<double, 4> control_tv_per_s{};        ///< U1, u2, u3 [N/s], u4 [N m/s], steady window
-  double attitude_rms_rad = 0.0;   ///< steady-window RMS of |(phi - phi_c, theta - theta_c)|
+  std::array<double, 4> control_tv_per_s{};         ///< U1, u2, u3 [N/s], u4 [N m/s], steady window
+  double attitude_rms_rad = 0.0;  ///< steady-window RMS of |(phi - phi_c, theta - theta_c)|
   std::uint64_t samples = 0;
 };
 

@@ -16,16 +16,18 @@ struct QuadrotorParams {
   double c_t_N_s2 = 3.13e-5;   ///< thrust coefficient c_T
   double c_d_N_m_s2 = 7.5e-7;  ///< drag-torque coefficient c_d
   double g_m_s2 = 9.81;
-  double t_act_s = 0.02;                ///< rotor first-order lag (2.28), MATH §2
-  double omega_max_rad_s = 631.95;      ///< 4 c_T omega_max^2 = 50 N, MATH §2
+  double t_act_s = 0.02;            ///< rotor first-order lag (2.28), MATH §2
+  double omega_max_rad_s = 631.95;  ///< 4 c_T omega_max^2 = 50 N, MATH §2
 
-  [[nodiscard]] double HoverRotorSpeed() const { return std::sqrt(mass_kg * g_m_s2 / (4.0 * c_t_N_s2)); }
+  [[nodiscard]] double HoverRotorSpeed() const {
+    return std::sqrt(mass_kg * g_m_s2 / (4.0 * c_t_N_s2));
+  }
 };
 
 /// Command limits, MATH.md §3.
 struct CommandLimits {
   double u1_max_N = 50.0;
-  double u23_max_N = 10.0;    ///< u2 = tau_phi / l, u3 = tau_theta / l
+  double u23_max_N = 10.0;  ///< u2 = tau_phi / l, u3 = tau_theta / l
   double u4_max_N_m = 10.0;
   double a_xy_clip_m_s2 = 10.0;
   double tilt_max_rad = 35.0 * 3.14159265358979323846 / 180.0;

@@ -2,9 +2,8 @@
 // The derivative is a pure function; integration is a separate, named step (STYLE.md 3).
 #pragma once
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "swarm/core/params.hpp"
 #include "swarm/core/rng.hpp"

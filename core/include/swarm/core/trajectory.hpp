@@ -29,12 +29,12 @@ struct Waypoint {
 /// Parameters of every trajectory type; each type uses the subset documented above.
 struct TrajectorySpec {
   TrajectoryType type = TrajectoryType::kSpiral;
-  Vec3 center_m = Vec3::Zero();   ///< spiral/S-path/circle/figure-eight offset; hover point
-  double radius_m = 3.0;          ///< spiral, S-path (y amplitude), circle, figure-eight
+  Vec3 center_m = Vec3::Zero();  ///< spiral/S-path/circle/figure-eight offset; hover point
+  double radius_m = 3.0;         ///< spiral, S-path (y amplitude), circle, figure-eight
   double angular_rate_rad_s = 1.0;
-  double climb_rate_m_s = 0.25;   ///< spiral, S-path
-  double forward_rate_m_s = 0.25; ///< S-path x rate
-  Vec3 start_m = Vec3::Zero();    ///< line
+  double climb_rate_m_s = 0.25;      ///< spiral, S-path
+  double forward_rate_m_s = 0.25;    ///< S-path x rate
+  Vec3 start_m = Vec3::Zero();       ///< line
   Vec3 velocity_m_s = Vec3::Zero();  ///< line
   std::vector<Waypoint> waypoints;   ///< waypoints (strictly increasing t_s, at least 2)
 };

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses with clang + ASan + UBSan and runs each for a bounded time
+# on a copy of its committed seed corpus (fuzz/corpus/<name>). Fails on any finding.
+#   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 60)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+seconds="${1:-60}"
+build="${SWARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DSWARM_FUZZ=ON -DSWARM_SANITIZE=address,undefined,fuzzer-no-link \
+  -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF -DSWARM_BUILD_DDS="${SWARM_FUZZ_DDS:-ON}" >/dev/null
+harnesses=(fuzz_mission fuzz_flightlog)
+[[ -n "$(grep -l fuzz_convert "$build/build.ninja" 2>/dev/null)" ]] && harnesses+=(fuzz_convert)
+cmake --build "$build" -j "${SWARM_JOBS:-$(nproc)}" --target "${harnesses[@]}"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+status=0
+for h in "${harnesses[@]}"; do
+  name="${h#fuzz_}"
+  mkdir -p "$work/$name"
+  cp -r "$root/fuzz/corpus/$name/." "$work/$name/" 2>/dev/null || true
+  echo "fuzz: $h for ${seconds}s (seed corpus: fuzz/corpus/$name)"
+  if ! UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
+      "$build/fuzz/$h" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \
+      -artifact_prefix="$work/$name-" -print_final_stats=1 "$work/$name" >"$work/$h.log" 2>&1; then
+    echo "fuzz: $h FOUND A PROBLEM:"; tail -50 "$work/$h.log"; status=1
+    mkdir -p "$root/fuzz-artifacts" && cp "$work/$name-"* "$root/fuzz-artifacts/" 2>/dev/null || true
+  else
+    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$work/$h.log" | sed "s/^/  $h /"
+  fi
+done
+[[ $status -eq 0 ]] && echo "fuzz: ${#harnesses[@]} passed, 0 failed"
+exit $status
