@@ -1,0 +1,395 @@
+// The 3-D view of a mission (three.js, z up like the inertial frame E): each quadrotor as
+// an instanced X-frame with a heading nose, its trail, the leader's reference path, and
+// ghost markers on the followers' formation slots. Instanced meshes and preallocated trail
+// buffers keep 50 agents at one draw call per kind plus one per trail; rendering happens
+// only when something changed, at most ~30 frames per second, and only while visible.
+
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { CSS2DObject, CSS2DRenderer } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
+import { mergeGeometries } from 'three/examples/jsm/utils/BufferGeometryUtils.js';
+import { formationSlots, leaderId, missionDuration, slotWorld, type JsonObject, type Slot, type Vec3 } from './mission';
+import { samplePath } from './trajectory';
+import type { AgentTelemetry, Frame } from './telemetry';
+import { agentColor } from './dom';
+
+const MAX_AGENTS = 256;
+const TRAIL_POINTS = 600;
+const TRAIL_MIN_STEP_M = 0.02;
+/** Drawn size of a quadrotor: larger than life (0.45 m) so that it reads at swarm scale. */
+const QUAD_SCALE = 1.6;
+
+function quadGeometry(): THREE.BufferGeometry {
+  const arm = 0.23;
+  const parts: THREE.BufferGeometry[] = [];
+  for (const a of [Math.PI / 4, -Math.PI / 4]) {
+    const g = new THREE.BoxGeometry(2 * arm, 0.025, 0.02);
+    g.rotateZ(a);
+    parts.push(g);
+  }
+  for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
+    const g = new THREE.CylinderGeometry(0.07, 0.07, 0.012, 16);
+    g.rotateX(Math.PI / 2);
+    g.translate((x * arm) / Math.SQRT2, (y * arm) / Math.SQRT2, 0.012);
+    parts.push(g);
+  }
+  const body = new THREE.BoxGeometry(0.09, 0.07, 0.04);
+  parts.push(body);
+  return mergeGeometries(parts.map((p) => p.toNonIndexed()))!;
+}
+
+function noseGeometry(): THREE.BufferGeometry {
+  const g = new THREE.ConeGeometry(0.045, 0.16, 12);
+  g.rotateZ(-Math.PI / 2); // cone axis +y -> +x (the body's forward axis)
+  g.translate(0.12, 0, 0.01);
+  return g;
+}
+
+interface Trail {
+  line: THREE.Line;
+  pos: Float32Array;
+  count: number;
+  last: Vec3 | null;
+}
+
+export interface SceneDebug {
+  agents: { id: number; p: Vec3; yaw: number }[];
+  frames: number;
+  trailPoints: Record<number, number>;
+  ghosts: number;
+  pathPoints: number;
+  renders: number;
+}
+
+export class SwarmScene {
+  private renderer: THREE.WebGLRenderer | null = null;
+  private labels: CSS2DRenderer;
+  private scene = new THREE.Scene();
+  private camera: THREE.PerspectiveCamera;
+  private controls: OrbitControls | null = null;
+  private quads: THREE.InstancedMesh;
+  private noses: THREE.InstancedMesh;
+  private ghosts: THREE.InstancedMesh;
+  private pathLine: THREE.Line | null = null;
+  private refMarker: THREE.Mesh;
+  private trails = new Map<number, Trail>();
+  private labelObjs = new Map<number, CSS2DObject>();
+  private index = new Map<number, number>();
+  private slots: Slot[] = [];
+  private leader = 0;
+  private latest = new Map<number, AgentTelemetry>();
+  private dirty = true;
+  private lastRender = 0;
+  private raf = 0;
+  private frames = 0;
+  private renders = 0;
+  private follow = true;
+  private showLabels = true;
+  private pathPoints = 0;
+  private framed = false;
+  private tmp = new THREE.Object3D();
+  private ro: ResizeObserver;
+  readonly error: string | null = null;
+
+  constructor(private readonly container: HTMLElement) {
+    this.camera = new THREE.PerspectiveCamera(50, 1, 0.05, 5000);
+    this.camera.up.set(0, 0, 1);
+    this.camera.position.set(-9, -12, 9);
+    try {
+      this.renderer = new THREE.WebGLRenderer({ antialias: true, powerPreference: 'high-performance' });
+      this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+      this.renderer.setClearColor(0x0d1117);
+      container.append(this.renderer.domElement);
+      this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+      this.controls.enableDamping = false;
+      this.controls.addEventListener('change', () => {
+        this.dirty = true;
+      });
+      this.controls.addEventListener('start', () => {
+        this.follow = false;
+        container.dispatchEvent(new CustomEvent('followchange', { detail: false }));
+      });
+    } catch (e) {
+      (this as { error: string | null }).error = `WebGL is not available: ${(e as Error).message}`;
+      container.append(Object.assign(document.createElement('div'), { className: 'scene-error', textContent: this.error }));
+    }
+    this.labels = new CSS2DRenderer();
+    this.labels.domElement.className = 'scene-labels';
+    container.append(this.labels.domElement);
+
+    this.scene.add(new THREE.HemisphereLight(0xdde6ff, 0x202830, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.5);
+    sun.position.set(5, -8, 12);
+    this.scene.add(sun);
+    const grid = new THREE.GridHelper(40, 40, 0x3b4a5a, 0x222b36);
+    grid.rotation.x = Math.PI / 2;
+    this.scene.add(grid);
+    this.scene.add(new THREE.AxesHelper(1));
+
+    const mat = new THREE.MeshStandardMaterial({ roughness: 0.6, metalness: 0.1 });
+    this.quads = new THREE.InstancedMesh(quadGeometry(), mat, MAX_AGENTS);
+    this.quads.count = 0;
+    this.quads.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    this.quads.frustumCulled = false;
+    this.noses = new THREE.InstancedMesh(noseGeometry(), new THREE.MeshStandardMaterial({ color: 0xffffff, emissive: 0x333333 }), MAX_AGENTS);
+    this.noses.count = 0;
+    this.noses.frustumCulled = false;
+    this.ghosts = new THREE.InstancedMesh(
+      new THREE.SphereGeometry(0.16, 16, 10),
+      new THREE.MeshBasicMaterial({ color: 0x9fb4c8, transparent: true, opacity: 0.28, depthWrite: false, wireframe: true }),
+      MAX_AGENTS,
+    );
+    this.ghosts.count = 0;
+    this.ghosts.frustumCulled = false;
+    this.refMarker = new THREE.Mesh(
+      new THREE.OctahedronGeometry(0.12),
+      new THREE.MeshBasicMaterial({ color: 0xffc27a, wireframe: true }),
+    );
+    this.refMarker.visible = false;
+    this.scene.add(this.quads, this.noses, this.ghosts, this.refMarker);
+
+    this.ro = new ResizeObserver(() => this.resize());
+    this.ro.observe(container);
+    this.resize();
+    this.loop = this.loop.bind(this);
+    this.raf = requestAnimationFrame(this.loop);
+  }
+
+  setFollow(on: boolean): void {
+    this.follow = on;
+    this.dirty = true;
+  }
+
+  setLabels(on: boolean): void {
+    this.showLabels = on;
+    for (const l of this.labelObjs.values()) l.visible = on;
+    this.dirty = true;
+  }
+
+  /** Starts a new mission: the reference path, the slots, empty trails. */
+  setMission(m: JsonObject | null): void {
+    this.reset();
+    if (this.pathLine) {
+      this.scene.remove(this.pathLine);
+      this.pathLine.geometry.dispose();
+      this.pathLine = null;
+    }
+    this.slots = m ? formationSlots(m) : [];
+    this.leader = m ? leaderId(m) : 0;
+    const pts = m ? samplePath(m.trajectory, missionDuration(m)) : [];
+    this.pathPoints = pts.length;
+    if (pts.length) {
+      const g = new THREE.BufferGeometry().setFromPoints(pts.map((p) => new THREE.Vector3(p[0], p[1], p[2])));
+      this.pathLine = new THREE.Line(g, new THREE.LineDashedMaterial({ color: 0xffc27a, dashSize: 0.25, gapSize: 0.15, transparent: true, opacity: 0.7 }));
+      this.pathLine.computeLineDistances();
+      this.scene.add(this.pathLine);
+      this.frameOn(pts);
+    }
+    // Agents in mission order get their colours before the first sample arrives.
+    if (m) for (const id of [this.leader, ...this.slots.map((s) => s.id)]) this.slotOf(id);
+    this.dirty = true;
+  }
+
+  /** Clears agents and trails (seek in a replay, new mission). */
+  reset(): void {
+    for (const t of this.trails.values()) {
+      this.scene.remove(t.line);
+      t.line.geometry.dispose();
+    }
+    for (const l of this.labelObjs.values()) {
+      l.element.remove();
+      this.scene.remove(l);
+    }
+    this.trails.clear();
+    this.labelObjs.clear();
+    this.index.clear();
+    this.latest.clear();
+    this.quads.count = 0;
+    this.noses.count = 0;
+    this.ghosts.count = 0;
+    this.refMarker.visible = false;
+    this.frames = 0;
+    this.framed = false;
+    this.dirty = true;
+  }
+
+  private slotOf(id: number): number {
+    let i = this.index.get(id);
+    if (i !== undefined) return i;
+    i = this.index.size;
+    if (i >= MAX_AGENTS) return MAX_AGENTS - 1;
+    this.index.set(id, i);
+    const isLeader = id === this.leader;
+    const color = new THREE.Color(agentColor(isLeader ? 0 : i - 1, isLeader));
+    this.quads.setColorAt(i, color);
+    if (this.quads.instanceColor) this.quads.instanceColor.needsUpdate = true;
+    this.quads.count = Math.max(this.quads.count, i + 1);
+    this.noses.count = this.quads.count;
+    this.tmp.position.set(0, 0, -1000); // hidden until the first sample
+    this.tmp.updateMatrix();
+    this.quads.setMatrixAt(i, this.tmp.matrix);
+    this.noses.setMatrixAt(i, this.tmp.matrix);
+    const pos = new Float32Array(TRAIL_POINTS * 3);
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.BufferAttribute(pos, 3).setUsage(THREE.DynamicDrawUsage));
+    g.setDrawRange(0, 0);
+    const line = new THREE.Line(g, new THREE.LineBasicMaterial({ color, transparent: true, opacity: 0.75 }));
+    line.frustumCulled = false;
+    this.scene.add(line);
+    this.trails.set(id, { line, pos, count: 0, last: null });
+    const div = document.createElement('div');
+    div.className = 'agent-label';
+    div.textContent = String(id);
+    const label = new CSS2DObject(div);
+    label.visible = this.showLabels;
+    this.scene.add(label);
+    this.labelObjs.set(id, label);
+    return i;
+  }
+
+  /** Applies one telemetry frame: poses, trails, ghosts. */
+  update(f: Frame, withTrail = true): void {
+    this.frames++;
+    for (const a of f.agents) {
+      this.latest.set(a.id, a);
+      const i = this.slotOf(a.id);
+      const e = a.euler_rad ?? [0, 0, 0];
+      this.tmp.position.set(a.p_m[0], a.p_m[1], a.p_m[2]);
+      this.tmp.rotation.set(e[0], e[1], e[2], 'ZYX');
+      this.tmp.scale.setScalar(QUAD_SCALE);
+      this.tmp.updateMatrix();
+      this.quads.setMatrixAt(i, this.tmp.matrix);
+      this.noses.setMatrixAt(i, this.tmp.matrix);
+      const label = this.labelObjs.get(a.id)!;
+      label.position.set(a.p_m[0], a.p_m[1], a.p_m[2] + 0.45);
+      label.element.classList.toggle('lost', a.status === 'lost');
+      if (withTrail) this.pushTrail(a.id, a.p_m);
+    }
+    this.quads.instanceMatrix.needsUpdate = true;
+    this.noses.instanceMatrix.needsUpdate = true;
+    this.updateGhosts();
+    this.dirty = true;
+  }
+
+  private pushTrail(id: number, p: Vec3): void {
+    const t = this.trails.get(id)!;
+    if (t.last && Math.hypot(p[0] - t.last[0], p[1] - t.last[1], p[2] - t.last[2]) < TRAIL_MIN_STEP_M) return;
+    t.last = [p[0], p[1], p[2]];
+    if (t.count === TRAIL_POINTS) {
+      t.pos.copyWithin(0, 3);
+      t.count--;
+    }
+    t.pos.set(t.last, t.count * 3);
+    t.count++;
+    const attr = t.line.geometry.getAttribute('position') as THREE.BufferAttribute;
+    attr.needsUpdate = true;
+    t.line.geometry.setDrawRange(0, t.count);
+  }
+
+  private updateGhosts(): void {
+    // A follower's p_ref_m is its slot target; without one, place the slot from the leader.
+    const leader = [...this.latest.values()].find((a) => a.role === 'leader') ?? this.latest.get(this.leader);
+    let n = 0;
+    const place = (p: Vec3) => {
+      this.tmp.position.set(p[0], p[1], p[2]);
+      this.tmp.rotation.set(0, 0, 0);
+      this.tmp.scale.setScalar(1);
+      this.tmp.updateMatrix();
+      this.ghosts.setMatrixAt(n++, this.tmp.matrix);
+    };
+    const followers = [...this.latest.values()].filter((a) => a.role === 'follower' || (a.role !== 'leader' && a.id !== leader?.id));
+    for (const a of followers) {
+      if (a.p_ref_m) place(a.p_ref_m);
+      else if (leader) {
+        const s = this.slots.find((x) => x.id === a.id);
+        if (s) place(slotWorld(leader.p_m, leader.euler_rad?.[2] ?? 0, s));
+      }
+    }
+    this.ghosts.count = n;
+    this.ghosts.instanceMatrix.needsUpdate = true;
+    if (leader?.p_ref_m) {
+      this.refMarker.position.set(leader.p_ref_m[0], leader.p_ref_m[1], leader.p_ref_m[2]);
+      this.refMarker.visible = true;
+    }
+  }
+
+  private frameOn(pts: Vec3[]): void {
+    const box = new THREE.Box3().setFromPoints(pts.map((p) => new THREE.Vector3(...p)));
+    for (const s of this.slots) box.expandByPoint(new THREE.Vector3(s.start[0], s.start[1], s.start[2]));
+    const c = box.getCenter(new THREE.Vector3());
+    const size = box.getSize(new THREE.Vector3()).length();
+    const d = Math.max(size * 1.1, 8);
+    this.camera.position.set(c.x - 0.55 * d, c.y - 0.75 * d, c.z + 0.55 * d);
+    this.controls?.target.copy(c);
+    this.controls?.update();
+    this.framed = true;
+  }
+
+  private centroid(): THREE.Vector3 | null {
+    if (!this.latest.size) return null;
+    const c = new THREE.Vector3();
+    for (const a of this.latest.values()) c.add(new THREE.Vector3(a.p_m[0], a.p_m[1], a.p_m[2]));
+    return c.divideScalar(this.latest.size);
+  }
+
+  private resize(): void {
+    const w = Math.max(this.container.clientWidth, 10);
+    const hgt = Math.max(this.container.clientHeight, 10);
+    this.camera.aspect = w / hgt;
+    this.camera.updateProjectionMatrix();
+    this.renderer?.setSize(w, hgt, false);
+    if (this.renderer) {
+      this.renderer.domElement.style.width = `${w}px`;
+      this.renderer.domElement.style.height = `${hgt}px`;
+    }
+    this.labels.setSize(w, hgt);
+    this.dirty = true;
+  }
+
+  private loop(now: number): void {
+    this.raf = requestAnimationFrame(this.loop);
+    if (!this.dirty || now - this.lastRender < 33 || !this.container.offsetParent) return;
+    this.lastRender = now;
+    this.dirty = false;
+    if (this.follow && this.controls) {
+      const c = this.centroid();
+      if (c) {
+        // Move camera and target together so the user's chosen angle is kept.
+        const delta = c.sub(this.controls.target).multiplyScalar(this.framed ? 0.15 : 1);
+        if (delta.lengthSq() > 1e-8) {
+          this.controls.target.add(delta);
+          this.camera.position.add(delta);
+          this.dirty = true;
+        }
+      }
+    }
+    this.renderer?.render(this.scene, this.camera);
+    this.labels.render(this.scene, this.camera);
+    this.renders++;
+  }
+
+  /** What is drawn, for tests and diagnostics (read back from the instance matrices). */
+  debug(): SceneDebug {
+    const agents: SceneDebug['agents'] = [];
+    const m = new THREE.Matrix4();
+    const p = new THREE.Vector3();
+    const q = new THREE.Quaternion();
+    const s = new THREE.Vector3();
+    for (const [id, i] of this.index) {
+      this.quads.getMatrixAt(i, m);
+      m.decompose(p, q, s);
+      const e = new THREE.Euler().setFromQuaternion(q, 'ZYX');
+      agents.push({ id, p: [p.x, p.y, p.z], yaw: e.z });
+    }
+    const trailPoints: Record<number, number> = {};
+    for (const [id, t] of this.trails) trailPoints[id] = t.count;
+    return { agents, frames: this.frames, trailPoints, ghosts: this.ghosts.count, pathPoints: this.pathPoints, renders: this.renders };
+  }
+
+  dispose(): void {
+    cancelAnimationFrame(this.raf);
+    this.ro.disconnect();
+    this.controls?.dispose();
+    this.renderer?.dispose();
+  }
+}
