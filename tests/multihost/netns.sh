@@ -1,0 +1,58 @@
+# Test hosts in Linux network namespaces (sourced by the multi-host tests).
+# One "switch" namespace holds a bridge; every host namespace has one veth to it, loopback up,
+# an address 10.231.<net>.<i>/24 and a multicast route, so Fast DDS discovery works as on a LAN.
+# Nothing is created in the caller's namespace. netns_cleanup removes everything, and is
+# installed as an EXIT trap by netns_setup.
+#   netns_setup PREFIX NET N     -> namespaces PREFIX-sw, PREFIX-h1 .. PREFIX-hN
+#   netns_ip PREFIX NET I        -> 10.231.NET.I
+#   netns_exec PREFIX I cmd...   -> run in host I
+#   netns_link PREFIX I up|down  -> cut or restore host I's link
+
+NETNS_PREFIXES=()
+
+netns_ip() { echo "10.231.$2.$3"; }
+
+netns_exec() {
+  local prefix=$1 i=$2
+  shift 2
+  ip netns exec "$prefix-h$i" "$@"
+}
+
+netns_link() {
+  ip netns exec "$1-sw" ip link set "sw-h$2" "$3"
+}
+
+netns_setup() {
+  local prefix=$1 net=$2 n=$3 i
+  NETNS_PREFIXES+=("$prefix")
+  trap netns_cleanup EXIT
+  ip netns add "$prefix-sw"
+  ip netns exec "$prefix-sw" ip link set lo up
+  ip netns exec "$prefix-sw" ip link add br0 type bridge
+  ip netns exec "$prefix-sw" ip link set br0 type bridge mcast_snooping 0
+  ip netns exec "$prefix-sw" ip link set br0 up
+  for ((i = 1; i <= n; i++)); do
+    ip netns add "$prefix-h$i"
+    ip netns exec "$prefix-h$i" ip link set lo up
+    # veth pair created inside the host namespace, one end moved to the switch namespace
+    ip netns exec "$prefix-h$i" ip link add eth0 type veth peer name "sw-h$i"
+    ip netns exec "$prefix-h$i" ip link set "sw-h$i" netns "$prefix-sw"
+    ip netns exec "$prefix-sw" ip link set "sw-h$i" master br0
+    ip netns exec "$prefix-sw" ip link set "sw-h$i" up
+    ip netns exec "$prefix-h$i" ip addr add "$(netns_ip "$prefix" "$net" "$i")/24" dev eth0
+    ip netns exec "$prefix-h$i" ip link set eth0 up
+    ip netns exec "$prefix-h$i" ip route add 224.0.0.0/4 dev eth0
+  done
+}
+
+netns_cleanup() {
+  local prefix ns pid
+  for prefix in "${NETNS_PREFIXES[@]}"; do
+    for ns in $(ip netns list | awk '{print $1}' | grep -E "^$prefix-(sw|h[0-9]+)$"); do
+      # stop anything still running inside the namespace
+      for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -9 "$pid" 2>/dev/null || true; done
+      ip netns del "$ns" 2>/dev/null || true
+    done
+  done
+  NETNS_PREFIXES=()
+}
