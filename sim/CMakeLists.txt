@@ -11,4 +11,3 @@ target_link_libraries(swarm_sim_lib PUBLIC swarm::core swarm::flightlog PRIVATE 
 
 add_executable(swarm_sim src/main.cpp src/progress.cpp)
 target_link_libraries(swarm_sim PRIVATE swarm::simlib CLI11::CLI11 swarm::warnings)
-install(TARGETS swarm_sim RUNTIME DESTINATION bin)
