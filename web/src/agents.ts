@@ -54,12 +54,14 @@ function stateSummary(a: AgentInfo): string {
   if (Array.isArray(p)) parts.push(`p (${p.map((v: number) => fmt(v, 2)).join(', ')}) m`);
   const err = s.error_m;
   if (Array.isArray(err)) parts.push(`|e| ${fmt(Math.hypot(err[0], err[1], err[2]), 3)} m`);
+  else if (typeof err === 'number') parts.push(`|e| ${fmt(err, 3)} m`);
   else if (typeof s.error_norm_m === 'number') parts.push(`|e| ${fmt(s.error_norm_m, 3)} m`);
-  const mid = x.mission_id ?? s.mission_id;
+  const mid = (typeof x.mission === 'string' ? x.mission : null) ?? x.mission_id ?? s.mission_id;
   if (mid !== undefined && mid !== null && mid !== 0 && mid !== '') parts.push(`mission ${mid}`);
   const t = s.mission_time_s ?? s.t_s;
   if (typeof t === 'number') parts.push(`t ${fmt(t, 1)} s`);
   if (typeof s.agent_status === 'string') parts.push(s.agent_status);
+  else if (typeof x.health?.agent_status === 'string') parts.push(x.health.agent_status);
   else if (typeof s.flight_status === 'string') parts.push(s.flight_status);
   return parts.join(' · ');
 }

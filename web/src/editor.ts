@@ -13,6 +13,7 @@ import {
   presetTakesAngle, presetDefaultAngle, round, type JsonObject, type PresetName, type TrajectoryType,
 } from './mission';
 import { drawPath, drawSlots } from './preview';
+import { prettyJson } from './json';
 
 const DEG = 180 / Math.PI;
 
@@ -123,7 +124,7 @@ export class Editor {
   }
 
   private writeJson(): void {
-    this.json.value = JSON.stringify(this.doc, null, 2);
+    this.json.value = prettyJson(this.doc);
     this.json.classList.remove('invalid');
     this.jsonNote.textContent = '';
   }

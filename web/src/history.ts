@@ -37,6 +37,15 @@ export function metricsSummary(m: MissionSummary): string {
   return parts.join(', ') || '–';
 }
 
+/** {a: {b: 1}} -> {"a.b": 1}, for the metrics table. */
+export function flatten(o: Any, prefix = '', out: Record<string, unknown> = {}): Record<string, unknown> {
+  for (const [k, v] of Object.entries(o ?? {})) {
+    if (v && typeof v === 'object' && !Array.isArray(v)) flatten(v, `${prefix}${k}.`, out);
+    else out[`${prefix}${k}`] = v;
+  }
+  return out;
+}
+
 function when(v: unknown): string {
   if (typeof v === 'string') {
     const t = Date.parse(v);
@@ -283,7 +292,8 @@ export class HistoryPanel {
     }
     const doc = missionDoc(m);
     const agents = metricsAgents(m);
-    const keys = [...new Set(agents.flatMap((a) => Object.keys(a)))].filter((k) => k !== 'id' && k !== 'role');
+    const flat: Any[] = agents.map((a) => flatten(a));
+    const keys = [...new Set(flat.flatMap((a) => Object.keys(a)))].filter((k) => k !== 'id' && k !== 'role');
     const metrics = agents.length
       ? h(
           'table',
@@ -292,7 +302,7 @@ export class HistoryPanel {
           h(
             'tbody',
             {},
-            ...agents.map((a) =>
+            ...flat.map((a) =>
               h(
                 'tr',
                 {},
@@ -328,7 +338,7 @@ export class HistoryPanel {
       h(
         'div',
         { class: 'detail-times small-text' },
-        `submitted ${when(m.created_at ?? (m as Any).created_ns)} · started ${when(m.started_at ?? (m as Any).start_ns)} · ended ${when(m.ended_at ?? (m as Any).ended_ns)}`,
+        `submitted ${when(m.created_at ?? (m as Any).created_ns)} · started ${when(m.started_at ?? (m as Any).start_at)} · ended ${when(m.ended_at ?? (m as Any).ended_ns)}`,
       ),
       metrics,
       this.player.el,

@@ -44,8 +44,10 @@ export class Plot {
     return this.agent !== null && this.store.ids.includes(this.agent) ? [this.agent] : this.store.leaders().slice(0, 1);
   }
 
+  /** The plot fills the body, legend included (uPlot's height excludes its legend). */
   private size(): { width: number; height: number } {
-    return { width: Math.max(this.body.clientWidth, 200), height: Math.max(this.body.clientHeight, 120) };
+    const legend = this.plot?.root.querySelector<HTMLElement>('.u-legend')?.offsetHeight ?? 0;
+    return { width: Math.max(this.body.clientWidth, 200), height: Math.max(this.body.clientHeight - legend, 90) };
   }
 
   private resize(): void {
@@ -89,6 +91,7 @@ export class Plot {
       hooks: this.kind === 'commands' ? { drawClear: [(u) => this.shadeSaturation(u)] } : {},
     };
     this.plot = new uPlot(opts, this.data(ids), this.body);
+    this.plot.setSize(this.size());
   }
 
   private data(ids: number[]): uPlot.AlignedData {

@@ -12,7 +12,10 @@ export interface AgentTelemetry {
   euler_rad?: Vec3;
   u?: [number, number, number, number];
   p_ref_m?: Vec3;
+  /** Error vector, when the server sends one. */
   error_m?: Vec3;
+  /** |error| [m]: the server's telemetry sends the norm (leader: |p - p_ref|, follower: |p - p_slot|). */
+  error_norm_m?: number | null;
   rotor_saturated?: boolean;
   u_saturated?: boolean;
   surfaces?: number[];
@@ -101,6 +104,8 @@ function agentOf(a: any): AgentTelemetry | null {
     u,
     p_ref_m: vec(a.p_ref_m),
     error_m: vec(a.error_m),
+    error_norm_m:
+      typeof a.error_m === 'number' ? a.error_m : a.error_m === null ? null : typeof a.error_norm_m === 'number' ? a.error_norm_m : undefined,
     rotor_saturated: !!a.rotor_saturated,
     u_saturated: !!(a.u_saturated ?? a.command_saturated),
     surfaces: Array.isArray(a.surfaces) ? a.surfaces.map(Number) : undefined,
@@ -134,6 +139,12 @@ export function parseTelemetry(data: string | unknown): Frame[] {
 
 export function norm3(v: Vec3 | undefined): number | null {
   return v ? Math.hypot(v[0], v[1], v[2]) : null;
+}
+
+/** An agent's error norm [m] from whichever form the frame carries. */
+export function errorNorm(a: AgentTelemetry): number | null {
+  if (a.error_norm_m !== undefined) return a.error_norm_m;
+  return norm3(a.error_m);
 }
 
 type Col = (number | null)[];
@@ -198,7 +209,7 @@ export class TelemetryStore {
     this.t.push(f.t_s);
     for (const a of f.agents) {
       seen.add(a.id);
-      this.err.get(a.id)!.push(norm3(a.error_m));
+      this.err.get(a.id)!.push(errorNorm(a));
       const u = this.u.get(a.id)!;
       for (let i = 0; i < 4; ++i) u[i].push(a.u ? a.u[i] : null);
       this.sat.get(a.id)!.push(a.rotor_saturated || a.u_saturated ? 1 : 0);

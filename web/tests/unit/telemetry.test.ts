@@ -38,6 +38,15 @@ describe('parseTelemetry', () => {
     expect(parseTelemetry(JSON.stringify({ frames: [one, one, one] }))).toHaveLength(3);
     expect(parseTelemetry(JSON.stringify(one))[0].agents[0].u).toEqual([1, 2, 3, 4]);
   });
+  it('reads the error as the norm the server sends, or null', () => {
+    const f = parseTelemetry('{"t_s":1,"agents":[{"id":1,"p_m":[0,0,0],"error_m":0.25},{"id":2,"p_m":[0,0,0],"error_m":null}]}')[0];
+    expect(f.agents[0].error_norm_m).toBe(0.25);
+    expect(f.agents[1].error_norm_m).toBeNull();
+    const s = new TelemetryStore();
+    s.add(f);
+    expect(s.err.get(1)).toEqual([0.25]);
+    expect(s.err.get(2)).toEqual([null]);
+  });
   it('drops malformed frames and agents', () => {
     expect(parseTelemetry('not json')).toEqual([]);
     expect(parseTelemetry('{"agents":[]}')).toEqual([]);
