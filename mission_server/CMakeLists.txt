@@ -1,0 +1,52 @@
+# mission_server/: the HTTP front door (ARCHITECTURE.md "Mission server"; docs/server.md, docs/api.md).
+#   swarm::server       HTTP-free logic: registry (SQLite), flight-log recorder, telemetry hub,
+#                       formation metrics, log replay, mission service, DDS bridge
+#   swarm::server_http  REST + SSE on cpp-httplib (routes, auth, error shape, static files)
+#   swarm_server        the executable
+find_package(PkgConfig REQUIRED)
+# Debian's cpp-httplib is a compiled library: its .pc file carries the feature macros that the
+# header must see (OpenSSL, zlib, brotli), or the class layouts would not match the library.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(SQLite3 REQUIRED)
+find_package(spdlog REQUIRED)
+
+# The mission JSON Schema, embedded so that GET /api/v1/schema/mission needs no source tree.
+# configure_file re-runs when docs/mission.schema.json changes.
+file(READ ${PROJECT_SOURCE_DIR}/docs/mission.schema.json SWARM_MISSION_SCHEMA_JSON)
+configure_file(src/schema.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/gen/schema.cpp @ONLY)
+
+add_library(swarm_server_lib STATIC
+  src/registry.cpp
+  src/recorder.cpp
+  src/telemetry_hub.cpp
+  src/telemetry_json.cpp
+  src/formation_metrics.cpp
+  src/replay.cpp
+  src/service.cpp
+  src/dds_bridge.cpp
+  src/time_util.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/gen/schema.cpp
+)
+add_library(swarm::server ALIAS swarm_server_lib)
+target_include_directories(swarm_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(swarm_server_lib
+  PUBLIC swarm::core swarm::flightlog swarm::dds swarm::simlib nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE SQLite::SQLite3 spdlog::spdlog swarm::warnings)
+target_compile_definitions(swarm_server_lib PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
+
+add_library(swarm_server_http STATIC
+  src/http_api.cpp
+  src/static_files.cpp
+)
+add_library(swarm::server_http ALIAS swarm_server_http)
+target_link_libraries(swarm_server_http
+  PUBLIC swarm::server PkgConfig::HTTPLIB
+  PRIVATE spdlog::spdlog swarm::warnings)
+target_compile_definitions(swarm_server_http PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
+
+add_executable(swarm_server src/main.cpp)
+target_link_libraries(swarm_server PRIVATE swarm::server_http CLI11::CLI11 spdlog::spdlog swarm::warnings)
+target_compile_definitions(swarm_server PRIVATE SWARM_VERSION="${PROJECT_VERSION}"
+                                                SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+install(TARGETS swarm_server RUNTIME DESTINATION bin)

@@ -1,0 +1,106 @@
+// The mission registry: missions, their status history and final metrics in SQLite (WAL,
+// synchronous=FULL so that a committed insert, i.e. a 201, survives a crash or power loss).
+// The schema is versioned (table schema_version) and migrated forward at open.
+// Thread-safe: one connection behind a mutex; every statement is prepared once and reused.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace swarm::server {
+
+enum class MissionStatus : std::uint8_t { kPending, kRunning, kCompleted, kAborted, kFailed, kInterrupted };
+
+inline constexpr std::array<MissionStatus, 6> kAllMissionStatuses{
+    MissionStatus::kPending, MissionStatus::kRunning, MissionStatus::kCompleted,
+    MissionStatus::kAborted, MissionStatus::kFailed,  MissionStatus::kInterrupted};
+
+/// "pending", "running", "completed", "aborted", "failed", "interrupted".
+std::string_view ToString(MissionStatus s);
+std::optional<MissionStatus> ParseMissionStatus(std::string_view s);
+/// completed, aborted, failed and interrupted never change again.
+bool IsFinal(MissionStatus s);
+
+struct MissionRecord {
+  std::string id;          ///< "m-000001": server-assigned, never reused
+  std::int64_t seq = 0;    ///< submission order
+  std::string name;        ///< the mission's name
+  MissionStatus status = MissionStatus::kPending;
+  std::string mission_json;    ///< the effective mission, core::ToJson(mission).dump()
+  std::vector<int> agent_ids;  ///< leader first, then the slots in order
+  double duration_s = 0.0;
+  std::uint64_t dds_mission_id = 0;  ///< id on the DDS mission topic; 0 until dispatched
+  std::int64_t created_ns = 0;       ///< CLOCK_REALTIME of the submission
+  std::int64_t start_ns = 0;         ///< CLOCK_REALTIME of mission time 0; 0 until dispatched
+  std::int64_t ended_ns = 0;         ///< when it reached a final status; 0 before
+  std::string reason;                ///< of the last status change
+  std::string metrics_json;          ///< final metrics (metrics.json schema); "" until known
+};
+
+struct StatusChange {
+  MissionStatus status = MissionStatus::kPending;
+  std::int64_t at_ns = 0;
+  std::string reason;
+};
+
+/// The database cannot be opened, is of a newer schema, or a statement failed.
+class RegistryError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Registry {
+ public:
+  static constexpr int kSchemaVersion = 1;
+
+  /// Opens or creates the database file and migrates it to kSchemaVersion. Throws
+  /// RegistryError (also for a database written by a newer server).
+  explicit Registry(const std::filesystem::path& db_file);
+  ~Registry();
+  Registry(const Registry&) = delete;
+  Registry& operator=(const Registry&) = delete;
+
+  /// Inserts a pending mission and its first history row in one durable transaction; returns
+  /// the stored record (with its new id).
+  MissionRecord Insert(std::string_view name, std::string_view mission_json, const std::vector<int>& agent_ids,
+                       double duration_s, std::int64_t created_ns);
+  /// The mission was handed to the agents: its DDS id and start time.
+  void SetDispatched(const std::string& id, std::uint64_t dds_mission_id, std::int64_t start_ns);
+  /// A status change (and its history row). A final status also sets ended_ns and, if
+  /// metrics_json is given, the final metrics, in the same transaction.
+  void SetStatus(const std::string& id, MissionStatus s, std::int64_t at_ns, std::string_view reason,
+                 std::optional<std::string_view> metrics_json = std::nullopt);
+
+  [[nodiscard]] std::optional<MissionRecord> Get(const std::string& id) const;
+  struct Page {
+    std::vector<MissionRecord> items;  ///< newest first
+    std::int64_t total = 0;            ///< matching missions in all pages
+  };
+  /// One page, newest first; `status` filters.
+  [[nodiscard]] Page List(std::optional<MissionStatus> status, std::int64_t limit, std::int64_t offset) const;
+  [[nodiscard]] std::vector<StatusChange> History(const std::string& id) const;
+  /// Pending and running missions, oldest first.
+  [[nodiscard]] std::vector<MissionRecord> Unfinished() const;
+  [[nodiscard]] std::map<MissionStatus, std::int64_t> CountByStatus() const;
+  [[nodiscard]] int schema_version() const;
+  [[nodiscard]] const std::filesystem::path& file() const { return file_; }
+
+ private:
+  struct Impl;
+  std::filesystem::path file_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// "m-000001" for seq 1.
+std::string MissionIdOf(std::int64_t seq);
+
+}  // namespace swarm::server

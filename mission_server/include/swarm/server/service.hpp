@@ -1,0 +1,186 @@
+// The mission service: everything the REST API does, without HTTP. It owns the registry,
+// runs missions one at a time in submission order (the DDS mission topic holds one current
+// mission), records their telemetry, computes their metrics and feeds the telemetry streams.
+//
+// Threads: DDS listeners call the On* inputs, which only enqueue; one worker thread drains
+// the queue and does everything else (state machine, recording, metrics, batching at the
+// SSE rate); HTTP threads call the API methods. Lifecycle of a mission:
+//   pending (queued; dispatched = published with a start time ~2 s ahead)
+//   -> running (at its start time) -> completed | aborted | failed
+//   and, after a server restart, interrupted if no agent is still flying it.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "swarm/core/agent_sample.hpp"
+#include "swarm/dds/convert.hpp"
+#include "swarm/dds/health.hpp"
+#include "swarm/server/api_error.hpp"
+#include "swarm/server/registry.hpp"
+#include "swarm/server/telemetry_hub.hpp"
+
+namespace swarm::server {
+
+struct ServiceOptions {
+  std::filesystem::path data_dir = "data";  ///< registry.sqlite3 and logs/<id>.swarmlog
+  double start_delay_s = 2.0;       ///< mission time 0 is this long after dispatch
+  double batch_rate_hz = 25.0;      ///< SSE telemetry batches per second
+  double agent_timeout_s = 3.0;     ///< an agent silent this long (announce and state) is lost
+  double stale_s = 0.5;             ///< a sample this old is shown with status "lost" in batches
+  double recover_timeout_s = 5.0;   ///< after a restart: wait this long for the agents' samples
+  double complete_grace_s = 3.0;    ///< after the duration: wait this long for the last samples
+  double no_telemetry_fail_s = 5.0; ///< running with no sample from any agent this long: failed
+  double flush_period_s = 0.5;      ///< flight-log flush period (a crash loses at most this)
+  double log_period_s = 0.01;       ///< the agents' publish period, written into the log header
+  std::size_t sse_client_queue = 250;  ///< batches a client may lag before it is dropped (10 s)
+  std::size_t sse_ring = 1500;         ///< batches kept for Last-Event-ID resume (60 s)
+  int domain_id = 0;                   ///< reported by /health
+  std::string producer = "swarm_server";
+};
+
+/// What the service needs from the DDS side (swarm::server::DdsBridge; a fake in tests).
+class Transport {
+ public:
+  virtual ~Transport() = default;
+  /// Publishes on the mission topic (reliable, transient-local).
+  virtual void PublishMission(const dds::MissionMessage& m) = 0;
+  virtual void PublishCommand(dds::CommandKind kind, int target_id) = 0;
+  /// Subscribes the state topic of this agent (idempotent; called from the worker thread).
+  virtual void WatchAgent(int agent_id) = 0;
+};
+
+class MissionService {
+ public:
+  /// Opens (or creates) the registry in data_dir. Throws RegistryError.
+  explicit MissionService(ServiceOptions options);
+  ~MissionService();
+  MissionService(const MissionService&) = delete;
+  MissionService& operator=(const MissionService&) = delete;
+
+  /// The transport must outlive Stop(). Call before Start().
+  void SetTransport(Transport* transport);
+  /// Recovers unfinished missions from the registry and starts the worker.
+  void Start();
+  /// Stops the worker; a running mission stays "running" in the registry (the agents keep
+  /// flying it; a restarted server resumes it). Ends every telemetry stream. Idempotent.
+  void Stop();
+
+  // ---- DDS inputs (any thread; they only enqueue) ----
+  void OnAnnounce(const dds::AgentHealth& h);
+  /// The agent's announce instance is gone (its participant left).
+  void OnAgentGone(int agent_id);
+  void OnSample(const core::AgentSample& s, std::uint64_t dds_mission_id, std::int64_t stamp_ns);
+  /// A state sample that did not convert (bad enum on the wire).
+  void OnMalformedSample();
+  void OnQosIncompatible(std::string_view what);
+
+  // ---- API (HTTP threads). Errors are thrown as ApiError. ----
+  /// Validates and queues a mission: 201 body {"id", "status": "pending", ...}.
+  nlohmann::json Submit(std::string_view body);
+  nlohmann::json ListMissions(std::optional<MissionStatus> status, std::int64_t limit, std::int64_t offset);
+  nlohmann::json GetMission(const std::string& id);
+  nlohmann::json Abort(const std::string& id);
+  nlohmann::json Agents();
+  nlohmann::json Health();
+  /// Prometheus text of the service's metrics (the HTTP layer appends its own).
+  std::string PrometheusText();
+
+  /// Where a mission's telemetry comes from: a live stream, or (finished) its flight log.
+  struct MissionTelemetry {
+    std::string mission_id;
+    std::shared_ptr<Subscription> live;      ///< null: replay `log`
+    std::filesystem::path log;               ///< empty: nothing to replay
+    std::string status_event;                ///< SSE text of the current status, sent first
+  };
+  MissionTelemetry OpenMissionTelemetry(const std::string& id, std::optional<std::uint64_t> last_event_id);
+  /// The live stream of every agent.
+  std::shared_ptr<Subscription> OpenLiveTelemetry(std::optional<std::uint64_t> last_event_id);
+  /// The flight log of a mission (throws ApiError 404 if none was recorded yet).
+  std::filesystem::path LogFile(const std::string& id);
+  [[nodiscard]] double batch_period_s() const { return 1.0 / opt_.batch_rate_hz; }
+  [[nodiscard]] const ServiceOptions& options() const { return opt_; }
+  [[nodiscard]] Registry& registry() { return *registry_; }
+
+ private:
+  struct Tracker;
+  struct AgentInfo;
+  struct SampleMsg {
+    core::AgentSample s;
+    std::uint64_t dds_mission_id;
+    std::int64_t stamp_ns;
+  };
+
+  void Run();
+  void ProcessInbox(std::vector<SampleMsg>& samples, std::vector<dds::AgentHealth>& announces,
+                    std::vector<int>& gone);
+  void HandleSample(const SampleMsg& m, std::int64_t mono_ns);
+  void Tick(std::int64_t real_ns, std::int64_t mono_ns);
+  void DispatchNext(std::int64_t real_ns);
+  void Recover();
+  void EmitMissionBatches(std::int64_t real_ns);
+  void EmitLiveBatch(std::int64_t real_ns, std::int64_t mono_ns);
+  void Finish(MissionStatus st, const std::string& reason, std::int64_t real_ns);
+  void PublishStatus(Tracker& t, MissionStatus st, const std::string& reason, std::int64_t real_ns);
+  void Watch(int agent_id);
+  bool AliveLocked(const AgentInfo& a, std::int64_t mono_ns) const;
+  std::string AgentStateLocked(const AgentInfo& a, std::int64_t mono_ns) const;
+  std::shared_ptr<TelemetryStream> StreamLocked(const std::string& mission_id);
+  std::vector<int> MissingAgentsLocked(const std::vector<int>& ids, std::int64_t mono_ns) const;
+  nlohmann::json MissionJsonLocked(const MissionRecord& r);
+  std::filesystem::path LogPathOf(const std::string& id) const;
+
+  ServiceOptions opt_;
+  std::unique_ptr<Registry> registry_;
+  Transport* transport_ = nullptr;
+  const std::int64_t boot_mono_ns_;
+
+  // Inbox (DDS threads -> worker).
+  struct Inbox {
+    std::mutex mu;
+    std::condition_variable cv;
+    std::vector<SampleMsg> samples;
+    std::vector<dds::AgentHealth> announces;
+    std::vector<int> gone;
+    bool wake = false;
+  } in_;
+  std::atomic<std::uint64_t> samples_received_{0};
+  std::atomic<std::uint64_t> rejected_malformed_{0};
+  std::atomic<std::uint64_t> rejected_overflow_{0};
+  std::atomic<std::uint64_t> qos_incompatible_{0};
+
+  // Worker state (mu_).
+  mutable std::mutex mu_;
+  std::map<int, std::unique_ptr<AgentInfo>> agents_;
+  std::unique_ptr<Tracker> active_;
+  std::map<std::string, std::shared_ptr<TelemetryStream>> streams_;  ///< per mission, until final
+  TelemetryStream live_;
+  std::uint64_t live_seq_ = 0;
+  std::int64_t next_live_mono_ns_ = 0;
+  bool dispatch_dirty_ = true;
+  std::int64_t next_dispatch_check_mono_ns_ = 0;
+  std::uint64_t last_dds_id_ = 0;
+  std::map<std::string, std::uint64_t> rejected_;  ///< by reason (worker-side)
+  std::uint64_t samples_other_mission_ = 0;
+  std::uint64_t sample_gaps_ = 0;
+  std::uint64_t batches_ = 0;
+  std::uint64_t dropped_clients_closed_ = 0;  ///< of streams already closed
+  std::uint64_t missions_started_ = 0;
+
+  std::atomic<bool> stop_{false};
+  bool started_ = false;
+  std::thread worker_;
+};
+
+}  // namespace swarm::server

@@ -1,0 +1,18 @@
+// Clocks and timestamp formatting of the mission server. Mission start times travel over DDS
+// as CLOCK_REALTIME nanoseconds (idl MissionSpec.start_time_ns), so the server keeps its
+// mission bookkeeping on the same clock.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace swarm::server {
+
+/// CLOCK_REALTIME in ns since the Unix epoch.
+std::int64_t RealNs();
+/// CLOCK_MONOTONIC in ns.
+std::int64_t MonoNs();
+/// "2024-05-01T12:00:00.123Z" (UTC, milliseconds); "" for 0.
+std::string Iso8601(std::int64_t real_ns);
+
+}  // namespace swarm::server
