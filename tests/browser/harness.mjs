@@ -1,0 +1,250 @@
+// Browser-test harness (docs/ui.md "Browser tests"): a real swarm_server on a free loopback
+// port with a temp data dir, real swarm_agent processes on the test's own DDS domain,
+// Debian's Chromium driven by playwright-core (from web/node_modules, never downloaded).
+// Every process is started in its own process group and stopped (SIGTERM, then SIGKILL) on
+// every exit path: normal end, failure, exception, SIGINT/SIGTERM, and ctest's timeout.
+//
+// Command line (tests/browser.cmake passes it):
+//   node test_x.mjs --server BIN --agent BIN --web-dir DIR --web-src DIR --source DIR
+//                   --artifacts DIR --domain N [--docs-img DIR]
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { pathToFileURL } from 'node:url';
+
+export function parseArgs(argv = process.argv.slice(2)) {
+  const o = {};
+  for (let i = 0; i < argv.length; ++i) {
+    const m = /^--([a-z-]+)$/.exec(argv[i]);
+    if (!m) throw new Error(`unexpected argument ${argv[i]}`);
+    o[m[1]] = argv[++i];
+  }
+  for (const k of ['server', 'agent', 'web-dir', 'web-src', 'source', 'artifacts', 'domain']) {
+    if (!o[k]) throw new Error(`missing --${k}`);
+  }
+  o.domain = Number(o.domain);
+  // SWARM_DOCS_IMG=DIR (or --docs-img DIR) also writes the README screenshots there.
+  o['docs-img'] = o['docs-img'] || process.env.SWARM_DOCS_IMG || '';
+  return o;
+}
+
+const children = []; // {name, child, log}
+const tempDirs = [];
+let stopping = null;
+
+export function log(...a) {
+  const t = new Date().toISOString().slice(11, 23);
+  console.log(`[${t}]`, ...a);
+}
+
+export function tempDir(prefix) {
+  const d = fs.mkdtempSync(path.join(os.tmpdir(), prefix));
+  tempDirs.push(d);
+  return d;
+}
+
+/** Starts a process in its own process group, output to logDir/name.log. */
+export function startProcess(name, cmd, args, logDir, env = {}) {
+  const logFile = path.join(logDir, `${name}.log`);
+  const fd = fs.openSync(logFile, 'w');
+  const child = spawn(cmd, args, { detached: true, stdio: ['ignore', fd, fd], env: { ...process.env, ...env } });
+  fs.closeSync(fd);
+  const entry = { name, child, logFile, exited: false, code: null };
+  child.on('exit', (code, sig) => {
+    entry.exited = true;
+    entry.code = code ?? sig;
+  });
+  children.push(entry);
+  log(`started ${name} (pid ${child.pid}): ${cmd} ${args.join(' ')}`);
+  return entry;
+}
+
+function killGroup(pid, sig) {
+  try {
+    process.kill(-pid, sig);
+  } catch {
+    /* already gone */
+  }
+}
+
+/** Stops every process this harness started: SIGTERM to each group, SIGKILL after 5 s. */
+export async function stopAll() {
+  if (stopping) return stopping;
+  stopping = (async () => {
+    for (const c of [...children].reverse()) if (!c.exited) killGroup(c.child.pid, 'SIGTERM');
+    const deadline = Date.now() + 5000;
+    while (children.some((c) => !c.exited) && Date.now() < deadline) await sleep(100);
+    for (const c of children) {
+      if (!c.exited) {
+        log(`${c.name} (pid ${c.child.pid}) ignored SIGTERM; SIGKILL`);
+        killGroup(c.child.pid, 'SIGKILL');
+      }
+    }
+    for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true });
+  })();
+  return stopping;
+}
+
+// Last-resort cleanup: the event loop may be gone, so kill synchronously.
+process.on('exit', () => {
+  for (const c of children) if (!c.exited) killGroup(c.child.pid, 'SIGKILL');
+});
+for (const sig of ['SIGINT', 'SIGTERM', 'SIGHUP']) {
+  process.on(sig, () => {
+    log(`${sig}: stopping`);
+    stopAll().finally(() => process.exit(130));
+  });
+}
+
+export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+/** Polls `f` until it returns a truthy value; throws after `timeout` ms naming `what`. */
+export async function waitFor(what, f, { timeout = 30000, interval = 250 } = {}) {
+  const end = Date.now() + timeout;
+  let last;
+  for (;;) {
+    try {
+      const v = await f();
+      if (v) return v;
+      last = v;
+    } catch (e) {
+      last = e;
+    }
+    if (Date.now() > end) throw new Error(`timed out after ${timeout} ms waiting for ${what} (last: ${last instanceof Error ? last.message : JSON.stringify(last)})`);
+    await sleep(interval);
+  }
+}
+
+export function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.unref();
+    s.on('error', reject);
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => resolve(port));
+    });
+  });
+}
+
+export async function api(base, p, opts = {}) {
+  const res = await fetch(`${base}/api/v1${p}`, opts);
+  const text = await res.text();
+  let body = null;
+  try {
+    body = JSON.parse(text);
+  } catch {
+    body = text;
+  }
+  return { status: res.status, body };
+}
+
+/**
+ * A swarm: agents `ids` on `domain`, a server on a free port with a temp data dir.
+ * Returns {base, port, dataDir, logDir, agents}.
+ */
+export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = [] } = {}) {
+  const logDir = path.join(o.artifacts, 'logs');
+  fs.mkdirSync(logDir, { recursive: true });
+  for (const f of [o.server, o.agent]) if (!fs.existsSync(f)) throw new Error(`${f} not found (build the project first)`);
+  if (!fs.existsSync(path.join(o['web-dir'], 'index.html'))) throw new Error(`${o['web-dir']}/index.html not found (build the web_ui target)`);
+  const dataDir = tempDir('swarm-browser-data-');
+  const agents = ids.map((id) =>
+    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn'], logDir),
+  );
+  const port = await freePort();
+  const args = ['--bind', '127.0.0.1', '--port', String(port), '--data-dir', dataDir, '--domain', String(o.domain), '--web-dir', o['web-dir'], ...serverArgs];
+  const env = token ? { SWARM_TOKEN: token } : {};
+  if (token) args.push('--token', token);
+  const server = startProcess('swarm_server', o.server, args, logDir, env);
+  const base = `http://127.0.0.1:${port}`;
+  await waitFor('the server to answer /api/v1/health', async () => {
+    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
+    return (await api(base, '/health')).status === 200;
+  }, { timeout: 30000 });
+  await waitFor(`agents ${ids.join(', ')} in /api/v1/agents`, async () => {
+    const dead = agents.find((a) => a.exited);
+    if (dead) throw new Error(`${dead.name} exited (${dead.code}); see ${dead.logFile}`);
+    const r = await api(base, '/agents');
+    const list = Array.isArray(r.body) ? r.body : (r.body?.agents ?? r.body?.items ?? []);
+    return ids.every((id) => list.some((a) => a.id === id && a.status !== 'lost'));
+  }, { timeout: 45000 });
+  log(`swarm ready at ${base} (domain ${o.domain}, agents ${ids.join(', ')})`);
+  return { base, port, dataDir, logDir, agents, server };
+}
+
+const CHROMIUM = '/usr/bin/chromium';
+
+/** Debian's Chromium, headless, fresh profile; collects page errors. */
+export async function launchBrowser(o) {
+  if (!fs.existsSync(CHROMIUM)) throw new Error(`${CHROMIUM} not found: run scripts/setup_web.sh (apt-get install chromium)`);
+  const pw = path.join(o['web-src'], 'node_modules', 'playwright-core', 'index.mjs');
+  if (!fs.existsSync(pw)) throw new Error(`${pw} not found: run npm ci in web/ (scripts/setup_web.sh)`);
+  const { chromium } = await import(pathToFileURL(pw).href);
+  const profile = tempDir('swarm-browser-profile-');
+  const ctx = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: { width: 1500, height: 950 },
+    args: [
+      '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync',
+    ],
+  });
+  // The browser is a child of this process (playwright spawns it in its own group); close
+  // it explicitly as well in stopAll's absence.
+  const page = ctx.pages()[0] ?? (await ctx.newPage());
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
+  page.on('console', (m) => {
+    if (m.type() === 'error' && !/Failed to load resource/.test(m.text())) errors.push(`console: ${m.text()}`);
+  });
+  page.setDefaultTimeout(30000);
+  return { ctx, page, errors };
+}
+
+export async function screenshot(o, page, name, docsName = '') {
+  fs.mkdirSync(o.artifacts, { recursive: true });
+  const file = path.join(o.artifacts, `${name}.png`);
+  await page.screenshot({ path: file });
+  log(`screenshot ${file}`);
+  if (docsName && o['docs-img']) {
+    fs.mkdirSync(o['docs-img'], { recursive: true });
+    fs.copyFileSync(file, path.join(o['docs-img'], docsName));
+    log(`  copied to ${path.join(o['docs-img'], docsName)}`);
+  }
+  return file;
+}
+
+/** Runs a test body with cleanup on every path; exits 0 on success, 1 on failure. */
+export async function runTest(name, body) {
+  const o = parseArgs();
+  fs.mkdirSync(o.artifacts, { recursive: true });
+  const ctxs = [];
+  let ok = false;
+  try {
+    await body(o, { track: (c) => ctxs.push(c) });
+    ok = true;
+  } catch (e) {
+    console.error(`FAIL ${name}: ${e.stack || e}`);
+    for (const c of children) {
+      try {
+        const tail = fs.readFileSync(c.logFile, 'utf8').split('\n').slice(-15).join('\n');
+        console.error(`--- ${c.name} (${c.logFile}) ---\n${tail}`);
+      } catch {
+        /* no log */
+      }
+    }
+  } finally {
+    for (const c of ctxs) await c.close().catch(() => {});
+    await stopAll();
+  }
+  log(ok ? `PASS ${name}` : `FAIL ${name}; artifacts in ${o.artifacts}`);
+  process.exit(ok ? 0 : 1);
+}
+
+export function assert(cond, msg) {
+  if (!cond) throw new Error(`assertion failed: ${msg}`);
+}

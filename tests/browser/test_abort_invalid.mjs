@@ -1,0 +1,71 @@
+// Browser test: validation errors next to their fields, and aborting a mission, against a
+// real swarm_server and three real swarm_agent processes (docs/ui.md "Browser tests").
+//   1. an invalid mission (a duplicate slot id) -> the server's 400 shows next to that id
+//   2. an invalid value typed into the JSON text -> the error shows next to its form field
+//   3. a valid mission, aborted from the live view -> its status changes to aborted
+import { api, assert, launchBrowser, log, runTest, screenshot, startSwarm, waitFor } from './harness.mjs';
+
+async function fieldError(page, pointer) {
+  return page.evaluate((p) => {
+    const box = [...document.querySelectorAll('.field-error')].find((b) => !b.hidden && b.dataset.errorPath === p);
+    if (!box) return null;
+    const holder = box.parentElement;
+    return { text: box.textContent, holder: holder.dataset.path ?? null, visible: box.getBoundingClientRect().height > 0 };
+  }, pointer);
+}
+
+runTest('browser_abort_invalid', async (o, { track }) => {
+  const swarm = await startSwarm(o, { ids: [0, 1, 2] });
+  const { ctx, page, errors } = await launchBrowser(o);
+  track(ctx);
+  await page.goto(`${swarm.base}/`);
+  await page.waitForSelector('#mission-form fieldset');
+  await page.selectOption('#preset-select', 'paper1');
+
+  // 1. Duplicate slot id, entered in the form.
+  const idInput = '[data-path="/formation/slots/1/id"] input';
+  await page.fill(idInput, '1');
+  assert(JSON.parse(await page.inputValue('#mission-json')).formation.slots[1].id === 1, 'the form writes the JSON');
+  await page.click('#submit-mission');
+  const e1 = await waitFor('the error next to /formation/slots/1/id', () => fieldError(page, '/formation/slots/1/id'));
+  log(`error shown at ${e1.holder}: ${e1.text}`);
+  assert(e1.holder === '/formation/slots/1/id' && e1.visible, `error placed at ${e1.holder}`);
+  assert(/duplicate_id/.test(e1.text), `error text: ${e1.text}`);
+  assert(await page.$eval(idInput, (el) => el.closest('.field').classList.contains('has-error')), 'the field is marked');
+  assert((await page.evaluate(() => location.hash)) !== '#live', 'stays in the editor');
+  await screenshot(o, page, '01_invalid_slot_id');
+
+  // 2. Out-of-range value typed into the JSON text.
+  await page.selectOption('#preset-select', 'paper1');
+  const doc = JSON.parse(await page.inputValue('#mission-json'));
+  doc.wind.amplitude_m_s = 99;
+  await page.fill('#mission-json', JSON.stringify(doc, null, 2));
+  await page.waitForFunction(() => document.querySelector('[data-path="/wind/amplitude_m_s"] input').value === '99');
+  await page.click('#submit-mission');
+  const e2 = await waitFor('the error next to /wind/amplitude_m_s', () => fieldError(page, '/wind/amplitude_m_s'));
+  assert(e2.holder === '/wind/amplitude_m_s' && /out_of_range/.test(e2.text), `error ${JSON.stringify(e2)}`);
+  await screenshot(o, page, '02_invalid_wind');
+
+  // 3. A valid mission, aborted while it runs.
+  await page.selectOption('#preset-select', 'paper1');
+  await page.fill('[data-path="/duration_s"] input', '60');
+  await page.fill('[data-path="/name"] input', 'to-abort');
+  await page.click('#submit-mission');
+  await page.waitForFunction(() => location.hash === '#live');
+  const id = await waitFor('the mission id', async () => {
+    const t = await page.textContent('#live-title');
+    return /^m-\d+/.test(t) ? t.split(' ')[0] : null;
+  });
+  await waitFor('status running', async () => (await page.getAttribute('#live-status .badge', 'data-status')) === 'running', { timeout: 20000 });
+  await waitFor('telemetry', async () => (await page.evaluate(() => window.swarmUi.scene().frames)) > 10, { timeout: 20000 });
+  await page.click('#abort-mission');
+  await waitFor('status aborted in the live view', async () => (await page.getAttribute('#live-status .badge', 'data-status')) === 'aborted', { timeout: 20000 });
+  assert(await page.isDisabled('#abort-mission'), 'abort button disabled after the abort');
+  const rec = await api(swarm.base, `/missions/${id}`);
+  assert(rec.body.status === 'aborted', `server says ${rec.body.status}`);
+  await screenshot(o, page, '03_aborted_live');
+  await page.click('#tabs a[data-tab="history"]');
+  await waitFor('aborted in the history', async () => (await page.getAttribute(`#history-body tr[data-mission="${id}"]`, 'data-status')) === 'aborted');
+  await screenshot(o, page, '04_aborted_history');
+  assert(!errors.length, `no page errors: ${errors.join('; ')}`);
+});
