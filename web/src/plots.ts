@@ -36,6 +36,7 @@ export class Plot {
     this.el = h('div', { class: 'plot', id: `plot-${kind}`, 'data-points': '0' }, h('div', { class: 'plot-title' }, title), this.body);
     this.ro = new ResizeObserver(() => this.resize());
     this.ro.observe(this.body);
+    window.addEventListener('resize', () => this.resize());
   }
 
   private ids(): number[] {
@@ -44,14 +45,21 @@ export class Plot {
     return this.agent !== null && this.store.ids.includes(this.agent) ? [this.agent] : this.store.leaders().slice(0, 1);
   }
 
-  /** The plot fills the body, legend included (uPlot's height excludes its legend). */
+  /** Canvas size: the body's width; a third of the window's height (the legend adds to it). */
   private size(): { width: number; height: number } {
-    const legend = this.plot?.root.querySelector<HTMLElement>('.u-legend')?.offsetHeight ?? 0;
-    return { width: Math.max(this.body.clientWidth, 200), height: Math.max(this.body.clientHeight - legend, 90) };
+    const compact = !!this.el.closest('.player');
+    const hgt = compact ? 150 : Math.min(Math.max((window.innerHeight - 360) / 3, 120), 420);
+    return { width: Math.max(this.body.clientWidth, 200), height: Math.round(hgt) };
   }
 
+  private lastSize = '';
   private resize(): void {
-    if (this.plot && this.body.clientWidth > 0) this.plot.setSize(this.size());
+    if (!this.plot || this.body.clientWidth <= 0) return;
+    const s = this.size();
+    const key = `${s.width}x${s.height}`;
+    if (key === this.lastSize) return; // the observer also fires for our own height change
+    this.lastSize = key;
+    this.plot.setSize(s);
   }
 
   private build(ids: number[]): void {
@@ -91,7 +99,7 @@ export class Plot {
       hooks: this.kind === 'commands' ? { drawClear: [(u) => this.shadeSaturation(u)] } : {},
     };
     this.plot = new uPlot(opts, this.data(ids), this.body);
-    this.plot.setSize(this.size());
+    this.lastSize = '';
   }
 
   private data(ids: number[]): uPlot.AlignedData {

@@ -28,21 +28,35 @@ function quadGeometry(): THREE.BufferGeometry {
     parts.push(g);
   }
   for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
-    const g = new THREE.CylinderGeometry(0.07, 0.07, 0.012, 16);
+    const g = new THREE.CylinderGeometry(0.07, 0.07, 0.012, 10);
     g.rotateX(Math.PI / 2);
     g.translate((x * arm) / Math.SQRT2, (y * arm) / Math.SQRT2, 0.012);
     parts.push(g);
   }
   const body = new THREE.BoxGeometry(0.09, 0.07, 0.04);
   parts.push(body);
-  return mergeGeometries(parts.map((p) => p.toNonIndexed()))!;
+  return mergeGeometries(parts)!;
 }
 
 function noseGeometry(): THREE.BufferGeometry {
-  const g = new THREE.ConeGeometry(0.045, 0.16, 12);
+  const g = new THREE.ConeGeometry(0.045, 0.16, 8);
   g.rotateZ(-Math.PI / 2); // cone axis +y -> +x (the body's forward axis)
   g.translate(0.12, 0, 0.01);
   return g;
+}
+
+/** True for a CPU WebGL implementation (SwiftShader, llvmpipe): antialiasing off there. */
+function softwareWebGL(): boolean {
+  try {
+    const gl = document.createElement('canvas').getContext('webgl2') as WebGL2RenderingContext | null;
+    if (!gl) return false;
+    const ext = gl.getExtension('WEBGL_debug_renderer_info');
+    const name = String(ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+    gl.getExtension('WEBGL_lose_context')?.loseContext();
+    return /swiftshader|llvmpipe|software/i.test(name);
+  } catch {
+    return false;
+  }
 }
 
 interface Trail {
@@ -96,7 +110,9 @@ export class SwarmScene {
     this.camera.up.set(0, 0, 1);
     this.camera.position.set(-9, -12, 9);
     try {
-      this.renderer = new THREE.WebGLRenderer({ antialias: true, powerPreference: 'high-performance' });
+      const soft = softwareWebGL();
+      this.renderer = new THREE.WebGLRenderer({ antialias: !soft, powerPreference: 'high-performance' });
+      container.dataset.renderer = soft ? 'software' : 'gpu';
       this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
       this.renderer.setClearColor(0x0d1117);
       container.append(this.renderer.domElement);
@@ -126,24 +142,26 @@ export class SwarmScene {
     this.scene.add(grid);
     this.scene.add(new THREE.AxesHelper(1));
 
-    const mat = new THREE.MeshStandardMaterial({ roughness: 0.6, metalness: 0.1 });
+    // Lambert shading and low-poly parts: cheap enough for software WebGL (SwiftShader).
+    const mat = new THREE.MeshLambertMaterial();
     this.quads = new THREE.InstancedMesh(quadGeometry(), mat, MAX_AGENTS);
     this.quads.count = 0;
     this.quads.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     this.quads.frustumCulled = false;
-    this.noses = new THREE.InstancedMesh(noseGeometry(), new THREE.MeshStandardMaterial({ color: 0xffffff, emissive: 0x333333 }), MAX_AGENTS);
+    this.noses = new THREE.InstancedMesh(noseGeometry(), new THREE.MeshLambertMaterial({ color: 0xffffff, emissive: 0x333333 }), MAX_AGENTS);
     this.noses.count = 0;
     this.noses.frustumCulled = false;
     this.ghosts = new THREE.InstancedMesh(
-      new THREE.SphereGeometry(0.16, 16, 10),
-      new THREE.MeshBasicMaterial({ color: 0x9fb4c8, transparent: true, opacity: 0.28, depthWrite: false, wireframe: true }),
+      // A translucent octahedron per slot; wireframe spheres cost far more to draw.
+      new THREE.OctahedronGeometry(0.17),
+      new THREE.MeshBasicMaterial({ color: 0x9fb4c8, transparent: true, opacity: 0.35, depthWrite: false }),
       MAX_AGENTS,
     );
     this.ghosts.count = 0;
     this.ghosts.frustumCulled = false;
     this.refMarker = new THREE.Mesh(
       new THREE.OctahedronGeometry(0.12),
-      new THREE.MeshBasicMaterial({ color: 0xffc27a, wireframe: true }),
+      new THREE.MeshBasicMaterial({ color: 0xffc27a, transparent: true, opacity: 0.6 }),
     );
     this.refMarker.visible = false;
     this.scene.add(this.quads, this.noses, this.ghosts, this.refMarker);
@@ -275,9 +293,11 @@ export class SwarmScene {
     const t = this.trails.get(id)!;
     if (t.last && Math.hypot(p[0] - t.last[0], p[1] - t.last[1], p[2] - t.last[2]) < TRAIL_MIN_STEP_M) return;
     t.last = [p[0], p[1], p[2]];
-    if (t.count === TRAIL_POINTS) {
-      t.pos.copyWithin(0, 3);
-      t.count--;
+    // Shorter trails in a crowd keep the picture readable.
+    const cap = this.index.size > 16 ? TRAIL_POINTS / 6 : TRAIL_POINTS;
+    if (t.count >= cap) {
+      t.pos.copyWithin(0, 3 * (t.count - cap + 1), 3 * t.count);
+      t.count = cap - 1;
     }
     t.pos.set(t.last, t.count * 3);
     t.count++;
