@@ -1,0 +1,89 @@
+# compose.mission1: the mission server, a Fast DDS Discovery Server and 3 agents, each in its own
+# container. Shared memory does not cross containers, so every participant uses the UDP-only
+# profile and finds the others through the discovery server.
+#   SWARM_TOKEN=secret docker-compose -f docker/compose.mission1.yml up --build
+# UI and API: http://localhost:8080/ (SWARM_TOKEN is the bearer token for submitting missions).
+x-image: &image
+  image: quadswarm:latest
+  build:
+    context: ..
+    dockerfile: docker/Dockerfile
+
+x-agent: &agent
+  <<: *image
+  depends_on:
+    discovery:
+      condition: service_healthy
+  restart: unless-stopped
+  healthcheck:
+    test: ["CMD-SHELL", "kill -0 1"]
+    interval: 10s
+    timeout: 3s
+    retries: 3
+
+services:
+  discovery:
+    <<: *image
+    command: ["fast-discovery-server", "-i", "0", "-l", "0.0.0.0", "-p", "11811"]
+    healthcheck:
+      test: ["CMD-SHELL", "kill -0 1"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
+
+  server:
+    <<: *image
+    command: ["swarm_server", "--bind", "0.0.0.0", "--port", "8080", "--data-dir", "/data",
+              "--domain", "0",
+              "--profile", "/opt/quadswarm/share/quadswarm/profiles/udp_only.xml",
+              "--discovery-server", "discovery:11811",
+              "--web-dir", "/opt/quadswarm/share/quadswarm/web"]
+    depends_on:
+      discovery:
+        condition: service_healthy
+    ports:
+      - "8080:8080"
+    volumes:
+      - server-data:/data
+    environment:
+      SWARM_SERVER_TOKEN: ${SWARM_TOKEN:?set SWARM_TOKEN to the API token}
+    healthcheck:
+      test: ["CMD", "curl", "-fsS", "http://127.0.0.1:8080/api/v1/health"]
+      interval: 5s
+      timeout: 3s
+      retries: 5
+
+  agent0:
+    <<: *agent
+    command: ["swarm_agent", "--id", "0", "--domain", "0",
+              "--profile", "/opt/quadswarm/share/quadswarm/profiles/udp_only.xml",
+              "--discovery-server", "discovery:11811"]
+  agent1:
+    <<: *agent
+    command: ["swarm_agent", "--id", "1", "--domain", "0",
+              "--profile", "/opt/quadswarm/share/quadswarm/profiles/udp_only.xml",
+              "--discovery-server", "discovery:11811"]
+  agent2:
+    <<: *agent
+    command: ["swarm_agent", "--id", "2", "--domain", "0",
+              "--profile", "/opt/quadswarm/share/quadswarm/profiles/udp_only.xml",
+              "--discovery-server", "discovery:11811"]
+
+  submit:
+    <<: *image
+    restart: "no"
+    depends_on:
+      server:
+        condition: service_healthy
+      agent0:
+        condition: service_started
+      agent1:
+        condition: service_started
+      agent2:
+        condition: service_started
+    environment:
+      SWARM_SERVER_TOKEN: ${SWARM_TOKEN:?set SWARM_TOKEN to the API token}
+    command: ["sh", "-c", "sleep 5 && curl -fsS -X POST -H 'Content-Type: application/json' -H \"Authorization: Bearer $$SWARM_SERVER_TOKEN\" --data @/opt/quadswarm/share/quadswarm/missions/paper_mission1.json http://server:8080/api/v1/missions"]
+
+volumes:
+  server-data:
