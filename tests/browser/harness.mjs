@@ -49,7 +49,9 @@ export function tempDir(prefix) {
 export function startProcess(name, cmd, args, logDir, env = {}) {
   const logFile = path.join(logDir, `${name}.log`);
   const fd = fs.openSync(logFile, 'w');
-  const child = spawn(cmd, args, { detached: true, stdio: ['ignore', fd, fd], env: { ...process.env, ...env } });
+  const childEnv = { ...process.env, ...env };
+  for (const [k, v] of Object.entries(childEnv)) if (v === undefined) delete childEnv[k];
+  const child = spawn(cmd, args, { detached: true, stdio: ['ignore', fd, fd], env: childEnv });
   fs.closeSync(fd);
   const entry = { name, child, logFile, exited: false, code: null };
   child.on('exit', (code, sig) => {
@@ -154,11 +156,19 @@ export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = 
   const agents = ids.map((id) =>
     startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn'], logDir),
   );
-  const port = await freePort();
-  const args = ['--bind', '127.0.0.1', '--port', String(port), '--data-dir', dataDir, '--domain', String(o.domain), '--web-dir', o['web-dir'], ...serverArgs];
-  const env = token ? { SWARM_TOKEN: token } : {};
+  // --port 0: the server picks a free port and writes it to --port-file (no race).
+  const portFile = path.join(dataDir, 'port');
+  const args = ['--bind', '127.0.0.1', '--port', '0', '--port-file', portFile, '--data-dir', dataDir,
+    '--domain', String(o.domain), '--web-dir', o['web-dir'], ...serverArgs];
   if (token) args.push('--token', token);
+  // A token in the caller's environment must not leak into an open-server test.
+  const env = { SWARM_SERVER_TOKEN: undefined };
   const server = startProcess('swarm_server', o.server, args, logDir, env);
+  const port = await waitFor('the server\'s port file', () => {
+    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
+    const t = fs.existsSync(portFile) ? fs.readFileSync(portFile, 'utf8').trim() : '';
+    return /^\d+$/.test(t) ? Number(t) : null;
+  }, { timeout: 30000, interval: 100 });
   const base = `http://127.0.0.1:${port}`;
   await waitFor('the server to answer /api/v1/health', async () => {
     if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);

@@ -137,19 +137,17 @@ export interface MissionPage {
   per_page: number;
 }
 
+/** One page of missions, newest first (the server pages with limit/offset). */
 export async function listMissions(opts: { status?: string; page?: number; per_page?: number } = {}): Promise<MissionPage> {
+  const perPage = opts.per_page ?? 20;
+  const page = Math.max(1, opts.page ?? 1);
   const q = new URLSearchParams();
   if (opts.status) q.set('status', opts.status);
-  q.set('page', String(opts.page ?? 1));
-  q.set('per_page', String(opts.per_page ?? 20));
+  q.set('limit', String(perPage));
+  q.set('offset', String((page - 1) * perPage));
   const v = await getJson<JsonObject>(`/missions?${q}`);
-  const items = listOf<MissionSummary>(v, 'missions', 'items', 'data');
-  return {
-    items,
-    total: typeof v.total === 'number' ? v.total : items.length,
-    page: typeof v.page === 'number' ? v.page : (opts.page ?? 1),
-    per_page: typeof v.per_page === 'number' ? v.per_page : (opts.per_page ?? 20),
-  };
+  const items = listOf<MissionSummary>(v, 'items', 'missions', 'data');
+  return { items, total: typeof v.total === 'number' ? v.total : items.length, page, per_page: perPage };
 }
 
 export async function getMission(id: string): Promise<MissionSummary> {
@@ -196,6 +194,8 @@ export function openStream(
 ): StreamHandle {
   let closed = false;
   let ctrl: AbortController | null = null;
+  let lastId: string | undefined;
+  let asked = false;
   const run = async () => {
     let delay = 500;
     while (!closed) {
@@ -204,7 +204,17 @@ export function openStream(
         const headers: Record<string, string> = { Accept: 'text/event-stream' };
         const token = getToken();
         if (token) headers.Authorization = `Bearer ${token}`;
+        // Resume after the last batch seen (the server keeps a ring of recent batches).
+        if (lastId !== undefined) headers['Last-Event-ID'] = lastId;
         const res = await fetch(apiUrl(path), { headers, signal: ctrl.signal, cache: 'no-store' });
+        if (res.status === 401 && !asked) {
+          asked = true;
+          const err = await errorOf(res);
+          const t = await askToken(`Reading telemetry needs a token (${err.message}).`);
+          if (t === null) throw err;
+          setToken(t);
+          continue;
+        }
         if (!res.ok || !res.body) throw await errorOf(res);
         handlers.onOpen?.();
         delay = 500;
@@ -213,7 +223,10 @@ export function openStream(
         for (;;) {
           const { value, done } = await reader.read();
           if (done) break;
-          for (const e of parser.push(value)) handlers.onEvent(e);
+          for (const e of parser.push(value)) {
+            if (e.id !== undefined && e.id !== '') lastId = e.id;
+            handlers.onEvent(e);
+          }
         }
         if (!handlers.reconnect) {
           closed = true;

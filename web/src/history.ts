@@ -10,9 +10,15 @@ import { MissionView } from './missionview';
 import { parseTelemetry, type Frame } from './telemetry';
 import type { JsonObject } from './mission';
 
+/** The metrics people look at first (metrics.json keys), then the rest alphabetically. */
+const FIRST_METRICS = ['tracking_rms_m', 'tracking_max_m', 'formation_rms_m', 'formation_max_m', 'settling_time_s', 'settling_time_10cm_s', 'overshoot_pct'];
+const FINAL_STATUSES = ['completed', 'aborted', 'failed', 'interrupted'];
+
 const STATUSES = ['', 'pending', 'running', 'completed', 'aborted', 'failed', 'interrupted'];
-/** Replay rate while loading the log into the player (the server caps it). */
-const LOAD_SPEED = 1000;
+/** Replay rate while loading the log into the player: 0 = as fast as the server can. */
+const LOAD_SPEED = 0;
+/** Frames the player keeps (25 Hz: 10 min); longer logs keep every k-th frame. */
+const MAX_FRAMES = 15000;
 
 // eslint-disable-next-line @typescript-eslint/no-explicit-any
 type Any = any;
@@ -105,12 +111,16 @@ class Player {
     this.el.dataset.frames = '0';
     this.el.dataset.loaded = 'false';
     this.loadEl.textContent = 'loading the flight log…';
+    // The server replays at its batch rate (25 Hz); thin very long logs to MAX_FRAMES.
+    const stride = Math.max(1, Math.ceil((this.duration * 25) / MAX_FRAMES));
+    let seen = 0;
     this.stream = openStream(`/missions/${encodeURIComponent(id)}/telemetry?speed=${LOAD_SPEED}`, {
       reconnect: false,
       onEvent: (e) => {
         if (e.event === 'telemetry' || e.event === 'message') {
           for (const f of parseTelemetry(e.data)) {
             if (this.frames.length && f.t_s < this.frames[this.frames.length - 1].t_s) continue;
+            if (seen++ % stride !== 0) continue;
             this.frames.push(f);
           }
           const last = this.frames.length ? this.frames[this.frames.length - 1].t_s : 0;
@@ -210,6 +220,8 @@ export class HistoryPanel {
   private player: Player | null = null;
   private openId: string | null = null;
   private timer: ReturnType<typeof setInterval>;
+  /** Details of finished missions (they never change), for the list's metrics column. */
+  private finalCache = new Map<string, MissionSummary>();
 
   constructor(root: HTMLElement) {
     this.statusSel = h('select', { id: 'history-status', 'aria-label': 'status filter' }, ...STATUSES.map((s) => h('option', { value: s }, s || 'all')));
@@ -256,8 +268,22 @@ export class HistoryPanel {
       const p = await listMissions({ status: this.statusSel.value || undefined, page: this.page, per_page: this.perPage });
       this.total = p.total;
       this.pageEl.textContent = `page ${this.page} of ${Math.max(1, Math.ceil(p.total / this.perPage))} (${p.total})`;
+      // The list carries no metrics: fetch each finished mission's details once.
+      await Promise.all(
+        p.items
+          .filter((m) => FINAL_STATUSES.includes(m.status) && !this.finalCache.has(m.id))
+          .map(async (m) => {
+            try {
+              this.finalCache.set(m.id, await getMission(m.id));
+            } catch {
+              /* shown without metrics */
+            }
+          }),
+      );
       clear(this.tbody);
-      for (const m of p.items) {
+      for (const item of p.items) {
+        const cached = this.finalCache.get(item.id);
+        const m = cached && cached.status === item.status ? { ...item, metrics: cached.metrics } : item;
         const doc = missionDoc(m);
         const ids = m.agent_ids ?? [];
         const row = h(
@@ -293,7 +319,8 @@ export class HistoryPanel {
     const doc = missionDoc(m);
     const agents = metricsAgents(m);
     const flat: Any[] = agents.map((a) => flatten(a));
-    const keys = [...new Set(flat.flatMap((a) => Object.keys(a)))].filter((k) => k !== 'id' && k !== 'role');
+    const all = [...new Set(flat.flatMap((a) => Object.keys(a)))].filter((k) => k !== 'id' && k !== 'role');
+    const keys = [...FIRST_METRICS.filter((k) => all.includes(k)), ...all.filter((k) => !FIRST_METRICS.includes(k))];
     const metrics = agents.length
       ? h(
           'table',
@@ -308,14 +335,14 @@ export class HistoryPanel {
                 {},
                 h('td', { class: 'mono' }, String(a.id)),
                 h('td', {}, String(a.role ?? '')),
-                ...keys.map((k) => h('td', { class: 'mono' }, typeof a[k] === 'number' ? fmt(a[k], 4) : a[k] === undefined ? '–' : String(a[k]))),
+                ...keys.map((k) => h('td', { class: 'mono' }, typeof a[k] === 'number' ? (Number.isInteger(a[k]) ? String(a[k]) : fmt(a[k], 4)) : a[k] === undefined ? '–' : String(a[k]))),
               ),
             ),
           ),
         )
       : h('div', { class: 'note' }, m.status === 'running' || m.status === 'pending' ? 'Metrics appear when the mission ends.' : 'No metrics recorded.');
     if (!this.player) this.player = new Player();
-    const done = ['completed', 'aborted', 'failed', 'interrupted'].includes(m.status);
+    const done = FINAL_STATUSES.includes(m.status);
     const replayBtn = h('button', { class: 'primary', id: 'replay-open', disabled: !done }, 'Replay');
     replayBtn.addEventListener('click', () => {
       this.player!.el.hidden = false;

@@ -140,6 +140,8 @@ export class LiveView {
         this.titleEl.textContent = `${r.id}${r.name ? ' · ' + r.name : doc?.name ? ' · ' + doc.name : ''}`;
       }
       this.setStatus(r.status);
+      const mt = (r as JsonObject).mission_time_s;
+      if (typeof mt === 'number' && this.view.store.frames === 0) this.lastT = Math.max(0, mt);
     } catch (e) {
       this.noteEl.textContent = `mission ${id}: ${(e as Error).message}`;
     }

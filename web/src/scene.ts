@@ -307,7 +307,9 @@ export class SwarmScene {
   }
 
   private updateGhosts(): void {
-    // A follower's p_ref_m is its slot target; without one, place the slot from the leader.
+    // A slot is where the follower should be: the leader's position plus the slot offset
+    // turned by the leader's yaw (MATH.md §7, (7.2)). After a promotion the slots belong
+    // to a new leader: then the followers' own references (p_ref_m) stand in.
     const leader = [...this.latest.values()].find((a) => a.role === 'leader') ?? this.latest.get(this.leader);
     let n = 0;
     const place = (p: Vec3) => {
@@ -317,13 +319,12 @@ export class SwarmScene {
       this.tmp.updateMatrix();
       this.ghosts.setMatrixAt(n++, this.tmp.matrix);
     };
-    const followers = [...this.latest.values()].filter((a) => a.role === 'follower' || (a.role !== 'leader' && a.id !== leader?.id));
-    for (const a of followers) {
-      if (a.p_ref_m) place(a.p_ref_m);
-      else if (leader) {
-        const s = this.slots.find((x) => x.id === a.id);
-        if (s) place(slotWorld(leader.p_m, leader.euler_rad?.[2] ?? 0, s));
-      }
+    const original = leader !== undefined && leader.id === this.leader;
+    for (const a of this.latest.values()) {
+      if (a === leader || a.role === 'leader') continue;
+      const s = original ? this.slots.find((x) => x.id === a.id) : undefined;
+      if (s && leader) place(slotWorld(leader.p_m, leader.euler_rad?.[2] ?? 0, s));
+      else if (a.p_ref_m) place(a.p_ref_m);
     }
     this.ghosts.count = n;
     this.ghosts.instanceMatrix.needsUpdate = true;
