@@ -1,5 +1,7 @@
-// Browser test: validation errors next to their fields, and aborting a mission, against a
-// real swarm_server and three real swarm_agent processes (docs/ui.md "Browser tests").
+// Browser test: the token prompt, validation errors next to their fields, and aborting a
+// mission, against a real swarm_server (with a bearer token) and three real swarm_agent
+// processes (docs/ui.md "Browser tests").
+//   0. submitting asks for the token: a wrong one is refused, the right one is used
 //   1. an invalid mission (a duplicate slot id) -> the server's 400 shows next to that id
 //   2. an invalid value typed into the JSON text -> the error shows next to its form field
 //   3. a valid mission, aborted from the live view -> its status changes to aborted
@@ -14,8 +16,18 @@ async function fieldError(page, pointer) {
   }, pointer);
 }
 
+const TOKEN = 'browser-test-token';
+
+async function answerToken(page, token) {
+  await page.waitForSelector('#token-dialog[open]');
+  await page.fill('#token-input', token);
+  await page.click('#token-ok');
+}
+
 runTest('browser_abort_invalid', async (o, { track }) => {
-  const swarm = await startSwarm(o, { ids: [0, 1, 2] });
+  const swarm = await startSwarm(o, { ids: [0, 1, 2], token: TOKEN });
+  const anon = await api(swarm.base, '/missions', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{}' });
+  assert(anon.status === 401, `the server requires the token (got ${anon.status})`);
   const { ctx, page, errors } = await launchBrowser(o);
   track(ctx);
   await page.goto(`${swarm.base}/`);
@@ -26,7 +38,14 @@ runTest('browser_abort_invalid', async (o, { track }) => {
   const idInput = '[data-path="/formation/slots/1/id"] input';
   await page.fill(idInput, '1');
   assert(JSON.parse(await page.inputValue('#mission-json')).formation.slots[1].id === 1, 'the form writes the JSON');
+  // 0. The first submit asks for the token; a wrong one ends in "not authorized".
   await page.click('#submit-mission');
+  await answerToken(page, 'wrong-token');
+  await waitFor('the unauthorized message', async () => /Not authorized/.test((await page.textContent('#submit-error')) ?? ''));
+  await screenshot(o, page, '00_token_refused');
+  // The next submit asks again, now with the right token.
+  await page.click('#submit-mission');
+  await answerToken(page, TOKEN);
   const e1 = await waitFor('the error next to /formation/slots/1/id', () => fieldError(page, '/formation/slots/1/id'));
   log(`error shown at ${e1.holder}: ${e1.text}`);
   assert(e1.holder === '/formation/slots/1/id' && e1.visible, `error placed at ${e1.holder}`);
