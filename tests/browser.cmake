@@ -31,7 +31,8 @@ foreach(_spec IN LISTS _browser_tests)
             --web-src ${PROJECT_SOURCE_DIR}/web
             --source ${PROJECT_SOURCE_DIR}
             --artifacts ${CMAKE_CURRENT_BINARY_DIR}/browser/${_name}
-            --domain ${_domain})
+            --domain ${_domain}
+            --timeout-s 360)
   # One at a time: each flies a real swarm and renders WebGL on the CPU (SwiftShader).
   set_tests_properties(${_name} PROPERTIES LABELS browser TIMEOUT 420 RESOURCE_LOCK swarm_browser)
 endforeach()

@@ -6,7 +6,7 @@
 //
 // Command line (tests/browser.cmake passes it):
 //   node test_x.mjs --server BIN --agent BIN --web-dir DIR --web-src DIR --source DIR
-//                   --artifacts DIR --domain N [--docs-img DIR]
+//                   --artifacts DIR --domain N [--timeout-s S] [--docs-img DIR]
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -25,6 +25,7 @@ export function parseArgs(argv = process.argv.slice(2)) {
     if (!o[k]) throw new Error(`missing --${k}`);
   }
   o.domain = Number(o.domain);
+  o['timeout-s'] = Number(o['timeout-s'] || 360);
   // SWARM_DOCS_IMG=DIR (or --docs-img DIR) also writes the README screenshots there.
   o['docs-img'] = o['docs-img'] || process.env.SWARM_DOCS_IMG || '';
   return o;
@@ -59,6 +60,11 @@ export function startProcess(name, cmd, args, logDir, env = {}) {
     entry.code = code ?? sig;
   });
   children.push(entry);
+  // A reaper outlives a SIGKILLed harness (e.g. ctest's timeout): once this process is
+  // gone it stops the child's whole process group.
+  spawn('sh', ['-c', `while kill -0 ${process.pid} 2>/dev/null; do sleep 1; done; ` +
+    `kill -TERM -${child.pid} 2>/dev/null; sleep 3; kill -KILL -${child.pid} 2>/dev/null; exit 0`],
+  { detached: true, stdio: 'ignore' }).unref();
   log(`started ${name} (pid ${child.pid}): ${cmd} ${args.join(' ')}`);
   return entry;
 }
@@ -234,8 +240,13 @@ export async function runTest(name, body) {
   fs.mkdirSync(o.artifacts, { recursive: true });
   const ctxs = [];
   let ok = false;
+  let timer;
   try {
-    await body(o, { track: (c) => ctxs.push(c) });
+    // Fail (and clean up) before ctest's own timeout would SIGKILL this process.
+    const deadline = new Promise((_, reject) => {
+      timer = setTimeout(() => reject(new Error(`the test took longer than ${o['timeout-s']} s`)), o['timeout-s'] * 1000);
+    });
+    await Promise.race([body(o, { track: (c) => ctxs.push(c) }), deadline]);
     ok = true;
   } catch (e) {
     console.error(`FAIL ${name}: ${e.stack || e}`);
@@ -248,6 +259,7 @@ export async function runTest(name, body) {
       }
     }
   } finally {
+    clearTimeout(timer);
     for (const c of ctxs) await c.close().catch(() => {});
     await stopAll();
   }
