@@ -43,7 +43,7 @@ export class LiveView {
     this.view = new MissionView('live');
     this.statusEl = h('span', { id: 'live-status' }, statusBadge('none'));
     this.timeEl = h('span', { id: 'live-time', class: 'mono' }, '–');
-    this.titleEl = h('span', { id: 'live-title', class: 'title' }, 'no mission');
+    this.titleEl = h('span', { id: 'live-title', class: 'title' }, 'no mission running: submit one in the editor');
     this.noteEl = h('span', { id: 'live-note', class: 'note' });
     this.missionSel = h('select', { id: 'live-mission', 'aria-label': 'mission to watch' }, h('option', { value: '' }, 'newest running'));
     this.missionSel.addEventListener('change', () => {
