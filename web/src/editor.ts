@@ -10,7 +10,7 @@ import { bestField, getAt, parseErrorBody, setAt } from './errorpath';
 import {
   CONTROLLERS, GAIN_SETS, LAWS, LEADER_LOSS, MISSION_PRESETS, PRESET_NAMES, SWITCHINGS, TRAJECTORY_TYPES, WIND_MODELS,
   defaultTrajectory, deepCopy, explicitSlots, formationSlots, geometryWarnings, presetFormation, presetMission,
-  presetTakesAngle, presetDefaultAngle, round, type JsonObject, type PresetName, type TrajectoryType,
+  presetTakesAngle, presetDefaultAngle, tidy, type JsonObject, type PresetName, type TrajectoryType,
 } from './mission';
 import { drawPath, drawSlots } from './preview';
 import { prettyJson } from './json';
@@ -543,9 +543,9 @@ export class Editor {
         delete s.offset_m;
         if (three && geo && geo.dz !== 0) s.dz_m = geo.dz;
         if (form.value === 'polar') {
-          s.distance_m = round(Math.hypot(x, y), 9);
-          s.angle_rad = round(Math.atan2(y, x), 12);
-        } else s.offset_m = [round(x, 9), round(y, 9)];
+          s.distance_m = tidy(Math.hypot(x, y));
+          s.angle_rad = tidy(Math.atan2(y, x));
+        } else s.offset_m = [tidy(x), tidy(y)];
         this.changed(true);
       });
       const geom = polar
@@ -589,7 +589,7 @@ export class Editor {
           const id = Math.max(...ids) + 1;
           const k = slots.length;
           if (!Array.isArray(this.doc.formation.slots)) this.doc.formation.slots = [];
-          this.doc.formation.slots.push({ id, distance_m: 2 * (1 + Math.floor(k / 6)), angle_rad: +(((k % 6) * Math.PI) / 3 + Math.PI / 3).toFixed(12) });
+          this.doc.formation.slots.push({ id, distance_m: 2 * (1 + Math.floor(k / 6)), angle_rad: ((k % 6) * Math.PI) / 3 + Math.PI / 3 });
           this.changed(true);
         },
       },

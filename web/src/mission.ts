@@ -256,14 +256,27 @@ export function explicitSlots(m: JsonObject, form: 'polar' | 'offset'): JsonObje
   return formationSlots(m).map((s) => {
     const o: JsonObject = { id: s.id };
     if (form === 'polar') {
-      o.distance_m = round(Math.hypot(s.offset[0], s.offset[1]), 9);
-      o.angle_rad = round(Math.atan2(s.offset[1], s.offset[0]), 12);
+      o.distance_m = tidy(Math.hypot(s.offset[0], s.offset[1]));
+      o.angle_rad = tidy(Math.atan2(s.offset[1], s.offset[0]));
     } else {
-      o.offset_m = [round(s.offset[0], 9), round(s.offset[1], 9)];
+      o.offset_m = [tidy(s.offset[0]), tidy(s.offset[1])];
     }
     if (s.dz !== 0) o.dz_m = s.dz;
     return o;
   });
+}
+
+/**
+ * The shortest decimal within a few ulps of x: 1.9999999999999998 -> 2, but π/3 stays
+ * 1.0471975511965976 (no precision is given away for looks).
+ */
+export function tidy(x: number): number {
+  const tol = 4 * Number.EPSILON * Math.max(1, Math.abs(x));
+  for (let k = 0; k <= 15; ++k) {
+    const r = round(x, k);
+    if (Math.abs(r - x) <= tol) return r;
+  }
+  return x;
 }
 
 export function round(x: number, digits: number): number {

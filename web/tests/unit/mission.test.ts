@@ -4,7 +4,7 @@
 import { describe, expect, it } from 'vitest';
 import {
   agentIds, explicitSlots, formationSlots, geometryWarnings, presetFormation, presetMission,
-  presetOffset, slotWorld, MISSION_PRESETS,
+  presetOffset, slotWorld, tidy, MISSION_PRESETS,
 } from '../../src/mission';
 
 const TOL = 12;
@@ -89,6 +89,15 @@ describe('formationSlots', () => {
         expect(slots[i].offset[1]).toBeCloseTo(s.offset[1], 8);
       });
     }
+  });
+  it('explicit slots keep full precision but drop rounding noise', () => {
+    const polar = explicitSlots(presetMission('paper1'), 'polar');
+    // atan2 of the offset gives π/3 back to within an ulp or two.
+    expect(polar[0].distance_m).toBe(2);
+    expect(Math.abs(polar[0].angle_rad - Math.PI / 3)).toBeLessThan(4 * Number.EPSILON);
+    expect(tidy(1.9999999999999998)).toBe(2);
+    expect(tidy(0.30000000000000004)).toBe(0.3);
+    expect(tidy(Math.PI)).toBe(Math.PI);
   });
   it('geometry warnings flag slots closer than 0.3 m', () => {
     expect(geometryWarnings({ formation: { slots: [{ id: 1, offset_m: [1, 0] }, { id: 2, offset_m: [1.1, 0] }] } })).toHaveLength(1);
