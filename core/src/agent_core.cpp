@@ -189,9 +189,11 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
       const SampleVerdict v = estimator_.Offer(*leader, leader_id_, t_);
       ++verdicts_[static_cast<std::size_t>(v)];
     }
-    // Without any sample yet, the wait counts from the mission start or the last promotion.
-    const bool timed_out = estimator_.has_sample() ? estimator_.age_s(t_) > cfg_.leader_timeout_s
-                                                   : t_ - waiting_since_t_ > cfg_.leader_timeout_s;
+    // Without any sample yet (no estimate to go stale) the follower holds its position, and the
+    // wait counts from the mission start or the last promotion.
+    const bool timed_out = estimator_.has_sample()
+                               ? estimator_.age_s(t_) > cfg_.leader_timeout_s
+                               : t_ - waiting_since_t_ > cfg_.first_sample_timeout_s;
     if (timed_out) {
       ApplyLeaderLoss(LeaderLossCause::kTimeout);
       return ComputeReference(nullptr);  // now a hold, or the promoted role

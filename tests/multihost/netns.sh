@@ -1,8 +1,8 @@
 # Test hosts in Linux network namespaces (sourced by the multi-host tests).
 # One "switch" namespace holds a bridge; every host namespace has one veth to it, loopback up,
 # an address 10.231.<net>.<i>/24 and a multicast route, so Fast DDS discovery works as on a LAN.
-# Nothing is created in the caller's namespace. netns_cleanup removes everything, and is
-# installed as an EXIT trap by netns_setup.
+# Nothing is created in the caller's namespace. netns_cleanup removes everything (and kills
+# what still runs inside); callers run it from their EXIT trap.
 #   netns_setup PREFIX NET N     -> namespaces PREFIX-sw, PREFIX-h1 .. PREFIX-hN
 #   netns_ip PREFIX NET I        -> 10.231.NET.I
 #   netns_exec PREFIX I cmd...   -> run in host I
@@ -25,7 +25,6 @@ netns_link() {
 netns_setup() {
   local prefix=$1 net=$2 n=$3 i
   NETNS_PREFIXES+=("$prefix")
-  trap netns_cleanup EXIT
   ip netns add "$prefix-sw"
   ip netns exec "$prefix-sw" ip link set lo up
   ip netns exec "$prefix-sw" ip link add br0 type bridge
