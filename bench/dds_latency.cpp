@@ -132,8 +132,8 @@ int Run(int domain, double duration_s, const std::string& out_path) {
     std::fprintf(stderr, "agents did not come up\n");
     return 1;
   }
-  swarm.StartCtl("ctl_mission", {"mission", mission, "--start-in", "2"});
-  if (!watch.WaitMissionTime({0, 1, 2}, duration_s + 0.2, duration_s + 40)) {
+  const auto mid = swarm.StartMission(mission, 2);
+  if (!watch.WaitMissionTime({0, 1, 2}, duration_s + 0.2, duration_s + 40, mid)) {
     std::fprintf(stderr, "mission did not finish\n");
     return 1;
   }

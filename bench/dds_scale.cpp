@@ -43,8 +43,8 @@ nlohmann::json RunOne(int n, double duration_s, int domain) {
   if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 60)) {
     std::fprintf(stderr, "N=%d: only %zu agents announced\n", n, watch.Agents().size());
   }
-  swarm.StartCtl("ctl_mission", {"mission", file, "--start-in", std::to_string(3 + n / 10)});
-  const bool done = watch.WaitMissionTime(m.AgentIds(), duration_s + 0.3, duration_s + 60);
+  const auto mid = swarm.StartMission(file, 3 + n / 10);
+  const bool done = watch.WaitMissionTime(m.AgentIds(), duration_s + 0.3, duration_s + 60, mid);
   swarm.StopAll(10.0);
 
   const auto L = dds::ReadRecord(swarm.Record(m.leader_id));

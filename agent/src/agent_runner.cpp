@@ -126,11 +126,15 @@ struct AgentRunner::Impl {
   void ApplyMission(const idl::MissionSpec& spec);
   void ApplyCommand(const CommandMessage& c);
   void UpdateLeaderReader();
+  void IoLoop();
+  void CreateLeaderReader(int agent_id);  // io thread
   void DeclareLeaderLost(const char* cause);
   // Real-time stepping.
   void StepTo(double t_target_s);
   const AgentSample* NextLeaderSample(double t_s, double t_target_s);
   void Publish(const AgentSample& s);
+  bool NewerSamplePending(double t_s, double t_target_s) const;
+  void WaitForLeaderCatchUp(double t_target_s);
   bool FrameDueLocked() const;  // in_.mu held
   void Announce();
   AgentHealth Health() const;
@@ -157,7 +161,6 @@ struct AgentRunner::Impl {
     std::uint64_t leader_malformed = 0;
     std::uint64_t leader_overflow = 0;
     std::uint32_t dds_deadline_missed = 0;
-    bool leader_liveliness_lost = false;
     std::vector<int> lost_agents;
     std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids;
     std::uint32_t qos_incompatible = 0;
@@ -165,6 +168,7 @@ struct AgentRunner::Impl {
     std::vector<std::int64_t> latency_ns;
   } in_;
   std::atomic<int> current_leader_{-1};  // the leader whose samples the listeners keep
+  std::atomic<int> leader_alive_{-1};    // alive writers on its state topic (-1: unknown)
 
   // ---- control-thread state ----
   std::optional<core::AgentCore> core_;
@@ -191,7 +195,9 @@ struct AgentRunner::Impl {
   nlohmann::json loss_events_ = nlohmann::json::array();
   std::uint64_t verdicts_total_[6] = {};  // of earlier missions (core resets its counts)
   std::atomic<bool> count_dds_deadline_{false};
-  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0};
+  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0};
+  std::int64_t write_ns_ = 0;     ///< time spent in the state write this wake
+  std::int64_t work_max_ns_ = 0;  ///< longest loop iteration (wake to sleep)
 
   // ---- DDS (declared last: destroyed first, participant after its endpoints) ----
   std::unique_ptr<Participant> participant_;
@@ -204,7 +210,15 @@ struct AgentRunner::Impl {
   std::unique_ptr<Reader<idl::AgentAnnounce>> announce_reader_;
   /// Leader state readers by agent id. Kept until shutdown (a promotion adds one) so that no
   /// listener is deleted while it may run; listeners drop samples of a non-current leader.
-  std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;
+  std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;  // io thread only
+
+  // ---- the io thread: creates leader readers (may block, see UpdateLeaderReader) ----
+  std::mutex io_mu_;
+  std::condition_variable io_cv_;
+  std::optional<int> io_want_;
+  bool io_stop_ = false;
+  std::atomic<int> reader_for_{-1};  ///< the leader id whose reader exists (lockstep readiness)
+  std::thread io_thread_;
 };
 
 AgentRunner::Impl::Impl(const AgentOptions& o)
@@ -304,6 +318,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     ack_writer_ = std::make_unique<Writer<idl::ClockAck>>(
         *participant_, std::string(kClockAckTopic), kProfileClockAckWriter, ClockAckWriterQos(), xev);
   }
+  io_thread_ = std::thread([this] { IoLoop(); });
   spdlog::info("agent {} up: domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
                o.agent_id, o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
                timing_.lease_s() * 1e3, o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
@@ -311,6 +326,12 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
 }
 
 AgentRunner::Impl::~Impl() {
+  {
+    std::lock_guard<std::mutex> lock(io_mu_);
+    io_stop_ = true;
+    io_cv_.notify_all();
+  }
+  if (io_thread_.joinable()) io_thread_.join();
   // Endpoints first, then the participant (member order does the same; explicit for clarity).
   leader_readers_.clear();
   announce_reader_.reset();
@@ -323,6 +344,14 @@ AgentRunner::Impl::~Impl() {
   participant_.reset();
 }
 
+namespace {
+// core's AgentConfig is gaining a separate no-sample-yet timeout; set it where it exists.
+template <typename Config>
+void SetFirstSampleTimeout(Config& c, double s) {
+  if constexpr (requires { c.first_sample_timeout_s; }) c.first_sample_timeout_s = s;
+}
+}  // namespace
+
 core::AgentConfig AgentRunner::Impl::ConfigFor(const core::Mission* /*m*/) const {
   core::AgentConfig cfg;  // lockstep: exactly the in-process sim's defaults
   if (opt_.mode == Mode::kRealtime) {
@@ -331,6 +360,7 @@ core::AgentConfig AgentRunner::Impl::ConfigFor(const core::Mission* /*m*/) const
     // time 0 when no sample has arrived and re-fires right after a promotion (cascading
     // promotions), so it is set out of the way here; see docs/agents.md "Leader loss".
     cfg.leader_timeout_s = 1e9;
+    SetFirstSampleTimeout(cfg, 1e9);
   }
   return cfg;
 }
@@ -341,12 +371,45 @@ void AgentRunner::Impl::UpdateLeaderReader() {
   {
     std::lock_guard<std::mutex> lock(in_.mu);
     current_leader_.store(want);
+    leader_alive_.store(-1);
     in_.leader.clear();
     in_.lockstep_samples.clear();
-    in_.leader_liveliness_lost = false;
   }
   pending_.clear();
-  if (want < 0 || leader_readers_.count(want) != 0) return;
+  if (want < 0) return;
+  // Creating a reader sends discovery data to every participant, and Fast DDS's shared-memory
+  // transport can block for up to a second on the port of one that was just killed (its
+  // health check). So readers are created off the control thread; meanwhile the follower
+  // holds its position (core: no leader sample yet).
+  std::lock_guard<std::mutex> lock(io_mu_);
+  io_want_ = want;
+  io_cv_.notify_all();
+}
+
+void AgentRunner::Impl::IoLoop() {
+  for (;;) {
+    int want = -1;
+    {
+      std::unique_lock<std::mutex> lock(io_mu_);
+      io_cv_.wait(lock, [this] { return io_stop_ || io_want_.has_value(); });
+      if (io_stop_) return;
+      want = *io_want_;
+      io_want_.reset();
+    }
+    if (leader_readers_.count(want) == 0) {
+      try {
+        CreateLeaderReader(want);
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(in_.mu);
+        in_.events.push_back(std::string("cannot subscribe to the leader: ") + e.what());
+        continue;
+      }
+    }
+    reader_for_.store(want);
+  }
+}
+
+void AgentRunner::Impl::CreateLeaderReader(int want) {
   EndpointEvents ev;
   ev.on_incompatible_qos = [this, want](std::string_view policy) {
     std::lock_guard<std::mutex> lock(in_.mu);
@@ -361,11 +424,10 @@ void AgentRunner::Impl::UpdateLeaderReader() {
   };
   ev.on_liveliness_changed = [this, want](int alive, int /*not_alive*/) {
     if (current_leader_.load() != want) return;
-    std::lock_guard<std::mutex> lock(in_.mu);
-    in_.leader_liveliness_lost = alive == 0;
-    in_.cv.notify_all();
+    leader_alive_.store(alive);
   };
   const bool lockstep = opt_.mode == Mode::kLockstep;
+  const std::int64_t t0 = MonoNs();
   leader_readers_[want] = std::make_unique<Reader<idl::AgentState>>(
       *participant_, StateTopic(want), lockstep ? kProfileStateReaderLockstep : kProfileStateReader,
       StateReaderQos(opt_.mode, timing_),
@@ -395,7 +457,11 @@ void AgentRunner::Impl::UpdateLeaderReader() {
         in_.cv.notify_all();
       },
       ev);
-  spdlog::info("agent {}: following agent {} on {}", opt_.agent_id, want, StateTopic(want));
+  const std::int64_t ms = (MonoNs() - t0) / 1'000'000;
+  std::lock_guard<std::mutex> lock(in_.mu);
+  in_.events.push_back("following agent " + std::to_string(want) + " on " + StateTopic(want) +
+                       (ms > 5 ? " (creating the reader took " + std::to_string(ms) + " ms)" : ""));
+  in_.cv.notify_all();
 }
 
 void AgentRunner::Impl::Drain() {
@@ -403,15 +469,12 @@ void AgentRunner::Impl::Drain() {
   std::deque<CommandMessage> commands;
   std::vector<int> lost;
   std::vector<std::string> events;
-  bool liveliness_lost = false;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
     mission.swap(in_.mission);
     commands.swap(in_.commands);
     lost.swap(in_.lost_agents);
     events.swap(in_.events);
-    liveliness_lost = in_.leader_liveliness_lost;
-    in_.leader_liveliness_lost = false;
     leader_received_ = in_.leader_received;
     leader_malformed_ = in_.leader_malformed;
     dds_deadline_missed_ = in_.dds_deadline_missed;
@@ -427,7 +490,13 @@ void AgentRunner::Impl::Drain() {
       in_.leader.pop_front();
     }
   }
-  for (const std::string& e : events) spdlog::warn("agent {}: {}", opt_.agent_id, e);
+  for (const std::string& e : events) {
+    if (e.rfind("following", 0) == 0) {
+      spdlog::info("agent {}: {}", opt_.agent_id, e);
+    } else {
+      spdlog::warn("agent {}: {}", opt_.agent_id, e);
+    }
+  }
   if (mission) ApplyMission(*mission);
   for (const CommandMessage& c : commands) ApplyCommand(c);
   for (int id : lost) {
@@ -435,12 +504,6 @@ void AgentRunner::Impl::Drain() {
       spdlog::warn("agent {}: agent {} left (announce instance gone)", opt_.agent_id, id);
       core_->MarkAgentLost(id);
     }
-  }
-  // Only once this leader has been heard in this mission (before the start it does not write).
-  if (liveliness_lost && core_ && core_->role() == AgentRole::kFollower &&
-      core_->status() == AgentStatus::kFlying && core_->leader_estimator().has_sample() &&
-      opt_.mode == Mode::kRealtime) {
-    DeclareLeaderLost("liveliness");
   }
 }
 
@@ -514,19 +577,19 @@ void AgentRunner::Impl::DeclareLeaderLost(const char* cause) {
   const int old_leader = core_->leader_id();
   const auto& est = core_->leader_estimator();
   const double t = core_->time_s();
+  const double last_t = est.has_sample() ? est.last().t_s : -1.0;  // before a promotion resets it
   ++leader_losses_;
-  if (std::string_view(cause) == "deadline") ++deadline_misses_;
   leader_loss_cause_ = cause;
   core_->NotifyLeaderLost();
   nlohmann::json ev = {{"t_s", t},
                        {"cause", cause},
                        {"lost_leader", old_leader},
-                       {"last_leader_sample_t_s", est.has_sample() ? est.last().t_s : -1.0},
+                       {"last_leader_sample_t_s", last_t},
                        {"status", core::ToString(core_->status())},
                        {"new_leader", core_->role() == AgentRole::kLeader ? opt_.agent_id : core_->leader_id()}};
   loss_events_.push_back(ev);
   spdlog::warn("agent {}: leader {} lost ({}) at t={:.3f} s, last sample t={:.3f} s: now {} {}",
-               opt_.agent_id, old_leader, cause, t, est.has_sample() ? est.last().t_s : -1.0,
+               opt_.agent_id, old_leader, cause, t, last_t,
                core::ToString(core_->role()), core::ToString(core_->status()));
   if (core_->leader_id() != old_leader || core_->role() != AgentRole::kFollower) since_t_s_ = t;
   announce_now_ = true;
@@ -546,6 +609,7 @@ const AgentSample* AgentRunner::Impl::NextLeaderSample(double t_s, double t_targ
 void AgentRunner::Impl::StepTo(double t_target_s) {
   const AgentSample* last = nullptr;
   const double deadline = timing_.deadline_s();
+  bool missed = false;
   while (core_->time_s() <= t_target_s + 1e-9) {
     const double t = core_->time_s();
     const bool follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
@@ -554,29 +618,66 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
     ++steps_;
     const bool flying_follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
     count_dds_deadline_.store(flying_follower && core_->leader_estimator().has_sample(), std::memory_order_relaxed);
-    if (flying_follower) {
-      // Declare the loss before the next step would fly an estimate older than the deadline.
-      const auto& est = core_->leader_estimator();
-      const double t_next = core_->time_s();
-      if (est.has_sample() && t_next - est.last().t_s > deadline + 1e-9) {
-        DeclareLeaderLost("deadline");
-      } else if (!est.has_sample() && t_next - since_t_s_ > opt_.first_sample_grace_s) {
-        DeclareLeaderLost("timeout");
-      }
-      if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
-        UpdateLeaderReader();
-      }
+    if (!flying_follower) continue;
+    // Declare the loss before the next step would fly an estimate older than the deadline.
+    const auto& est = core_->leader_estimator();
+    const double t_next = core_->time_s();
+    const double age_next = est.has_sample() ? t_next - est.last().t_s : 0.0;
+    const bool stale = est.has_sample() && age_next > deadline + 1e-9;
+    const bool not_alive = est.has_sample() && leader_alive_.load(std::memory_order_relaxed) == 0 &&
+                           age_next > 1.5 * timing_.publish_period_s;
+    if ((stale || not_alive) && NewerSamplePending(t_next, t_target_s)) {
+      // Catching up after this process stalled: the leader has already published a sample
+      // later than this replayed instant, so it is alive. Counted, not a loss.
+      if (stale && !missed) ++deadline_misses_;
+      missed = missed || stale;
+    } else if (stale) {
+      ++deadline_misses_;
+      DeclareLeaderLost("deadline");
+    } else if (not_alive) {
+      // Liveliness lost (no writer asserted the topic within the lease) and no fresh sample.
+      // A late liveliness event while samples still arrive is ignored.
+      DeclareLeaderLost("liveliness");
+    } else if (!est.has_sample() && t_next - since_t_s_ > opt_.first_sample_grace_s) {
+      DeclareLeaderLost("timeout");
+    }
+    if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
+      UpdateLeaderReader();
     }
   }
   if (last != nullptr) Publish(*last);
 }
 
+bool AgentRunner::Impl::NewerSamplePending(double t_s, double t_target_s) const {
+  for (const LeaderMsg& m : pending_) {
+    if (m.s.t_s > t_s && m.s.t_s <= t_target_s + 1e-9) return true;
+  }
+  return false;
+}
+
+void AgentRunner::Impl::WaitForLeaderCatchUp(double t_target_s) {
+  // After a stall of the whole machine the leader wakes at the same moment and publishes its
+  // caught-up sample within a millisecond or so: wait up to half a period for it.
+  if (!core_->has_mission() || core_->role() != AgentRole::kFollower || core_->status() != AgentStatus::kFlying) return;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::nanoseconds(period_ns_ / 2);
+  const double fresh = t_target_s - timing_.publish_period_s;
+  std::unique_lock<std::mutex> lock(in_.mu);
+  in_.cv.wait_until(lock, until, [&] {
+    for (const LeaderMsg& m : in_.leader) {
+      if (m.s.t_s >= fresh) return true;
+    }
+    return false;
+  });
+}
+
 void AgentRunner::Impl::Publish(const AgentSample& s) {
   const std::int64_t stamp = RealNs();
   ToIdl(s, mission_id_, stamp, out_state_);
+  const std::int64_t t0 = MonoNs();
   if (!state_writer_->Write(out_state_) && log_write_fail_()) {
     spdlog::warn("agent {}: state write failed", opt_.agent_id);
   }
+  write_ns_ += MonoNs() - t0;
   if (recorder_) recorder_->Add(s, mission_id_, stamp);
 }
 
@@ -663,6 +764,7 @@ void AgentRunner::Impl::WriteStats() {
       {"wakes", wakes_},
       {"steps", h.steps},
       {"loop_overruns", h.loop_overruns},
+      {"loop_work_max_ms", static_cast<double>(work_max_ns_) * 1e-6},
       {"deadline_misses", h.deadline_misses},
       {"dds_deadline_missed", h.dds_deadline_missed},
       {"leader_samples_received", h.leader_samples_received},
@@ -710,14 +812,26 @@ int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
                      static_cast<double>(now - next) * 1e-6, overruns_);
       }
       // Let the DDS receive threads deliver what arrived while this process was stalled.
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
-      now = MonoNs();
+      WaitForLeaderCatchUp(static_cast<double>(now - mono0_ns_) * 1e-9);
     }
     Drain();
+    const std::int64_t t_drained = MonoNs();
     const double t_target = static_cast<double>(now - mono0_ns_) * 1e-9;
+    write_ns_ = 0;
     if (t_target >= 0.0) StepTo(t_target);
+    const std::int64_t t_stepped = MonoNs();
     if (announce_now_ || now - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
       Announce();
+    }
+    const std::int64_t t_done = MonoNs();
+    const std::int64_t work = t_done - now;
+    work_max_ns_ = std::max(work_max_ns_, work);
+    if (work > period_ns_ / 2 && log_slow_()) {
+      spdlog::warn("agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state write {:.1f}, "
+                   "announce {:.1f})",
+                   opt_.agent_id, static_cast<double>(work) * 1e-6, static_cast<double>(t_drained - now) * 1e-6,
+                   static_cast<double>(t_stepped - t_drained) * 1e-6, static_cast<double>(write_ns_) * 1e-6,
+                   static_cast<double>(t_done - t_stepped) * 1e-6);
     }
     // Next wake: on the mission's grid (mission time 0 + phase + k periods).
     const std::int64_t base = mono0_ns_ + phase_ns_;
@@ -743,11 +857,12 @@ int AgentRunner::Impl::RunLockstep(const std::atomic<bool>& stop) {
       });
     }
     Drain();
-    if (announce_now_ || MonoNs() - last_announce_ns_ >= announce_ns) {
-      // Ready once the mission is applied and its endpoints exist: the clock may start.
-      if (mission_ && !ready_) ready_ = true;
-      Announce();
+    // Ready once the mission is applied and its endpoints exist: the clock may start.
+    if (mission_ && !ready_ && (core_->role() != AgentRole::kFollower || reader_for_.load() == core_->leader_id())) {
+      ready_ = true;
+      announce_now_ = true;
     }
+    if (announce_now_ || MonoNs() - last_announce_ns_ >= announce_ns) Announce();
     if (!mission_ || !ready_) continue;
     // Run every frame that is due (the clock issues them one at a time).
     for (;;) {

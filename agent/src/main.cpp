@@ -1,7 +1,11 @@
 // swarm_agent: one quadrotor as its own process (docs/agents.md).
 //   swarm_agent --id 1 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
 //               [--profile FILE.xml] [--discovery-server HOST:PORT] [--log-level info]
+#include <sched.h>
+
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -69,6 +73,11 @@ int AgentMain(int argc, char** argv) {
   app.add_option("--lockstep-timeout-s", o.lockstep_timeout_s, "lockstep: max wait for the leader's sample [s]")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
+  int rt_priority = 0;
+  app.add_option("--rt-priority", rt_priority,
+                 "run under SCHED_FIFO at this priority (1-99; 0: normal scheduling). Needs CAP_SYS_NICE")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
   app.add_option("--record", o.record_path, "write every published sample to this CSV file");
   app.add_option("--stats", o.stats_path, "write counters, latency and CPU as JSON at exit");
   try {
@@ -85,6 +94,15 @@ int AgentMain(int argc, char** argv) {
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e [%^%l%$] %v");
 
   InstallSignalHandlers();
+  if (rt_priority > 0) {
+    // Before any DDS thread exists, so that they all inherit the policy.
+    sched_param sp{};
+    sp.sched_priority = rt_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      spdlog::warn("agent {}: cannot use SCHED_FIFO priority {} ({}); normal scheduling", o.agent_id, rt_priority,
+                   std::strerror(errno));
+    }
+  }
   try {
     dds::AgentRunner runner(o);
     return runner.Run(g_stop);

@@ -63,7 +63,13 @@ ReaderQos StateReaderQos(Mode mode, const StateTiming& t) {
   return q;
 }
 
-WriterQos AnnounceWriterQos() { return ReliableWriter(true, 1); }
+WriterQos AnnounceWriterQos() {
+  // Asynchronous: the control loop must never wait on a send (Fast DDS's shared-memory
+  // transport may block on the port of a participant that was just killed).
+  WriterQos q = ReliableWriter(true, 1);
+  q.publish_mode().kind = dds::ASYNCHRONOUS_PUBLISH_MODE;
+  return q;
+}
 ReaderQos AnnounceReaderQos() { return ReliableReader(true, 1); }
 WriterQos MissionWriterQos() { return ReliableWriter(true, 1); }
 ReaderQos MissionReaderQos() { return ReliableReader(true, 1); }

@@ -211,13 +211,14 @@ class Watcher {
     return true;
   }
 
-  /// Every id in `ids` announces mission `mission_id` != 0 (any if 0) with time >= t_s.
-  bool WaitMissionTime(const std::vector<int>& ids, double t_s, double timeout_s) {
+  /// Every id in `ids` announces mission `mission_id` (any mission if 0) at time >= t_s.
+  bool WaitMissionTime(const std::vector<int>& ids, double t_s, double timeout_s, std::uint64_t mission_id = 0) {
     return WaitFor(
         [&](const std::map<int, dds::AgentHealth>& a) {
           for (int id : ids) {
             auto it = a.find(id);
             if (it == a.end() || it->second.mission_id == 0 || it->second.mission_time_s < t_s) return false;
+            if (mission_id != 0 && it->second.mission_id != mission_id) return false;
           }
           return true;
         },
@@ -308,7 +309,7 @@ class Swarm {
   Proc& StartAgent(int id, const std::vector<std::string>& extra = {}) {
     std::vector<std::string> argv = {Bin("swarm_agent"), "--id", std::to_string(id), "--domain",
                                      std::to_string(domain_), "--record", Record(id), "--stats", Stats(id),
-                                     "--announce-period-s", "0.2"};
+                                     "--announce-period-s", "0.2", "--rt-priority", "10"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     agents_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
     return *agents_[id];
@@ -322,6 +323,18 @@ class Swarm {
     ctls_.push_back(std::make_unique<Proc>(argv, dir_ + "/" + name + ".log"));
     return *ctls_.back();
   }
+
+  /// Publishes a mission with swarm_ctl (serving it until StopAll) under a fresh mission id,
+  /// so that announces of earlier runs can never satisfy a wait.
+  std::uint64_t StartMission(const std::string& file, double start_in_s, std::vector<std::string> extra = {}) {
+    mission_id_ = static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count()) | 1U;
+    std::vector<std::string> args = {"mission", file, "--start-in", std::to_string(start_in_s), "--mission-id",
+                                     std::to_string(mission_id_)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    StartCtl("ctl_mission_" + std::to_string(ctls_.size()), args);
+    return mission_id_;
+  }
+  [[nodiscard]] std::uint64_t mission_id() const { return mission_id_; }
 
   Proc& agent(int id) { return *agents_.at(id); }
   [[nodiscard]] std::string Record(int id) const { return dir_ + "/agent" + std::to_string(id) + ".csv"; }
@@ -376,6 +389,13 @@ class Swarm {
   std::map<int, std::unique_ptr<Proc>> agents_;
   std::vector<std::unique_ptr<Proc>> ctls_;
   std::map<int, int> exit_codes_;
+  std::uint64_t mission_id_ = 0;
 };
+
+/// Removes shared-memory segments left by killed Fast DDS processes (only unused ones).
+inline void CleanZombieShm(const std::string& log) {
+  Proc p({"/usr/bin/fastdds", "shm", "clean"}, log);
+  if (p.Wait(30.0) < 0) p.Signal(SIGKILL);
+}
 
 }  // namespace swarm::test

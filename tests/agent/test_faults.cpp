@@ -27,20 +27,22 @@ KillRun FlyAndKillLeader(int domain, const std::string& policy, double kill_at_s
   KillRun r;
   r.swarm = std::make_unique<Swarm>(domain, TestDir("kill_leader_" + policy));
   Swarm& swarm = *r.swarm;
+  CleanZombieShm(swarm.dir() + "/shm_clean_before.log");
   const std::string file = MissionVariant("missions/paper_mission1.json", swarm.dir(), "mission.json",
                                           {{"on_leader_loss", "\"" + policy + "\""}});
   r.mission = core::ParseMissionText(ReadText(file));
   Watcher watch(domain);
   for (int id : r.mission.AgentIds()) swarm.StartAgent(id);
   EXPECT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
-  swarm.StartCtl("ctl_mission", {"mission", file, "--start-in", "2"});
-  EXPECT_TRUE(watch.WaitMissionTime({0}, kill_at_s, 60));
+  const auto mid = swarm.StartMission(file, 2);
+  EXPECT_TRUE(watch.WaitMissionTime({0}, kill_at_s, 60, mid));
   swarm.agent(0).Signal(SIGKILL);
   swarm.agent(0).Wait(5.0);
   r.kill_t_s = kill_at_s;
-  EXPECT_TRUE(watch.WaitMissionTime({1, 2}, kill_at_s + run_after_s, run_after_s + 30));
-  const auto shm = swarm.ShmFiles();
+  EXPECT_TRUE(watch.WaitMissionTime({1, 2}, kill_at_s + run_after_s, run_after_s + 30, mid));
   swarm.StopAll(5.0);
+  // The killed leader's segments are zombies now; Fast DDS's own tool removes them.
+  CleanZombieShm(swarm.dir() + "/shm_clean_after.log");
   for (const auto& [id, rc] : swarm.exit_codes()) {
     if (id != 0) {
       EXPECT_EQ(rc, 0) << "agent " << id;
@@ -138,16 +140,19 @@ TEST(AgentLateJoiner, FollowerStarted5sLateGetsTheMissionAndConverges) {
   swarm.StartAgent(0);
   swarm.StartAgent(1);
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 2; }, 30));
-  swarm.StartCtl("ctl_mission", {"mission", file, "--start-in", "1"});
-  ASSERT_TRUE(watch.WaitMissionTime({0, 1}, 5.0, 40));
+  const auto mid = swarm.StartMission(file, 1);
+  ASSERT_TRUE(watch.WaitMissionTime({0, 1}, 5.0, 40, mid));
   swarm.StartAgent(2);
   ASSERT_TRUE(watch.WaitFor(
       [](const auto& a) { return a.count(2) && a.count(0) && a.at(2).mission_id == a.at(0).mission_id; }, 30))
       << "the late joiner did not get the mission (transient-local)";
-  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 25.0, 40));
+  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 25.0, 40, mid));
   swarm.StopAll(5.0);
   const auto L = dds::ReadRecord(swarm.Record(0));
-  const auto F = dds::ReadRecord(swarm.Record(2));
+  std::vector<dds::RecordRow> F;  // the mission's samples (before it, the agent idled)
+  for (const auto& row : dds::ReadRecord(swarm.Record(2))) {
+    if (row.mission_id == mid) F.push_back(row);
+  }
   ASSERT_FALSE(F.empty());
   EXPECT_GE(F.front().s.t_s, 4.9) << "the late joiner flew from mission time 0?";
   const core::SlotSpec* slot = m.SlotOf(2);
@@ -157,7 +162,9 @@ TEST(AgentLateJoiner, FollowerStarted5sLateGetsTheMissionAndConverges) {
   std::printf("late joiner: first sample t=%.2f s, initial error %.2f m, max error after t=20 s %.1f mm\n",
               F.front().s.t_s, all.empty() ? -1.0 : all.front().error_m, MaxOf(end) * 1e3);
   EXPECT_LT(MaxOf(end), 0.05) << "did not converge to its slot";
-  EXPECT_EQ(ReadJson(swarm.Stats(2))["leader_losses"].get<int>(), 0);
+  for (const auto& ev : ReadJson(swarm.Stats(2))["leader_loss_events"]) {
+    EXPECT_GT(ev["t_s"].get<double>(), 25.0) << "the late joiner lost its leader in flight";
+  }
 }
 
 TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
@@ -168,8 +175,8 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
   const core::Mission m = core::ParseMissionText(ReadText(file));
   for (int id : m.AgentIds()) swarm.StartAgent(id);
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
-  swarm.StartCtl("ctl_mission", {"mission", file, "--start-in", "1"});
-  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 3.0, 40));
+  const auto mid = swarm.StartMission(file, 1);
+  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 3.0, 40, mid));
   {
     // The rogue: a second writer on the leader's topic echoing each real sample corrupted.
     dds::Participant& p = watch.participant();
@@ -198,7 +205,7 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
           rogue.Write(bad);
           ++written;
         });
-    ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 14.0, 40));
+    ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 14.0, 40, mid));
     std::printf("rogue wrote %d corrupted samples\n", written.load());
     EXPECT_GT(written.load(), 500);
   }
@@ -213,7 +220,9 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
     EXPECT_GT(st["leader_non_finite"].get<int>(), 100);
     EXPECT_GT(st["leader_implausible"].get<int>(), 50);
     EXPECT_GT(st["leader_out_of_order"].get<int>(), 50);
-    EXPECT_EQ(st["leader_losses"].get<int>(), 0);
+    for (const auto& ev : st["leader_loss_events"]) {  // the leader stops first at the end
+      EXPECT_GT(ev["t_s"].get<double>(), 14.0) << "agent " << slot.id << " lost its leader under attack";
+    }
     const auto rows = dds::ReadRecord(swarm.Record(slot.id));
     ASSERT_FALSE(rows.empty());
     for (const auto& r : rows) {

@@ -18,7 +18,7 @@ TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
   const core::Mission m = core::ParseMissionText(ReadText(mission_file));
   for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
-  swarm.StartCtl("ctl_mission", {"mission", mission_file, "--start-in", "0"});
+  swarm.StartMission(mission_file, 0);
   Proc& clock = swarm.StartCtl("ctl_clock", {"clock", "--period-steps", "10", "--timeout-s", "60"});
   const int rc = clock.Wait(180.0);
   ASSERT_EQ(rc, 0) << ReadText(clock.log());

@@ -34,8 +34,8 @@ TEST(AgentRealtime, PaperMission1ThreeProcessesHoldTheFormation) {
   const core::Mission m = LoadMission(mission_file);
   for (int id : m.AgentIds()) swarm.StartAgent(id);
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30)) << "agents did not announce";
-  swarm.StartCtl("ctl_mission", {"mission", mission_file, "--start-in", "2"});
-  ASSERT_TRUE(watch.WaitMissionTime(m.AgentIds(), m.duration_s + 0.3, m.duration_s + 40))
+  const auto mid = swarm.StartMission(mission_file, 2);
+  ASSERT_TRUE(watch.WaitMissionTime(m.AgentIds(), m.duration_s + 0.3, m.duration_s + 40, mid))
       << "mission did not run to its end";
 
   // Shutdown: SIGTERM ends every agent within a second and leaves nothing in /dev/shm.
@@ -62,7 +62,10 @@ TEST(AgentRealtime, PaperMission1ThreeProcessesHoldTheFormation) {
     // Tolerances from the issue: within 2x the in-process ideal, and <= 20 mm.
     EXPECT_LE(rms, 2.0 * ideal) << "agent " << slot.id;
     EXPECT_LE(rms, 0.020) << "agent " << slot.id;
-    EXPECT_EQ(st["leader_losses"].get<int>(), 0) << "agent " << slot.id;
+    // Stopping everyone at once may end the leader first; only losses in flight count.
+    for (const auto& ev : st["leader_loss_events"]) {
+      EXPECT_GT(ev["t_s"].get<double>(), m.duration_s) << "agent " << slot.id << " lost its leader in flight";
+    }
     EXPECT_EQ(st["leader_non_finite"].get<int>() + st["leader_implausible"].get<int>() +
                   st["leader_out_of_order"].get<int>(),
               0);

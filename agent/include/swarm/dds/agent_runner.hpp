@@ -24,7 +24,7 @@ struct AgentOptions {
   double announce_period_s = 1.0;
   /// A follower with no leader sample at all (mission start, after a promotion, late join)
   /// declares its leader lost after this long. Covers endpoint matching.
-  double first_sample_grace_s = 1.0;
+  double first_sample_grace_s = 3.0;
   double lockstep_timeout_s = 30.0;  ///< waiting for a frame or the leader's sample
   std::string record_path;           ///< CSV of every published sample (record.hpp)
   std::string stats_path;            ///< JSON written at exit: counters, latency, CPU
