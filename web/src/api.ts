@@ -24,10 +24,28 @@ export class ApiError extends Error {
   }
 }
 
-let askToken: (reason: string) => Promise<string | null> = async () => null;
+let promptUser: (reason: string) => Promise<string | null> = async () => null;
+let pendingPrompt: Promise<string | null> | null = null;
+let declinedAt = -Infinity;
 
 export function setTokenPrompt(f: (reason: string) => Promise<string | null>): void {
-  askToken = f;
+  promptUser = f;
+}
+
+/**
+ * Asks for the token once for all the requests that need it at the same moment (polls,
+ * streams and a submit may all get a 401 together); after a cancel, polls do not ask
+ * again for 30 s (a submit, `force`, always asks).
+ */
+function askToken(reason: string, force = false): Promise<string | null> {
+  if (pendingPrompt) return pendingPrompt;
+  if (!force && performance.now() - declinedAt < 30000) return Promise.resolve(null);
+  pendingPrompt = promptUser(reason).then((t) => {
+    pendingPrompt = null;
+    if (t === null) declinedAt = performance.now();
+    return t;
+  });
+  return pendingPrompt;
 }
 
 export function getToken(): string | null {
@@ -76,7 +94,7 @@ async function request(method: string, path: string, body?: unknown, retried = f
   });
   if (res.status === 401 && !retried) {
     const err = await errorOf(res);
-    const t = await askToken(token ? `The token was not accepted (${err.message}).` : 'This server requires a token.');
+    const t = await askToken(token ? `The token was not accepted (${err.message}).` : 'This server requires a token.', method !== 'GET');
     if (t === null) throw err;
     setToken(t);
     return request(method, path, body, true);
