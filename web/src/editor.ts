@@ -471,10 +471,15 @@ export class Editor {
           'details',
           { class: 'sub' },
           h('summary', {}, 'Formation-law gains'),
-          this.num('k_f', `${P}/gains/k_f_1_s`, { unit: '1/s', placeholder: 1 }),
-          this.num('L', `${P}/gains/L_m_s`, { unit: 'm/s', placeholder: 0.2 }),
-          this.num('delta_f', `${P}/gains/delta_f`, { placeholder: 0.05 }),
-          this.num('Leader filter tau', `${P}/gains/leader_filter_tau_s`, { unit: 's', placeholder: 0.1 }),
+          h(
+            'div',
+            { class: 'sub-body', 'data-path': `${P}/gains` },
+            this.num('k_f', `${P}/gains/k_f_1_s`, { unit: '1/s', placeholder: 1 }),
+            this.num('L', `${P}/gains/L_m_s`, { unit: 'm/s', placeholder: 0.2 }),
+            this.num('delta_f', `${P}/gains/delta_f`, { placeholder: 0.05 }),
+            this.num('Leader filter tau', `${P}/gains/leader_filter_tau_s`, { unit: 's', placeholder: 0.1 }),
+            h('div', { class: 'field-error', hidden: true }),
+          ),
         ),
       );
     }
@@ -612,9 +617,14 @@ export class Editor {
         'details',
         { class: 'sub', open: isObj(this.doc.wind?.gusts) },
         h('summary', {}, 'Gusts'),
-        this.num('Std dev', `${P}/gusts/stddev_m_s`, { unit: 'm/s', placeholder: 0 }),
-        this.num('Correlation time', `${P}/gusts/tau_s`, { unit: 's', placeholder: 2 }),
-        this.num('Seed', `${P}/gusts/seed`, { int: true, placeholder: 1 }),
+        h(
+          'div',
+          { class: 'sub-body', 'data-path': `${P}/gusts` },
+          this.num('Std dev', `${P}/gusts/stddev_m_s`, { unit: 'm/s', placeholder: 0 }),
+          this.num('Correlation time', `${P}/gusts/tau_s`, { unit: 's', placeholder: 2 }),
+          this.num('Seed', `${P}/gusts/seed`, { int: true, placeholder: 1 }),
+          h('div', { class: 'field-error', hidden: true }),
+        ),
       ),
     );
   }
