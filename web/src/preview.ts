@@ -61,7 +61,7 @@ function grid(ctx: CanvasRenderingContext2D, v: View, unitLabel = 'm'): void {
   const x1 = (v.w - v.ox) / v.s;
   const y1 = (v.oy - 0) / v.s;
   const y0 = (v.oy - v.hgt) / v.s;
-  const step = niceStep(Math.max(x1 - x0, y1 - y0));
+  const step = niceStep(Math.min(x1 - x0, y1 - y0));
   ctx.lineWidth = 1;
   ctx.strokeStyle = GRID;
   ctx.beginPath();
