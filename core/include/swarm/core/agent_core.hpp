@@ -22,6 +22,9 @@ struct AgentConfig {
   double dt_s = 0.001;            ///< control period (= RK4 step h, MATH.md §5 numerics)
   int plant_substeps = 1;         ///< RK4 steps per control period
   double leader_timeout_s = 0.1;  ///< leader declared lost after this age without a sample
+  /// Before the first sample of a (new) leader: how long a follower holds its position while
+  /// discovery completes (DDS endpoint discovery can take seconds) before declaring it lost.
+  double first_sample_timeout_s = 5.0;
   double land_speed_m_s = 0.5;
   LeaderEstimatorParams estimator{};
   QuadrotorParams nominal{};  ///< what the controller believes
