@@ -11,7 +11,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libcpp-httplib-dev libssl-dev libsqlite3-dev sqlite3
-  iproute2 iputils-ping procps curl docker-compose
+  iproute2 iputils-ping procps curl jq docker-compose
 )
 
 missing=()
@@ -31,3 +31,6 @@ if ((${#missing[@]})); then
 else
   echo "setup: all Debian packages present"
 fi
+
+# The browser UI: npm packages (web/) and Debian's Chromium for the browser tests.
+bash "$(dirname "${BASH_SOURCE[0]}")/setup_web.sh"
