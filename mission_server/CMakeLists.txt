@@ -6,7 +6,7 @@
 find_package(PkgConfig REQUIRED)
 # Debian's cpp-httplib is a compiled library: its .pc file carries the feature macros that the
 # header must see (OpenSSL, zlib, brotli), or the class layouts would not match the library.
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 find_package(SQLite3 REQUIRED)
 find_package(spdlog REQUIRED)
 

@@ -630,7 +630,10 @@ void HttpApi::Impl::Dispatch(const httplib::Request& req, httplib::Response& res
   Ctx c{req, res, {}, {}, false};
   std::string route_name = "unmatched";
   try {
-    if (reader != nullptr) {
+    // No Content-Length and not chunked: no body (httplib would read until the client closes).
+    const bool has_body = req.has_header("Content-Length") ||
+                          req.get_header_value("Transfer-Encoding").find("chunked") != std::string::npos;
+    if (reader != nullptr && has_body) {
       // Read (and past the limit, drain) the body, so the client always gets the JSON 413.
       (*reader)([&](const char* data, std::size_t len) {
         if (!c.body_too_large) {

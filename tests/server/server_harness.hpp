@@ -1,0 +1,451 @@
+// Helpers for the mission-server tests and benchmark: a real swarm_server process on a free
+// loopback port (--port 0 --port-file) with a temporary data dir, real swarm_agent processes
+// on a dedicated DDS domain, an HTTP client, and an SSE client. Every process is stopped by
+// PID in every exit path (destructors). No gtest here: bench/server_sse.cpp uses it too.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace swarm::servertest {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+inline std::string Bin(const std::string& rel) { return std::string(SWARM_BINARY_DIR) + "/" + rel; }
+inline std::string Src(const std::string& rel) { return std::string(SWARM_SOURCE_DIR) + "/" + rel; }
+
+inline std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline std::int64_t RealNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+inline void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+/// A fresh directory under the build tree (kept after a failure for inspection).
+inline std::string TestDir(const std::string& name) {
+  const fs::path d = fs::path(SWARM_BINARY_DIR) / "test-server-runs" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+/// A child process (posix_spawn), stdout+stderr to a log file. The destructor stops it
+/// (SIGTERM, then SIGKILL) if it still runs.
+class Proc {
+ public:
+  Proc(const std::vector<std::string>& argv, const std::string& log_path) : log_(log_path) {
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) throw std::runtime_error("posix_spawn " + argv[0] + " failed: " + std::to_string(rc));
+    pid_ = pid;
+  }
+  Proc(const Proc&) = delete;
+  Proc& operator=(const Proc&) = delete;
+  ~Proc() { Stop(3.0); }
+
+  [[nodiscard]] int pid() const { return pid_; }
+  [[nodiscard]] const std::string& log() const { return log_; }
+
+  bool Running() {
+    if (pid_ <= 0 || exited_) return false;
+    int st = 0;
+    const pid_t r = waitpid(pid_, &st, WNOHANG);
+    if (r == pid_) {
+      exited_ = true;
+      status_ = st;
+      return false;
+    }
+    return r == 0;
+  }
+  void Signal(int sig) {
+    if (Running()) ::kill(pid_, sig);
+  }
+  /// Exit code (128 + signal if killed), or -1 on timeout.
+  int Wait(double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Running()) {
+      if (std::chrono::steady_clock::now() > until) return -1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (!exited_) return -1;
+    if (WIFEXITED(status_)) return WEXITSTATUS(status_);
+    if (WIFSIGNALED(status_)) return 128 + WTERMSIG(status_);
+    return -1;
+  }
+  /// SIGTERM, then SIGKILL after timeout_s; returns the exit code.
+  int Stop(double timeout_s) {
+    if (!Running()) return Wait(0.0);
+    Signal(SIGTERM);
+    int rc = Wait(timeout_s);
+    if (rc < 0) {
+      Signal(SIGKILL);
+      rc = Wait(5.0);
+    }
+    return rc;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = 0;
+  std::string log_;
+};
+
+/// swarm_server on 127.0.0.1 and a free port.
+class Server {
+ public:
+  Server(const std::string& dir, int domain, std::vector<std::string> extra = {}, const std::string& tag = "server")
+      : dir_(dir), domain_(domain), extra_(std::move(extra)) {
+    Start(tag);
+  }
+  ~Server() { proc_.reset(); }
+
+  void Start(const std::string& tag = "server") {
+    const std::string port_file = dir_ + "/" + tag + ".port";
+    fs::remove(port_file);
+    std::vector<std::string> argv = {Bin("mission_server/swarm_server"), "--port", "0", "--port-file", port_file,
+                                     "--data-dir", dir_ + "/data", "--domain", std::to_string(domain_),
+                                     "--log-level", "info"};
+    argv.insert(argv.end(), extra_.begin(), extra_.end());
+    proc_ = std::make_unique<Proc>(argv, dir_ + "/" + tag + ".log");
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (std::chrono::steady_clock::now() < until) {
+      if (!proc_->Running()) throw std::runtime_error("swarm_server exited at start; see " + proc_->log());
+      std::ifstream in(port_file);
+      int p = 0;
+      if (in >> p && p > 0) {
+        port_ = p;
+        return;
+      }
+      SleepS(0.02);
+    }
+    throw std::runtime_error("swarm_server did not write its port file; see " + proc_->log());
+  }
+  /// kill -9.
+  void Kill9() {
+    proc_->Signal(SIGKILL);
+    proc_->Wait(5.0);
+  }
+  int Stop(double timeout_s = 5.0) { return proc_->Stop(timeout_s); }
+  bool Running() { return proc_ && proc_->Running(); }
+
+  [[nodiscard]] int port() const { return port_; }
+  [[nodiscard]] const std::string& dir() const { return dir_; }
+  [[nodiscard]] std::string log() const { return proc_ ? proc_->log() : ""; }
+  [[nodiscard]] int pid() const { return proc_ ? proc_->pid() : -1; }
+  [[nodiscard]] std::unique_ptr<httplib::Client> Client(double timeout_s = 10.0) const {
+    auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    const auto us = static_cast<time_t>(timeout_s * 1e6);
+    c->set_read_timeout(us / 1000000, us % 1000000);
+    c->set_connection_timeout(5, 0);
+    return c;
+  }
+
+ private:
+  std::string dir_;
+  int domain_;
+  std::vector<std::string> extra_;
+  std::unique_ptr<Proc> proc_;
+  int port_ = 0;
+};
+
+/// Agent processes on one domain; all stopped by PID on destruction.
+class Agents {
+ public:
+  Agents(std::string dir, int domain) : dir_(std::move(dir)), domain_(domain) {}
+  ~Agents() { StopAll(); }
+  Proc& Start(int id, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv = {Bin("agent/swarm_agent"), "--id", std::to_string(id), "--domain",
+                                     std::to_string(domain_), "--announce-period-s", "0.5"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    procs_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
+    return *procs_[id];
+  }
+  Proc& at(int id) { return *procs_.at(id); }
+  void StopAll() {
+    for (auto& [id, p] : procs_) p->Signal(SIGTERM);
+    for (auto& [id, p] : procs_) p->Stop(3.0);
+  }
+
+ private:
+  std::string dir_;
+  int domain_;
+  std::map<int, std::unique_ptr<Proc>> procs_;
+};
+
+struct Reply {
+  int status = -1;  ///< -1: no response (connection error)
+  json body;
+  std::string text;
+  httplib::Headers headers;
+};
+
+inline Reply ToReply(const httplib::Result& r) {
+  Reply out;
+  if (!r) return out;
+  out.status = r->status;
+  out.text = r->body;
+  out.headers = r->headers;
+  try {
+    out.body = json::parse(r->body);
+  } catch (const json::exception&) {
+    out.body = nullptr;
+  }
+  return out;
+}
+
+inline httplib::Headers Bearer(const std::string& token) {
+  return token.empty() ? httplib::Headers{} : httplib::Headers{{"Authorization", "Bearer " + token}};
+}
+
+inline Reply Get(httplib::Client& c, const std::string& path, const httplib::Headers& h = {}) {
+  return ToReply(c.Get(path, h));
+}
+
+inline Reply PostJson(httplib::Client& c, const std::string& path, const std::string& body,
+                      const std::string& token = "", const std::string& content_type = "application/json") {
+  return ToReply(c.Post(path, Bearer(token), body, content_type));
+}
+
+/// Polls GET /api/v1/missions/{id} until pred(body) or the timeout; returns the last body.
+inline json WaitMission(const Server& s, const std::string& id, const std::function<bool(const json&)>& pred,
+                        double timeout_s) {
+  auto c = s.Client();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  json last;
+  while (std::chrono::steady_clock::now() < until) {
+    const Reply r = Get(*c, "/api/v1/missions/" + id);
+    if (r.status == 200) {
+      last = r.body;
+      if (pred(last)) return last;
+    }
+    SleepS(0.2);
+  }
+  return last;
+}
+
+/// Waits until GET /api/v1/agents lists every id as alive (not lost).
+inline bool WaitAgentsAlive(const Server& s, const std::vector<int>& ids, double timeout_s) {
+  auto c = s.Client();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < until) {
+    const Reply r = Get(*c, "/api/v1/agents");
+    if (r.status == 200) {
+      std::size_t ok = 0;
+      for (const int id : ids) {
+        for (const auto& a : r.body["agents"]) {
+          if (a["id"] == id && a["status"] != "lost") ++ok;
+        }
+      }
+      if (ok == ids.size()) return true;
+    }
+    SleepS(0.2);
+  }
+  return false;
+}
+
+/// One received SSE event.
+struct SseEvent {
+  std::string id;
+  std::string event;
+  std::string data;
+  std::int64_t recv_ns = 0;
+  bool comment = false;  ///< a ":" line (heartbeat)
+  std::string comment_text;
+};
+
+/// Splits an SSE byte stream into events (and comment lines).
+class SseParser {
+ public:
+  explicit SseParser(std::function<bool(const SseEvent&)> on_event) : on_event_(std::move(on_event)) {}
+  /// false: the callback asked to stop.
+  bool Feed(const char* data, std::size_t n) {
+    buf_.append(data, n);
+    const std::int64_t now = RealNs();
+    std::size_t pos = 0;
+    for (;;) {
+      const std::size_t nl = buf_.find('\n', pos);
+      if (nl == std::string::npos) break;
+      std::string line = buf_.substr(pos, nl - pos);
+      pos = nl + 1;
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line.empty()) {
+        if (have_) {
+          cur_.recv_ns = now;
+          if (!on_event_(cur_)) return false;
+        }
+        cur_ = SseEvent{};
+        have_ = false;
+        continue;
+      }
+      if (line[0] == ':') {
+        SseEvent c;
+        c.comment = true;
+        c.comment_text = line.substr(1);
+        c.recv_ns = now;
+        if (!on_event_(c)) return false;
+        continue;
+      }
+      const std::size_t colon = line.find(':');
+      const std::string field = line.substr(0, colon);
+      std::string value = colon == std::string::npos ? "" : line.substr(colon + 1);
+      if (!value.empty() && value[0] == ' ') value.erase(0, 1);
+      have_ = true;
+      if (field == "id") cur_.id = value;
+      if (field == "event") cur_.event = value;
+      if (field == "data") cur_.data += (cur_.data.empty() ? "" : "\n") + value;
+    }
+    buf_.erase(0, pos);
+    return true;
+  }
+
+ private:
+  std::function<bool(const SseEvent&)> on_event_;
+  std::string buf_;
+  SseEvent cur_;
+  bool have_ = false;
+};
+
+/// Reads an SSE endpoint until on_event returns false, the stream ends, or the timeout.
+/// Returns the HTTP status (-1: connection failed).
+inline int ReadSse(const Server& s, const std::string& path, const std::function<bool(const SseEvent&)>& on_event,
+                   double timeout_s, const httplib::Headers& headers = {}) {
+  httplib::Client c("127.0.0.1", s.port());
+  c.set_read_timeout(static_cast<time_t>(std::ceil(timeout_s)) + 10, 0);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  SseParser parser([&](const SseEvent& e) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    return on_event(e);
+  });
+  int status = -1;
+  auto r = c.Get(
+      path, headers,
+      [&](const httplib::Response& res) {
+        status = res.status;
+        return true;
+      },
+      [&](const char* data, std::size_t n) {
+        if (std::chrono::steady_clock::now() > until) return false;
+        return parser.Feed(data, n);
+      });
+  (void)r;
+  return status;
+}
+
+inline double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1),
+                                                           std::floor(p * static_cast<double>(v.size()))));
+  return v[i];
+}
+
+}  // namespace swarm::servertest
+
+namespace swarm::servertest {
+
+/// What N concurrent SSE clients of one endpoint saw.
+struct SseLoadResult {
+  int clients = 0;
+  int clients_in_order = 0;            ///< every batch id was the previous + 1
+  std::uint64_t min_batches = 0;       ///< fewest batches any client received
+  std::uint64_t max_batches = 0;
+  std::uint64_t gaps = 0;              ///< missing batch ids, all clients
+  std::vector<double> sample_latency_ms;  ///< client receive - agent publish, per agent per batch
+  std::vector<double> fanout_latency_ms;  ///< client receive - batch built, per batch
+  int http_errors = 0;
+};
+
+/// `clients` threads read `path` for `duration_s`; latencies need the client and the agents on
+/// the same host (one CLOCK_REALTIME).
+inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int clients, double duration_s) {
+  SseLoadResult out;
+  out.clients = clients;
+  std::mutex mu;
+  std::vector<std::thread> threads;
+  std::vector<std::uint64_t> counts(static_cast<std::size_t>(clients), 0);
+  for (int i = 0; i < clients; ++i) {
+    threads.emplace_back([&, i] {
+      std::uint64_t last = 0, n = 0, gaps = 0;
+      bool ordered = true;
+      std::vector<double> lat, fan;
+      lat.reserve(static_cast<std::size_t>(duration_s * 25 * 8));
+      const int st = ReadSse(
+          s, path,
+          [&](const SseEvent& e) {
+            if (e.event != "telemetry") return true;
+            const std::uint64_t k = std::stoull(e.id);
+            if (last != 0 && k != last + 1) {
+              ordered = false;
+              if (k > last) gaps += k - last - 1;
+            }
+            last = k;
+            ++n;
+            const json d = json::parse(e.data);
+            fan.push_back(static_cast<double>(e.recv_ns - d["built_ns"].get<std::int64_t>()) * 1e-6);
+            for (const auto& a : d["agents"]) {
+              const std::int64_t stamp = a["stamp_ns"].get<std::int64_t>();
+              if (stamp > 0 && a["status"] != "lost") lat.push_back(static_cast<double>(e.recv_ns - stamp) * 1e-6);
+            }
+            return true;
+          },
+          duration_s);
+      std::lock_guard<std::mutex> lock(mu);
+      if (st != 200) ++out.http_errors;
+      counts[static_cast<std::size_t>(i)] = n;
+      if (ordered && n > 0) ++out.clients_in_order;
+      out.gaps += gaps;
+      out.sample_latency_ms.insert(out.sample_latency_ms.end(), lat.begin(), lat.end());
+      out.fanout_latency_ms.insert(out.fanout_latency_ms.end(), fan.begin(), fan.end());
+    });
+  }
+  for (auto& t : threads) t.join();
+  out.min_batches = counts.empty() ? 0 : *std::min_element(counts.begin(), counts.end());
+  out.max_batches = counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
+  return out;
+}
+
+}  // namespace swarm::servertest

@@ -1,0 +1,152 @@
+// The three paper missions submitted over HTTP to a real swarm_server, flown by five real
+// swarm_agent processes (DDS domain 102), as specified (30 s each). Each completes, with
+// metrics (computed by the server from the samples it receives, formation error against the
+// actual leader) meeting the DDS agents issue's bounds: every follower's steady formation
+// RMS <= 20 mm and <= 2x the in-process ideal (swarm_sim with the default delivery model).
+// The recorded flight log replays through the SSE endpoint and exports to CSV with every
+// agent's samples.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "server_harness.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/flightlog/flightlog.hpp"
+#include "swarm/sim/outputs.hpp"
+#include "swarm/sim/simulation.hpp"
+
+namespace swarm::servertest {
+namespace {
+
+constexpr int kDomain = 102;
+
+double IdealRms(const core::Mission& m, int id) {
+  const sim::SimResult r = sim::Simulation(m, sim::SimOptions{}).Run();
+  for (const auto& a : r.metrics.agents) {
+    if (a.id == id) return a.rms_m;
+  }
+  return NAN;
+}
+
+TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
+  const std::string dir = TestDir("paper_missions");
+  Server server(dir, kDomain);
+  Agents agents(dir, kDomain);
+  for (int id = 0; id < 5; ++id) agents.Start(id);
+  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2, 3, 4}, 30.0)) << "agents not alive; see " << dir;
+  auto c = server.Client();
+
+  // All three at once: the server queues them and flies them one after another.
+  std::vector<std::pair<std::string, std::string>> submitted;
+  for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json"}) {
+    const Reply r = PostJson(*c, "/api/v1/missions", ReadText(Src(std::string("missions/") + f)));
+    ASSERT_EQ(r.status, 201) << f << ": " << r.text;
+    submitted.emplace_back(f, r.body["id"]);
+  }
+  for (const auto& [file, id] : submitted) {
+    SCOPED_TRACE(file);
+    const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "pending" && j["status"] != "running"; },
+                               120.0);
+    ASSERT_EQ(m["status"], "completed") << m.dump(2).substr(0, 2000);
+    ASSERT_TRUE(m["metrics"].is_object());
+    EXPECT_EQ(m["metrics_final"], true);
+    const core::Mission mission = core::ParseMissionText(m["mission"].dump());
+    const json& metrics = m["metrics"];
+    EXPECT_EQ(metrics["mission"], mission.name);
+    EXPECT_EQ(metrics["agents"].size(), mission.AgentIds().size());
+    for (const core::SlotSpec& slot : mission.slots) {
+      json a;
+      for (const auto& x : metrics["agents"]) {
+        if (x["id"] == slot.id) a = x;
+      }
+      ASSERT_TRUE(a.is_object()) << "no metrics for agent " << slot.id;
+      const double rms = a["formation_rms_m"].get<double>();
+      const double ideal = IdealRms(mission, slot.id);
+      std::printf("%s agent %d: steady formation RMS %.2f mm (in-process ideal %.2f mm), %llu samples\n", file.c_str(),
+                  slot.id, rms * 1e3, ideal * 1e3, a["samples"].get<unsigned long long>());
+      // Tolerances from the DDS agents issue: <= 20 mm and within 2x the in-process ideal.
+      EXPECT_LE(rms, 0.020) << "agent " << slot.id;
+      EXPECT_LE(rms, 2.0 * ideal) << "agent " << slot.id;
+      // 100 Hz for 30 s; best-effort delivery on a loaded machine may lose a few.
+      EXPECT_GE(a["samples"].get<int>(), 2400) << "agent " << slot.id;
+    }
+
+    // The flight log: every agent's samples, readable by the codec swarm_sim uses.
+    auto lc = server.Client(60.0);
+    const Reply log = Get(*lc, "/api/v1/missions/" + id + "/log");
+    ASSERT_EQ(log.status, 200);
+    const std::string log_path = dir + "/" + id + ".swarmlog";
+    {
+      std::ofstream(log_path, std::ios::binary) << log.text;
+    }
+    flightlog::Reader reader(log_path);
+    const flightlog::Header& h = reader.ReadHeader();
+    EXPECT_EQ(h.agent_ids, mission.AgentIds());
+    EXPECT_EQ(core::ParseMissionText(h.mission_json), mission);
+    EXPECT_EQ(h.producer.rfind("swarm_server", 0), 0u) << h.producer;
+    std::map<int, int> per_agent;
+    std::set<std::string> statuses;
+    flightlog::Record rec;
+    while (reader.Next(rec)) {
+      if (rec.kind == flightlog::Record::Kind::kState) {
+        ++per_agent[rec.state.sample.agent_id];
+        EXPECT_TRUE(rec.state.true_error_m.has_value());
+      } else if (rec.event.kind == "mission_status") {
+        statuses.insert(json::parse(rec.event.detail_json)["status"].get<std::string>());
+      }
+    }
+    EXPECT_FALSE(reader.truncated());
+    for (const int aid : mission.AgentIds()) EXPECT_GE(per_agent[aid], 2400) << "agent " << aid;
+    EXPECT_TRUE(statuses.count("running") && statuses.count("completed"));
+
+    // CSV export: the simulator's columns, a row per recorded sample.
+    const Reply csv = Get(*lc, "/api/v1/missions/" + id + "/log?format=csv");
+    ASSERT_EQ(csv.status, 200);
+    std::istringstream lines(csv.text);
+    std::string header;
+    std::getline(lines, header);
+    std::string expect;
+    for (const auto& col : sim::TelemetryCsvColumns()) expect += (expect.empty() ? "" : ",") + col;
+    EXPECT_EQ(header, expect);
+    std::map<int, int> csv_rows;
+    std::string line;
+    while (std::getline(lines, line)) {
+      const auto a = line.find(','), b = line.find(',', a + 1);
+      ++csv_rows[std::stoi(line.substr(a + 1, b - a - 1))];
+    }
+    EXPECT_EQ(csv_rows, per_agent);
+
+    // Replay through the same SSE endpoint, as fast as possible: every batch, in order, with
+    // every agent.
+    std::uint64_t last = 0;
+    bool in_order = true, ended = false;
+    std::set<int> seen;
+    ReadSse(
+        server, "/api/v1/missions/" + id + "/telemetry?speed=0",
+        [&](const SseEvent& e) {
+          if (e.event == "telemetry") {
+            const std::uint64_t k = std::stoull(e.id);
+            in_order = in_order && k == last + 1;
+            last = k;
+            for (const auto& a : json::parse(e.data)["agents"]) seen.insert(a["id"].get<int>());
+          }
+          if (e.event == "end") {
+            ended = true;
+            return false;
+          }
+          return true;
+        },
+        60.0);
+    EXPECT_TRUE(ended);
+    EXPECT_TRUE(in_order);
+    EXPECT_GE(last, 750u);  // 30 s at 25 Hz
+    EXPECT_EQ(seen.size(), mission.AgentIds().size());
+  }
+  const Reply metrics = Get(*c, "/metrics");
+  EXPECT_NE(metrics.text.find("swarm_missions{status=\"completed\"} 3"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace swarm::servertest

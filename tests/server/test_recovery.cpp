@@ -1,0 +1,164 @@
+// kill -9 of the server mid-mission, then a restart on the same data dir (DDS domains 103 and
+// 105): the registry is intact (nothing acknowledged with 201 is lost, a queued mission
+// included), the mission the agents are still flying is tracked to completion, one whose
+// agents are gone is marked interrupted, and the flight log up to the crash is readable.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "server_harness.hpp"
+#include "swarm/flightlog/flightlog.hpp"
+
+namespace swarm::servertest {
+namespace {
+
+struct LogStats {
+  std::size_t states = 0;
+  double t_min = 1e300, t_max = -1e300;
+  bool truncated = false;
+  std::vector<double> times;
+  std::vector<std::string> events;
+};
+
+LogStats ReadLog(const std::string& path) {
+  LogStats s;
+  flightlog::Reader r(path);
+  r.ReadHeader();
+  flightlog::Record rec;
+  while (r.Next(rec)) {
+    if (rec.kind == flightlog::Record::Kind::kState) {
+      ++s.states;
+      const double t = rec.state.sample.t_s;
+      s.t_min = std::min(s.t_min, t);
+      s.t_max = std::max(s.t_max, t);
+      s.times.push_back(t);
+    } else {
+      s.events.push_back(rec.event.kind);
+    }
+  }
+  s.truncated = r.truncated();
+  return s;
+}
+
+std::string Mission(const std::string& name, double duration_s) {
+  json m = json::parse(ReadText(Src("missions/paper_mission1.json")));
+  m.erase("$schema");
+  m["name"] = name;
+  m["duration_s"] = duration_s;
+  m["steady_from_s"] = duration_s / 2.0;
+  return m.dump();
+}
+
+bool HistoryHas(const json& m, const std::string& status, const std::string& reason_part) {
+  for (const auto& h : m["history"]) {
+    if (h["status"] == status && h["reason"].get<std::string>().find(reason_part) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletion) {
+  constexpr int kDomain = 103;
+  const std::string dir = TestDir("recovery_resume");
+  Server server(dir, kDomain, {"--recover-timeout-s", "10"});
+  Agents agents(dir, kDomain);
+  for (int id = 0; id < 3; ++id) agents.Start(id);
+  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2}, 30.0));
+  auto c = server.Client();
+  const Reply a = PostJson(*c, "/api/v1/missions", Mission("recovery-a", 16.0));
+  ASSERT_EQ(a.status, 201) << a.text;
+  const std::string id_a = a.body["id"];
+  const json running = WaitMission(
+      server, id_a, [](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= 6.0; },
+      30.0);
+  ASSERT_EQ(running["status"], "running") << running.dump();
+  // A second mission, acknowledged while the first flies: it must survive the crash.
+  const Reply b = PostJson(*c, "/api/v1/missions", Mission("recovery-b", 4.0));
+  ASSERT_EQ(b.status, 201) << b.text;
+  const std::string id_b = b.body["id"];
+  const json before = Get(*c, "/api/v1/missions/" + id_a).body;
+  const double t_seen = before.value("mission_time_s", 0.0);
+
+  server.Kill9();
+  const std::string log_a = dir + "/data/logs/" + id_a + ".swarmlog";
+  const std::string crash_copy = dir + "/crash_copy.swarmlog";
+  std::filesystem::copy_file(log_a, crash_copy);
+  // The log up to the crash is readable and loses at most the flush period (0.5 s).
+  const LogStats crash = ReadLog(crash_copy);
+  EXPECT_GT(crash.states, 1000u);
+  EXPECT_GE(crash.t_max, t_seen - 1.0) << "flight log lost more than a second before the crash";
+  std::printf("crash at t >= %.2f s; log up to the crash: %zu samples up to t = %.2f s%s\n", t_seen, crash.states,
+              crash.t_max, crash.truncated ? " (last message cut)" : "");
+
+  server.Start("server2");
+  auto c2 = server.Client();
+  // The registry is intact: both missions, the first still running, the second pending.
+  const Reply list = Get(*c2, "/api/v1/missions");
+  ASSERT_EQ(list.status, 200);
+  EXPECT_EQ(list.body["total"], 2);
+  const json after = Get(*c2, "/api/v1/missions/" + id_a).body;
+  EXPECT_EQ(after["status"], "running");
+  EXPECT_EQ(Get(*c2, "/api/v1/missions/" + id_b).body["status"], "pending");
+  // Tracked to completion.
+  const json done = WaitMission(server, id_a, [](const json& m) { return m["status"] != "running"; }, 40.0);
+  EXPECT_EQ(done["status"], "completed") << done.dump().substr(0, 1500);
+  EXPECT_TRUE(HistoryHas(done, "running", "resumed")) << done["history"].dump();
+  EXPECT_TRUE(done["metrics"].is_object());
+  // The final log holds the samples from before the crash and after the restart.
+  const LogStats fin = ReadLog(log_a);
+  EXPECT_FALSE(fin.truncated);
+  EXPECT_GE(fin.t_max, 15.5);
+  EXPECT_GE(fin.states, crash.states);
+  std::size_t before_crash = 0, after_restart = 0;
+  for (const double t : fin.times) {
+    if (t <= crash.t_max) ++before_crash;
+    if (t > t_seen + 2.0) ++after_restart;
+  }
+  EXPECT_GE(before_crash, crash.states - 3);
+  EXPECT_GT(after_restart, 500u);
+  EXPECT_NE(std::find(fin.events.begin(), fin.events.end(), "server_restart"), fin.events.end());
+  // The queued mission flies next.
+  const json done_b = WaitMission(server, id_b, [](const json& m) {
+    const std::string s = m["status"];
+    return s != "pending" && s != "running";
+  }, 30.0);
+  EXPECT_EQ(done_b["status"], "completed") << done_b.dump().substr(0, 1500);
+}
+
+TEST(ServerRecovery, AMissionNobodyFliesAnyMoreIsMarkedInterrupted) {
+  constexpr int kDomain = 105;
+  const std::string dir = TestDir("recovery_interrupted");
+  Server server(dir, kDomain, {"--recover-timeout-s", "3"});
+  auto agents = std::make_unique<Agents>(dir, kDomain);
+  for (int id = 0; id < 3; ++id) agents->Start(id);
+  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2}, 30.0));
+  auto c = server.Client();
+  const Reply a = PostJson(*c, "/api/v1/missions", Mission("recovery-c", 20.0));
+  ASSERT_EQ(a.status, 201) << a.text;
+  const std::string id = a.body["id"];
+  const json running = WaitMission(
+      server, id, [](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= 4.0; },
+      30.0);
+  ASSERT_EQ(running["status"], "running");
+  server.Kill9();
+  for (int aid = 0; aid < 3; ++aid) {
+    agents->at(aid).Signal(SIGKILL);
+    agents->at(aid).Wait(5.0);
+  }
+  server.Start("server2");
+  const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
+  EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
+  EXPECT_TRUE(m["metrics"].is_object());  // from the samples recorded before the crash
+  auto lc = server.Client(30.0);
+  const Reply log = Get(*lc, "/api/v1/missions/" + id + "/log");
+  ASSERT_EQ(log.status, 200);
+  const std::string path = dir + "/downloaded.swarmlog";
+  { std::ofstream(path, std::ios::binary) << log.text; }
+  const LogStats s = ReadLog(path);
+  EXPECT_GT(s.states, 500u);
+  EXPECT_GE(s.t_max, 3.0);
+  // The server is healthy and accepts nothing for the dead agents.
+  EXPECT_EQ(Get(*lc, "/api/v1/health").status, 200);
+}
+
+}  // namespace
+}  // namespace swarm::servertest

@@ -1,0 +1,138 @@
+// The mission registry (SQLite): durable inserts, ids never reused, status history, paging
+// and filters, recovery queries, schema version and migration refusal.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <filesystem>
+#include <string>
+
+#include "swarm/server/registry.hpp"
+
+namespace swarm::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path FreshDb(const std::string& name) {
+  const fs::path d = fs::path(SWARM_BINARY_DIR) / "test-server-runs" / "registry" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d / "registry.sqlite3";
+}
+
+TEST(Registry, InsertGetAndIdsInSubmissionOrder) {
+  Registry r(FreshDb("insert"));
+  EXPECT_EQ(r.schema_version(), Registry::kSchemaVersion);
+  const MissionRecord a = r.Insert("alpha", R"({"version":1})", {0, 1, 2}, 30.0, 1000);
+  const MissionRecord b = r.Insert("beta", R"({"version":1})", {0}, 5.0, 2000);
+  EXPECT_EQ(a.id, "m-000001");
+  EXPECT_EQ(b.id, "m-000002");
+  EXPECT_EQ(a.status, MissionStatus::kPending);
+  const auto got = r.Get("m-000001");
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->name, "alpha");
+  EXPECT_EQ(got->agent_ids, (std::vector<int>{0, 1, 2}));
+  EXPECT_DOUBLE_EQ(got->duration_s, 30.0);
+  EXPECT_EQ(got->created_ns, 1000);
+  EXPECT_EQ(got->dds_mission_id, 0u);
+  EXPECT_FALSE(r.Get("m-000003"));
+  EXPECT_FALSE(r.Get("nonsense"));
+  // WAL mode: the write-ahead log exists next to the database.
+  EXPECT_TRUE(fs::exists(r.file().string() + "-wal"));
+}
+
+TEST(Registry, StatusHistoryAndFinalMetrics) {
+  Registry r(FreshDb("status"));
+  const MissionRecord a = r.Insert("alpha", "{}", {0}, 10.0, 100);
+  r.SetDispatched(a.id, 1234567890123ULL, 200);
+  r.SetStatus(a.id, MissionStatus::kRunning, 300, "started");
+  r.SetStatus(a.id, MissionStatus::kCompleted, 400, "", std::string_view(R"({"agents":[]})"));
+  const auto got = r.Get(a.id);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->status, MissionStatus::kCompleted);
+  EXPECT_EQ(got->dds_mission_id, 1234567890123ULL);
+  EXPECT_EQ(got->start_ns, 200);
+  EXPECT_EQ(got->ended_ns, 400);
+  EXPECT_EQ(got->metrics_json, R"({"agents":[]})");
+  const auto h = r.History(a.id);
+  ASSERT_EQ(h.size(), 3u);
+  EXPECT_EQ(h[0].status, MissionStatus::kPending);
+  EXPECT_EQ(h[1].status, MissionStatus::kRunning);
+  EXPECT_EQ(h[1].reason, "started");
+  EXPECT_EQ(h[2].status, MissionStatus::kCompleted);
+  EXPECT_EQ(h[2].at_ns, 400);
+  EXPECT_THROW(r.SetStatus("m-999999", MissionStatus::kRunning, 1, ""), RegistryError);
+}
+
+TEST(Registry, ListPagesNewestFirstAndFilters) {
+  Registry r(FreshDb("list"));
+  for (int i = 0; i < 25; ++i) {
+    const MissionRecord m = r.Insert("m" + std::to_string(i), "{}", {0}, 1.0, i);
+    if (i % 5 == 0) r.SetStatus(m.id, MissionStatus::kAborted, i, "test");
+  }
+  const auto p1 = r.List(std::nullopt, 10, 0);
+  EXPECT_EQ(p1.total, 25);
+  ASSERT_EQ(p1.items.size(), 10u);
+  EXPECT_EQ(p1.items.front().id, "m-000025");
+  EXPECT_EQ(p1.items.back().id, "m-000016");
+  const auto p3 = r.List(std::nullopt, 10, 20);
+  ASSERT_EQ(p3.items.size(), 5u);
+  EXPECT_EQ(p3.items.back().id, "m-000001");
+  EXPECT_TRUE(r.List(std::nullopt, 10, 100).items.empty());
+  const auto aborted = r.List(MissionStatus::kAborted, 100, 0);
+  EXPECT_EQ(aborted.total, 5);
+  for (const auto& m : aborted.items) EXPECT_EQ(m.status, MissionStatus::kAborted);
+  const auto counts = r.CountByStatus();
+  EXPECT_EQ(counts.at(MissionStatus::kPending), 20);
+  EXPECT_EQ(counts.at(MissionStatus::kAborted), 5);
+  EXPECT_EQ(counts.at(MissionStatus::kRunning), 0);
+  const auto unfinished = r.Unfinished();
+  ASSERT_EQ(unfinished.size(), 20u);
+  EXPECT_EQ(unfinished.front().id, "m-000002");  // oldest first
+}
+
+TEST(Registry, SurvivesReopenAndNeverReusesIds) {
+  const fs::path db = FreshDb("reopen");
+  {
+    Registry r(db);
+    r.Insert("a", "{}", {0}, 1.0, 1);
+    const MissionRecord b = r.Insert("b", "{}", {0}, 1.0, 2);
+    r.SetDispatched(b.id, 42, 3);
+    r.SetStatus(b.id, MissionStatus::kRunning, 4, "started");
+  }
+  Registry r(db);
+  EXPECT_EQ(r.List(std::nullopt, 10, 0).total, 2);
+  const auto unfinished = r.Unfinished();
+  ASSERT_EQ(unfinished.size(), 2u);
+  EXPECT_EQ(unfinished[1].status, MissionStatus::kRunning);
+  EXPECT_EQ(unfinished[1].dds_mission_id, 42u);
+  EXPECT_EQ(r.Insert("c", "{}", {0}, 1.0, 5).id, "m-000003");
+}
+
+TEST(Registry, RefusesADatabaseOfANewerSchema) {
+  const fs::path db = FreshDb("newer");
+  { Registry r(db); }
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(h, "UPDATE schema_version SET version = 99", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(h);
+  try {
+    Registry r(db);
+    FAIL() << "opened a schema-99 database";
+  } catch (const RegistryError& e) {
+    EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Registry, StatusNames) {
+  for (const MissionStatus s : kAllMissionStatuses) EXPECT_EQ(ParseMissionStatus(ToString(s)), s);
+  EXPECT_FALSE(ParseMissionStatus("flying"));
+  EXPECT_FALSE(IsFinal(MissionStatus::kPending));
+  EXPECT_FALSE(IsFinal(MissionStatus::kRunning));
+  EXPECT_TRUE(IsFinal(MissionStatus::kInterrupted));
+  EXPECT_EQ(MissionIdOf(7), "m-000007");
+  EXPECT_EQ(MissionIdOf(1234567), "m-1234567");
+}
+
+}  // namespace
+}  // namespace swarm::server
