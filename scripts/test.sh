@@ -8,3 +8,10 @@ bash "$root/scripts/setup.sh"
 bash "$root/scripts/build.sh" -DSWARM_WERROR=ON
 cd "$SWARM_BUILD_DIR"
 ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 "$@"
+
+# libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness.
+if command -v clang++ >/dev/null 2>&1; then
+  SWARM_FUZZ_DDS=OFF bash "$root/scripts/fuzz.sh" "${SWARM_FUZZ_SECONDS:-30}"
+else
+  echo "test: clang++ not found, fuzzers skipped"
+fi
