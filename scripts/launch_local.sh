@@ -13,6 +13,7 @@
 #     -b DIR      build directory with agent/swarm_agent and agent/swarm_ctl (default: build)
 #     -l DIR      log directory (default: a new /tmp/swarm-launch.XXXXXX)
 #     -t SECONDS  stop after this long (default: the mission duration + 3 s; 0 = until Ctrl-C)
+#     -P PRIO     agents run under SCHED_FIFO at PRIO (default 10; 0 = normal scheduling)
 #     -k          lockstep: run the swarm on swarm_ctl clock instead of real time
 #     -w          print the agents' health (swarm_ctl watch) while running
 set -euo pipefail
@@ -29,8 +30,9 @@ logdir=""
 duration=""
 lockstep=0
 watch=0
-usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
-while getopts ":m:n:d:r:p:s:b:l:t:kwh" opt; do
+rt_prio=10
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+while getopts ":m:n:d:r:p:s:b:l:t:P:kwh" opt; do
   case "$opt" in
     m) mission="$OPTARG" ;;
     n) followers="$OPTARG" ;;
@@ -41,6 +43,7 @@ while getopts ":m:n:d:r:p:s:b:l:t:kwh" opt; do
     b) build="$OPTARG" ;;
     l) logdir="$OPTARG" ;;
     t) duration="$OPTARG" ;;
+    P) rt_prio="$OPTARG" ;;
     k) lockstep=1 ;;
     w) watch=1 ;;
     h) usage ;;
@@ -96,7 +99,7 @@ trap 'exit 143' TERM
 mode=realtime
 ((lockstep)) && mode=lockstep
 for id in "${ids[@]}"; do
-  "$agent_bin" --id "$id" "${common[@]}" --rate-hz "$rate" --mode "$mode" \
+  "$agent_bin" --id "$id" "${common[@]}" --rate-hz "$rate" --mode "$mode" --rt-priority "$rt_prio" \
     --record "$logdir/agent$id.csv" --stats "$logdir/agent$id.json" "${extra[@]}" \
     > "$logdir/agent$id.log" 2>&1 &
   pids+=($!)

@@ -610,7 +610,11 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
   const AgentSample* last = nullptr;
   const double deadline = timing_.deadline_s();
   bool missed = false;
-  while (core_->time_s() <= t_target_s + 1e-9) {
+  // At most 2 s of simulated time per wake (a few ms of CPU): a process far behind (a late
+  // join, a long stall) catches up over several wakes instead of hogging a core, which
+  // matters under SCHED_FIFO.
+  int budget = 2000;
+  while (core_->time_s() <= t_target_s + 1e-9 && budget-- > 0) {
     const double t = core_->time_s();
     const bool follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
     const AgentSample* offer = follower ? NextLeaderSample(t, t_target_s) : nullptr;
@@ -645,7 +649,8 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
       UpdateLeaderReader();
     }
   }
-  if (last != nullptr) Publish(*last);
+  // Publish once caught up: a sample from the middle of a long catch-up is already history.
+  if (last != nullptr && core_->time_s() > t_target_s - timing_.publish_period_s) Publish(*last);
 }
 
 bool AgentRunner::Impl::NewerSamplePending(double t_s, double t_target_s) const {
