@@ -2,6 +2,8 @@
 // loopback port (--port 0 --port-file) with a temporary data dir, real swarm_agent processes
 // on a dedicated DDS domain, an HTTP client, and an SSE client. Every process is stopped by
 // PID in every exit path (destructors). No gtest here: bench/server_sse.cpp uses it too.
+// Include it after the project's headers: httplib.h pulls in <resolv.h>, whose `_res` macro
+// breaks Eigen's headers included after it.
 #pragma once
 
 #include <fcntl.h>
@@ -16,7 +18,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -39,6 +43,12 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 inline std::string Bin(const std::string& rel) { return std::string(SWARM_BINARY_DIR) + "/" + rel; }
+/// The agent binary: $SWARM_TEST_AGENT_BIN if set (to try the server against another agent
+/// build), else the build tree's.
+inline std::string AgentBin() {
+  const char* env = std::getenv("SWARM_TEST_AGENT_BIN");
+  return env != nullptr && *env != '\0' ? std::string(env) : Bin("agent/swarm_agent");
+}
 inline std::string Src(const std::string& rel) { return std::string(SWARM_SOURCE_DIR) + "/" + rel; }
 
 inline std::string ReadText(const std::string& path) {
@@ -198,7 +208,7 @@ class Agents {
   Agents(std::string dir, int domain) : dir_(std::move(dir)), domain_(domain) {}
   ~Agents() { StopAll(); }
   Proc& Start(int id, const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {Bin("agent/swarm_agent"), "--id", std::to_string(id), "--domain",
+    std::vector<std::string> argv = {AgentBin(), "--id", std::to_string(id), "--domain",
                                      std::to_string(domain_), "--announce-period-s", "0.5"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     procs_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");

@@ -161,7 +161,7 @@ TEST_F(ServerApi, BadRequestsGetTheRight4xxAndErrorPath) {
        "header.Authorization"},
       // Agents.
       {"agents missing", "POST", M,
-       Hover({{"formation", {{"slots", {{{"id", 77}, {"offset_m", {1, 1}}}, {{"id", 78}, {"offset_m", {-1, 1}}}}}}}}),
+       Hover({{"formation", {{"slots", {{{"id", 77}, {"offset_m", {2, 2}}}, {{"id", 78}, {"offset_m", {-2, 2}}}}}}}}),
        "application/json", kToken, 409, "agents_unavailable", "/formation"},
       {"leader missing", "POST", M, Hover({{"leader", {{"id", 42}}}}), "application/json", kToken, 409,
        "agents_unavailable", "/leader/id"},
@@ -237,7 +237,7 @@ TEST_F(ServerApi, BadRequestsGetTheRight4xxAndErrorPath) {
   EXPECT_TRUE(server_->Running());
   // The 409 names exactly the missing ids.
   const Reply r = PostJson(*c, "/api/v1/missions",
-                           Hover({{"formation", {{"slots", {{{"id", 77}, {"offset_m", {1, 1}}}}}}}}), kToken);
+                           Hover({{"formation", {{"slots", {{{"id", 77}, {"offset_m", {2, 2}}}}}}}}), kToken);
   ASSERT_EQ(r.status, 409);
   EXPECT_EQ(r.body["error"]["missing_ids"], json::array({77}));
   // Nothing was stored by any of them.

@@ -11,11 +11,12 @@
 #include <map>
 #include <set>
 
-#include "server_harness.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
+
+#include "server_harness.hpp"  // after Eigen (see there)
 
 namespace swarm::servertest {
 namespace {

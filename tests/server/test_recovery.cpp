@@ -6,8 +6,9 @@
 
 #include <filesystem>
 
-#include "server_harness.hpp"
 #include "swarm/flightlog/flightlog.hpp"
+
+#include "server_harness.hpp"  // after Eigen (see there)
 
 namespace swarm::servertest {
 namespace {
