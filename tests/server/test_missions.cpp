@@ -131,7 +131,8 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
             const std::uint64_t k = std::stoull(e.id);
             in_order = in_order && k == last + 1;
             last = k;
-            for (const auto& a : json::parse(e.data)["agents"]) seen.insert(a["id"].get<int>());
+            const json d = json::parse(e.data);
+            for (const auto& a : d["agents"]) seen.insert(a["id"].get<int>());
           }
           if (e.event == "end") {
             ended = true;
