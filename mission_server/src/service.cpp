@@ -672,6 +672,8 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
           if (it == prog.end() || it->second < t.mission.duration_s - 2.0 * opt_.log_period_s) behind.push_back(id);
         }
         if (t_now >= t.mission.duration_s && behind.empty()) {
+          // Every batch of the mission's duration goes out before the stream closes.
+          EmitMissionBatches(std::max(real_ns, t.rec.start_ns + Ns(t.mission.duration_s + kBatchSlack_s)));
           Finish(MissionStatus::kCompleted, "", real_ns);
           return;
         }
@@ -715,7 +717,7 @@ void MissionService::EmitMissionBatches(std::int64_t real_ns) {
   const double period = 1.0 / opt_.batch_rate_hz;
   const double t_now = t.MissionTime(real_ns) - kBatchSlack_s;
   if (t_now < period) return;
-  const auto due = static_cast<std::uint64_t>(std::floor(t_now / period));
+  const auto due = static_cast<std::uint64_t>(std::floor(t_now / period + 1e-9));
   if (due <= t.last_batch) return;
   std::vector<BatchAgent> agents;
   agents.reserve(t.rec.agent_ids.size());

@@ -368,5 +368,24 @@ TEST_F(ServerApi, PendingMissionStreamsStatusAndHeartbeats) {
   EXPECT_EQ(first_after, 31u);
 }
 
+TEST(ServerStart, RefusesANonLoopbackBindWithoutAToken) {
+  const std::string dir = TestDir("bind_refused");
+  Proc p({Bin("mission_server/swarm_server"), "--bind", "0.0.0.0", "--port", "0", "--data-dir", dir + "/data",
+          "--no-dds"},
+         dir + "/server.log");
+  EXPECT_EQ(p.Wait(20.0), 2);
+  EXPECT_NE(ReadText(dir + "/server.log").find("refusing"), std::string::npos);
+  // With a token it starts.
+  Proc ok({Bin("mission_server/swarm_server"), "--bind", "0.0.0.0", "--port", "0", "--data-dir", dir + "/data2",
+           "--no-dds", "--token", "x", "--port-file", dir + "/port"},
+          dir + "/server2.log");
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!std::filesystem::exists(dir + "/port") && std::chrono::steady_clock::now() < until && ok.Running()) {
+    SleepS(0.05);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir + "/port"));
+  EXPECT_EQ(ok.Stop(5.0), 0);
+}
+
 }  // namespace
 }  // namespace swarm::servertest
