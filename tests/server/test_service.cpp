@@ -1,0 +1,291 @@
+// The mission service without DDS: a fake transport records what would be published, and the
+// test plays the agents (announces and state samples at wall-clock pace). Covers the 409 for
+// missing agents, the queue, dispatch with a start time ahead, running -> completed with
+// metrics and a flight log, abort before and during a flight (the abort command), failed
+// without telemetry, and recovery by a new service on the same data dir (resumed or
+// interrupted).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "swarm/flightlog/flightlog.hpp"
+#include "swarm/server/service.hpp"
+#include "swarm/server/time_util.hpp"
+
+namespace swarm::server {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+class FakeTransport : public Transport {
+ public:
+  void PublishMission(const dds::MissionMessage& m) override {
+    std::lock_guard<std::mutex> lock(mu);
+    missions.push_back(m);
+  }
+  void PublishCommand(dds::CommandKind kind, int target_id) override {
+    std::lock_guard<std::mutex> lock(mu);
+    commands.emplace_back(kind, target_id);
+  }
+  void WatchAgent(int agent_id) override {
+    std::lock_guard<std::mutex> lock(mu);
+    watched.push_back(agent_id);
+  }
+  std::mutex mu;
+  std::vector<dds::MissionMessage> missions;
+  std::vector<std::pair<dds::CommandKind, int>> commands;
+  std::vector<int> watched;
+
+  std::optional<dds::MissionMessage> Last() {
+    std::lock_guard<std::mutex> lock(mu);
+    if (missions.empty()) return std::nullopt;
+    return missions.back();
+  }
+  std::size_t Count() {
+    std::lock_guard<std::mutex> lock(mu);
+    return missions.size();
+  }
+};
+
+ServiceOptions Options(const std::string& name) {
+  ServiceOptions o;
+  o.data_dir = fs::path(SWARM_BINARY_DIR) / "test-server-runs" / "service" / name;
+  o.start_delay_s = 0.3;
+  o.complete_grace_s = 1.0;
+  o.no_telemetry_fail_s = 1.0;
+  o.recover_timeout_s = 1.0;
+  o.agent_timeout_s = 3.0;
+  return o;
+}
+
+std::string Hover(double duration_s, const std::string& name = "svc") {
+  return json{{"version", 1},
+              {"name", name},
+              {"duration_s", duration_s},
+              {"trajectory", {{"type", "hover"}, {"center_m", {0, 0, 1}}}}}
+      .dump();
+}
+
+void Announce(MissionService& s, int id) {
+  dds::AgentHealth h;
+  h.agent_id = id;
+  h.host = "test";
+  s.OnAnnounce(h);
+}
+
+template <class Pred>
+bool WaitFor(Pred p, double timeout_s = 10.0) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (!p()) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
+}
+
+std::string StatusOf(MissionService& s, const std::string& id) { return s.GetMission(id)["status"]; }
+
+/// Plays a leader (id 0) hovering exactly on its reference, from mission time t0 to t1, at
+/// 100 Hz and wall-clock pace.
+void FlyLeader(MissionService& s, const dds::MissionMessage& m, double t0, double t1,
+               const std::atomic<bool>* stop = nullptr) {
+  for (int k = static_cast<int>(std::llround(t0 * 100)); k <= static_cast<int>(std::llround(t1 * 100)); ++k) {
+    if (stop != nullptr && stop->load()) return;
+    const double t = k * 0.01;
+    const std::int64_t due = m.start_time_ns + static_cast<std::int64_t>(t * 1e9);
+    while (RealNs() < due) std::this_thread::sleep_for(1ms);
+    core::AgentSample x;
+    x.agent_id = 0;
+    x.seq = static_cast<std::uint32_t>(k * 10);
+    x.t_s = t;
+    x.role = core::AgentRole::kLeader;
+    x.status = t < m.mission.duration_s ? core::AgentStatus::kFlying : core::AgentStatus::kDone;
+    x.p_W = core::Vec3(0, 0, 1);
+    x.p_ref_W = x.p_W;
+    x.u = core::Vec4(9.81 * 1.0, 0, 0, 0);
+    s.OnSample(x, m.mission_id, RealNs());
+  }
+}
+
+TEST(MissionService, SubmitDispatchRunComplete) {
+  const ServiceOptions o = Options("lifecycle");
+  fs::remove_all(o.data_dir);
+  FakeTransport fake;
+  MissionService s(o);
+  s.SetTransport(&fake);
+  s.Start();
+  // No agent yet: 409 naming it.
+  try {
+    s.Submit(Hover(1.0));
+    FAIL() << "accepted a mission without agents";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 409);
+    EXPECT_EQ(e.code(), "agents_unavailable");
+    EXPECT_EQ(e.extra()["missing_ids"], json::array({0}));
+  }
+  try {
+    s.Submit("{\"version\": 1");
+    FAIL();
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_EQ(e.code(), "invalid_json");
+  }
+  Announce(s, 0);
+  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
+  const json r = s.Submit(Hover(1.0));
+  const std::string id = r["id"];
+  EXPECT_EQ(r["status"], "pending");
+  ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
+  const dds::MissionMessage m = *fake.Last();
+  EXPECT_NE(m.mission_id, 0u);
+  EXPECT_NEAR(static_cast<double>(m.start_time_ns - RealNs()) * 1e-9, 0.3, 0.2);  // start ahead
+  EXPECT_EQ(m.mission.name, "svc");
+  EXPECT_EQ(StatusOf(s, id), "pending");
+  auto sub = s.OpenMissionTelemetry(id, std::nullopt).live;
+  ASSERT_TRUE(sub);
+  std::thread leader([&] { FlyLeader(s, m, 0.0, 1.05); });
+  ASSERT_TRUE(WaitFor([&] { return StatusOf(s, id) == "running"; }, 5.0));
+  leader.join();
+  ASSERT_TRUE(WaitFor([&] { return StatusOf(s, id) == "completed"; }, 5.0)) << s.GetMission(id).dump();
+  const json g = s.GetMission(id);
+  EXPECT_EQ(g["metrics_final"], true);
+  EXPECT_EQ(g["metrics"]["agents"][0]["samples"], 100);  // t = 0 .. 0.99
+  EXPECT_DOUBLE_EQ(g["metrics"]["agents"][0]["tracking_rms_m"].get<double>(), 0.0);
+  EXPECT_EQ(g["history"].size(), 3u);
+  // The stream: status events and batches 1..25, in order, then closed.
+  std::uint64_t last = 0;
+  int statuses = 0;
+  SseEvent e;
+  for (;;) {
+    const auto p = sub->Next(e, 1000ms);
+    if (p != Subscription::Pop::kEvent) {
+      EXPECT_EQ(p, Subscription::Pop::kClosed);
+      break;
+    }
+    if (e.id == 0) {
+      ++statuses;
+    } else {
+      EXPECT_EQ(e.id, last + 1);
+      last = e.id;
+    }
+  }
+  EXPECT_EQ(last, 25u);  // 1 s at 25 Hz
+  EXPECT_GE(statuses, 2);  // running, completed
+  // The flight log.
+  flightlog::Reader rd(s.LogFile(id));
+  EXPECT_EQ(rd.ReadHeader().agent_ids, std::vector<int>{0});
+  std::size_t states = 0;
+  flightlog::Record rec;
+  while (rd.Next(rec)) states += rec.kind == flightlog::Record::Kind::kState ? 1 : 0;
+  EXPECT_GE(states, 100u);  // t = 0 .. 1.0 (samples after the completion are not recorded)
+  EXPECT_LE(states, 106u);
+  s.Stop();
+}
+
+TEST(MissionService, QueueAbortAndFailed) {
+  const ServiceOptions o = Options("queue");
+  fs::remove_all(o.data_dir);
+  FakeTransport fake;
+  MissionService s(o);
+  s.SetTransport(&fake);
+  s.Start();
+  Announce(s, 0);
+  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
+  const std::string a = s.Submit(Hover(5.0, "a"))["id"];
+  const json rb = s.Submit(Hover(5.0, "b"));
+  const std::string b = rb["id"];
+  EXPECT_EQ(rb["queue_position"], 1);
+  const std::string c = s.Submit(Hover(5.0, "c"))["id"];
+  ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
+  // b is queued: aborting it publishes nothing.
+  EXPECT_EQ(s.Abort(b)["status"], "aborted");
+  EXPECT_EQ(StatusOf(s, b), "aborted");
+  try {
+    s.Abort(b);
+    FAIL();
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 409);
+  }
+  // a is dispatched: aborting it sends the abort command to the agents.
+  EXPECT_EQ(s.Abort(a)["status"], "aborted");
+  {
+    std::lock_guard<std::mutex> lock(fake.mu);
+    ASSERT_EQ(fake.commands.size(), 1u);
+    EXPECT_EQ(fake.commands[0].first, dds::CommandKind::kAbort);
+  }
+  // c is next; nobody flies it: failed once no telemetry came for 1 s after its start.
+  ASSERT_TRUE(WaitFor([&] { return fake.Count() == 2; }));
+  EXPECT_EQ(fake.Last()->mission.name, "c");
+  ASSERT_TRUE(WaitFor([&] { return StatusOf(s, c) == "failed"; }, 6.0)) << s.GetMission(c).dump();
+  EXPECT_NE(s.GetMission(c)["reason"].get<std::string>().find("no telemetry"), std::string::npos);
+  try {
+    s.GetMission("m-424242");
+    FAIL();
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 404);
+    EXPECT_EQ(e.path(), "url.id");
+  }
+  const json list = s.ListMissions(MissionStatus::kAborted, 10, 0);
+  EXPECT_EQ(list["total"], 2);
+  s.Stop();
+}
+
+TEST(MissionService, ARestartedServiceResumesOrInterrupts) {
+  const ServiceOptions o = Options("recover");
+  fs::remove_all(o.data_dir);
+  FakeTransport fake;
+  std::string id;
+  dds::MissionMessage m;
+  {
+    MissionService s(o);
+    s.SetTransport(&fake);
+    s.Start();
+    Announce(s, 0);
+    ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
+    id = s.Submit(Hover(3.0, "resume"))["id"];
+    ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
+    m = *fake.Last();
+    FlyLeader(s, m, 0.0, 1.0);
+    ASSERT_TRUE(WaitFor([&] { return StatusOf(s, id) == "running"; }));
+    s.Stop();  // the "crash": the mission stays running in the registry
+  }
+  // The agent keeps flying while the new service starts.
+  MissionService s2(o);
+  FakeTransport fake2;
+  s2.SetTransport(&fake2);
+  EXPECT_EQ(s2.GetMission(id)["status"], "running");
+  s2.Start();
+  std::thread leader([&] { FlyLeader(s2, m, 1.3, 3.05); });
+  ASSERT_TRUE(WaitFor([&] { return StatusOf(s2, id) == "completed"; }, 8.0)) << s2.GetMission(id).dump();
+  leader.join();
+  bool resumed = false;
+  const json done = s2.GetMission(id);
+  for (const auto& h : done["history"]) {
+    resumed = resumed || h["reason"].get<std::string>().find("resumed") != std::string::npos;
+  }
+  EXPECT_TRUE(resumed);
+  EXPECT_EQ(fake2.Count(), 1u);  // served again on the mission topic
+  // Metrics from both runs: t = 0..1.0 before, 1.3..2.99 after.
+  EXPECT_EQ(s2.GetMission(id)["metrics"]["agents"][0]["samples"], 101 + 170);
+
+  // A second mission whose agent stops with the server: interrupted after the restart.
+  Announce(s2, 0);
+  const std::string id2 = s2.Submit(Hover(3.0, "gone"))["id"];
+  ASSERT_TRUE(WaitFor([&] { return fake2.Count() == 2; }));
+  FlyLeader(s2, *fake2.Last(), 0.0, 0.5);
+  s2.Stop();
+  MissionService s3(o);
+  s3.Start();
+  ASSERT_TRUE(WaitFor([&] { return StatusOf(s3, id2) == "interrupted"; }, 5.0)) << s3.GetMission(id2).dump();
+  EXPECT_TRUE(s3.GetMission(id2)["metrics"].is_object());
+  s3.Stop();
+}
+
+}  // namespace
+}  // namespace swarm::server
