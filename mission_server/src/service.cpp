@@ -269,6 +269,23 @@ void MissionService::Stop() {
   }
   if (worker_.joinable()) worker_.join();
   std::lock_guard<std::mutex> lock(mu_);
+  {
+    // What arrived after the worker's last pass is still recorded.
+    std::vector<SampleMsg> samples;
+    std::vector<dds::AgentHealth> announces;
+    std::vector<int> gone;
+    {
+      std::lock_guard<std::mutex> in_lock(in_.mu);
+      samples.swap(in_.samples);
+      announces.swap(in_.announces);
+      gone.swap(in_.gone);
+    }
+    try {
+      ProcessInbox(samples, announces, gone);
+    } catch (const std::exception& e) {
+      spdlog::error("service stop: {}", e.what());
+    }
+  }
   if (active_ && active_->recorder) {
     std::vector<ProcessedSample> out;
     active_->metrics->Flush(true, out);
