@@ -15,7 +15,7 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
 
 # Runtime stage: shared libraries of the installed binaries only, and a non-root user.
 FROM debian:bookworm-slim AS runtime
-ARG RUNTIME_PACKAGES="libfastrtps2.9 libfastcdr1 libfoonathan-memory0.7.2 libtinyxml2-9 libprotobuf32 libsqlite3-0 libspdlog1.10 libfmt9 libssl3 fastdds-tools curl ca-certificates"
+ARG RUNTIME_PACKAGES="libfastrtps2.9 libfastcdr1 libfoonathan-memory0.7.2 libtinyxml2-9 libprotobuf32 libsqlite3-0 libspdlog1.10 libfmt9 libssl3 libcpp-httplib0.11 libbrotli1 fastdds-tools curl ca-certificates"
 ENV DEBIAN_FRONTEND=noninteractive
 RUN apt-get update \
  && apt-get install -y --no-install-recommends ${RUNTIME_PACKAGES} \

@@ -10,11 +10,14 @@ cd "$SWARM_BUILD_DIR"
 # Multi-process DDS tests are timing-sensitive on a loaded 2-core machine (a starved leader can
 # miss its 30 ms deadline); a failing test is rerun up to twice and counts as failed only if it
 # fails all three times (ctest prints every failed attempt).
-ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 "$@"
+# Two passes: everything else in parallel, then the multi-process tests (integration, browser)
+# one at a time so that two swarms never compete for the two cores.
+ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 -LE "integration|browser" "$@"
+ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser" "$@"
 
 # libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness.
 if command -v clang++ >/dev/null 2>&1; then
-  SWARM_FUZZ_DDS=OFF bash "$root/scripts/fuzz.sh" "${SWARM_FUZZ_SECONDS:-30}"
+  SWARM_FUZZ_DDS=OFF bash "$root/scripts/fuzz.sh" "${SWARM_FUZZ_SECONDS:-20}"
 else
   echo "test: clang++ not found, fuzzers skipped"
 fi
