@@ -4,6 +4,7 @@
 // Results and how to reproduce them: docs/benchmarks.md "DDS agents".
 //
 //   swarm_bench_dds_latency [--domain 70] [--duration-s 20] [--out FILE.json]
+#include <sched.h>
 #include <signal.h>
 
 #include <algorithm>
@@ -40,6 +41,11 @@ constexpr const char* kProbeTopic = "bench/probe";
 /// payload type and state QoS as the agents. Publisher at `rate_hz`, or subscriber that
 /// records recv - stamp and writes p50/p99 to `out` at exit.
 int Probe(bool publisher, int domain, double rate_hz, const std::string& out) {
+  // The same scheduling as the agents of the benchmark (test::Swarm starts them with
+  // --rt-priority 10), so that the comparison is about the code path only.
+  sched_param sp{};
+  sp.sched_priority = 10;
+  sched_setscheduler(0, SCHED_FIFO, &sp);
   auto* f = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipant* p = f->create_participant(static_cast<fdds::DomainId_t>(domain), fdds::PARTICIPANT_QOS_DEFAULT);
   fdds::TypeSupport type(new idl::AgentStatePubSubType());
@@ -126,7 +132,9 @@ int Run(int domain, double duration_s, const std::string& out_path) {
   char exe[4096] = {};
   const ssize_t n = readlink(self.c_str(), exe, sizeof exe - 1);
   if (n <= 0) return 1;
-  Proc sub({exe, "--probe-sub", dir + "/probe.json", "--domain", std::to_string(domain)}, dir + "/probe_sub.log");
+  // Same fan-out as the leader's state (two followers): two probe subscribers.
+  Proc sub1({exe, "--probe-sub", dir + "/probe1.json", "--domain", std::to_string(domain)}, dir + "/probe_sub1.log");
+  Proc sub2({exe, "--probe-sub", dir + "/probe2.json", "--domain", std::to_string(domain)}, dir + "/probe_sub2.log");
   Proc pub({exe, "--probe-pub", "--domain", std::to_string(domain)}, dir + "/probe_pub.log");
   if (!watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30)) {
     std::fprintf(stderr, "agents did not come up\n");
@@ -138,16 +146,25 @@ int Run(int domain, double duration_s, const std::string& out_path) {
     return 1;
   }
   pub.Signal(SIGTERM);
-  sub.Signal(SIGTERM);
+  sub1.Signal(SIGTERM);
+  sub2.Signal(SIGTERM);
   pub.Wait(5);
-  sub.Wait(5);
+  sub1.Wait(5);
+  sub2.Wait(5);
   swarm.StopAll(5.0);
-  const auto probe = test::ReadJson(dir + "/probe.json")["latency_us"];
-  nlohmann::json result = {{"duration_s", duration_s}, {"probe", probe}, {"agents", nlohmann::json::object()}};
+  nlohmann::json result = {{"duration_s", duration_s}, {"probe", nlohmann::json::object()},
+                           {"agents", nlohmann::json::object()}};
   std::printf("| path | samples | p50 [us] | p90 [us] | p99 [us] | max [us] |\n|---|---|---|---|---|---|\n");
-  std::printf("| raw Fast DDS probe (same payload, same QoS) | %zu | %.0f | %.0f | %.0f | %.0f |\n",
-              probe["samples"].get<std::size_t>(), probe["p50"].get<double>(), probe["p90"].get<double>(),
-              probe["p99"].get<double>(), probe["max"].get<double>());
+  double raw50 = 0, raw99 = 0;
+  for (int i : {1, 2}) {
+    const auto probe = test::ReadJson(dir + "/probe" + std::to_string(i) + ".json")["latency_us"];
+    result["probe"][std::to_string(i)] = probe;
+    raw50 = std::max(raw50, probe["p50"].get<double>());
+    raw99 = std::max(raw99, probe["p99"].get<double>());
+    std::printf("| raw Fast DDS probe -> subscriber %d (same payload and QoS) | %zu | %.0f | %.0f | %.0f | %.0f |\n", i,
+                probe["samples"].get<std::size_t>(), probe["p50"].get<double>(), probe["p90"].get<double>(),
+                probe["p99"].get<double>(), probe["max"].get<double>());
+  }
   double worst50 = 0, worst99 = 0;
   for (int id : {1, 2}) {
     const auto st = test::ReadJson(swarm.Stats(id));
@@ -159,10 +176,10 @@ int Run(int domain, double duration_s, const std::string& out_path) {
                 l["samples"].get<std::size_t>(), l["p50"].get<double>(), l["p90"].get<double>(),
                 l["p99"].get<double>(), l["max"].get<double>());
   }
-  const double r50 = worst50 / probe["p50"].get<double>(), r99 = worst99 / probe["p99"].get<double>();
+  const double r50 = worst50 / raw50, r99 = worst99 / raw99;
   result["ratio_p50"] = r50;
   result["ratio_p99"] = r99;
-  std::printf("\nagent / raw: p50 %.2fx, p99 %.2fx (target <= 1.5x)\n", r50, r99);
+  std::printf("\nagent / raw (worst subscriber of each): p50 %.2fx, p99 %.2fx (target <= 1.5x)\n", r50, r99);
   if (!out_path.empty()) std::ofstream(out_path) << result.dump(2) << "\n";
   return 0;
 }

@@ -13,7 +13,8 @@
 #     -b DIR      build directory with agent/swarm_agent and agent/swarm_ctl (default: build)
 #     -l DIR      log directory (default: a new /tmp/swarm-launch.XXXXXX)
 #     -t SECONDS  stop after this long (default: the mission duration + 3 s; 0 = until Ctrl-C)
-#     -P PRIO     agents run under SCHED_FIFO at PRIO (default 10; 0 = normal scheduling)
+#     -P PRIO     agents run under SCHED_FIFO at PRIO (default 10, with a CPU watchdog; 0 = off)
+#     -N NICE     agents' niceness (default 0)
 #     -k          lockstep: run the swarm on swarm_ctl clock instead of real time
 #     -w          print the agents' health (swarm_ctl watch) while running
 set -euo pipefail
@@ -31,8 +32,9 @@ duration=""
 lockstep=0
 watch=0
 rt_prio=10
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
-while getopts ":m:n:d:r:p:s:b:l:t:P:kwh" opt; do
+nice_value=0
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit 2; }
+while getopts ":m:n:d:r:p:s:b:l:t:P:N:kwh" opt; do
   case "$opt" in
     m) mission="$OPTARG" ;;
     n) followers="$OPTARG" ;;
@@ -44,6 +46,7 @@ while getopts ":m:n:d:r:p:s:b:l:t:P:kwh" opt; do
     l) logdir="$OPTARG" ;;
     t) duration="$OPTARG" ;;
     P) rt_prio="$OPTARG" ;;
+    N) nice_value="$OPTARG" ;;
     k) lockstep=1 ;;
     w) watch=1 ;;
     h) usage ;;
@@ -99,7 +102,7 @@ trap 'exit 143' TERM
 mode=realtime
 ((lockstep)) && mode=lockstep
 for id in "${ids[@]}"; do
-  "$agent_bin" --id "$id" "${common[@]}" --rate-hz "$rate" --mode "$mode" --rt-priority "$rt_prio" \
+  "$agent_bin" --id "$id" "${common[@]}" --rate-hz "$rate" --mode "$mode" --rt-priority "$rt_prio" --nice "$nice_value" \
     --record "$logdir/agent$id.csv" --stats "$logdir/agent$id.json" "${extra[@]}" \
     > "$logdir/agent$id.log" 2>&1 &
   pids+=($!)

@@ -2,8 +2,18 @@
 //   swarm_agent --id 1 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
 //               [--profile FILE.xml] [--discovery-server HOST:PORT] [--log-level info]
 #include <sched.h>
+#include <sys/resource.h>
 
+#include <pthread.h>
+
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <thread>
 #include <csignal>
 #include <cstring>
 #include <cstdio>
@@ -30,6 +40,64 @@ void InstallSignalHandlers() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 }
+
+/// Safety net for --rt-priority: a SCHED_FIFO process that keeps a core busy (a busy-wait on
+/// a lock whose holder cannot run, or a bug) would starve the machine. If the process uses
+/// more than 70 % of a core for 0.3 s, every thread goes back to normal scheduling.
+class RtWatchdog {
+ public:
+  RtWatchdog(int agent_id, int rt_priority) : id_(agent_id), thread_([this, rt_priority] { Run(rt_priority); }) {}
+  ~RtWatchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  RtWatchdog(const RtWatchdog&) = delete;
+  RtWatchdog& operator=(const RtWatchdog&) = delete;
+
+ private:
+  static double CpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+  }
+
+  void Run(int rt_priority) {
+    sched_param sp{};
+    sp.sched_priority = std::min(rt_priority + 1, 99);
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);  // runs even when the others spin
+    constexpr auto kPeriod = std::chrono::milliseconds(100);
+    double last = CpuSeconds();
+    int hot = 0;
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!cv_.wait_for(lock, kPeriod, [this] { return stop_; })) {
+      const double now = CpuSeconds();
+      hot = (now - last > 0.07) ? hot + 1 : 0;
+      last = now;
+      if (hot < 3) continue;
+      sched_param normal{};
+      int n = 0;
+      std::error_code ec;
+      for (const auto& e : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+        const int tid = std::atoi(e.path().filename().c_str());
+        if (tid > 0 && sched_setscheduler(tid, SCHED_OTHER, &normal) == 0) ++n;
+      }
+      spdlog::error("agent {}: used over 70 % of a core for 0.3 s under SCHED_FIFO; {} threads back to normal "
+                    "scheduling",
+                    id_, n);
+      return;
+    }
+  }
+
+  int id_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 }  // namespace
 
@@ -74,8 +142,14 @@ int AgentMain(int argc, char** argv) {
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
   int rt_priority = 0;
+  int nice_value = 0;
+  app.add_option("--nice", nice_value,
+                 "scheduling niceness, -20 (most CPU share, prompt wake-ups) .. 19; below 0 needs CAP_SYS_NICE")
+      ->check(CLI::Range(-20, 19))
+      ->capture_default_str();
   app.add_option("--rt-priority", rt_priority,
-                 "run under SCHED_FIFO at this priority (1-99; 0: normal scheduling). Needs CAP_SYS_NICE")
+                 "run under SCHED_FIFO at this priority (1-99; 0: off). Needs CAP_SYS_NICE. Caution: with "
+                 "saturated CPUs, busy-waiting on Fast DDS shared-memory locks can starve the lock holder")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
   app.add_option("--record", o.record_path, "write every published sample to this CSV file");
@@ -94,6 +168,9 @@ int AgentMain(int argc, char** argv) {
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e [%^%l%$] %v");
 
   InstallSignalHandlers();
+  if (nice_value != 0 && setpriority(PRIO_PROCESS, 0, nice_value) != 0) {
+    spdlog::warn("agent {}: cannot set nice {} ({})", o.agent_id, nice_value, std::strerror(errno));
+  }
   if (rt_priority > 0) {
     // Before any DDS thread exists, so that they all inherit the policy.
     sched_param sp{};
@@ -105,6 +182,8 @@ int AgentMain(int argc, char** argv) {
   }
   try {
     dds::AgentRunner runner(o);
+    std::optional<RtWatchdog> watchdog;
+    if (rt_priority > 0 && sched_getscheduler(0) == SCHED_FIFO) watchdog.emplace(o.agent_id, rt_priority);
     return runner.Run(g_stop);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "swarm_agent: %s\n", e.what());

@@ -6,7 +6,7 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -62,8 +62,8 @@ inline std::string TestDir(const std::string& name) {
   return d.string();
 }
 
-/// A child process started with posix_spawn; killed (SIGKILL) by the destructor if still
-/// running, so every exit path of a test stops it.
+/// A child process (fork/exec); killed (SIGKILL) by the destructor if still running, and by
+/// the kernel if the test process dies, so every exit path of a test stops it.
 class Proc {
  public:
   Proc() = default;
@@ -80,17 +80,26 @@ class Proc {
 
   void Start(const std::vector<std::string>& argv, const std::string& log_path) {
     log_ = log_path;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) throw std::runtime_error("posix_spawn " + argv[0] + " failed: " + std::to_string(rc));
+    const pid_t parent = getpid();
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("fork failed for " + argv[0]);
+    if (pid == 0) {
+      // Child: only async-signal-safe calls until exec. It dies with the test process, so a
+      // crashed or interrupted test leaves no agent behind.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() != parent) _exit(127);
+      const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd >= 0) {
+        dup2(fd, 1);
+        dup2(fd, 2);
+        close(fd);
+      }
+      execve(args[0], args.data(), environ);
+      _exit(127);
+    }
     pid_ = pid;
   }
 
@@ -308,9 +317,17 @@ class Swarm {
 
   Proc& StartAgent(int id, const std::vector<std::string>& extra = {}) {
     std::vector<std::string> argv = {Bin("swarm_agent"), "--id", std::to_string(id), "--domain",
-                                     std::to_string(domain_), "--record", Record(id), "--stats", Stats(id),
-                                     "--announce-period-s", "0.2", "--rt-priority", "10"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
+                                     std::to_string(domain_), "--record", Record(id), "--stats", Stats(id)};
+    // Defaults the caller may override (CLI11 rejects a repeated option).
+    const std::vector<std::pair<std::string, std::string>> defaults = {{"--announce-period-s", "0.2"},
+                                                                       {"--rt-priority", "10"}};
+    for (const auto& [flag, value] : defaults) {
+      if (std::find(extra.begin(), extra.end(), flag) == extra.end()) {
+        argv.push_back(flag);
+        argv.push_back(value);
+      }
+    }
+    for (const auto& e : extra) argv.push_back(e);
     agents_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
     return *agents_[id];
   }

@@ -98,6 +98,43 @@ TEST(AgentRealtime, InvalidMissionOverDdsIsRejectedWithItsPathAndTheAgentKeepsFl
   EXPECT_NE(log.find("rejected mission 1002 (path '/formation/slots/1/id'"), std::string::npos) << log;
 }
 
+TEST(AgentCommand, PromoteThenLandAll) {
+  const int domain = 56;
+  Swarm swarm(domain, TestDir("commands"));
+  Watcher watch(domain);
+  const std::string file = Src("missions/paper_mission1.json");
+  const core::Mission m = core::ParseMissionText(ReadText(file));
+  for (int id : m.AgentIds()) swarm.StartAgent(id);
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
+  const auto mid = swarm.StartMission(file, 1);
+  ASSERT_TRUE(watch.WaitMissionTime(m.AgentIds(), 3.0, 40, mid));
+  // Promote agent 2: it takes over the trajectory, 0 and 1 re-slot on it.
+  Proc& promote = swarm.StartCtl("ctl_promote", {"command", "promote", "--target", "2"});
+  ASSERT_EQ(promote.Wait(30), 0) << ReadText(promote.log());
+  EXPECT_TRUE(watch.WaitFor(
+      [](const auto& a) {
+        return a.count(0) && a.count(1) && a.count(2) && a.at(2).role == core::AgentRole::kLeader &&
+               a.at(0).role == core::AgentRole::kFollower && a.at(0).leader_id == 2 && a.at(1).leader_id == 2;
+      },
+      10))
+      << "promotion by command did not take effect";
+  Proc& land = swarm.StartCtl("ctl_land", {"command", "land", "--target", "all"});
+  ASSERT_EQ(land.Wait(30), 0) << ReadText(land.log());
+  EXPECT_TRUE(watch.WaitFor(
+      [](const auto& a) {
+        for (int id : {0, 1, 2}) {
+          if (!a.count(id)) return false;
+          const auto st = a.at(id).status;
+          if (st != core::AgentStatus::kLanding && st != core::AgentStatus::kLanded) return false;
+        }
+        return true;
+      },
+      10))
+      << "land --target all did not reach every agent";
+  swarm.StopAll(5.0);
+  for (const auto& [id, rc] : swarm.exit_codes()) EXPECT_EQ(rc, 0) << "agent " << id;
+}
+
 TEST(AgentCli, BadFlagsExitWithCode2) {
   const std::string dir = TestDir("cli");
   const std::vector<std::vector<std::string>> cases = {
