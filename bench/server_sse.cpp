@@ -5,7 +5,7 @@
 // batch-to-client latency (client receive - batch built), p50/p90/p99/max.
 // Results and how to reproduce them: docs/benchmarks.md "Mission server".
 //
-//   swarm_bench_server_sse [--clients 50] [--duration-s 60] [--agents 5] [--domain 106]
+//   swarm_bench_server_sse [--clients 50] [--duration-s 60] [--agents 5] [--domain D]
 //                          [--mission FILE.json] [--out FILE.json]
 #include <cstdio>
 #include <fstream>
@@ -18,19 +18,20 @@
 int main(int argc, char** argv) {
   using namespace swarm::servertest;
   CLI::App app{"SSE fan-out benchmark of swarm_server (docs/benchmarks.md \"Mission server\")"};
-  int clients = 50, agents = 5, domain = 106;
+  int clients = 50, agents = 5, domain = -1;
   double duration_s = 60.0;
   std::string mission, out;
   app.add_option("--clients", clients, "concurrent SSE clients")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--duration-s", duration_s, "how long each client reads")->check(CLI::Range(1.0, 3600.0))
       ->capture_default_str();
   app.add_option("--agents", agents, "swarm_agent processes, ids 0..N-1")->check(CLI::Range(1, 64))->capture_default_str();
-  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--domain", domain, "DDS domain id (default: a free one in 100-229)")->check(CLI::Range(0, 232));
   app.add_option("--mission", mission, "fly this mission and read its stream instead of /api/v1/telemetry")
       ->check(CLI::ExistingFile);
   app.add_option("--out", out, "also write the results as JSON here");
   CLI11_PARSE(app, argc, argv);
 
+  if (domain < 0) domain = TestDomain(4);
   const std::string dir = TestDir("bench_sse");
   Server server(dir, domain, {"--max-sse-clients", std::to_string(clients + 10), "--threads",
                               std::to_string(clients + 64)});

@@ -1,7 +1,9 @@
 # Mission server tests (tests/server/): registry, hub, metrics and replay logic (unit), and a
 # real swarm_server process on a free loopback port with real swarm_agent processes
-# (integration; each test file on its own DDS domain id, 101-109, so parallel runs cannot
-# collide with each other or with the agent tests' 50-69).
+# (integration). Each test runs on its own DDS domain in 100-229, chosen by the build
+# directory and skipped if other participants are heard there (server_harness.hpp
+# TestDomain), so parallel runs, also of other build trees, do not collide with each other
+# or with the agent tests' 50-69.
 if(TARGET swarm::server)
   find_package(SQLite3 REQUIRED)
   swarm_add_gtest(test_server_unit LABEL unit

@@ -13,6 +13,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <httplib.h>
 
 #include <algorithm>
@@ -20,6 +23,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -65,6 +69,46 @@ inline std::int64_t RealNs() {
 }
 
 inline void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+/// Participants heard on a DDS domain within wait_s (-1: cannot create one there).
+inline int ParticipantsOn(int domain, double wait_s) {
+  namespace fdds = eprosima::fastdds::dds;
+  struct Listener : fdds::DomainParticipantListener {
+    std::atomic<int> n{0};
+    void on_participant_discovery(fdds::DomainParticipant*,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+      if (info.status == eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) ++n;
+    }
+  } listener;
+  auto* f = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  qos.name("swarm_test_domain_probe");
+  auto* p = f->create_participant(static_cast<fdds::DomainId_t>(domain), qos, &listener, fdds::StatusMask::none());
+  if (p == nullptr) return -1;
+  SleepS(wait_s);
+  p->set_listener(nullptr);
+  f->delete_participant(p);
+  return listener.n.load();
+}
+
+/// The DDS domain for one test of this build: domains 100-229 hold 26 groups of 5; the build
+/// directory picks the group (so that test runs of different build trees, e.g. CI next to a
+/// developer's build, do not share domains) and `offset` (0-4) the domain in it. A domain on
+/// which other participants are heard is skipped for the next group. SWARM_TEST_DOMAIN_GROUP
+/// forces a group.
+inline int TestDomain(int offset) {
+  constexpr int kBase = 100, kGroups = 26, kWidth = 5;
+  int group = static_cast<int>(std::hash<std::string>{}(SWARM_BINARY_DIR) % kGroups);
+  if (const char* g = std::getenv("SWARM_TEST_DOMAIN_GROUP"); g != nullptr && *g != '\0') {
+    return kBase + (std::atoi(g) % kGroups) * kWidth + offset;
+  }
+  for (int i = 0; i < kGroups; ++i) {
+    const int d = kBase + ((group + i) % kGroups) * kWidth + offset;
+    if (ParticipantsOn(d, 1.0) == 0) return d;
+    std::fprintf(stderr, "DDS domain %d is in use; trying another\n", d);
+  }
+  return kBase + group * kWidth + offset;
+}
 
 /// A fresh directory under the build tree (kept after a failure for inspection).
 inline std::string TestDir(const std::string& name) {
@@ -210,6 +254,14 @@ class Agents {
   Proc& Start(int id, const std::vector<std::string>& extra = {}) {
     std::vector<std::string> argv = {AgentBin(), "--id", std::to_string(id), "--domain",
                                      std::to_string(domain_), "--announce-period-s", "0.5"};
+    // Under SCHED_FIFO, as the agent tests run them (docs/agents.md: on a loaded machine this
+    // is what keeps the 30 ms deadline); SWARM_TEST_AGENT_RT=0 turns it off.
+    const char* rt = std::getenv("SWARM_TEST_AGENT_RT");
+    const std::string prio = rt != nullptr && *rt != '\0' ? rt : "10";
+    if (prio != "0") {
+      argv.push_back("--rt-priority");
+      argv.push_back(prio);
+    }
     argv.insert(argv.end(), extra.begin(), extra.end());
     procs_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
     return *procs_[id];

@@ -1,5 +1,5 @@
 // The REST API against a real swarm_server (free loopback port, temporary data dir) with one
-// real agent on DDS domain 101: more than 40 bad requests, each answered with the right 4xx
+// real agent on its own DDS domain (TestDomain(0)): more than 40 bad requests, each answered with the right 4xx
 // and error code/path in the one JSON error shape, the server healthy after every one; the
 // happy path of submit/get/list/abort; SSE status + heartbeat on a pending mission.
 #include <gtest/gtest.h>
@@ -12,7 +12,6 @@
 namespace swarm::servertest {
 namespace {
 
-constexpr int kDomain = 101;
 const std::string kToken = "t0ken-for-tests";
 
 /// A small valid mission for agent 0 (a hover), with `patch` merged in (null removes a key).
@@ -42,8 +41,9 @@ class ServerApi : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(TestDir("api"));
-    server_ = new Server(*dir_, kDomain, {"--token", kToken, "--heartbeat-s", "0.5", "--agent-timeout-s", "3"});
-    agents_ = new Agents(*dir_, kDomain);
+    const int domain = TestDomain(0);
+    server_ = new Server(*dir_, domain, {"--token", kToken, "--heartbeat-s", "0.5", "--agent-timeout-s", "3"});
+    agents_ = new Agents(*dir_, domain);
     agents_->Start(0);
     ASSERT_TRUE(WaitAgentsAlive(*server_, {0}, 30.0)) << "agent 0 never became alive; see " << *dir_;
   }

@@ -1,5 +1,5 @@
-// kill -9 of the server mid-mission, then a restart on the same data dir (DDS domains 103 and
-// 105): the registry is intact (nothing acknowledged with 201 is lost, a queued mission
+// kill -9 of the server mid-mission, then a restart on the same data dir (own DDS domains,
+// TestDomain(2) and (3)): the registry is intact (nothing acknowledged with 201 is lost, a queued mission
 // included), the mission the agents are still flying is tracked to completion, one whose
 // agents are gone is marked interrupted, and the flight log up to the crash is readable.
 #include <gtest/gtest.h>
@@ -58,7 +58,7 @@ bool HistoryHas(const json& m, const std::string& status, const std::string& rea
 }
 
 TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletion) {
-  constexpr int kDomain = 103;
+  const int kDomain = TestDomain(2);
   const std::string dir = TestDir("recovery_resume");
   Server server(dir, kDomain, {"--recover-timeout-s", "10"});
   Agents agents(dir, kDomain);
@@ -126,7 +126,7 @@ TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletio
 }
 
 TEST(ServerRecovery, AMissionNobodyFliesAnyMoreIsMarkedInterrupted) {
-  constexpr int kDomain = 105;
+  const int kDomain = TestDomain(3);
   const std::string dir = TestDir("recovery_interrupted");
   Server server(dir, kDomain, {"--recover-timeout-s", "3"});
   auto agents = std::make_unique<Agents>(dir, kDomain);

@@ -1,4 +1,4 @@
-// SSE fan-out against a real swarm_server with five real agents (DDS domain 104) publishing at
+// SSE fan-out against a real swarm_server with five real agents (own DDS domain, TestDomain(4)) publishing at
 // 100 Hz: 50 concurrent clients of the live stream for 60 s each receive every batch in order,
 // with publish-to-client latency p99 <= 100 ms (the bound; docs/benchmarks.md
 // "Mission server" has the benchmark). Also: Last-Event-ID resumes the live stream.
@@ -11,14 +11,14 @@
 namespace swarm::servertest {
 namespace {
 
-constexpr int kDomain = 104;
 
 class ServerSse : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(TestDir("sse"));
-    server_ = new Server(*dir_, kDomain, {"--max-sse-clients", "100"});
-    agents_ = new Agents(*dir_, kDomain);
+    const int domain = TestDomain(4);
+    server_ = new Server(*dir_, domain, {"--max-sse-clients", "100"});
+    agents_ = new Agents(*dir_, domain);
     for (int id = 0; id < 5; ++id) agents_->Start(id);
     ASSERT_TRUE(WaitAgentsAlive(*server_, {0, 1, 2, 3, 4}, 30.0)) << "agents not alive; see " << *dir_;
   }
