@@ -91,14 +91,17 @@ inline int ParticipantsOn(int domain, double wait_s) {
   return listener.n.load();
 }
 
-/// The DDS domain for one test of this build: domains 100-229 hold 26 groups of 5; the build
-/// directory picks the group (so that test runs of different build trees, e.g. CI next to a
-/// developer's build, do not share domains) and `offset` (0-4) the domain in it. A domain on
-/// which other participants are heard is skipped for the next group. SWARM_TEST_DOMAIN_GROUP
-/// forces a group.
+/// The DDS domain for one test process: domains 100-229 hold 26 groups of 5; the build
+/// directory and the process id pick the group (so that parallel test runs, of one build tree
+/// or of several, e.g. CI next to a developer's build, rarely share one) and `offset` (0-4)
+/// the domain in it. A domain on which other participants are heard is skipped for the next
+/// group. SWARM_TEST_DOMAIN_GROUP forces a group.
 inline int TestDomain(int offset) {
   constexpr int kBase = 100, kGroups = 26, kWidth = 5;
-  int group = static_cast<int>(std::hash<std::string>{}(SWARM_BINARY_DIR) % kGroups);
+  // The process id too: ctest -j runs the tests of one build in parallel, and two that probed
+  // the same empty domain at the same moment would both take it.
+  const int group = static_cast<int>((std::hash<std::string>{}(SWARM_BINARY_DIR) + static_cast<std::size_t>(getpid())) %
+                                     static_cast<std::size_t>(kGroups));
   if (const char* g = std::getenv("SWARM_TEST_DOMAIN_GROUP"); g != nullptr && *g != '\0') {
     return kBase + (std::atoi(g) % kGroups) * kWidth + offset;
   }

@@ -40,7 +40,8 @@ struct BadCase {
 class ServerApi : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(TestDir("api"));
+    // Per process: ctest runs each test of the suite as its own process, maybe in parallel.
+    dir_ = new std::string(TestDir("api-" + std::to_string(getpid())));
     const int domain = TestDomain(0);
     server_ = new Server(*dir_, domain, {"--token", kToken, "--heartbeat-s", "0.5", "--agent-timeout-s", "3"});
     agents_ = new Agents(*dir_, domain);

@@ -15,7 +15,8 @@ namespace {
 class ServerSse : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(TestDir("sse"));
+    // Per process: ctest runs each test of the suite as its own process, maybe in parallel.
+    dir_ = new std::string(TestDir("sse-" + std::to_string(getpid())));
     const int domain = TestDomain(4);
     server_ = new Server(*dir_, domain, {"--max-sse-clients", "100"});
     agents_ = new Agents(*dir_, domain);
