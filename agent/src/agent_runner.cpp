@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -168,7 +169,12 @@ struct AgentRunner::Impl {
     std::vector<std::int64_t> latency_ns;
   } in_;
   std::atomic<int> current_leader_{-1};  // the leader whose samples the listeners keep
-  std::atomic<int> leader_alive_{-1};    // alive writers on its state topic (-1: unknown)
+  /// Liveliness of the leader's state topic: the count of leader samples received when the
+  /// last writer lost liveliness, or kNoLivelinessLoss. A sample received after that event
+  /// proves life again (the "regained" event can lag behind the data).
+  static constexpr std::uint64_t kNoLivelinessLoss = ~std::uint64_t{0};
+  std::atomic<std::uint64_t> liveliness_lost_at_{kNoLivelinessLoss};
+  std::atomic<std::uint64_t> leader_received_total_{0};
 
   // ---- control-thread state ----
   std::optional<core::AgentCore> core_;
@@ -178,6 +184,7 @@ struct AgentRunner::Impl {
   std::int64_t phase_ns_ = 0;     ///< wake offset (followers wake half a period after the leader)
   double since_t_s_ = 0.0;        ///< mission time from which the current leader is awaited
   std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
+  std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
   LeaderMsg offer_{};
   bool announce_now_ = true;
   bool ready_ = false;
@@ -198,6 +205,7 @@ struct AgentRunner::Impl {
   RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0};
   std::int64_t write_ns_ = 0;     ///< time spent in the state write this wake
   std::int64_t work_max_ns_ = 0;  ///< longest loop iteration (wake to sleep)
+  std::int64_t work_sum_ns_ = 0, write_sum_ns_ = 0;
 
   // ---- DDS (declared last: destroyed first, participant after its endpoints) ----
   std::unique_ptr<Participant> participant_;
@@ -205,9 +213,9 @@ struct AgentRunner::Impl {
   std::unique_ptr<Writer<idl::AgentAnnounce>> announce_writer_;
   std::unique_ptr<Writer<idl::ClockAck>> ack_writer_;
   std::unique_ptr<Reader<idl::MissionSpec>> mission_reader_;
+  std::unique_ptr<Reader<idl::AgentAnnounce>> announce_reader_;
   std::unique_ptr<Reader<idl::Command>> command_reader_;
   std::unique_ptr<Reader<idl::ClockFrame>> clock_reader_;
-  std::unique_ptr<Reader<idl::AgentAnnounce>> announce_reader_;
   /// Leader state readers by agent id. Kept until shutdown (a promotion adds one) so that no
   /// listener is deleted while it may run; listeners drop samples of a non-current leader.
   std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;  // io thread only
@@ -284,6 +292,10 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         in_.cv.notify_all();
       },
       cev);
+  // Every agent reads the roster (swarm/announce). Besides knowing who is there, this makes
+  // the first contact between two participants happen on the asynchronous announce writer:
+  // Fast DDS's shared-memory transport health-checks a port on first use, which can block
+  // the sending thread for up to a third of a second, and the state writer must not be it.
   EndpointEvents nev;
   nev.on_incompatible_qos = incompatible("announce reader");
   announce_reader_ = std::make_unique<Reader<idl::AgentAnnounce>>(
@@ -301,6 +313,16 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         }
       },
       nev);
+  // Other agents leaving (participant removed, or its lease expired) are marked lost, so that
+  // a promotion skips them.
+  participant_->OnParticipantChange([this](const std::string& name, bool alive) {
+    constexpr std::string_view kPrefix = "swarm_agent_";
+    if (alive || name.rfind(kPrefix, 0) != 0) return;
+    const int id = std::atoi(name.c_str() + kPrefix.size());
+    if (id == opt_.agent_id) return;
+    std::lock_guard<std::mutex> lock(in_.mu);
+    in_.lost_agents.push_back(id);
+  });
   if (lockstep) {
     EndpointEvents kev;
     kev.on_incompatible_qos = incompatible("clock reader");
@@ -371,7 +393,7 @@ void AgentRunner::Impl::UpdateLeaderReader() {
   {
     std::lock_guard<std::mutex> lock(in_.mu);
     current_leader_.store(want);
-    leader_alive_.store(-1);
+    liveliness_lost_at_.store(kNoLivelinessLoss);
     in_.leader.clear();
     in_.lockstep_samples.clear();
   }
@@ -424,7 +446,7 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
   };
   ev.on_liveliness_changed = [this, want](int alive, int /*not_alive*/) {
     if (current_leader_.load() != want) return;
-    leader_alive_.store(alive);
+    liveliness_lost_at_.store(alive == 0 ? leader_received_total_.load() : kNoLivelinessLoss);
   };
   const bool lockstep = opt_.mode == Mode::kLockstep;
   const std::int64_t t0 = MonoNs();
@@ -434,6 +456,7 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
       [this, want, lockstep](const idl::AgentState& st, const eprosima::fastdds::dds::SampleInfo& info) {
         if (!info.valid_data || current_leader_.load() != want) return;
         const std::int64_t recv = RealNs();
+        leader_received_total_.fetch_add(1);
         std::lock_guard<std::mutex> lock(in_.mu);
         ++in_.leader_received;
         auto s = FromIdl(st);
@@ -500,8 +523,8 @@ void AgentRunner::Impl::Drain() {
   if (mission) ApplyMission(*mission);
   for (const CommandMessage& c : commands) ApplyCommand(c);
   for (int id : lost) {
-    if (core_ && core_->has_mission()) {
-      spdlog::warn("agent {}: agent {} left (announce instance gone)", opt_.agent_id, id);
+    if (core_ && core_->has_mission() && reported_lost_.insert({mission_id_, id}).second) {
+      spdlog::warn("agent {}: agent {} left (its participant is gone)", opt_.agent_id, id);
       core_->MarkAgentLost(id);
     }
   }
@@ -628,7 +651,8 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
     const double t_next = core_->time_s();
     const double age_next = est.has_sample() ? t_next - est.last().t_s : 0.0;
     const bool stale = est.has_sample() && age_next > deadline + 1e-9;
-    const bool not_alive = est.has_sample() && leader_alive_.load(std::memory_order_relaxed) == 0 &&
+    const bool not_alive = est.has_sample() && liveliness_lost_at_.load(std::memory_order_relaxed) ==
+                                                   leader_received_total_.load(std::memory_order_relaxed) &&
                            age_next > 1.5 * timing_.publish_period_s;
     if ((stale || not_alive) && NewerSamplePending(t_next, t_target_s)) {
       // Catching up after this process stalled: the leader has already published a sample
@@ -770,6 +794,8 @@ void AgentRunner::Impl::WriteStats() {
       {"steps", h.steps},
       {"loop_overruns", h.loop_overruns},
       {"loop_work_max_ms", static_cast<double>(work_max_ns_) * 1e-6},
+      {"loop_work_mean_us", wakes_ ? static_cast<double>(work_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
+      {"state_write_mean_us", wakes_ ? static_cast<double>(write_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
       {"deadline_misses", h.deadline_misses},
       {"dds_deadline_missed", h.dds_deadline_missed},
       {"leader_samples_received", h.leader_samples_received},
@@ -831,6 +857,8 @@ int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
     const std::int64_t t_done = MonoNs();
     const std::int64_t work = t_done - now;
     work_max_ns_ = std::max(work_max_ns_, work);
+    work_sum_ns_ += work;
+    write_sum_ns_ += write_ns_;
     if (work > period_ns_ / 2 && log_slow_()) {
       spdlog::warn("agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state write {:.1f}, "
                    "announce {:.1f})",

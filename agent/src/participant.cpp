@@ -133,8 +133,25 @@ void Participant::Teardown() {
   }
   for (auto& [name, topic] : topics_) participant_->delete_topic(topic);
   topics_.clear();
+  participant_->set_listener(nullptr);
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   participant_ = nullptr;
+}
+
+void Participant::Listener::on_participant_discovery(fdds::DomainParticipant*,
+                                                    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  if (!f) return;
+  const std::string name = info.info.m_participantName.to_string();
+  if (info.status == Status::DISCOVERED_PARTICIPANT) f(name, true);
+  if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) f(name, false);
+}
+
+void Participant::OnParticipantChange(std::function<void(const std::string& name, bool alive)> f) {
+  participant_->set_listener(nullptr);
+  listener_.f = std::move(f);
+  // No status bubbles up here (every entity has its own listener); discovery callbacks do.
+  participant_->set_listener(&listener_, fdds::StatusMask::none());
 }
 
 fdds::Topic* Participant::GetTopic(const std::string& name, fdds::TypeSupport type) {

@@ -67,7 +67,9 @@ std::vector<nlohmann::json> CheckDetection(const KillRun& r) {
     std::printf("agent %d: leader loss (%s) %.1f ms after the leader's last sample -> %s\n", id,
                 ev["cause"].get<std::string>().c_str(), delay * 1e3, ev["status"].get<std::string>().c_str());
     EXPECT_LE(delay, 3 * kPeriod_s + kLease_s + 1e-9) << "agent " << id;
-    EXPECT_LE(delay, kDeadline_s + 1e-9) << "agent " << id << " flew a stale estimate past the deadline";
+    // t_s is the first step that no longer flies the leader estimate: the last one flown was
+    // at most one deadline old, so this is at most one control step (1 ms) later.
+    EXPECT_LE(delay, kDeadline_s + 0.001 + 1e-9) << "agent " << id << " flew a stale estimate past the deadline";
     EXPECT_GT(ev["last_leader_sample_t_s"].get<double>(), r.kill_t_s - 1.0);
     events.push_back(ev);
   }
@@ -129,6 +131,35 @@ TEST(AgentLeaderLoss, LandBringsTheFollowersDown) {
     ASSERT_FALSE(rows.empty());
     EXPECT_LT(rows.back().s.p_W.z(), 0.10) << "agent " << id;
   }
+}
+
+TEST(AgentLeaderLoss, PromotionSkipsAFollowerThatIsGone) {
+  const int domain = 65;
+  Swarm swarm(domain, TestDir("promote_skips_lost"));
+  CleanZombieShm(swarm.dir() + "/shm_clean_before.log");
+  const std::string file = MissionVariant("missions/paper_mission1.json", swarm.dir(), "mission.json",
+                                          {{"on_leader_loss", "\"promote\""}});
+  Watcher watch(domain);
+  for (int id : {0, 1, 2}) swarm.StartAgent(id);
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
+  const auto mid = swarm.StartMission(file, 1);
+  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 2.0, 40, mid));
+  swarm.agent(1).Signal(SIGKILL);  // the first in slot order
+  // Agent 2 learns that 1 is gone when 1's participant lease (3 s) expires.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (ReadText(swarm.dir() + "/agent2.log").find("agent 1 left") == std::string::npos) {
+    ASSERT_LT(std::chrono::steady_clock::now(), until) << "agent 2 never noticed that agent 1 left";
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  swarm.agent(0).Signal(SIGKILL);
+  EXPECT_TRUE(watch.WaitFor([](const auto& a) { return a.count(2) && a.at(2).role == core::AgentRole::kLeader; }, 10))
+      << "agent 2 did not take over";
+  swarm.StopAll(5.0);
+  CleanZombieShm(swarm.dir() + "/shm_clean_after.log");
+  const auto st = ReadJson(swarm.Stats(2));
+  ASSERT_FALSE(st["leader_loss_events"].empty());
+  EXPECT_EQ(st["leader_loss_events"][0]["new_leader"], 2) << "promotion went to the lost agent 1 first";
+  EXPECT_EQ(st["leader_losses"], 1);
 }
 
 TEST(AgentLateJoiner, FollowerStarted5sLateGetsTheMissionAndConverges) {

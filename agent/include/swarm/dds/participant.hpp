@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -65,6 +66,10 @@ class Participant {
   WriterQos WriterQosFor(std::string_view profile, const WriterQos& fallback) const;
   ReaderQos ReaderQosFor(std::string_view profile, const ReaderQos& fallback) const;
 
+  /// Called (on a DDS thread: copy or enqueue only) with the name of every remote participant
+  /// that is discovered (alive = true) or removed / dropped after its lease (alive = false).
+  void OnParticipantChange(std::function<void(const std::string& name, bool alive)> f);
+
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* raw() const { return participant_; }
   [[nodiscard]] eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   [[nodiscard]] eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
@@ -73,6 +78,14 @@ class Participant {
  private:
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
   void Teardown();
+
+  class Listener : public eprosima::fastdds::dds::DomainParticipantListener {
+   public:
+    void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+    std::function<void(const std::string&, bool)> f;
+  };
+  Listener listener_;
 
   int domain_id_ = 0;
   bool have_profiles_ = false;
