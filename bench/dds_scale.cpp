@@ -39,8 +39,10 @@ nlohmann::json RunOne(int n, double duration_s, int domain) {
   const core::Mission m = core::ParseMissionText(test::ReadText(file));
   test::Swarm swarm(domain, dir);
   test::Watcher watch(domain);
-  for (int id : m.AgentIds()) swarm.StartAgent(id, {"--announce-period-s", "1"});
-  if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 60)) {
+  // Normal scheduling: N SCHED_FIFO processes would together take the whole machine while
+  // they discover each other (and this is a benchmark of the shared 2-core box as it is).
+  for (int id : m.AgentIds()) swarm.StartAgent(id, {"--announce-period-s", "1", "--rt-priority", "0"});
+  if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 120)) {
     std::fprintf(stderr, "N=%d: only %zu agents announced\n", n, watch.Agents().size());
   }
   const auto mid = swarm.StartMission(file, 3 + n / 10);
@@ -61,7 +63,9 @@ nlohmann::json RunOne(int n, double duration_s, int domain) {
     if (id == m.leader_id) continue;
     misses += st["deadline_misses"].get<std::uint64_t>();
     dds_missed += st["dds_deadline_missed"].get<std::uint64_t>();
-    losses += st["leader_losses"].get<std::uint64_t>();
+    for (const auto& ev : st["leader_loss_events"]) {  // in flight (stopping may end the leader first)
+      if (ev["t_s"].get<double>() < duration_s) ++losses;
+    }
     p50.push_back(st["latency_us"]["p50"].get<double>());
     p99.push_back(st["latency_us"]["p99"].get<double>());
     const core::SlotSpec* slot = m.SlotOf(id);

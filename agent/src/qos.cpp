@@ -63,6 +63,16 @@ ReaderQos StateReaderQos(Mode mode, const StateTiming& t) {
   return q;
 }
 
+/// Keyed topics (announce, clock_ack) hold one instance per agent; Fast DDS's default
+/// resource limits allow only 10 instances.
+template <typename Qos>
+void OneInstancePerAgent(Qos& q) {
+  q.resource_limits().max_instances = kMaxKeyedInstances;
+  q.resource_limits().max_samples_per_instance = 1;
+  q.resource_limits().max_samples = kMaxKeyedInstances;
+  q.resource_limits().allocated_samples = 16;
+}
+
 WriterQos AnnounceWriterQos() {
   // Asynchronous: the control loop must never wait on a send (Fast DDS's shared-memory
   // transport may block on the port of a participant that was just killed).
@@ -70,7 +80,11 @@ WriterQos AnnounceWriterQos() {
   q.publish_mode().kind = dds::ASYNCHRONOUS_PUBLISH_MODE;
   return q;
 }
-ReaderQos AnnounceReaderQos() { return ReliableReader(true, 1); }
+ReaderQos AnnounceReaderQos() {
+  ReaderQos q = ReliableReader(true, 1);
+  OneInstancePerAgent(q);
+  return q;
+}
 WriterQos MissionWriterQos() { return ReliableWriter(true, 1); }
 ReaderQos MissionReaderQos() { return ReliableReader(true, 1); }
 WriterQos CommandWriterQos() { return ReliableWriter(false, 32); }
@@ -78,7 +92,11 @@ ReaderQos CommandReaderQos() { return ReliableReader(false, 32); }
 WriterQos ClockWriterQos() { return ReliableWriter(true, 1); }
 ReaderQos ClockReaderQos() { return ReliableReader(true, 1); }
 WriterQos ClockAckWriterQos() { return ReliableWriter(true, 1); }
-ReaderQos ClockAckReaderQos() { return ReliableReader(true, 1); }
+ReaderQos ClockAckReaderQos() {
+  ReaderQos q = ReliableReader(true, 1);
+  OneInstancePerAgent(q);
+  return q;
+}
 
 std::string_view QosPolicyName(std::uint32_t id) {
   switch (id) {

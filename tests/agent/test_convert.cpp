@@ -266,6 +266,9 @@ TEST(Qos, StateReaderAndWriterAreCompatible) {
   EXPECT_EQ(MissionReaderQos().reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(CommandWriterQos().durability().kind, fdds::VOLATILE_DURABILITY_QOS);
   EXPECT_EQ(StateTopic(12), "swarm/agent/12/state");
+  // Keyed readers keep one instance per agent (Fast DDS's default allows only 10).
+  EXPECT_GE(AnnounceReaderQos().resource_limits().max_instances, 256);
+  EXPECT_GE(ClockAckReaderQos().resource_limits().max_instances, 256);
 }
 
 }  // namespace

@@ -50,6 +50,9 @@ struct StateTiming {
 /// Depth of the lockstep state history: the clock lets no agent run more than a frame or
 /// two ahead of another, so this never drops an unread sample.
 inline constexpr int kLockstepStateDepth = 64;
+/// Instances a keyed reader (announce, clock_ack) keeps: one per agent, any agent id a
+/// mission can name plus tools.
+inline constexpr int kMaxKeyedInstances = 1024;
 
 using WriterQos = eprosima::fastdds::dds::DataWriterQos;
 using ReaderQos = eprosima::fastdds::dds::DataReaderQos;
