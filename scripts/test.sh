@@ -13,12 +13,7 @@ cd "$SWARM_BUILD_DIR"
 # Two passes: everything else in parallel, then the multi-process tests (integration, browser)
 # one at a time so that two swarms never compete for the two cores.
 ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 -LE "integration|browser" "$@"
-# Excluded, and still open (issue "Mission server"): the three paper missions over HTTP end with
-# "all agents lost" on this machine, and the multi-host namespace test (issue "Containers and
-# multi-host") failed its last run with a curl error after the rejoin; run them with
-# `ctest -R "ServerMissions|multihost"`.
-ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser" \
-  -E "ServerMissions.ThePaperMissionsCompleteWithinTheBounds|multihost_namespaces" "$@"
+ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser" "$@"
 
 # libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness.
 if command -v clang++ >/dev/null 2>&1; then

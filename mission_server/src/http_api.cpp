@@ -1,6 +1,7 @@
 #include "swarm/server/http_api.hpp"
 
 #include <arpa/inet.h>
+#include <sys/socket.h>
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
@@ -698,6 +699,14 @@ void HttpApi::Impl::Dispatch(const httplib::Request& req, httplib::Response& res
 }
 
 void HttpApi::Impl::Setup() {
+  // SO_REUSEADDR only: cpp-httplib's default also sets SO_REUSEPORT, with which a second server
+  // started on a port already in use binds without error and the kernel shares the
+  // connections between the two (seen in the multi-host test: requests for one server's
+  // missions answered 404 by the other).
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   AddRoutes();
   const int threads = std::max(4, opt.threads);
   server.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };

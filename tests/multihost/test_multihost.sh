@@ -24,11 +24,26 @@ TOKEN="multihost-test-token"
 PROFILE="$root/agent/profiles/udp_only.xml"
 work="$(mktemp -d)"
 pids=()
+# spawn HOST LOG cmd...: run cmd in host HOST's namespace in the background, its PID in pids
+# (`ip netns exec` execs the command, so $! is the command itself and a signal reaches it).
+spawn() {
+  local host=$1 log=$2
+  shift 2
+  ip netns exec "$P-h$host" "$@" >"$log" 2>&1 &
+  pids+=($!)
+}
+# stop_all: SIGTERM every process started, wait up to 5 s for each, then SIGKILL what is left.
 stop_all() {
-  local p
+  local p i
   for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  sleep 1
+  for ((i = 0; i < 50; i++)); do
+    local alive=0
+    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    ((alive)) || break
+    sleep 0.1
+  done
   for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
   pids=()
 }
 finish() {
@@ -54,20 +69,17 @@ netns_setup "$P" "$net" 4
 start_swarm() {  # $1: ds|multicast, $2: domain
   local mode=$1 domain=$2 ds=() i
   if [[ $mode == ds ]]; then
-    netns_exec "$P" 1 fast-discovery-server -i 0 -l "$srv_ip" -p 11811 >"$work/ds-$domain.log" 2>&1 &
-    pids+=($!)
+    spawn 1 "$work/ds-$domain.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811
     ds=(--discovery-server "$srv_ip:11811")
   fi
-  netns_exec "$P" 1 "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
+  spawn 1 "$work/server-$domain.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
     --domain "$domain" --profile "$PROFILE" "${ds[@]}" --data-dir "$work/data-$domain" \
-    --agent-timeout-s 1.5 >"$work/server-$domain.log" 2>&1 &
-  pids+=($!)
+    --agent-timeout-s 1.5
   # Leader deadline and lease of 10 publish periods (100 ms) instead of 3: this test is about
   # crossing hosts, and on a loaded 2-core CI machine a starved leader can miss 30 ms.
   for i in 0 1 2; do
-    netns_exec "$P" $((i + 2)) "$build/agent/swarm_agent" --id "$i" --domain "$domain" --profile "$PROFILE" \
-      --deadline-periods 10 --lease-periods 10 "${ds[@]}" >"$work/agent$i-$domain.log" 2>&1 &
-    pids+=($!)
+    spawn $((i + 2)) "$work/agent$i-$domain.log" "$build/agent/swarm_agent" --id "$i" --domain "$domain" \
+      --profile "$PROFILE" --deadline-periods 10 --lease-periods 10 "${ds[@]}"
   done
   # wait until the server sees all three agents
   local deadline=$((SECONDS + 40)) n=0

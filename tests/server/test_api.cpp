@@ -388,5 +388,28 @@ TEST(ServerStart, RefusesANonLoopbackBindWithoutAToken) {
   EXPECT_EQ(ok.Stop(5.0), 0);
 }
 
+TEST(ServerStart, ASecondServerOnAPortInUseFailsAndNamesIt) {
+  const std::string dir = TestDir("port_in_use");
+  Proc first({Bin("mission_server/swarm_server"), "--port", "0", "--data-dir", dir + "/data1", "--no-dds",
+              "--port-file", dir + "/port"},
+             dir + "/server1.log");
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!std::filesystem::exists(dir + "/port") && std::chrono::steady_clock::now() < until && first.Running()) {
+    SleepS(0.05);
+  }
+  ASSERT_TRUE(std::filesystem::exists(dir + "/port"));
+  const std::string text = ReadText(dir + "/port");  // written atomically
+  const std::string port = text.substr(0, text.find('\n'));
+  // cpp-httplib's default socket options (SO_REUSEPORT) would let this one bind too and take
+  // half of the first server's connections.
+  Proc second({Bin("mission_server/swarm_server"), "--port", port, "--data-dir", dir + "/data2", "--no-dds"},
+              dir + "/server2.log");
+  EXPECT_EQ(second.Wait(20.0), 1);
+  EXPECT_NE(ReadText(dir + "/server2.log").find("cannot listen on 127.0.0.1:" + port), std::string::npos)
+      << ReadText(dir + "/server2.log");
+  EXPECT_TRUE(first.Running());
+  EXPECT_EQ(first.Stop(5.0), 0);
+}
+
 }  // namespace
 }  // namespace swarm::servertest
