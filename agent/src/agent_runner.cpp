@@ -183,6 +183,8 @@ struct AgentRunner::Impl {
   std::int64_t mono0_ns_ = 0;     ///< monotonic time of mission time 0 (idle: boot)
   std::int64_t phase_ns_ = 0;     ///< wake offset (followers wake half a period after the leader)
   double since_t_s_ = 0.0;        ///< mission time from which the current leader is awaited
+  bool stale_episode_ = false;    ///< the leader estimate is older than the deadline (holding)
+  double stale_since_t_s_ = 0.0;  ///< mission time the current stale episode began
   std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
   std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
   LeaderMsg offer_{};
@@ -383,6 +385,9 @@ core::AgentConfig AgentRunner::Impl::ConfigFor(const core::Mission* /*m*/) const
     // promotions), so it is set out of the way here; see docs/agents.md "Leader loss".
     cfg.leader_timeout_s = 1e9;
     SetFirstSampleTimeout(cfg, 1e9);
+    // core holds the follower where it is once the leader estimate is older than the
+    // deadline (reversible); the runner commits the loss at deadline + lease (StepTo).
+    cfg.leader_stale_s = timing_.deadline_s();
   }
   return cfg;
 }
@@ -604,7 +609,11 @@ void AgentRunner::Impl::DeclareLeaderLost(const char* cause) {
   ++leader_losses_;
   leader_loss_cause_ = cause;
   core_->NotifyLeaderLost();
+  // When it stopped flying the leader estimate: the start of the hold this loss ends, or now.
+  const double hold_t = stale_episode_ ? stale_since_t_s_ : t;
+  stale_episode_ = false;
   nlohmann::json ev = {{"t_s", t},
+                       {"hold_t_s", hold_t},
                        {"cause", cause},
                        {"lost_leader", old_leader},
                        {"last_leader_sample_t_s", last_t},
@@ -632,7 +641,6 @@ const AgentSample* AgentRunner::Impl::NextLeaderSample(double t_s, double t_targ
 void AgentRunner::Impl::StepTo(double t_target_s) {
   const AgentSample* last = nullptr;
   const double deadline = timing_.deadline_s();
-  bool missed = false;
   // At most 2 s of simulated time per wake (a few ms of CPU): a process far behind (a late
   // join, a long stall) catches up over several wakes instead of hogging a core, which
   // matters under SCHED_FIFO.
@@ -646,22 +654,30 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
     const bool flying_follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
     count_dds_deadline_.store(flying_follower && core_->leader_estimator().has_sample(), std::memory_order_relaxed);
     if (!flying_follower) continue;
-    // Declare the loss before the next step would fly an estimate older than the deadline.
+    // Two stages (docs/agents.md "Leader loss"). Older than the deadline, core no longer flies
+    // the leader estimate: the follower holds where it is (a deadline miss, reversible: a fresh
+    // sample resumes the formation). The loss is committed, and the mission's policy applied,
+    // when the leader's liveliness is lost (no sample within the lease) or its estimate is older
+    // than the deadline plus the lease: a real loss is committed within 3 periods + lease of
+    // the last sample, and a starved or lossy link costs a short hold instead of the mission.
     const auto& est = core_->leader_estimator();
     const double t_next = core_->time_s();
     const double age_next = est.has_sample() ? t_next - est.last().t_s : 0.0;
     const bool stale = est.has_sample() && age_next > deadline + 1e-9;
+    if (stale && !stale_episode_) {
+      ++deadline_misses_;
+      stale_since_t_s_ = t_next;
+    }
+    stale_episode_ = stale;
+    const bool expired = est.has_sample() && age_next > deadline + timing_.lease_s() + 1e-9;
     const bool not_alive = est.has_sample() && liveliness_lost_at_.load(std::memory_order_relaxed) ==
                                                    leader_received_total_.load(std::memory_order_relaxed) &&
                            age_next > 1.5 * timing_.publish_period_s;
-    if ((stale || not_alive) && NewerSamplePending(t_next, t_target_s)) {
+    if ((expired || not_alive) && NewerSamplePending(t_next, t_target_s)) {
       // Catching up after this process stalled: the leader has already published a sample
-      // later than this replayed instant, so it is alive. Counted, not a loss.
-      if (stale && !missed) ++deadline_misses_;
-      missed = missed || stale;
-    } else if (stale) {
-      ++deadline_misses_;
-      DeclareLeaderLost("deadline");
+      // later than this replayed instant, so it is alive. Not a loss.
+    } else if (expired) {
+      DeclareLeaderLost("deadline+lease");
     } else if (not_alive) {
       // Liveliness lost (no writer asserted the topic within the lease) and no fresh sample.
       // A late liveliness event while samples still arrive is ignored.

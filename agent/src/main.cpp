@@ -129,10 +129,10 @@ int AgentMain(int argc, char** argv) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   app.add_option("--start-m", start, "where to hover without a mission: X,Y,Z [m]")->expected(3)->delimiter(',');
-  app.add_option("--deadline-periods", o.deadline_periods, "leader deadline [publish periods]")
+  app.add_option("--deadline-periods", o.deadline_periods, "leader deadline [publish periods]: older, a follower holds where it is")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
-  app.add_option("--lease-periods", o.lease_periods, "state liveliness lease [publish periods]")
+  app.add_option("--lease-periods", o.lease_periods, "state liveliness lease [publish periods]: the leader is lost after deadline + lease")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   app.add_option("--announce-period-s", o.announce_period_s, "health announce period [s]")

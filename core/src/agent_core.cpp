@@ -91,6 +91,7 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start) {
   if (place_at_start) x_ = HoverState(true_prm_, m.StartOf(id_));
   ctrl_.Reset(x_);
   estimator_.Reset();
+  leader_stale_ = false;
   lost_ids_.clear();
   lost_ids_.reserve(m.slots.size() + 1);  // MarkAgentLost must not allocate inside Step
   verdicts_.fill(0);
@@ -113,10 +114,13 @@ void AgentCore::ClearMission() {
 }
 
 void AgentCore::HoldHere(AgentStatus status) {
-  hold_W_ = x_.segment<3>(idx::kP);
-  hold_yaw_ = x_[idx::kEuler + 2];
+  if (!leader_stale_) {  // a follower already holding for a stale leader keeps that point
+    hold_W_ = x_.segment<3>(idx::kP);
+    hold_yaw_ = x_[idx::kEuler + 2];
+  }
   land_start_t_ = t_;
   status_ = status;
+  leader_stale_ = false;
 }
 
 void AgentCore::CommandHover() { HoldHere(AgentStatus::kHovering); }
@@ -166,6 +170,7 @@ void AgentCore::PromoteLeader(int new_leader_id) {
   if (new_leader_id == id_) {
     // Take over the trajectory from where this agent is now.
     role_ = AgentRole::kLeader;
+    leader_stale_ = false;
     traj_offset_W_ = x_.segment<3>(idx::kP) - traj_.Sample(std::min(t_, mission_->duration_s)).p_W;
     return;
   }
@@ -204,8 +209,26 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
       sample_.error_m.setZero();
       return ref;
     }
+    if (estimator_.age_s(t_) > cfg_.leader_stale_s) {
+      // The estimate is older than the deadline: hold where the vehicle is rather than fly
+      // an extrapolation (reversible; the loss itself is committed above or by the transport).
+      if (!leader_stale_) {
+        leader_stale_ = true;
+        ++stale_episodes_;
+        hold_W_ = p;
+        hold_yaw_ = x_[idx::kEuler + 2];
+      }
+      ref.p_W = hold_W_;
+      ref.yaw_rad = hold_yaw_;
+      return ref;
+    }
     const LeaderEstimate L = estimator_.Estimate(t_, dt);
-    if (!formation_.initialized()) formation_.Reset(p, x_[idx::kEuler + 2], L);
+    if (!formation_.initialized() || leader_stale_) {
+      // First sample, or samples back after a hold: the formation law (MATH.md §7) starts
+      // again from where the vehicle is, as at the mission start.
+      leader_stale_ = false;
+      formation_.Reset(p, x_[idx::kEuler + 2], L);
+    }
     return formation_.Update(L, dt);
   }
   if (role_ == AgentRole::kLeader &&

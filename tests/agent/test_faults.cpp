@@ -13,7 +13,7 @@ namespace {
 
 constexpr double kPeriod_s = 0.01;  // --rate-hz 100
 constexpr double kDeadline_s = 3 * kPeriod_s;
-constexpr double kLease_s = 3 * kPeriod_s;
+constexpr double kLease_s = 50 * kPeriod_s;  // the agent's default --lease-periods
 
 struct KillRun {
   core::Mission mission;
@@ -66,10 +66,14 @@ std::vector<nlohmann::json> CheckDetection(const KillRun& r) {
     const double delay = ev["t_s"].get<double>() - ev["last_leader_sample_t_s"].get<double>();
     std::printf("agent %d: leader loss (%s) %.1f ms after the leader's last sample -> %s\n", id,
                 ev["cause"].get<std::string>().c_str(), delay * 1e3, ev["status"].get<std::string>().c_str());
-    EXPECT_LE(delay, 3 * kPeriod_s + kLease_s + 1e-9) << "agent " << id;
-    // t_s is the first step that no longer flies the leader estimate: the last one flown was
-    // at most one deadline old, so this is at most one control step (1 ms) later.
-    EXPECT_LE(delay, kDeadline_s + 0.001 + 1e-9) << "agent " << id << " flew a stale estimate past the deadline";
+    // Committed (policy applied) within 3 periods + the lease; t_s is a control step (1 ms).
+    EXPECT_LE(delay, 3 * kPeriod_s + kLease_s + 0.001 + 1e-9) << "agent " << id;
+    // hold_t_s is the first step that no longer flew the leader estimate: the last one flown
+    // was at most one deadline old, so this is at most one control step (1 ms) later.
+    const double hold = ev["hold_t_s"].get<double>() - ev["last_leader_sample_t_s"].get<double>();
+    std::printf("agent %d: holding %.1f ms after the leader's last sample\n", id, hold * 1e3);
+    EXPECT_LE(hold, kDeadline_s + 0.001 + 1e-9) << "agent " << id << " flew a stale estimate past the deadline";
+    EXPECT_LE(ev["hold_t_s"].get<double>(), ev["t_s"].get<double>()) << "agent " << id;
     EXPECT_GT(ev["last_leader_sample_t_s"].get<double>(), r.kill_t_s - 1.0);
     events.push_back(ev);
   }
@@ -105,7 +109,8 @@ TEST(AgentLeaderLoss, HoverHoldsWhereTheFollowersWere) {
     EXPECT_EQ(st["status"], "hovering") << "agent " << id;
     const auto rows = dds::ReadRecord(r.swarm->Record(id));
     ASSERT_FALSE(rows.empty());
-    const double t_loss = ev[static_cast<std::size_t>(id - 1)].value("t_s", r.kill_t_s);
+    // From the first step that stopped following the silent leader.
+    const double t_loss = ev[static_cast<std::size_t>(id - 1)].value("hold_t_s", r.kill_t_s);
     // Where it was when it lost its leader ...
     core::Vec3 p_loss = rows.front().s.p_W;
     for (const auto& row : rows) {

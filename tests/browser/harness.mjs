@@ -159,12 +159,10 @@ export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = 
   for (const f of [o.server, o.agent]) if (!fs.existsSync(f)) throw new Error(`${f} not found (build the project first)`);
   if (!fs.existsSync(path.join(o['web-dir'], 'index.html'))) throw new Error(`${o['web-dir']}/index.html not found (build the web_ui target)`);
   const dataDir = tempDir('swarm-browser-data-');
-  // A leader deadline and liveliness lease of 20 publish periods (200 ms, default 3): these
-  // tests check the UI, and on a loaded machine (WebGL rendered on the CPU next to the
-  // swarm) a follower would otherwise declare its leader lost and hover.
+  // The agents' default leader deadline and lease: with WebGL rendered on the CPU next to the
+  // swarm, a starved leader costs its followers a short hold, not the mission.
   const agents = ids.map((id) =>
-    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn',
-      '--deadline-periods', '20', '--lease-periods', '20'], logDir),
+    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn'], logDir),
   );
   // --port 0: the server picks a free port and writes it to --port-file (no race).
   const portFile = path.join(dataDir, 'port');

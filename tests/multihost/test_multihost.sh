@@ -75,11 +75,10 @@ start_swarm() {  # $1: ds|multicast, $2: domain
   spawn 1 "$work/server-$domain.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
     --domain "$domain" --profile "$PROFILE" "${ds[@]}" --data-dir "$work/data-$domain" \
     --agent-timeout-s 1.5
-  # Leader deadline and lease of 10 publish periods (100 ms) instead of 3: this test is about
-  # crossing hosts, and on a loaded 2-core CI machine a starved leader can miss 30 ms.
+  # The agents' default deadline (30 ms: a follower holds) and lease (+0.5 s: the loss).
   for i in 0 1 2; do
     spawn $((i + 2)) "$work/agent$i-$domain.log" "$build/agent/swarm_agent" --id "$i" --domain "$domain" \
-      --profile "$PROFILE" --deadline-periods 10 --lease-periods 10 "${ds[@]}"
+      --profile "$PROFILE" "${ds[@]}"
   done
   # wait until the server sees all three agents
   local deadline=$((SECONDS + 40)) n=0

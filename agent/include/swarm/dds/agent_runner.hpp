@@ -18,8 +18,14 @@ struct AgentOptions {
   int agent_id = 0;
   Mode mode = Mode::kRealtime;
   double rate_hz = 100.0;          ///< state publish rate = loop wake rate (real time)
-  int deadline_periods = 3;        ///< leader deadline, in publish periods
-  int lease_periods = 3;           ///< state liveliness lease, in publish periods
+  /// Leader deadline, in publish periods: a follower whose leader estimate is older holds where
+  /// it is (docs/agents.md "Leader loss").
+  int deadline_periods = 3;
+  /// State liveliness lease, in publish periods: a leader silent for the deadline plus this
+  /// long is lost and the mission's policy applies. 0.5 s at 100 Hz, like an autopilot's
+  /// offboard-link timeout: long enough that a starved process or a lossy link costs a hold,
+  /// not the mission.
+  int lease_periods = 50;
   core::Vec3 start_m = core::Vec3::Zero();  ///< where an agent without mission hovers
   double announce_period_s = 1.0;
   /// A follower with no leader sample at all (mission start, after a promotion, late join)

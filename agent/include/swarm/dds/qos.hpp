@@ -42,7 +42,7 @@ inline constexpr std::string_view kProfileClockAckReader = "clock_ack_reader";
 struct StateTiming {
   double publish_period_s = 0.01;
   int deadline_periods = 3;  ///< deadline = deadline_periods * publish period
-  int lease_periods = 3;     ///< MANUAL_BY_TOPIC liveliness lease, asserted by every write
+  int lease_periods = 50;    ///< MANUAL_BY_TOPIC liveliness lease, asserted by every write
   [[nodiscard]] double deadline_s() const { return deadline_periods * publish_period_s; }
   [[nodiscard]] double lease_s() const { return lease_periods * publish_period_s; }
 };

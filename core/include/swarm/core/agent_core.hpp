@@ -22,6 +22,12 @@ struct AgentConfig {
   double dt_s = 0.001;            ///< control period (= RK4 step h, MATH.md §5 numerics)
   int plant_substeps = 1;         ///< RK4 steps per control period
   double leader_timeout_s = 0.1;  ///< leader declared lost after this age without a sample
+  /// Deadline of the leader estimate (ARCHITECTURE.md "Faults": a follower never flies a stale
+  /// estimate for longer than the deadline). Older than this, a flying follower holds where it
+  /// is instead of following the extrapolated estimate; a fresh sample resumes the formation
+  /// law from where the vehicle is. The loss is committed (policy applied) only at
+  /// leader_timeout_s or by NotifyLeaderLost. Equal to leader_timeout_s: no hold stage.
+  double leader_stale_s = 0.1;
   /// Before the first sample of a (new) leader: how long a follower holds its position while
   /// discovery completes (DDS endpoint discovery can take seconds) before declaring it lost.
   double first_sample_timeout_s = 5.0;
@@ -78,6 +84,11 @@ class AgentCore {
   [[nodiscard]] const LeaderEstimator& leader_estimator() const { return estimator_; }
   [[nodiscard]] const FlightReference& reference() const { return ref_; }
   [[nodiscard]] LeaderLossCause leader_loss_cause() const { return loss_cause_; }
+  /// True while a flying follower holds because its leader estimate is older than
+  /// AgentConfig::leader_stale_s.
+  [[nodiscard]] bool leader_stale() const { return leader_stale_; }
+  /// Times the leader estimate went stale (each a hold, resumed or committed as a loss).
+  [[nodiscard]] std::uint32_t leader_stale_episodes() const { return stale_episodes_; }
   [[nodiscard]] std::uint32_t leader_samples_rejected() const { return estimator_.rejected(); }
   /// Counts of samples rejected by verdict (index = SampleVerdict).
   [[nodiscard]] const std::array<std::uint32_t, 6>& verdict_counts() const { return verdicts_; }
@@ -111,6 +122,8 @@ class AgentCore {
   FlightReference ref_{};
   AgentSample sample_{};
   LeaderLossCause loss_cause_ = LeaderLossCause::kNone;
+  bool leader_stale_ = false;
+  std::uint32_t stale_episodes_ = 0;
   std::array<std::uint32_t, 6> verdicts_{};
 };
 

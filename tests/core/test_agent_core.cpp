@@ -1,0 +1,123 @@
+// AgentCore's two-stage leader loss (AgentConfig::leader_stale_s, then leader_timeout_s):
+// older than the deadline the follower holds where it is instead of flying the extrapolated
+// estimate; fresh samples resume the formation; only the timeout (or the transport) commits
+// the loss and applies the mission's policy.
+#include <gtest/gtest.h>
+
+#include "swarm/core/agent_core.hpp"
+
+namespace swarm::core {
+namespace {
+
+Mission SpiralPair() {
+  Mission m;
+  m.name = "stale";
+  m.duration_s = 30;
+  m.trajectory.type = TrajectoryType::kSpiral;
+  SlotSpec s;
+  s.id = 1;
+  s.offset_m = Vec2(1.0, 1.7);
+  m.slots.push_back(s);
+  return m;
+}
+
+struct Pair {
+  AgentCore leader, follower;
+  AgentSample last{};
+  explicit Pair(const AgentConfig& cfg) : leader(0, Vec3::Zero(), cfg), follower(1, Vec3::Zero(), cfg) {
+    const Mission m = SpiralPair();
+    leader.SetMission(m);
+    follower.SetMission(m);
+  }
+  /// One control step of both; the follower gets the leader's sample every 10 steps (100 Hz)
+  /// while `deliver`, otherwise nothing.
+  const AgentSample& Step(bool deliver) {
+    const bool send = deliver && leader.time_s() >= last.t_s + 0.01 - 1e-9;
+    const AgentSample& s = leader.Step(nullptr);
+    if (send) last = s;
+    return follower.Step(send ? &last : nullptr);
+  }
+  void Run(double until_s, bool deliver) {
+    while (follower.time_s() < until_s - 1e-9) Step(deliver);
+  }
+};
+
+AgentConfig TwoStage() {
+  AgentConfig cfg;
+  cfg.leader_stale_s = 0.03;
+  cfg.leader_timeout_s = 0.5;
+  return cfg;
+}
+
+TEST(AgentCoreLeaderStale, AShortSilenceIsAHoldAndTheFormationResumes) {
+  Pair p(TwoStage());
+  p.Run(10.0, true);
+  ASSERT_EQ(p.follower.status(), AgentStatus::kFlying);
+  ASSERT_FALSE(p.follower.leader_stale());
+  ASSERT_LT(p.follower.formation().slot().p_W.norm(), 1e3);
+  const double last_sample_t = p.last.t_s;
+  // 0.2 s without samples: held from the first step whose estimate is older than 30 ms.
+  Vec3 hold = Vec3::Constant(std::nan(""));
+  while (p.follower.time_s() < 10.2) {
+    const double t = p.follower.time_s();
+    const AgentSample& s = p.Step(false);
+    if (t - last_sample_t > 0.03 + 1e-9) {
+      ASSERT_TRUE(p.follower.leader_stale()) << "t=" << t;
+      if (std::isnan(hold.x())) hold = s.p_ref_W;
+      EXPECT_EQ(s.p_ref_W, hold) << "t=" << t;  // a fixed point, not the moving estimate
+      EXPECT_EQ(p.follower.reference().v_W, Vec3::Zero());
+    } else {
+      EXPECT_FALSE(p.follower.leader_stale()) << "t=" << t;
+    }
+  }
+  EXPECT_EQ(p.follower.status(), AgentStatus::kFlying);  // not committed: no policy applied
+  EXPECT_EQ(p.follower.leader_loss_cause(), LeaderLossCause::kNone);
+  EXPECT_EQ(p.follower.leader_stale_episodes(), 1U);
+  // Samples again: following resumes and the follower is back in its slot.
+  p.Step(true);
+  EXPECT_FALSE(p.follower.leader_stale());
+  p.Run(16.0, true);
+  const Vec3 err = p.follower.plant_state().segment<3>(idx::kP) - p.follower.formation().slot().p_W;
+  EXPECT_LT(err.norm(), 0.03) << "formation not re-formed 6 s after the hold";
+  EXPECT_EQ(p.follower.leader_stale_episodes(), 1U);
+}
+
+TEST(AgentCoreLeaderStale, ALongSilenceCommitsTheLossAndHoversAtTheHoldPoint) {
+  Pair p(TwoStage());
+  p.Run(10.0, true);
+  const double last_sample_t = p.last.t_s;
+  Vec3 hold = Vec3::Zero();
+  bool held = false;
+  while (p.follower.status() == AgentStatus::kFlying && p.follower.time_s() < 12.0) {
+    const AgentSample& s = p.Step(false);
+    if (!held && p.follower.leader_stale()) {
+      hold = s.p_ref_W;
+      held = true;
+    }
+  }
+  ASSERT_TRUE(held);
+  EXPECT_EQ(p.follower.status(), AgentStatus::kHovering);  // the mission's default policy
+  EXPECT_EQ(p.follower.leader_loss_cause(), LeaderLossCause::kTimeout);
+  // Committed by the first step whose estimate is older than 0.5 s (Step then advances 1 ms).
+  EXPECT_GT(p.follower.time_s() - last_sample_t, 0.5);
+  EXPECT_LE(p.follower.time_s() - last_sample_t, 0.5 + 0.002 + 1e-9);
+  EXPECT_FALSE(p.follower.leader_stale());
+  p.Run(p.follower.time_s() + 6.0, false);
+  // It hovers where it stopped following, not where it drifted to while braking.
+  EXPECT_EQ(p.follower.reference().p_W, hold);
+  EXPECT_LT((p.follower.plant_state().segment<3>(idx::kP) - hold).norm(), 0.05);
+}
+
+TEST(AgentCoreLeaderStale, DefaultConfigHasNoHoldStage) {
+  Pair p(AgentConfig{});  // leader_stale_s == leader_timeout_s: the simulator's behaviour
+  p.Run(10.0, true);
+  while (p.follower.status() == AgentStatus::kFlying && p.follower.time_s() < 11.0) {
+    p.Step(false);
+    EXPECT_FALSE(p.follower.leader_stale());
+  }
+  EXPECT_EQ(p.follower.status(), AgentStatus::kHovering);
+  EXPECT_EQ(p.follower.leader_stale_episodes(), 0U);
+}
+
+}  // namespace
+}  // namespace swarm::core
