@@ -75,10 +75,13 @@ start_swarm() {  # $1: ds|multicast, $2: domain
   spawn 1 "$work/server-$domain.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
     --domain "$domain" --profile "$PROFILE" "${ds[@]}" --data-dir "$work/data-$domain" \
     --agent-timeout-s 1.5
-  # The agents' default deadline (30 ms: a follower holds) and lease (+0.5 s: the loss).
+  # A leader deadline of 10 publish periods (100 ms; default 3) and the default lease (+0.5 s):
+  # this test is about crossing hosts, and it checks one instant's formation error 3 s after
+  # the cut; on a loaded 2-core machine a 30 ms deadline makes followers hold (and brake from
+  # ~3 m/s) every few seconds.
   for i in 0 1 2; do
     spawn $((i + 2)) "$work/agent$i-$domain.log" "$build/agent/swarm_agent" --id "$i" --domain "$domain" \
-      --profile "$PROFILE" "${ds[@]}"
+      --profile "$PROFILE" --deadline-periods 10 "${ds[@]}"
   done
   # wait until the server sees all three agents
   local deadline=$((SECONDS + 40)) n=0
