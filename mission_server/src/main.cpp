@@ -38,7 +38,7 @@ std::string DefaultWebDir() {
   std::vector<fs::path> candidates;
   if (!ec) {
     candidates.push_back(exe.parent_path() / "web");
-    candidates.push_back(exe.parent_path() / ".." / "share" / "swarm" / "web");
+    candidates.push_back(exe.parent_path() / ".." / "share" / "quadswarm" / "web");
   }
   if (std::string(SWARM_SOURCE_DIR).size() > 0) candidates.push_back(fs::path(SWARM_SOURCE_DIR) / "web" / "dist");
   for (const auto& c : candidates) {
