@@ -51,7 +51,8 @@ int Probe(bool publisher, int domain, double rate_hz, const std::string& out) {
   fdds::TypeSupport type(new idl::AgentStatePubSubType());
   type.register_type(p);
   fdds::Topic* topic = p->create_topic(kProbeTopic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  const dds::StateTiming timing{1.0 / rate_hz, 3, 3};
+  dds::StateTiming timing;  // the agents' default deadline and lease
+  timing.publish_period_s = 1.0 / rate_hz;
   int rc = 0;
   if (publisher) {
     fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);

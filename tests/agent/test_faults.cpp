@@ -216,7 +216,9 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
   {
     // The rogue: a second writer on the leader's topic echoing each real sample corrupted.
     dds::Participant& p = watch.participant();
-    const dds::StateTiming timing{kPeriod_s, 3, 3};
+    // The agents' timing (a reader asking for a shorter lease than the writer offers does
+    // not match it).
+    const dds::StateTiming timing{kPeriod_s, 3, static_cast<int>(kLease_s / kPeriod_s + 0.5)};
     dds::Writer<idl::AgentState> rogue(p, dds::StateTopic(0), dds::kProfileStateWriter,
                                        dds::StateWriterQos(dds::Mode::kRealtime, timing));
     std::mutex mu;
