@@ -11,7 +11,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libcpp-httplib-dev libssl-dev libsqlite3-dev sqlite3
-  iproute2 iputils-ping procps curl jq docker-compose
+  iproute2 iputils-ping procps curl jq docker-compose openssl
 )
 
 missing=()
