@@ -3,6 +3,7 @@
 #   swarm_agent  one quadrotor            swarm_ctl  mission / command / clock / watch
 find_package(fastrtps REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(OpenSSL REQUIRED)  # DDS Security file checks (participant.cpp); Fast DDS links it too
 
 add_library(swarm_dds STATIC
   src/convert.cpp
@@ -14,7 +15,7 @@ add_library(swarm_dds STATIC
 add_library(swarm::dds ALIAS swarm_dds)
 target_include_directories(swarm_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarm_dds PUBLIC swarm::core swarm::idl fastrtps spdlog::spdlog Threads::Threads
-                                PRIVATE nlohmann_json::nlohmann_json swarm::warnings)
+                                PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto swarm::warnings)
 target_compile_definitions(swarm_dds PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
 add_executable(swarm_agent src/main.cpp)

@@ -1,6 +1,7 @@
 // swarm_agent: one quadrotor as its own process (docs/agents.md).
 //   swarm_agent --id 1 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
 //               [--profile FILE.xml] [--discovery-server HOST:PORT] [--log-level info]
+//               [--security-dir PKI_DIR [--security-identity agent<id>]]
 #include <sched.h>
 #include <sys/resource.h>
 
@@ -125,6 +126,12 @@ int AgentMain(int argc, char** argv) {
                  "HOST:PORT of a Fast DDS Discovery Server (fastdds discovery -i ID -l HOST -p PORT)");
   app.add_option("--discovery-server-id", o.dds.discovery_server_id, "the server's id (-i), default 0")
       ->check(CLI::Range(0, 255));
+  std::string security_dir, security_identity;
+  auto* sec = app.add_option("--security-dir", security_dir,
+                             "DDS Security: a PKI directory made by scripts/make_pki.sh (docs/security.md)")
+                  ->check(CLI::ExistingDirectory);
+  app.add_option("--security-identity", security_identity, "identity in --security-dir (default: agent<id>)")
+      ->needs(sec);
   app.add_option("--log-level", level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -163,6 +170,10 @@ int AgentMain(int argc, char** argv) {
     return 2;
   }
   o.mode = mode == "lockstep" ? dds::Mode::kLockstep : dds::Mode::kRealtime;
+  if (!security_dir.empty()) {
+    o.dds.security =
+        dds::SecurityFilesIn(security_dir, security_identity.empty() ? dds::AgentIdentity(o.agent_id) : security_identity);
+  }
   o.start_m = core::Vec3(start[0], start[1], start[2]);
   spdlog::set_level(spdlog::level::from_str(level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e [%^%l%$] %v");

@@ -5,6 +5,7 @@
 //   swarm_ctl watch [--duration-s S] [--json]
 //   swarm_ctl ids FILE.json [--duration]                          (for scripts; no DDS)
 // Common: --domain D --profile FILE.xml --discovery-server HOST:PORT --log-level LEVEL
+//         --security-dir PKI_DIR [--security-identity ctl]  (DDS Security, docs/security.md)
 #include <time.h>
 
 #include <algorithm>
@@ -53,6 +54,8 @@ std::int64_t RealNs() {
 struct Common {
   dds::ParticipantOptions dds;
   std::string log_level = "warn";
+  std::string security_dir;
+  std::string security_identity = "ctl";
 };
 
 /// Announces seen so far, by agent id.
@@ -425,6 +428,12 @@ void AddCommon(CLI::App* app, Common& c) {
   app->add_option("--profile", c.dds.profile_file, "Fast DDS XML profiles file")->check(CLI::ExistingFile);
   app->add_option("--discovery-server", c.dds.discovery_server, "HOST:PORT of a Fast DDS Discovery Server");
   app->add_option("--discovery-server-id", c.dds.discovery_server_id, "the server's id (-i)")->check(CLI::Range(0, 255));
+  auto* sec = app->add_option("--security-dir", c.security_dir,
+                              "DDS Security: a PKI directory made by scripts/make_pki.sh (docs/security.md)")
+                  ->check(CLI::ExistingDirectory);
+  app->add_option("--security-identity", c.security_identity, "identity in --security-dir")
+      ->capture_default_str()
+      ->needs(sec);
   app->add_option("--log-level", c.log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
 }
@@ -493,6 +502,9 @@ int CtlMain(int argc, char** argv) {
     return 2;
   }
   spdlog::set_level(spdlog::level::from_str(common.log_level));
+  if (!common.security_dir.empty()) {
+    common.dds.security = dds::SecurityFilesIn(common.security_dir, common.security_identity);
+  }
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);

@@ -92,6 +92,13 @@ int ServerMain(int argc, char** argv) {
   app.add_option("--discovery-server", dds.discovery_server, "HOST:PORT of a Fast DDS Discovery Server");
   app.add_option("--discovery-server-id", dds.discovery_server_id, "the discovery server's id (-i)")
       ->check(CLI::Range(0, 255));
+  std::string security_dir, security_identity = "server";
+  auto* sec = app.add_option("--security-dir", security_dir,
+                             "DDS Security: a PKI directory made by scripts/make_pki.sh (docs/security.md)")
+                  ->check(CLI::ExistingDirectory);
+  app.add_option("--security-identity", security_identity, "identity in --security-dir")
+      ->capture_default_str()
+      ->needs(sec);
   app.add_option("--web-dir", http.web_dir,
                  "web UI served at / (default: web/ next to the binary, or <source>/web/dist; none: an index page)");
   app.add_option("--port-file", port_file, "write the actual port here once listening (for scripts and tests)");
@@ -175,6 +182,7 @@ int ServerMain(int argc, char** argv) {
   svc.domain_id = dds.domain_id;
   svc.producer = "swarm_server";
   dds.name = "swarm_server";
+  if (!security_dir.empty()) dds.security = dds::SecurityFilesIn(security_dir, security_identity);
   std::unique_ptr<server::MissionService> service;
   std::unique_ptr<server::DdsBridge> bridge;
   std::unique_ptr<server::HttpApi> api;
@@ -192,7 +200,10 @@ int ServerMain(int argc, char** argv) {
     std::printf("swarm_server %s: listening on http://%s:%d (API http://%s:%d/api/v1), data dir %s, DDS %s, auth %s, "
                 "web %s\n",
                 SWARM_VERSION, http.bind.c_str(), port, host.c_str(), port, fs::absolute(data_dir).c_str(),
-                no_dds ? "off" : ("domain " + std::to_string(dds.domain_id)).c_str(),
+                no_dds ? "off"
+                       : ("domain " + std::to_string(dds.domain_id) +
+                          (dds.security ? " (DDS Security, identity " + security_identity + ")" : std::string()))
+                             .c_str(),
                 http.token.empty() ? "none" : (http.auth_reads ? "bearer token (all)" : "bearer token (mutating)"),
                 http.web_dir.empty() ? "(none: index page)" : http.web_dir.c_str());
     std::fflush(stdout);

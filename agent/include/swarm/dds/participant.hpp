@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -36,6 +37,28 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// DDS Security (docs/security.md): the files of one identity, as scripts/make_pki.sh lays
+/// them out. Plain paths (not file:// URIs).
+struct SecurityFiles {
+  std::string identity_ca;           ///< CA that signs every identity certificate
+  std::string identity_certificate;  ///< this participant's certificate (PEM)
+  std::string private_key;           ///< its private key (PEM)
+  std::string permissions_ca;        ///< CA that signs governance and permissions
+  std::string governance;            ///< signed domain governance (S/MIME)
+  std::string permissions;           ///< signed permissions of this identity (S/MIME)
+};
+
+/// The files of `identity` (agent<N>, server, ctl) in a directory made by scripts/make_pki.sh:
+/// DIR/ca_cert.pem, DIR/governance.p7s, DIR/<identity>/{cert.pem,key.pem,permissions.p7s}.
+/// Only builds the paths; the participant checks them.
+SecurityFiles SecurityFilesIn(const std::string& dir, const std::string& identity);
+/// The identity name of agent `id` in a make_pki.sh directory: "agent<id>".
+std::string AgentIdentity(int agent_id);
+/// Checks that every file exists and is what it should be (certificates and key parse, the key
+/// belongs to the certificate, the certificate is signed by the identity CA, the documents are
+/// signed by the permissions CA). Throws DdsError naming the file and what is wrong.
+void CheckSecurityFiles(const SecurityFiles& f);
+
 struct ParticipantOptions {
   int domain_id = 0;
   std::string name = "swarm";
@@ -45,6 +68,9 @@ struct ParticipantOptions {
   /// empty: simple (multicast) discovery or whatever the profile says.
   std::string discovery_server;
   int discovery_server_id = 0;  ///< the server's -i; gives its GUID prefix
+  /// DDS Security: builtin PKI-DH authentication, Access-Permissions and AES-GCM-GMAC with
+  /// these files (checked first: a bad file is a DdsError naming it). Empty: no security.
+  std::optional<SecurityFiles> security;
 };
 
 /// Parses "HOST:PORT" (HOST a name or dotted IPv4 address) into an IPv4 address and port.
@@ -69,6 +95,10 @@ class Participant {
   /// Called (on a DDS thread: copy or enqueue only) with the name of every remote participant
   /// that is discovered (alive = true) or removed / dropped after its lease (alive = false).
   void OnParticipantChange(std::function<void(const std::string& name, bool alive)> f);
+  /// DDS Security: called (on a DDS thread: copy or enqueue only) with the GUID of every remote
+  /// participant whose authentication succeeded (authorized = true) or failed.
+  void OnAuthentication(std::function<void(const std::string& guid, bool authorized)> f);
+  [[nodiscard]] bool secure() const { return secure_; }
 
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* raw() const { return participant_; }
   [[nodiscard]] eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
@@ -78,18 +108,25 @@ class Participant {
  private:
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
   void Teardown();
+  void InstallListener();
 
   class Listener : public eprosima::fastdds::dds::DomainParticipantListener {
    public:
     void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                   eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+#if HAVE_SECURITY
+    void onParticipantAuthentication(eprosima::fastdds::dds::DomainParticipant*,
+                                     eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
+#endif
     std::function<void(const std::string&, bool)> f;
+    std::function<void(const std::string&, bool)> on_auth;
   };
   Listener listener_;
 
   int domain_id_ = 0;
   bool have_profiles_ = false;
   bool shm_ = true;  ///< the shared-memory transport is in use
+  bool secure_ = false;  ///< DDS Security plugins configured
   std::string profile_text_;  ///< to know which profile names the file defines
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
