@@ -1,0 +1,410 @@
+// DDS Security (docs/security.md): agents, swarm_ctl and the test's watcher with certificates
+// from scripts/make_pki.sh, and participants without certificates, with another agent's
+// identity, and with a certificate of another CA. Domains 80-85 (docs/agents.md: agent tests
+// use 50-69, the DDS benchmarks 70-79).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
+#include "../agent/agent_harness.hpp"
+#include "swarm/sim/simulation.hpp"
+
+namespace swarm::test {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+
+/// The PKI of these tests: made once by the ctest fixture (tests/security.cmake) in the build
+/// tree; made here (and removed at exit) when the binary runs on its own.
+class Pki {
+ public:
+  static const std::string& Dir() {
+    static Pki pki;
+    return pki.dir_;
+  }
+
+ private:
+  Pki() : dir_(SWARM_SECURITY_PKI_DIR) {
+    if (fs::exists(dir_ + "/extra_ca/agent2/permissions.p7s")) return;
+    owned_ = true;
+    const std::string cmd = "bash " + Src("scripts/make_pki.sh") + " " + dir_ + " --agents 0-4 --extra-ca >/dev/null";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("make_pki.sh failed: " + cmd);
+  }
+  ~Pki() {
+    if (owned_) fs::remove_all(dir_);
+  }
+  std::string dir_;
+  bool owned_ = false;
+};
+
+std::vector<std::string> SecureArgs(const std::string& identity = "") {
+  std::vector<std::string> a = {"--security-dir", Pki::Dir()};
+  if (!identity.empty()) {
+    a.push_back("--security-identity");
+    a.push_back(identity);
+  }
+  return a;
+}
+
+dds::ParticipantOptions SecureOptions(const std::string& identity, const std::string& dir = Pki::Dir()) {
+  dds::ParticipantOptions o;
+  o.security = dds::SecurityFilesIn(dir, identity);
+  return o;
+}
+
+core::Mission LoadMission(const std::string& path) { return core::ParseMissionText(ReadText(path)); }
+
+double IdealRms(const core::Mission& m, int id) {
+  sim::SimOptions o;
+  o.record = false;
+  for (const auto& a : sim::Simulation(m, o).Run().metrics.agents) {
+    if (a.id == id) return a.rms_m;
+  }
+  return NAN;
+}
+
+/// The agent ids a watcher has heard from, for failure messages.
+std::string Seen(Watcher& w) {
+  std::string out = "seen:";
+  for (const auto& [id, h] : w.Agents()) out += " " + std::to_string(id) + (h.mission_id != 0 ? "(mission)" : "");
+  return out;
+}
+
+/// Counts the samples a reader takes.
+template <typename T>
+struct Counting {
+  std::atomic<int> n{0};
+  std::unique_ptr<dds::Reader<T>> r;
+  Counting(dds::Participant& p, const std::string& topic, const dds::ReaderQos& qos) {
+    r = std::make_unique<dds::Reader<T>>(p, topic, "", qos, [this](const T&, const fdds::SampleInfo& info) {
+      if (info.valid_data) n.fetch_add(1);
+    });
+  }
+};
+
+/// A secured swarm of mission 1's agents on `domain`, with a secured watcher ("server"
+/// identity) and swarm_ctl ("ctl" identity) publishing `mission_file`.
+struct SecureMission1 {
+  core::Mission m;
+  Swarm swarm;
+  Watcher watch;
+  std::uint64_t mid = 0;
+  SecureMission1(int domain, const std::string& dir, const std::string& mission_file)
+      : m(LoadMission(mission_file)), swarm(domain, dir), watch(domain, "", SecureOptions("server")) {
+    for (int id : m.AgentIds()) swarm.StartAgent(id, SecureArgs());
+  }
+};
+
+// (1) Security on: mission 1 with 3 processes flies as well as without (same bounds as
+// AgentRealtime.PaperMission1ThreeProcessesHoldTheFormation).
+TEST(SecureSwarm, PaperMission1FliesWithSecurityOn) {
+  const std::string file = Src("missions/paper_mission1.json");
+  SecureMission1 s(80, TestDir("secure_mission1"), file);
+  ASSERT_TRUE(s.watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 40))
+      << "secured agents did not announce to the secured watcher; " << Seen(s.watch);
+  const auto mid = s.swarm.StartMission(file, 2, SecureArgs());
+  ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), s.m.duration_s + 0.3, s.m.duration_s + 40, mid))
+      << "the secured mission did not run to its end; " << Seen(s.watch);
+  const auto shm = s.swarm.ShmFiles();
+  EXPECT_GE(s.swarm.StopAll(5.0), 0.0) << "an agent had to be killed";
+  for (const auto& [id, rc] : s.swarm.exit_codes()) EXPECT_EQ(rc, 0) << "agent " << id;
+  for (const auto& f : LeftoverShm(shm)) ADD_FAILURE() << "left behind: " << f;
+  const auto L = dds::ReadRecord(s.swarm.Record(s.m.leader_id));
+  for (const auto& slot : s.m.slots) {
+    const auto F = dds::ReadRecord(s.swarm.Record(slot.id));
+    const auto e = FormationErrors(F, L, slot.offset_m, slot.dz_m, s.m.steady_from_s, s.m.duration_s);
+    ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
+    const double rms = Rms(e), ideal = IdealRms(s.m, slot.id);
+    const auto st = ReadJson(s.swarm.Stats(slot.id));
+    std::printf("secured agent %d: steady RMS %.2f mm (ideal %.2f mm), leader samples %llu, latency p50 %.0f us "
+                "p99 %.0f us\n",
+                slot.id, rms * 1e3, ideal * 1e3, st["leader_samples_received"].get<unsigned long long>(),
+                st["latency_us"]["p50"].get<double>(), st["latency_us"]["p99"].get<double>());
+    EXPECT_LE(rms, 2.0 * ideal) << "agent " << slot.id;
+    EXPECT_LE(rms, 0.020) << "agent " << slot.id;
+    for (const auto& ev : st["leader_loss_events"]) {
+      EXPECT_GT(ev["t_s"].get<double>(), s.m.duration_s) << "agent " << slot.id << " lost its leader in flight";
+    }
+  }
+}
+
+/// Writes `n` hostile samples at 100 Hz on agent 0's state topic through `w`: NaN positions.
+void InjectNonFinite(dds::Writer<idl::AgentState>& w, int n) {
+  for (int i = 0; i < n; ++i) {
+    idl::AgentState st;
+    st.agent_id(0);
+    st.seq(1000000 + static_cast<std::uint32_t>(i));
+    st.mission_time_s(1e3);
+    st.position_m()[0] = NAN;
+    w.Write(st);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+// (2) A participant without certificates (plain DDS in this process) sees nothing of a
+// secured swarm and what it writes reaches no one: no state or announce sample, no match; its
+// NaN leader states, its mission and its land command change nothing.
+TEST(SecureSwarm, ParticipantWithoutCertificateSeesAndInjectsNothing) {
+  const int domain = 81;
+  const std::string file = MissionVariant("missions/paper_mission1.json", TestDir("secure_plain_intruder"),
+                                          "mission.json", {{"duration_s", "14"}, {"steady_from_s", "7"}});
+  SecureMission1 s(domain, fs::path(file).parent_path().string(), file);
+  ASSERT_TRUE(s.watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 40)) << Seen(s.watch);
+  const auto mid = s.swarm.StartMission(file, 1, SecureArgs());
+  ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 1.0, 40, mid)) << Seen(s.watch);
+
+  dds::ParticipantOptions plain;
+  plain.domain_id = domain;
+  plain.name = "intruder";
+  dds::Participant p(plain);
+  const dds::StateTiming timing{0.01, 3, 3};
+  {
+    // Reading first (a reader and a writer of one participant on one topic would match each
+    // other): the leader's state, announces, the mission swarm_ctl serves (transient local).
+    Counting<idl::AgentState> state(p, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
+    Counting<idl::AgentAnnounce> announce(p, std::string(dds::kAnnounceTopic), dds::AnnounceReaderQos());
+    Counting<idl::MissionSpec> mission(p, std::string(dds::kMissionTopic), dds::MissionReaderQos());
+    std::this_thread::sleep_for(std::chrono::seconds(3));  // a plain swarm matches in well under 1 s
+    EXPECT_EQ(state.n.load(), 0) << "the intruder read the leader's state";
+    EXPECT_EQ(announce.n.load(), 0) << "the intruder read announces";
+    EXPECT_EQ(mission.n.load(), 0) << "the intruder read the mission";
+    EXPECT_EQ(state.r->matched() + announce.r->matched() + mission.r->matched(), 0) << "an intruder's reader matched";
+  }
+  // Writing: NaN states as agent 0, a mission of its own and a land command for everyone.
+  dds::Writer<idl::AgentState> rogue(p, dds::StateTopic(0), "", dds::StateWriterQos(dds::Mode::kRealtime, timing));
+  dds::Writer<idl::MissionSpec> mw(p, std::string(dds::kMissionTopic), "", dds::MissionWriterQos());
+  dds::Writer<idl::Command> cw(p, std::string(dds::kCommandTopic), "", dds::CommandWriterQos());
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  dds::MissionMessage mm;
+  mm.mission_id = 42;
+  mm.start_time_ns = 0;
+  mm.mission = s.m;
+  auto mspec = dds::ToIdl(mm);
+  mw.Write(mspec);
+  dds::CommandMessage cm;
+  cm.command_id = 7;
+  cm.kind = dds::CommandKind::kLand;
+  cm.target_id = -1;
+  auto cmd = dds::ToIdl(cm);
+  cw.Write(cmd);
+  InjectNonFinite(rogue, 300);
+  EXPECT_EQ(rogue.matched() + mw.matched() + cw.matched(), 0) << "an intruder's writer matched a secured reader";
+
+  ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 6.0, 30, mid));
+  for (const auto& [id, h] : s.watch.Agents()) {
+    EXPECT_EQ(h.mission_id, mid) << "agent " << id << " took the intruder's mission";
+    EXPECT_EQ(h.status, core::AgentStatus::kFlying) << "agent " << id << " obeyed the intruder's command";
+    EXPECT_EQ(h.leader_non_finite + h.leader_implausible + h.leader_out_of_order + h.leader_wrong_sender, 0U)
+        << "agent " << id << " received the intruder's states";
+    if (id != s.m.leader_id) {
+      EXPECT_GT(h.leader_accepted, 100U) << "agent " << id << " (the secured path works)";
+    }
+  }
+  s.swarm.StopAll(5.0);
+}
+
+// (3) An agent's valid certificate does not let it write another agent's state topic. With
+// agent 1's identity: a writer on swarm/agent/0/state cannot be created (its own state topic
+// can, and it may read agent 0's state); agent 1's certificate with agent 0's (signed)
+// permissions is refused; and a participant that skips the local access checks (agent 1's
+// certificate with authentication and encryption but no access-control plugin, as a modified
+// binary would) is checked by the others: its writer on agent 0's state matches no reader.
+TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
+  const int domain = 82;
+  const std::string file = MissionVariant("missions/paper_mission1.json", TestDir("secure_permissions"),
+                                          "mission.json", {{"duration_s", "14"}, {"steady_from_s", "7"}});
+  SecureMission1 s(domain, fs::path(file).parent_path().string(), file);
+  ASSERT_TRUE(s.watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 40)) << Seen(s.watch);
+  const auto mid = s.swarm.StartMission(file, 1, SecureArgs());
+  ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 1.0, 40, mid)) << Seen(s.watch);
+  const dds::StateTiming timing{0.01, 3, 3};
+
+  {
+    auto o = SecureOptions("agent1");
+    o.domain_id = domain;
+    o.name = "agent1_impostor";
+    dds::Participant p(o);
+    EXPECT_THROW(dds::Writer<idl::AgentState>(p, dds::StateTopic(0), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)),
+                 dds::DdsError)
+        << "agent 1's identity may not write agent 0's state";
+    EXPECT_THROW(dds::Writer<idl::MissionSpec>(p, std::string(dds::kMissionTopic), "", dds::MissionWriterQos()),
+                 dds::DdsError)
+        << "an agent may not write missions";
+    EXPECT_THROW(dds::Writer<idl::Command>(p, std::string(dds::kCommandTopic), "", dds::CommandWriterQos()),
+                 dds::DdsError)
+        << "an agent may not write commands";
+    // Positive controls: its own state topic, and reading the leader.
+    EXPECT_NO_THROW(dds::Writer<idl::AgentState>(p, dds::StateTopic(1), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)));
+    Counting<idl::AgentState> leader(p, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+    while (leader.n.load() < 50 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_GE(leader.n.load(), 50) << "agent 1's identity could not read agent 0's state";
+  }
+  {
+    auto o = SecureOptions("agent1");
+    o.domain_id = domain;
+    o.security->permissions = dds::SecurityFilesIn(Pki::Dir(), "agent0").permissions;
+    EXPECT_THROW(dds::Participant{o}, dds::DdsError) << "agent 1's certificate with agent 0's permissions";
+  }
+  {
+    // No access-control plugin: nothing stops this participant locally.
+    const auto f = dds::SecurityFilesIn(Pki::Dir(), "agent1");
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
+    qos.name("agent1_no_access_control");
+    auto& props = qos.properties().properties();
+    props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.identity_ca);
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.identity_certificate);
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.private_key);
+    props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    fdds::DomainParticipant* p = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
+    ASSERT_NE(p, nullptr);
+    fdds::TypeSupport type(new idl::AgentStatePubSubType());
+    type.register_type(p);
+    fdds::Topic* topic = p->create_topic(dds::StateTopic(0), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::DataWriter* w = pub->create_datawriter(topic, dds::StateWriterQos(dds::Mode::kRealtime, timing));
+    ASSERT_NE(w, nullptr) << "without access control the writer is created locally";
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    for (int i = 0; i < 300; ++i) {
+      idl::AgentState st;
+      st.agent_id(0);
+      st.seq(2000000 + static_cast<std::uint32_t>(i));
+      st.mission_time_s(1e3);
+      st.position_m()[0] = NAN;
+      w->write(&st);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    fdds::PublicationMatchedStatus pm;
+    w->get_publication_matched_status(pm);
+    EXPECT_EQ(pm.total_count, 0) << "a writer without verified permissions matched a secured reader";
+    pub->delete_datawriter(w);
+    p->delete_publisher(pub);
+    p->delete_topic(topic);
+    factory->delete_participant(p);
+  }
+  ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 6.0, 30, mid));
+  for (const auto& [id, h] : s.watch.Agents()) {
+    EXPECT_EQ(h.leader_non_finite + h.leader_implausible + h.leader_out_of_order + h.leader_wrong_sender, 0U)
+        << "agent " << id << " received forged leader states";
+    EXPECT_EQ(h.status, core::AgentStatus::kFlying) << "agent " << id;
+  }
+  s.swarm.StopAll(5.0);
+}
+
+// (4) A certificate from another CA (a complete PKI of its own, same subject names: made by
+// make_pki.sh --extra-ca) is refused: its holder authenticates no one and matches nothing,
+// while a participant of the swarm's CA on the same domain does. Mixing the foreign
+// certificate with the swarm's CA is caught before DDS, naming the file.
+TEST(SecureIdentity, CertificateFromAnotherCaIsRefused) {
+  const int domain = 83;
+  Swarm swarm(domain, TestDir("secure_foreign_ca"));
+  Watcher watch(domain, "", SecureOptions("server"));
+  for (int id : {0, 1}) swarm.StartAgent(id, SecureArgs());
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 2; }, 40)) << "positive control; " << Seen(watch);
+
+  auto o = SecureOptions("agent1", Pki::Dir() + "/extra_ca");
+  o.domain_id = domain;
+  o.name = "foreign";
+  dds::Participant p(o);
+  std::mutex mu;
+  int authorized = 0, refused = 0;
+  p.OnAuthentication([&](const std::string&, bool ok) {
+    std::lock_guard<std::mutex> lock(mu);
+    (ok ? authorized : refused)++;
+  });
+  const dds::StateTiming timing{0.01, 3, 3};
+  // A reader of what the agents write and a writer of what they (and the watcher) read; no
+  // reader and writer on the same topic here, or they would match each other locally.
+  Counting<idl::AgentState> state(p, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
+  dds::Writer<idl::AgentAnnounce> aw(p, std::string(dds::kAnnounceTopic), "", dds::AnnounceWriterQos());
+  std::this_thread::sleep_for(std::chrono::seconds(6));
+  EXPECT_EQ(state.n.load(), 0) << "the foreign participant received agent 0's state";
+  EXPECT_EQ(state.r->matched(), 0) << "the foreign participant's reader matched agent 0's writer";
+  EXPECT_EQ(aw.matched(), 0) << "the foreign participant's announce writer matched a swarm reader";
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    EXPECT_EQ(authorized, 0) << "the foreign participant authenticated a swarm participant";
+    std::printf("foreign participant: %d authentication failures reported, %d successes\n", refused, authorized);
+  }
+  EXPECT_GE(watch.Agents().size(), 2U);
+  {
+    // Positive control: the same reader with the swarm CA's agent 1 identity gets agent 0's state.
+    auto ok = SecureOptions("agent1");
+    ok.domain_id = domain;
+    dds::Participant q(ok);
+    Counting<idl::AgentState> good(q, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+    while (good.n.load() < 20 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_GE(good.n.load(), 20) << "positive control: the swarm CA's agent 1 identity reads agent 0's state";
+  }
+  EXPECT_EQ(state.n.load(), 0) << "the foreign participant received agent 0's state";
+
+  // The foreign certificate under the swarm's CA: refused before any DDS traffic.
+  auto mixed = SecureOptions("agent1");
+  mixed.security->identity_certificate = Pki::Dir() + "/extra_ca/agent1/cert.pem";
+  mixed.security->private_key = Pki::Dir() + "/extra_ca/agent1/key.pem";
+  try {
+    dds::Participant bad(mixed);
+    ADD_FAILURE() << "a certificate of another CA was accepted locally";
+  } catch (const dds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("extra_ca/agent1/cert.pem"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not valid under the identity CA"), std::string::npos) << e.what();
+  }
+  swarm.StopAll(5.0);
+}
+
+// Bad or missing files: a clear error naming the file, from the library and from the binaries.
+TEST(SecurityFiles, BadFilesAreNamed) {
+  const std::string dir = TestDir("secure_bad_files");
+  auto expect_error = [](const dds::SecurityFiles& f, const std::string& needle) {
+    try {
+      dds::CheckSecurityFiles(f);
+      ADD_FAILURE() << "accepted; expected an error with '" << needle << "'";
+    } catch (const dds::DdsError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  EXPECT_NO_THROW(dds::CheckSecurityFiles(dds::SecurityFilesIn(Pki::Dir(), "agent0")));
+  expect_error(dds::SecurityFilesIn(Pki::Dir(), "agent99"), "agent99/cert.pem' does not exist");
+  auto f = dds::SecurityFilesIn(Pki::Dir(), "agent0");
+  std::ofstream(dir + "/junk.pem") << "not a certificate\n";
+  f.identity_certificate = dir + "/junk.pem";
+  expect_error(f, "junk.pem' is not a PEM X.509 certificate");
+  f = dds::SecurityFilesIn(Pki::Dir(), "agent0");
+  f.private_key = dds::SecurityFilesIn(Pki::Dir(), "agent1").private_key;
+  expect_error(f, "agent1/key.pem' does not belong to the certificate");
+  f = dds::SecurityFilesIn(Pki::Dir(), "agent0");
+  f.permissions = Pki::Dir() + "/extra_ca/agent0/permissions.p7s";
+  expect_error(f, "extra_ca/agent0/permissions.p7s' is not signed by the permissions CA");
+  f = dds::SecurityFilesIn(Pki::Dir(), "agent0");
+  f.governance = Pki::Dir() + "/governance.xml";  // the unsigned XML
+  expect_error(f, "governance.xml' is not an S/MIME signed document");
+
+  // The binaries: exit 1 (2 for a missing directory, a CLI error) with the file named.
+  Proc agent({Bin("swarm_agent"), "--id", "99", "--domain", "84", "--security-dir", Pki::Dir()}, dir + "/agent.log");
+  EXPECT_EQ(agent.Wait(20), 1);
+  EXPECT_NE(ReadText(dir + "/agent.log").find("agent99/cert.pem' does not exist"), std::string::npos)
+      << ReadText(dir + "/agent.log");
+  Proc ctl({Bin("swarm_ctl"), "watch", "--duration-s", "1", "--domain", "84", "--security-dir", dir + "/nope"},
+           dir + "/ctl.log");
+  EXPECT_EQ(ctl.Wait(20), 2);
+  EXPECT_NE(ReadText(dir + "/ctl.log").find("nope"), std::string::npos) << ReadText(dir + "/ctl.log");
+  Proc ctl2({Bin("swarm_ctl"), "watch", "--duration-s", "1", "--domain", "84", "--security-dir", Pki::Dir(),
+             "--security-identity", "agent99"},
+            dir + "/ctl2.log");
+  EXPECT_EQ(ctl2.Wait(20), 1);
+  EXPECT_NE(ReadText(dir + "/ctl2.log").find("agent99/cert.pem"), std::string::npos) << ReadText(dir + "/ctl2.log");
+}
+
+}  // namespace
+}  // namespace swarm::test
