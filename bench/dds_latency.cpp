@@ -4,12 +4,19 @@
 // Results and how to reproduce them: docs/benchmarks.md "DDS agents".
 //
 //   swarm_bench_dds_latency [--domain 70] [--duration-s 20] [--out FILE.json]
+//   swarm_bench_dds_latency --security [--domain 70] [--duration-s 20] [--out FILE.json]
+// --security: the same 3-agent mission flown twice at once, without DDS Security on DOMAIN and
+// with it (scripts/make_pki.sh, docs/security.md) on DOMAIN+1, side by side under the same
+// machine load; no raw probe.
 #include <sched.h>
 #include <signal.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -24,6 +31,7 @@ namespace swarm::bench {
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
+namespace fs = std::filesystem;
 using test::Proc;
 
 std::atomic<bool> g_stop{false};
@@ -121,6 +129,75 @@ int Probe(bool publisher, int domain, double rate_hz, const std::string& out) {
   return rc;
 }
 
+/// Plain vs secured swarm, flown at the same time (docs/benchmarks.md "DDS Security overhead").
+int RunSecurity(int domain, double duration_s, const std::string& out_path) {
+  const std::string dir = test::TestDir("bench_dds_latency_security");
+  const std::string pki = dir + "/pki";
+  const std::string cmd = "bash " + test::Src("scripts/make_pki.sh") + " " + pki + " --agents 0-2 >/dev/null";
+  if (std::system(cmd.c_str()) != 0) {
+    std::fprintf(stderr, "make_pki.sh failed\n");
+    return 1;
+  }
+  const std::string mission = test::MissionVariant("missions/paper_mission1.json", dir, "mission.json",
+                                                   {{"duration_s", std::to_string(duration_s)},
+                                                    {"steady_from_s", std::to_string(duration_s / 2)}});
+  const std::vector<std::string> sec = {"--security-dir", pki};
+  fs::create_directories(dir + "/plain");
+  fs::create_directories(dir + "/secure");
+  int rc = 0;
+  nlohmann::json result = {{"duration_s", duration_s}, {"plain", nlohmann::json::object()},
+                           {"secure", nlohmann::json::object()}};
+  {
+    test::Swarm plain(domain, dir + "/plain");
+    test::Swarm secure(domain + 1, dir + "/secure");
+    dds::ParticipantOptions so;
+    so.security = dds::SecurityFilesIn(pki, "server");
+    test::Watcher wp(domain);
+    test::Watcher ws(domain + 1, "", so);
+    for (int id : {0, 1, 2}) {
+      plain.StartAgent(id);
+      secure.StartAgent(id, sec);
+    }
+    if (!wp.WaitFor([](const auto& a) { return a.size() >= 3; }, 40) ||
+        !ws.WaitFor([](const auto& a) { return a.size() >= 3; }, 40)) {
+      std::fprintf(stderr, "agents did not come up\n");
+      return 1;
+    }
+    const auto mp = plain.StartMission(mission, 2);
+    const auto ms = secure.StartMission(mission, 2, sec);
+    if (!wp.WaitMissionTime({0, 1, 2}, duration_s + 0.2, duration_s + 40, mp) ||
+        !ws.WaitMissionTime({0, 1, 2}, duration_s + 0.2, duration_s + 40, ms)) {
+      std::fprintf(stderr, "mission did not finish\n");
+      return 1;
+    }
+    plain.StopAll(5.0);
+    secure.StopAll(5.0);
+    std::printf("| agent 0 -> agent N | DDS Security | samples | p50 [us] | p90 [us] | p99 [us] | max [us] |\n"
+                "|---|---|---|---|---|---|---|\n");
+    std::map<std::string, std::pair<double, double>> worst;  // p50, p99 of the worst follower
+    for (const auto& [name, sw] : {std::pair<std::string, test::Swarm*>{"plain", &plain}, {"secure", &secure}}) {
+      for (int id : {1, 2}) {
+        const auto l = test::ReadJson(sw->Stats(id))["latency_us"];
+        result[name][std::to_string(id)] = l;
+        worst[name].first = std::max(worst[name].first, l["p50"].get<double>());
+        worst[name].second = std::max(worst[name].second, l["p99"].get<double>());
+        std::printf("| agent 0 -> agent %d | %s | %zu | %.0f | %.0f | %.0f | %.0f |\n", id,
+                    name == "plain" ? "off" : "on (PKI-DH, Access-Permissions, AES-GCM)", l["samples"].get<std::size_t>(),
+                    l["p50"].get<double>(), l["p90"].get<double>(), l["p99"].get<double>(), l["max"].get<double>());
+        if (l["samples"].get<std::size_t>() == 0) rc = 1;
+      }
+    }
+    const double r50 = worst["secure"].first / worst["plain"].first;
+    const double r99 = worst["secure"].second / worst["plain"].second;
+    result["ratio_p50"] = r50;
+    result["ratio_p99"] = r99;
+    std::printf("\nsecured / plain (worst follower of each): p50 %.2fx, p99 %.2fx\n", r50, r99);
+  }
+  fs::remove_all(pki);
+  if (!out_path.empty()) std::ofstream(out_path) << result.dump(2) << "\n";
+  return rc;
+}
+
 int Run(int domain, double duration_s, const std::string& out_path) {
   const std::string dir = test::TestDir("bench_dds_latency");
   const std::string mission = test::MissionVariant("missions/paper_mission1.json", dir, "mission.json",
@@ -194,9 +271,11 @@ int main(int argc, char** argv) {
   double duration_s = 20.0;
   std::string out, probe_sub;
   bool probe_pub = false;
+  bool security = false;
   app.add_option("--domain", domain)->check(CLI::Range(0, 232));
   app.add_option("--duration-s", duration_s)->check(CLI::Range(5.0, 600.0));
   app.add_option("--out", out, "also write the results as JSON");
+  app.add_flag("--security", security, "compare a plain and a secured swarm (DOMAIN and DOMAIN+1) instead");
   app.add_flag("--probe-pub", probe_pub, "(internal) run the raw probe publisher");
   app.add_option("--probe-sub", probe_sub, "(internal) run the raw probe subscriber, write stats here");
   CLI11_PARSE(app, argc, argv);
@@ -206,5 +285,6 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   if (probe_pub) return swarm::bench::Probe(true, domain, 100.0, "");
   if (!probe_sub.empty()) return swarm::bench::Probe(false, domain, 100.0, probe_sub);
+  if (security) return swarm::bench::RunSecurity(domain, duration_s, out);
   return swarm::bench::Run(domain, duration_s, out);
 }
