@@ -10,6 +10,7 @@
 #     -r HZ       state publish rate (default 100)
 #     -p FILE     Fast DDS XML profile for every process (e.g. agent/profiles/udp_only.xml)
 #     -s HOST:PORT  use a Fast DDS Discovery Server (start one with: fastdds discovery -i 0 -l HOST -p PORT)
+#     -S PKI_DIR  DDS Security with this PKI (scripts/make_pki.sh; agents as agent<id>, swarm_ctl as ctl)
 #     -b DIR      build directory with agent/swarm_agent and agent/swarm_ctl (default: build)
 #     -l DIR      log directory (default: a new /tmp/swarm-launch.XXXXXX)
 #     -t SECONDS  stop after this long (default: the mission duration + 3 s; 0 = until Ctrl-C)
@@ -26,6 +27,7 @@ domain=0
 rate=100
 profile=""
 dserver=""
+pki=""
 build="$here/build"
 logdir=""
 duration=""
@@ -34,7 +36,7 @@ watch=0
 rt_prio=10
 nice_value=0
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit 2; }
-while getopts ":m:n:d:r:p:s:b:l:t:P:N:kwh" opt; do
+while getopts ":m:n:d:r:p:s:S:b:l:t:P:N:kwh" opt; do
   case "$opt" in
     m) mission="$OPTARG" ;;
     n) followers="$OPTARG" ;;
@@ -42,6 +44,7 @@ while getopts ":m:n:d:r:p:s:b:l:t:P:N:kwh" opt; do
     r) rate="$OPTARG" ;;
     p) profile="$OPTARG" ;;
     s) dserver="$OPTARG" ;;
+    S) pki="$OPTARG" ;;
     b) build="$OPTARG" ;;
     l) logdir="$OPTARG" ;;
     t) duration="$OPTARG" ;;
@@ -78,6 +81,7 @@ mkdir -p "$logdir"
 common=(--domain "$domain")
 [[ -n "$profile" ]] && common+=(--profile "$profile")
 [[ -n "$dserver" ]] && common+=(--discovery-server "$dserver")
+[[ -n "$pki" ]] && common+=(--security-dir "$pki")
 
 pids=()
 cleanup() {
