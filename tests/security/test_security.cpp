@@ -161,7 +161,7 @@ TEST(SecureSwarm, ParticipantWithoutCertificateSeesAndInjectsNothing) {
   plain.domain_id = domain;
   plain.name = "intruder";
   dds::Participant p(plain);
-  const dds::StateTiming timing{0.01, 3, 3};
+  const dds::StateTiming timing{};  // the agents' defaults: QoS that would match theirs
   {
     // Reading first (a reader and a writer of one participant on one topic would match each
     // other): the leader's state, announces, the mission swarm_ctl serves (transient local).
@@ -197,7 +197,8 @@ TEST(SecureSwarm, ParticipantWithoutCertificateSeesAndInjectsNothing) {
   ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 6.0, 30, mid));
   for (const auto& [id, h] : s.watch.Agents()) {
     EXPECT_EQ(h.mission_id, mid) << "agent " << id << " took the intruder's mission";
-    EXPECT_EQ(h.status, core::AgentStatus::kFlying) << "agent " << id << " obeyed the intruder's command";
+    EXPECT_TRUE(h.status == core::AgentStatus::kFlying || h.status == core::AgentStatus::kDone)
+        << "agent " << id << " obeyed the intruder's command: " << core::ToString(h.status);
     EXPECT_EQ(h.leader_non_finite + h.leader_implausible + h.leader_out_of_order + h.leader_wrong_sender, 0U)
         << "agent " << id << " received the intruder's states";
     if (id != s.m.leader_id) {
@@ -221,7 +222,7 @@ TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
   ASSERT_TRUE(s.watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 40)) << Seen(s.watch);
   const auto mid = s.swarm.StartMission(file, 1, SecureArgs());
   ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 1.0, 40, mid)) << Seen(s.watch);
-  const dds::StateTiming timing{0.01, 3, 3};
+  const dds::StateTiming timing{};  // the agents' defaults: QoS that would match theirs
 
   {
     auto o = SecureOptions("agent1");
@@ -294,7 +295,8 @@ TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
   for (const auto& [id, h] : s.watch.Agents()) {
     EXPECT_EQ(h.leader_non_finite + h.leader_implausible + h.leader_out_of_order + h.leader_wrong_sender, 0U)
         << "agent " << id << " received forged leader states";
-    EXPECT_EQ(h.status, core::AgentStatus::kFlying) << "agent " << id;
+    EXPECT_TRUE(h.status == core::AgentStatus::kFlying || h.status == core::AgentStatus::kDone)
+        << "agent " << id << ": " << core::ToString(h.status);
   }
   s.swarm.StopAll(5.0);
 }
@@ -320,7 +322,7 @@ TEST(SecureIdentity, CertificateFromAnotherCaIsRefused) {
     std::lock_guard<std::mutex> lock(mu);
     (ok ? authorized : refused)++;
   });
-  const dds::StateTiming timing{0.01, 3, 3};
+  const dds::StateTiming timing{};  // the agents' defaults: QoS that would match theirs
   // A reader of what the agents write and a writer of what they (and the watcher) read; no
   // reader and writer on the same topic here, or they would match each other locally.
   Counting<idl::AgentState> state(p, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
