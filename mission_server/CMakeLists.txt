@@ -25,6 +25,7 @@ add_library(swarm_server_lib STATIC
   src/service.cpp
   src/dds_bridge.cpp
   src/time_util.cpp
+  src/storage.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/gen/schema.cpp
 )
 add_library(swarm::server ALIAS swarm_server_lib)

@@ -30,4 +30,17 @@ if(TARGET swarm::server)
     SOURCES server/test_sse.cpp
     LIBS swarm::server_http)
   add_dependencies(test_server_sse swarm_server swarm_agent)
+
+  # The data directory on a full or read-only filesystem: a tmpfs mounted in the test's own
+  # mount namespace (needs root; exit code 77 = skipped otherwise). One ctest entry running
+  # both cases; its own main() makes the namespace before any thread starts.
+  add_executable(test_server_storage_faults server/test_storage_faults.cpp)
+  target_link_libraries(test_server_storage_faults PRIVATE swarm::server_http SQLite::SQLite3 GTest::gtest
+                                                           swarm::warnings)
+  target_compile_definitions(test_server_storage_faults PRIVATE
+    SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(test_server_storage_faults swarm_server swarm_agent)
+  add_test(NAME ServerStorageFaults COMMAND test_server_storage_faults)
+  set_tests_properties(ServerStorageFaults PROPERTIES LABELS "faults;integration" TIMEOUT 400
+                                                      SKIP_RETURN_CODE 77)
 endif()

@@ -415,6 +415,12 @@ void HttpApi::Impl::ServeLog(Ctx& c) {
     } catch (const std::exception& e) {
       std::error_code ec;
       fs::remove(tmp, ec);
+      if (const StorageStatus st = svc.Storage(); !st.ok()) {
+        throw ApiError(503, StorageErrorCode(st.state),
+                       "CSV export needs room in the data directory: " + st.message +
+                           "; the protobuf log (format=protobuf) is served without it",
+                       "", json{{"storage", ToString(st.state)}});
+      }
       throw ApiError(500, "internal", std::string("CSV export failed: ") + e.what(), "");
     }
     std::error_code ec;

@@ -115,6 +115,10 @@ int ServerMain(int argc, char** argv) {
   app.add_option("--complete-grace-s", svc.complete_grace_s, "after a mission's duration, wait this long for its last samples")
       ->check(CLI::Range(0.1, 600.0))
       ->capture_default_str();
+  app.add_option("--storage-probe-s", svc.storage_probe_s,
+                 "how often the data directory is checked for space and writability (docs/server.md)")
+      ->check(CLI::Range(0.05, 3600.0))
+      ->capture_default_str();
   app.add_option("--max-body-bytes", http.max_body_bytes, "largest accepted request body (larger: 413)")
       ->check(CLI::Range(std::size_t{1024}, std::size_t{64} << 20))
       ->capture_default_str();

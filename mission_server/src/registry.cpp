@@ -10,6 +10,17 @@
 
 namespace swarm::server {
 
+bool RegistryError::storage() const {
+  switch (sqlite_code_ & 0xff) {
+    case SQLITE_FULL:
+    case SQLITE_READONLY:
+    case SQLITE_IOERR:
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM: return true;
+    default: return sys_errno_ != 0;
+  }
+}
+
 std::string_view ToString(MissionStatus s) {
   switch (s) {
     case MissionStatus::kPending: return "pending";
@@ -86,15 +97,17 @@ struct Registry::Impl {
   }
 
   [[noreturn]] void Fail(const std::string& what) const {
-    throw RegistryError("registry: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : "no database"));
+    throw RegistryError("registry: " + what + ": " + (db != nullptr ? sqlite3_errmsg(db) : "no database"),
+                        db != nullptr ? sqlite3_extended_errcode(db) : 0, db != nullptr ? sqlite3_system_errno(db) : 0);
   }
 
   void Exec(const char* sql) const {
     char* err = nullptr;
-    if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &err);
+    if (rc != SQLITE_OK) {
       const std::string msg = err != nullptr ? err : "?";
       sqlite3_free(err);
-      throw RegistryError(std::string("registry: ") + msg);
+      throw RegistryError(std::string("registry: ") + msg, sqlite3_extended_errcode(db), sqlite3_system_errno(db));
     }
   }
 

@@ -198,8 +198,22 @@ MissionService::MissionService(ServiceOptions options)
   if (!(opt_.batch_rate_hz > 0.0 && opt_.batch_rate_hz <= 1000.0)) {
     throw std::invalid_argument("batch rate must be in (0, 1000] Hz");
   }
-  fs::create_directories(opt_.data_dir / "logs");
-  registry_ = std::make_unique<Registry>(opt_.data_dir / "registry.sqlite3");
+  std::error_code ec;
+  fs::create_directories(opt_.data_dir / "logs", ec);
+  probe_ = ProbeStorage(opt_.data_dir, opt_.min_free_bytes);
+  probe_.since_real_ns = RealNs();
+  if (ec) throw std::runtime_error("cannot create " + (opt_.data_dir / "logs").string() + ": " + ec.message());
+  try {
+    registry_ = std::make_unique<Registry>(opt_.data_dir / "registry.sqlite3");
+  } catch (const RegistryError& e) {
+    // Say what is wrong with the directory, not only what SQLite saw.
+    if (!probe_.ok()) throw RegistryError(std::string(e.what()) + "; " + probe_.message, e.sqlite_code(), e.sys_errno());
+    throw;
+  }
+  if (!probe_.ok()) {
+    spdlog::error("storage: {}: new missions are refused (503) until it is writable; reads and telemetry go on",
+                  probe_.message);
+  }
 }
 
 MissionService::~MissionService() { Stop(); }
@@ -257,6 +271,7 @@ void MissionService::Start() {
   }
   next_live_mono_ns_ = MonoNs();
   worker_ = std::thread([this] { Run(); });
+  probe_thread_ = std::thread([this] { ProbeLoop(); });
 }
 
 void MissionService::Stop() {
@@ -268,6 +283,11 @@ void MissionService::Stop() {
     in_.cv.notify_all();
   }
   if (worker_.joinable()) worker_.join();
+  {
+    std::lock_guard<std::mutex> lock(storage_mu_);
+    probe_cv_.notify_all();
+  }
+  if (probe_thread_.joinable()) probe_thread_.join();
   std::lock_guard<std::mutex> lock(mu_);
   {
     // What arrived after the worker's last pass is still recorded.
@@ -294,7 +314,129 @@ void MissionService::Stop() {
   }
   for (auto& [id, s] : streams_) s->Close();
   live_.Close();
+  if (!deferred_.empty()) {
+    next_deferred_try_mono_ns_ = 0;
+    ApplyDeferredLocked();
+    for (const auto& [what, fn] : deferred_) spdlog::error("storage: stopping with a registry write not stored: {}", what);
+  }
   started_ = false;
+}
+
+// ---- storage health ----------------------------------------------------------------------
+
+StorageStatus MissionService::Storage() const {
+  std::lock_guard<std::mutex> lock(storage_mu_);
+  if (!probe_.ok() || !write_error_) return probe_;
+  return *write_error_;
+}
+
+void MissionService::SetStorage(StorageStatus st, bool from_probe) {
+  std::lock_guard<std::mutex> lock(storage_mu_);
+  auto effective = [this] { return !probe_.ok() || !write_error_ ? probe_ : *write_error_; };
+  const StorageStatus before = effective();
+  const std::int64_t now = RealNs();
+  if (from_probe) {
+    st.since_real_ns = st.state == probe_.state ? probe_.since_real_ns : now;
+    probe_ = std::move(st);
+    // Nothing waits to be written and the directory takes a write again: trust it (the next
+    // registry write tells otherwise).
+    if (probe_.ok() && deferred_count_.load() == 0) write_error_.reset();
+  } else if (st.ok()) {
+    write_error_.reset();
+  } else {
+    st.since_real_ns = !before.ok() ? before.since_real_ns : now;
+    write_error_ = std::move(st);
+  }
+  const StorageStatus after = effective();
+  if (before.ok() && !after.ok()) {
+    ++storage_failures_;
+    degraded_since_real_ns_ = now;
+    spdlog::error("storage: {}: new missions are refused (503) until it is writable; reads and telemetry go on",
+                  after.message);
+  } else if (!before.ok() && after.ok()) {
+    spdlog::info("storage: the data directory {} is writable again ({} s after it failed)", opt_.data_dir.string(),
+                 static_cast<long long>((now - degraded_since_real_ns_) / kNsPerS));
+  } else if (!after.ok() && before.state != after.state) {
+    spdlog::error("storage: {}", after.message);
+  }
+}
+
+void MissionService::NoteStorageFailure(const RegistryError& e, const std::string& what) {
+  StorageStatus st;
+  switch (e.sqlite_code() & 0xff) {
+    case 13:  // SQLITE_FULL
+      st.state = StorageStatus::State::kFull;
+      break;
+    case 8:  // SQLITE_READONLY
+      st.state = StorageStatus::State::kReadOnly;
+      break;
+    default:
+      st.state = e.sys_errno() != 0 ? StateOfErrno(e.sys_errno()) : StorageStatus::State::kError;
+  }
+  const StorageStatus probe = ProbeStorage(opt_.data_dir, 0);
+  st.free_bytes = probe.free_bytes;
+  const std::string dir = "the data directory " + opt_.data_dir.string();
+  st.message = (st.state == StorageStatus::State::kFull       ? dir + " is full"
+                : st.state == StorageStatus::State::kReadOnly ? dir + " is read-only"
+                                                              : dir + " cannot be written") +
+               (st.free_bytes ? " (" + std::to_string(*st.free_bytes) + " bytes free)" : std::string()) + ": " + what +
+               " failed: " + e.what();
+  SetStorage(std::move(st), false);
+}
+
+void MissionService::ProbeLoop() {
+  std::unique_lock<std::mutex> lock(storage_mu_);
+  while (!stop_.load()) {
+    lock.unlock();
+    StorageStatus st = ProbeStorage(opt_.data_dir, opt_.min_free_bytes);
+    SetStorage(std::move(st), true);
+    lock.lock();
+    probe_cv_.wait_for(lock, std::chrono::duration<double>(opt_.storage_probe_s), [this] { return stop_.load(); });
+  }
+}
+
+void MissionService::StoreOrDefer(const std::string& what, std::function<void()> write) {
+  if (deferred_.empty()) {
+    try {
+      write();
+      return;
+    } catch (const RegistryError& e) {
+      if (!e.storage()) throw;
+      NoteStorageFailure(e, what);
+    }
+  }
+  spdlog::warn("storage: deferred until the data directory is writable: {}", what);
+  deferred_.emplace_back(what, std::move(write));
+  deferred_count_.store(deferred_.size());
+}
+
+void MissionService::ApplyDeferredLocked() {
+  if (deferred_.empty()) return;
+  const std::int64_t mono = MonoNs();
+  if (mono < next_deferred_try_mono_ns_) return;
+  next_deferred_try_mono_ns_ = mono + Ns(opt_.storage_probe_s);
+  {
+    std::lock_guard<std::mutex> lock(storage_mu_);
+    if (!probe_.ok()) return;
+  }
+  std::size_t applied = 0;
+  while (!deferred_.empty()) {
+    try {
+      deferred_.front().second();
+    } catch (const RegistryError& e) {
+      if (e.storage()) {
+        NoteStorageFailure(e, deferred_.front().first);
+        break;
+      }
+      spdlog::error("storage: a deferred registry write failed and is dropped: {}: {}", deferred_.front().first,
+                    e.what());
+    }
+    deferred_.pop_front();
+    ++applied;
+  }
+  deferred_count_.store(deferred_.size());
+  if (applied > 0) spdlog::info("storage: {} deferred registry writes stored, {} left", applied, deferred_.size());
+  if (deferred_.empty()) SetStorage(StorageStatus{}, false);
 }
 
 void MissionService::Recover() {
@@ -310,8 +452,10 @@ void MissionService::Recover() {
   }
   // At most one mission is dispatched at a time; an older one left over is interrupted.
   for (std::size_t i = 0; i + 1 < dispatched.size(); ++i) {
-    registry_->SetStatus(dispatched[i].id, MissionStatus::kInterrupted, now,
-                         "server restarted; a later mission had been dispatched");
+    const std::string id = dispatched[i].id;
+    StoreOrDefer("status interrupted of " + id, [this, id, now] {
+      registry_->SetStatus(id, MissionStatus::kInterrupted, now, "server restarted; a later mission had been dispatched");
+    });
   }
   if (dispatched.empty()) return;
   MissionRecord rec = dispatched.back();
@@ -319,7 +463,9 @@ void MissionService::Recover() {
   try {
     t->mission = core::ParseMissionText(rec.mission_json);
   } catch (const core::MissionError& e) {
-    registry_->SetStatus(rec.id, MissionStatus::kInterrupted, now, std::string("stored mission unreadable: ") + e.what());
+    const std::string why = std::string("stored mission unreadable: ") + e.what();
+    StoreOrDefer("status interrupted of " + rec.id,
+                 [this, id = rec.id, now, why] { registry_->SetStatus(id, MissionStatus::kInterrupted, now, why); });
     return;
   }
   t->rec = rec;
@@ -396,6 +542,7 @@ void MissionService::Run() {
     try {
       std::lock_guard<std::mutex> lock(mu_);
       ProcessInbox(samples, announces, gone);
+      ApplyDeferredLocked();
       Tick(RealNs(), MonoNs());
     } catch (const std::exception& e) {
       spdlog::error("service worker: {}", e.what());  // e.g. the registry's disk is full; keep serving
@@ -552,19 +699,24 @@ void MissionService::PublishStatus(Tracker& t, MissionStatus st, const std::stri
 
 void MissionService::DispatchNext(std::int64_t real_ns) {
   const std::int64_t mono = MonoNs();
+  // A mission that cannot be recorded waits in the queue until the storage is back.
+  if (!deferred_.empty() || !Storage().ok()) return;
   for (const MissionRecord& rec : registry_->Unfinished()) {
     if (rec.status != MissionStatus::kPending || rec.dds_mission_id != 0) continue;
     core::Mission mission;
     try {
       mission = core::ParseMissionText(rec.mission_json);
     } catch (const core::MissionError& e) {
-      registry_->SetStatus(rec.id, MissionStatus::kFailed, real_ns, std::string("stored mission unreadable: ") + e.what());
+      const std::string why = std::string("stored mission unreadable: ") + e.what();
+      StoreOrDefer("status failed of " + rec.id,
+                   [this, id = rec.id, real_ns, why] { registry_->SetStatus(id, MissionStatus::kFailed, real_ns, why); });
       continue;
     }
     const std::vector<int> missing = MissingAgentsLocked(rec.agent_ids, mono);
     if (!missing.empty()) {
       const std::string why = "agents not available when the mission's turn came: " + IdList(missing);
-      registry_->SetStatus(rec.id, MissionStatus::kFailed, real_ns, why);
+      StoreOrDefer("status failed of " + rec.id,
+                   [this, id = rec.id, real_ns, why] { registry_->SetStatus(id, MissionStatus::kFailed, real_ns, why); });
       if (auto it = streams_.find(rec.id); it != streams_.end()) {
         SseEvent e;
         e.text = std::make_shared<const std::string>(
@@ -586,7 +738,13 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
     const std::uint64_t dds_id = std::max<std::uint64_t>(static_cast<std::uint64_t>(real_ns), last_dds_id_ + 1);
     last_dds_id_ = dds_id;
     const std::int64_t start_ns = real_ns + Ns(opt_.start_delay_s);
-    registry_->SetDispatched(rec.id, dds_id, start_ns);
+    try {
+      registry_->SetDispatched(rec.id, dds_id, start_ns);
+    } catch (const RegistryError& e) {
+      if (!e.storage()) throw;
+      NoteStorageFailure(e, "dispatching " + rec.id);
+      return;  // still pending; dispatched when the storage is back
+    }
     t->rec.dds_mission_id = dds_id;
     t->rec.start_ns = start_ns;
     t->msg.mission_id = dds_id;
@@ -627,7 +785,10 @@ void MissionService::Finish(MissionStatus st, const std::string& reason, std::in
   const double wall = std::max(0.0, std::min(Seconds(real_ns - t.rec.start_ns), t.mission.duration_s));
   const std::string metrics = core::ToJson(t.metrics->Result(wall)).dump();
   try {
-    registry_->SetStatus(t.rec.id, st, real_ns, reason, metrics);
+    StoreOrDefer("final status " + std::string(ToString(st)) + " of " + t.rec.id,
+                 [this, id = t.rec.id, st, real_ns, reason, metrics] {
+                   registry_->SetStatus(id, st, real_ns, reason, metrics);
+                 });
   } catch (const std::exception& e) {
     spdlog::error("mission {}: cannot store its final status {}: {}", t.rec.id, ToString(st), e.what());
   }
@@ -657,7 +818,9 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
         if (real_ns >= t.rec.start_ns) {
           t.phase = Tracker::Phase::kRunning;
           t.last_sample_real_ns = std::max(t.last_sample_real_ns, real_ns);
-          registry_->SetStatus(t.rec.id, MissionStatus::kRunning, real_ns, "started");
+          StoreOrDefer("status running of " + t.rec.id, [this, id = t.rec.id, real_ns] {
+            registry_->SetStatus(id, MissionStatus::kRunning, real_ns, "started");
+          });
           t.rec.status = MissionStatus::kRunning;
           PublishStatus(t, MissionStatus::kRunning, "started", real_ns);
         }
@@ -666,7 +829,9 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
         if (t.got_sample) {
           t.phase = Tracker::Phase::kRunning;
           const std::string why = "tracking resumed after a server restart";
-          registry_->SetStatus(t.rec.id, MissionStatus::kRunning, real_ns, why);
+          StoreOrDefer("status running of " + t.rec.id, [this, id = t.rec.id, real_ns, why] {
+            registry_->SetStatus(id, MissionStatus::kRunning, real_ns, why);
+          });
           t.rec.status = MissionStatus::kRunning;
           PublishStatus(t, MissionStatus::kRunning, why, real_ns);
           // Serve it again on the transient-local topic for agents that join late.
@@ -785,6 +950,18 @@ void MissionService::EmitLiveBatch(std::int64_t real_ns, std::int64_t mono_ns) {
 
 // ---- API ---------------------------------------------------------------------------------
 
+void MissionService::ThrowStorageError(const StorageStatus& st, const std::string& doing) const {
+  StorageStatus s = st;
+  if (s.ok()) {  // recovered in the meantime; the write itself failed
+    s.state = StorageStatus::State::kError;
+    s.message = "the data directory " + opt_.data_dir.string() + " cannot be written";
+  }
+  throw ApiError(503, StorageErrorCode(s.state),
+                 "cannot " + doing + ": " + s.message +
+                     ". Missions already accepted are kept; reads and telemetry go on; try again when it is writable",
+                 "", json{{"storage", ToString(s.state)}});
+}
+
 json MissionService::Submit(std::string_view body) {
   core::Mission m;
   if (body.size() <= core::kMaxMissionTextBytes) MissionPreScan::Check(body);
@@ -806,11 +983,14 @@ json MissionService::Submit(std::string_view body) {
                      leader ? "/leader/id" : "/formation", json{{"missing_ids", missing}});
     }
   }
+  if (const StorageStatus st = Storage(); !st.ok()) ThrowStorageError(st, "store the mission");
   MissionRecord rec;
   try {
     rec = registry_->Insert(m.name, core::ToJson(m).dump(), ids, m.duration_s, RealNs());
   } catch (const RegistryError& e) {
-    throw ApiError(503, "storage_error", std::string("cannot store the mission: ") + e.what(), "");
+    if (!e.storage()) throw ApiError(503, "storage_error", std::string("cannot store the mission: ") + e.what(), "");
+    NoteStorageFailure(e, "storing a new mission");
+    ThrowStorageError(Storage(), "store the mission");
   }
   std::size_t ahead = 0;
   {
@@ -928,7 +1108,14 @@ json MissionService::Abort(const std::string& id) {
                    "mission '" + id + "' is already " + std::string(ToString(cur ? cur->status : rec->status)),
                    "url.id", json{{"status", ToString(cur ? cur->status : rec->status)}});
   }
-  registry_->SetStatus(id, MissionStatus::kAborted, now, "aborted before it started");
+  if (const StorageStatus st = Storage(); !st.ok()) ThrowStorageError(st, "abort the mission");
+  try {
+    registry_->SetStatus(id, MissionStatus::kAborted, now, "aborted before it started");
+  } catch (const RegistryError& e) {
+    if (!e.storage()) throw;
+    NoteStorageFailure(e, "aborting " + id);
+    ThrowStorageError(Storage(), "abort the mission");
+  }
   if (auto it = streams_.find(id); it != streams_.end()) {
     SseEvent e;
     e.text = std::make_shared<const std::string>(SseText(
@@ -1037,6 +1224,15 @@ json MissionService::Health() {
   } else {
     j["active_mission"] = nullptr;
   }
+  const StorageStatus st = Storage();
+  j["storage"] = {{"status", ToString(st.state)},
+                  {"message", st.message},
+                  {"data_dir", opt_.data_dir.string()},
+                  {"free_bytes", st.free_bytes ? json(*st.free_bytes) : json(nullptr)},
+                  {"min_free_bytes", opt_.min_free_bytes},
+                  {"since", st.since_real_ns != 0 ? json(Iso8601(st.since_real_ns)) : json(nullptr)},
+                  {"deferred_writes", deferred_.size()}};
+  if (!st.ok()) status = "degraded";
   j["status"] = status;
   return j;
 }
@@ -1115,6 +1311,31 @@ std::string MissionService::PrometheusText() {
          "# TYPE swarm_flightlog_bytes gauge\nswarm_flightlog_bytes "
       << active_->recorder->bytes_written() << "\n";
   }
+  const StorageStatus st = Storage();
+  std::uint64_t failures = 0;
+  {
+    std::lock_guard<std::mutex> slock(storage_mu_);
+    failures = storage_failures_;
+  }
+  o << "# HELP swarm_storage_ok 1 if the data directory takes writes (registry, flight logs), else 0.\n"
+       "# TYPE swarm_storage_ok gauge\nswarm_storage_ok "
+    << (st.ok() ? 1 : 0) << "\n";
+  o << "# HELP swarm_storage_state The data directory's state (1 for the current one).\n# TYPE swarm_storage_state gauge\n";
+  for (const auto s : {StorageStatus::State::kOk, StorageStatus::State::kFull, StorageStatus::State::kReadOnly,
+                       StorageStatus::State::kError}) {
+    o << "swarm_storage_state{state=\"" << ToString(s) << "\"} " << (st.state == s ? 1 : 0) << "\n";
+  }
+  if (st.free_bytes) {
+    o << "# HELP swarm_storage_free_bytes Bytes available in the data directory's filesystem.\n"
+         "# TYPE swarm_storage_free_bytes gauge\nswarm_storage_free_bytes "
+      << *st.free_bytes << "\n";
+  }
+  o << "# HELP swarm_storage_deferred_writes Registry writes waiting for the data directory to be writable.\n"
+       "# TYPE swarm_storage_deferred_writes gauge\nswarm_storage_deferred_writes "
+    << deferred_.size() << "\n";
+  o << "# HELP swarm_storage_failures_total Times the data directory stopped taking writes.\n"
+       "# TYPE swarm_storage_failures_total counter\nswarm_storage_failures_total "
+    << failures << "\n";
   (void)rej_total;
   return o.str();
 }

@@ -55,7 +55,18 @@ struct StatusChange {
 /// The database cannot be opened, is of a newer schema, or a statement failed.
 class RegistryError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit RegistryError(const std::string& what, int sqlite_code = 0, int sys_errno = 0)
+      : std::runtime_error(what), sqlite_code_(sqlite_code), sys_errno_(sys_errno) {}
+  /// SQLite's extended result code of the failed call (0: not an SQLite error).
+  [[nodiscard]] int sqlite_code() const { return sqlite_code_; }
+  /// The errno of the OS call that failed inside SQLite (0: none), e.g. ENOSPC, EROFS.
+  [[nodiscard]] int sys_errno() const { return sys_errno_; }
+  /// The storage is the cause: the disk is full, read-only or failing (not a logic error).
+  [[nodiscard]] bool storage() const;
+
+ private:
+  int sqlite_code_;
+  int sys_errno_;
 };
 
 class Registry {

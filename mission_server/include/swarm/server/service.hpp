@@ -13,7 +13,9 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -29,6 +31,7 @@
 #include "swarm/dds/health.hpp"
 #include "swarm/server/api_error.hpp"
 #include "swarm/server/registry.hpp"
+#include "swarm/server/storage.hpp"
 #include "swarm/server/telemetry_hub.hpp"
 
 namespace swarm::server {
@@ -48,6 +51,8 @@ struct ServiceOptions {
   std::size_t sse_ring = 1500;         ///< batches kept for Last-Event-ID resume (60 s)
   int domain_id = 0;                   ///< reported by /health
   std::string producer = "swarm_server";
+  double storage_probe_s = 1.0;        ///< how often the data directory is checked (storage.hpp)
+  std::uint64_t min_free_bytes = std::uint64_t{256} << 10;  ///< less free space: the storage is "full"
 };
 
 /// What the service needs from the DDS side (swarm::server::DdsBridge; a fake in tests).
@@ -112,6 +117,8 @@ class MissionService {
   [[nodiscard]] double batch_period_s() const { return 1.0 / opt_.batch_rate_hz; }
   [[nodiscard]] const ServiceOptions& options() const { return opt_; }
   [[nodiscard]] Registry& registry() { return *registry_; }
+  /// The data directory's health: the last probe, or the last failed registry write.
+  [[nodiscard]] StorageStatus Storage() const;
 
  private:
   struct Tracker;
@@ -140,6 +147,15 @@ class MissionService {
   std::vector<int> MissingAgentsLocked(const std::vector<int>& ids, std::int64_t mono_ns) const;
   nlohmann::json MissionJsonLocked(const MissionRecord& r);
   std::filesystem::path LogPathOf(const std::string& id) const;
+  /// A registry write of the worker: done now, or (the storage failing, or earlier writes
+  /// still waiting) kept in order and applied when the storage is writable again.
+  void StoreOrDefer(const std::string& what, std::function<void()> write);
+  void ApplyDeferredLocked();
+  /// A registry write failed: the storage state from its SQLite code and errno.
+  void NoteStorageFailure(const RegistryError& e, const std::string& what);
+  void SetStorage(StorageStatus st, bool from_probe);
+  void ProbeLoop();
+  [[noreturn]] void ThrowStorageError(const StorageStatus& st, const std::string& doing) const;
 
   ServiceOptions opt_;
   std::unique_ptr<Registry> registry_;
@@ -177,6 +193,18 @@ class MissionService {
   std::uint64_t batches_ = 0;
   std::uint64_t dropped_clients_closed_ = 0;  ///< of streams already closed
   std::uint64_t missions_started_ = 0;
+
+  // Storage health (storage_mu_); deferred writes (mu_, the worker's).
+  mutable std::mutex storage_mu_;
+  StorageStatus probe_;                      ///< the last probe
+  std::optional<StorageStatus> write_error_; ///< the last failed registry write, until writes work again
+  std::uint64_t storage_failures_ = 0;       ///< times the storage stopped taking writes
+  std::int64_t degraded_since_real_ns_ = 0;  ///< when it last did
+  std::atomic<std::size_t> deferred_count_{0};
+  std::deque<std::pair<std::string, std::function<void()>>> deferred_;
+  std::int64_t next_deferred_try_mono_ns_ = 0;
+  std::condition_variable probe_cv_;
+  std::thread probe_thread_;
 
   std::atomic<bool> stop_{false};
   bool started_ = false;
