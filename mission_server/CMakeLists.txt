@@ -9,6 +9,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 find_package(SQLite3 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(OpenSSL REQUIRED)  # TLS (--tls-cert/--tls-key): the certificate checks in http_api.cpp
 
 # The mission JSON Schema, embedded so that GET /api/v1/schema/mission needs no source tree.
 # configure_file re-runs when docs/mission.schema.json changes.
@@ -41,7 +42,7 @@ add_library(swarm_server_http STATIC
 )
 add_library(swarm::server_http ALIAS swarm_server_http)
 target_link_libraries(swarm_server_http
-  PUBLIC swarm::server PkgConfig::HTTPLIB
+  PUBLIC swarm::server PkgConfig::HTTPLIB OpenSSL::SSL OpenSSL::Crypto
   PRIVATE spdlog::spdlog swarm::warnings)
 target_compile_definitions(swarm_server_http PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 

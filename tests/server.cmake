@@ -31,6 +31,12 @@ if(TARGET swarm::server)
     LIBS swarm::server_http)
   add_dependencies(test_server_sse swarm_server swarm_agent)
 
+  # HTTPS (--tls-cert/--tls-key) with a throwaway self-signed certificate (openssl command).
+  swarm_add_gtest(test_server_tls LABEL integration TIMEOUT 120
+    SOURCES server/test_tls.cpp
+    LIBS swarm::server_http)
+  add_dependencies(test_server_tls swarm_server)
+
   # The data directory on a full or read-only filesystem: a tmpfs mounted in the test's own
   # mount namespace (needs root; exit code 77 = skipped otherwise). One ctest entry running
   # both cases; its own main() makes the namespace before any thread starts.

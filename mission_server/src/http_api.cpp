@@ -3,13 +3,20 @@
 #include <arpa/inet.h>
 #include <sys/socket.h>
 #include <httplib.h>
+#include <openssl/err.h>
+#include <openssl/pem.h>
+#include <openssl/ssl.h>
+#include <openssl/x509.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -43,6 +50,72 @@ bool IsLoopback(const std::string& host) {
 }
 
 namespace {
+
+/// The oldest OpenSSL error on this thread's queue, as text (and clears the queue).
+std::string OpenSslError() {
+  const unsigned long e = ERR_get_error();  // NOLINT(google-runtime-int): OpenSSL's type
+  ERR_clear_error();
+  if (e == 0) return "no OpenSSL error";
+  std::array<char, 256> buf{};
+  ERR_error_string_n(e, buf.data(), buf.size());
+  return buf.data();
+}
+
+/// Opens a file for reading, or says why not.
+std::string OpenForReading(const std::string& what, const std::string& path, FILE** f) {
+  *f = std::fopen(path.c_str(), "rb");
+  if (*f == nullptr) return "cannot read " + what + " " + path + ": " + std::strerror(errno);
+  return "";
+}
+
+}  // namespace
+
+std::string CheckTlsFiles(const std::string& cert_file, const std::string& key_file) {
+  if (cert_file.empty() != key_file.empty()) {
+    return "--tls-cert and --tls-key go together: give both (HTTPS) or neither (HTTP)";
+  }
+  if (cert_file.empty()) return "";
+  FILE* f = nullptr;
+  if (std::string err = OpenForReading("--tls-cert", cert_file, &f); !err.empty()) return err;
+  ERR_clear_error();
+  X509* cert = PEM_read_X509(f, nullptr, nullptr, nullptr);
+  std::fclose(f);
+  if (cert == nullptr) {
+    return "--tls-cert " + cert_file + " is not a PEM certificate (" + OpenSslError() + ")";
+  }
+  if (std::string err = OpenForReading("--tls-key", key_file, &f); !err.empty()) {
+    X509_free(cert);
+    return err;
+  }
+  EVP_PKEY* key = PEM_read_PrivateKey(f, nullptr, nullptr, nullptr);
+  std::fclose(f);
+  if (key == nullptr) {
+    X509_free(cert);
+    return "--tls-key " + key_file + " is not an unencrypted PEM private key (" + OpenSslError() + ")";
+  }
+  const bool match = X509_check_private_key(cert, key) == 1;
+  ERR_clear_error();
+  EVP_PKEY_free(key);
+  X509_free(cert);
+  if (!match) return "--tls-key " + key_file + " is not the private key of the certificate " + cert_file;
+  return "";
+}
+
+namespace {
+
+/// Plain HTTP, or HTTPS with the options' certificate and key (checked by CheckTlsFiles).
+std::unique_ptr<httplib::Server> MakeServer(const HttpOptions& opt) {
+  if (opt.tls_cert.empty() && opt.tls_key.empty()) return std::make_unique<httplib::Server>();
+  if (const std::string err = CheckTlsFiles(opt.tls_cert, opt.tls_key); !err.empty()) throw std::runtime_error(err);
+  auto s = std::make_unique<httplib::SSLServer>(opt.tls_cert.c_str(), opt.tls_key.c_str());
+  if (!s->is_valid()) {
+    throw std::runtime_error("TLS: cannot use the certificate " + opt.tls_cert + " with the key " + opt.tls_key +
+                             " (" + OpenSslError() + ")");
+  }
+  // TLS 1.2 at least (cpp-httplib 0.11 allows 1.1).
+  SSL_CTX_set_min_proto_version(s->ssl_context(), TLS1_2_VERSION);
+  return s;
+}
 
 constexpr std::array<double, 12> kLatencyBuckets_s{0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
                                                    0.05,   0.1,   0.25,   0.5,   1.0,  2.5};
@@ -190,7 +263,8 @@ std::string RandomSuffix() {
 struct HttpApi::Impl {
   MissionService& svc;
   HttpOptions opt;
-  httplib::Server server;
+  std::unique_ptr<httplib::Server> owned_server;  ///< an httplib::SSLServer with TLS
+  httplib::Server& server;
   std::vector<Route> routes;
   int port = -1;
   std::atomic<bool> stopping{false};
@@ -199,7 +273,8 @@ struct HttpApi::Impl {
   std::mutex stats_mu;
   std::map<std::string, RouteStats> stats;
 
-  Impl(MissionService& s, HttpOptions o) : svc(s), opt(std::move(o)) {}
+  Impl(MissionService& s, HttpOptions o)
+      : svc(s), opt(std::move(o)), owned_server(MakeServer(opt)), server(*owned_server) {}
 
   void Setup();
   void AddRoutes();
@@ -511,7 +586,8 @@ void HttpApi::Impl::AddRoutes() {
   add("GET", "/api/v1/health", "/api/v1/health", false, [this](Ctx& c) {
     AllowParams(c.req, {});
     json h = svc.Health();
-    h["http"] = {{"port", port}, {"sse_clients", sse_clients.load()}, {"auth", !opt.token.empty()}};
+    h["http"] = {{"port", port}, {"sse_clients", sse_clients.load()}, {"auth", !opt.token.empty()},
+                 {"tls", !opt.tls_cert.empty()}};
     SendJson(c.res, 200, h);
   });
   add("GET", "/api/v1/schema/mission", "/api/v1/schema/mission", false, [](Ctx& c) {

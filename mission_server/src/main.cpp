@@ -86,6 +86,8 @@ int ServerMain(int argc, char** argv) {
       ->envname("SWARM_SERVER_TOKEN");
   app.add_option("--token-file", token_file, "read the token from this file (first line)")->check(CLI::ExistingFile);
   app.add_flag("--auth-reads", http.auth_reads, "require the token for reads (GET) too");
+  app.add_option("--tls-cert", http.tls_cert, "serve HTTPS with this PEM certificate (chain); needs --tls-key");
+  app.add_option("--tls-key", http.tls_key, "the PEM private key of --tls-cert");
   app.add_option("--domain", dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--profile", dds.profile_file, "Fast DDS XML profiles file (agent/profiles/*.xml)")
       ->check(CLI::ExistingFile);
@@ -162,6 +164,10 @@ int ServerMain(int argc, char** argv) {
                  http.bind.c_str());
     return 2;
   }
+  if (const std::string tls_error = server::CheckTlsFiles(http.tls_cert, http.tls_key); !tls_error.empty()) {
+    std::fprintf(stderr, "swarm_server: %s\n", tls_error.c_str());
+    return 2;
+  }
   if (http.web_dir.empty()) http.web_dir = DefaultWebDir();
   spdlog::set_level(spdlog::level::from_str(level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e [%^%l%$] %v");
@@ -193,9 +199,10 @@ int ServerMain(int argc, char** argv) {
     service->Start();
     if (!port_file.empty()) WriteFileAtomically(port_file, std::to_string(port) + "\n");
     const std::string host = http.bind == "0.0.0.0" ? "127.0.0.1" : http.bind;
-    std::printf("swarm_server %s: listening on http://%s:%d (API http://%s:%d/api/v1), data dir %s, DDS %s, auth %s, "
+    const char* scheme = http.tls_cert.empty() ? "http" : "https";
+    std::printf("swarm_server %s: listening on %s://%s:%d (API %s://%s:%d/api/v1), data dir %s, DDS %s, auth %s, "
                 "web %s\n",
-                SWARM_VERSION, http.bind.c_str(), port, host.c_str(), port, fs::absolute(data_dir).c_str(),
+                SWARM_VERSION, scheme, http.bind.c_str(), port, scheme, host.c_str(), port, fs::absolute(data_dir).c_str(),
                 no_dds ? "off" : ("domain " + std::to_string(dds.domain_id)).c_str(),
                 http.token.empty() ? "none" : (http.auth_reads ? "bearer token (all)" : "bearer token (mutating)"),
                 http.web_dir.empty() ? "(none: index page)" : http.web_dir.c_str());

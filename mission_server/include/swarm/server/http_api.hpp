@@ -23,10 +23,17 @@ struct HttpOptions {
   int threads = 256;                ///< connection threads (each SSE client holds one)
   int max_sse_clients = 200;        ///< more: 503
   double read_timeout_s = 10.0;
+  std::string tls_cert;             ///< PEM certificate (chain); with tls_key: HTTPS (docs/server.md "TLS")
+  std::string tls_key;              ///< PEM private key of tls_cert
 };
 
 /// true for 127.0.0.0/8, ::1 and "localhost".
 bool IsLoopback(const std::string& host);
+
+/// Checks a TLS certificate and key before the server starts: each file readable, the
+/// certificate a PEM X.509 certificate, the key a PEM private key that matches it. Returns
+/// "" if they are usable, else a message naming the file and what is wrong with it.
+std::string CheckTlsFiles(const std::string& cert_file, const std::string& key_file);
 
 class HttpApi {
  public:
