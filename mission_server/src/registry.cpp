@@ -369,6 +369,14 @@ std::vector<MissionRecord> Registry::Unfinished() const {
   return out;
 }
 
+std::optional<MissionRecord> Registry::NextPending() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  Impl::Stmt s(*impl_, std::string("SELECT ") + kColumns +
+                           " FROM missions WHERE status = 'pending' AND dds_mission_id = 0 ORDER BY seq ASC LIMIT 1");
+  if (!s.Step()) return std::nullopt;
+  return Impl::Row(s);
+}
+
 std::map<MissionStatus, std::int64_t> Registry::CountByStatus() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
   std::map<MissionStatus, std::int64_t> out;

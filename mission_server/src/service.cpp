@@ -701,8 +701,11 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
   const std::int64_t mono = MonoNs();
   // A mission that cannot be recorded waits in the queue until the storage is back.
   if (!deferred_.empty() || !Storage().ok()) return;
-  for (const MissionRecord& rec : registry_->Unfinished()) {
-    if (rec.status != MissionStatus::kPending || rec.dds_mission_id != 0) continue;
+  // The head of the queue only (not every queued mission: at 20 submissions/s the queue
+  // holds thousands); one that fails is marked so and the next one is looked at.
+  for (std::optional<MissionRecord> next = registry_->NextPending(); next && deferred_.empty();
+       next = registry_->NextPending()) {
+    const MissionRecord& rec = *next;
     core::Mission mission;
     try {
       mission = core::ParseMissionText(rec.mission_json);

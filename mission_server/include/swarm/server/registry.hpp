@@ -101,6 +101,8 @@ class Registry {
   [[nodiscard]] std::vector<StatusChange> History(const std::string& id) const;
   /// Pending and running missions, oldest first.
   [[nodiscard]] std::vector<MissionRecord> Unfinished() const;
+  /// The oldest pending mission not dispatched yet (the head of the queue), if any.
+  [[nodiscard]] std::optional<MissionRecord> NextPending() const;
   [[nodiscard]] std::map<MissionStatus, std::int64_t> CountByStatus() const;
   [[nodiscard]] int schema_version() const;
   [[nodiscard]] const std::filesystem::path& file() const { return file_; }
