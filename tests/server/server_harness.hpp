@@ -460,6 +460,10 @@ struct SseLoadResult {
   std::uint64_t max_batches = 0;
   std::uint64_t gaps = 0;              ///< missing batch ids, all clients
   std::vector<double> sample_latency_ms;  ///< client receive - agent publish, per agent per batch
+  /// The same for entries whose sample was at most 100 ms old when the batch was built: agents
+  /// that were publishing (an agent is silent before a mission's time 0, and its last sample
+  /// ages in the live stream until it is shown "lost").
+  std::vector<double> sample_latency_publishing_ms;
   std::vector<double> fanout_latency_ms;  ///< client receive - batch built, per batch
   int http_errors = 0;
 };
@@ -476,7 +480,7 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
     threads.emplace_back([&, i] {
       std::uint64_t last = 0, n = 0, gaps = 0;
       bool ordered = true;
-      std::vector<double> lat, fan;
+      std::vector<double> lat, lat_pub, fan;
       lat.reserve(static_cast<std::size_t>(duration_s * 25 * 8));
       const int st = ReadSse(
           s, path,
@@ -490,10 +494,14 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
             last = k;
             ++n;
             const json d = json::parse(e.data);
-            fan.push_back(static_cast<double>(e.recv_ns - d["built_ns"].get<std::int64_t>()) * 1e-6);
+            const std::int64_t built = d["built_ns"].get<std::int64_t>();
+            fan.push_back(static_cast<double>(e.recv_ns - built) * 1e-6);
             for (const auto& a : d["agents"]) {
               const std::int64_t stamp = a["stamp_ns"].get<std::int64_t>();
-              if (stamp > 0 && a["status"] != "lost") lat.push_back(static_cast<double>(e.recv_ns - stamp) * 1e-6);
+              if (stamp > 0 && a["status"] != "lost") {
+                lat.push_back(static_cast<double>(e.recv_ns - stamp) * 1e-6);
+                if (built - stamp <= 100'000'000) lat_pub.push_back(static_cast<double>(e.recv_ns - stamp) * 1e-6);
+              }
             }
             return true;
           },
@@ -504,6 +512,7 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
       if (ordered && n > 0) ++out.clients_in_order;
       out.gaps += gaps;
       out.sample_latency_ms.insert(out.sample_latency_ms.end(), lat.begin(), lat.end());
+      out.sample_latency_publishing_ms.insert(out.sample_latency_publishing_ms.end(), lat_pub.begin(), lat_pub.end());
       out.fanout_latency_ms.insert(out.fanout_latency_ms.end(), fan.begin(), fan.end());
     });
   }
