@@ -1,11 +1,14 @@
-// Core speed: the full agent step (RK4 plant + NTST + formation law) and the in-process swarm
-// at 1, 10, 100 and 1000 agents. Run: build/bench/bench_core --benchmark_repetitions=5
+// Core speed: the full agent step (RK4 plant + NTST + formation law), the in-process swarm
+// at 1, 10, 100 and 1000 agents, and mission parsing against the array length. Run: build/bench/bench_core --benchmark_repetitions=5
 // --benchmark_report_aggregates_only=true (docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include "swarm/core/agent_core.hpp"
+#include "swarm/core/mission.hpp"
 #include "swarm/sim/simulation.hpp"
 
 namespace {
@@ -73,6 +76,54 @@ void BM_SwarmSim(benchmark::State& state) {
       benchmark::Counter(steps / 1e9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_SwarmSim)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+// Mission text with n slots (ids 1..n): more than 255 are rejected (too_many_agents) by
+// ParseMission after the whole text is parsed, more than kMaxWaypoints while parsing.
+std::string SlotsText(std::int64_t n) {
+  std::string text =
+      R"({"version":1,"duration_s":10,"trajectory":{"type":"hover"},"formation":{"slots":[)";
+  for (std::int64_t i = 0; i < n; ++i) {
+    text += (i > 0 ? "," : "") + std::string(R"({"id":)") + std::to_string(i + 1) +
+            R"(,"offset_m":[)" + std::to_string(i) + ",1]}";
+  }
+  return text + "]}}";
+}
+
+// A valid mission with n waypoints: parsed and validated in full.
+std::string WaypointsText(std::int64_t n) {
+  std::string text = R"({"version":1,"duration_s":3600,"trajectory":{"type":"waypoints","waypoints":[)";
+  for (std::int64_t i = 0; i < n; ++i) {
+    text += (i > 0 ? "," : "") + std::string(R"({"t_s":)") + std::to_string(0.1 * static_cast<double>(i)) +
+            R"(,"p_m":[)" + std::to_string(i % 100) + "," + std::to_string(i / 100) + ",1]}";
+  }
+  return text + "]}}";
+}
+
+void BM_ParseMissionSlots(benchmark::State& state) {
+  const std::string text = SlotsText(state.range(0));
+  for (auto _ : state) {
+    try {
+      benchmark::DoNotOptimize(core::ParseMissionText(text));
+    } catch (const core::MissionError& e) {
+      benchmark::DoNotOptimize(e.rule().size());
+    }
+  }
+  state.SetComplexityN(state.range(0));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
+}
+// 100000 slots (2.9 MB) stop at the 10001st element; not part of the complexity fit.
+BENCHMARK(BM_ParseMissionSlots)->Arg(1000)->Arg(3000)->Arg(10000)->Complexity(benchmark::oN)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ParseMissionSlots)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+void BM_ParseMissionWaypoints(benchmark::State& state) {
+  const std::string text = WaypointsText(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(core::ParseMissionText(text));
+  state.SetComplexityN(state.range(0));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
+}
+BENCHMARK(BM_ParseMissionWaypoints)->Arg(100)->Arg(1000)->Arg(10000)->Complexity(benchmark::oN)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

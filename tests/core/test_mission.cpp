@@ -500,6 +500,101 @@ TEST(Mission, IntegralFloatsAreIntegers) {
   EXPECT_EQ(m.uncertainty.seed, std::numeric_limits<std::uint64_t>::max());
 }
 
+// ---- size limits of mission text (a mission from the wire must not stall an agent) --------
+// ParseMissionText is linear in the text and stops at the first over-limit array or value
+// count; bench_core's BM_ParseMissionText/slots measures the scaling (docs/benchmarks.md).
+
+std::string SlotsText(std::size_t n) {
+  std::string text =
+      R"({"version":1,"duration_s":10,"trajectory":{"type":"hover"},"formation":{"slots":[)";
+  for (std::size_t i = 0; i < n; ++i) {
+    text += (i > 0 ? "," : "") + std::string(R"({"id":)") + std::to_string(i + 1) +
+            R"(,"offset_m":[)" + std::to_string(i) + ",1]}";
+  }
+  return text + "]}}";
+}
+
+MissionError TextError(const std::string& text) {
+  try {
+    (void)ParseMissionText(text);
+  } catch (const MissionError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted";
+  return MissionError("", "", "");
+}
+
+TEST(MissionText, HundredThousandSlotsAreRejectedWhileParsing) {
+  const std::string text = SlotsText(100000);
+  ASSERT_LT(text.size(), kMaxMissionTextBytes);  // the byte limit alone would not stop it
+  const MissionError e = TextError(text);
+  EXPECT_EQ(e.rule(), "too_many_agents") << e.what();
+  EXPECT_EQ(e.path(), "/formation/slots") << e.what();
+  // Under the array limit, ParseMission's own check gives the same rule and path.
+  const MissionError small = TextError(SlotsText(300));
+  EXPECT_EQ(small.rule(), "too_many_agents") << small.what();
+  EXPECT_EQ(small.path(), "/formation/slots") << small.what();
+}
+
+TEST(MissionText, OverLongArraysNameTheirRuleAndPath) {
+  json w = json::array();
+  for (int i = 0; i <= kMaxWaypoints; ++i) w.push_back({{"t_s", i * 0.01}, {"p_m", {0, 0, 1}}});
+  json doc = {{"version", 1}, {"duration_s", 200}, {"trajectory", {{"type", "waypoints"}}}};
+  doc["trajectory"]["waypoints"] = w;
+  MissionError e = TextError(doc.dump());
+  EXPECT_EQ(e.rule(), "out_of_range") << e.what();
+  EXPECT_EQ(e.path(), "/trajectory/waypoints") << e.what();
+
+  json ids = json::array();
+  for (int i = 0; i <= kMaxWaypoints; ++i) ids.push_back(i + 1);
+  doc = {{"version", 1}, {"duration_s", 10}, {"trajectory", {{"type", "hover"}}}};
+  doc["formation"] = {{"preset", "ring"}, {"follower_ids", ids}};
+  e = TextError(doc.dump());
+  EXPECT_EQ(e.rule(), "too_many_agents") << e.what();
+  EXPECT_EQ(e.path(), "/formation/follower_ids") << e.what();
+
+  doc = {{"version", 1}, {"duration_s", 10}, {"trajectory", {{"type", "hover"}}}};
+  doc["description"] = json::array();
+  doc["description"].get_ref<json::array_t&>().resize(kMaxWaypoints + 1, 0);
+  e = TextError(doc.dump());
+  EXPECT_EQ(e.rule(), "too_large") << e.what();
+  EXPECT_EQ(e.path(), "/description") << e.what();
+}
+
+TEST(MissionText, TooManyValuesAreRejectedWhileParsing) {
+  json many = json::array();
+  for (std::size_t i = 0; i < kMaxMissionValues / 5000; ++i) {
+    many.push_back(json::array());
+    many.back().get_ref<json::array_t&>().resize(5000, 0);
+  }
+  json doc = {{"version", 1}, {"duration_s", 10}, {"trajectory", {{"type", "hover"}}}};
+  doc["description"] = many;
+  const MissionError e = TextError(doc.dump());
+  EXPECT_EQ(e.rule(), "too_large") << e.what();
+  EXPECT_EQ(e.path(), "") << e.what();
+}
+
+TEST(MissionText, TheLargestMissionTheFormatAllowsParses) {
+  json w = json::array();
+  for (int i = 0; i < kMaxWaypoints; ++i) {
+    w.push_back({{"t_s", i * 0.01}, {"p_m", {i % 100, i / 100, 1}}});
+  }
+  json slots = json::array();
+  for (int i = 0; i < kMaxAgents - 1; ++i) {
+    slots.push_back({{"id", i + 1}, {"offset_m", {2.0 + i % 16, 2.0 + i / 16}}});
+  }
+  json doc = {{"version", 1},
+              {"duration_s", 100},
+              {"description", std::string(4096, 'x')},
+              {"trajectory", {{"type", "waypoints"}, {"waypoints", w}}},
+              {"formation", {{"slots", slots}}}};
+  const Mission m = ParseMissionText(doc.dump());
+  EXPECT_EQ(m.trajectory.waypoints.size(), static_cast<std::size_t>(kMaxWaypoints));
+  EXPECT_EQ(m.AgentIds().size(), static_cast<std::size_t>(kMaxAgents));
+  // Its effective JSON (every default and start point filled in) fits the limits too.
+  EXPECT_TRUE(ParseMissionText(ToJson(m).dump()) == m);
+}
+
 // ---- round trip
 // ---------------------------------------------------------------------------------------
 

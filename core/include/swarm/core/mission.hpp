@@ -24,6 +24,9 @@ inline constexpr int kMaxWaypoints = 10000;
 inline constexpr double kMaxCoordinate_m = 1e4;  ///< |every position coordinate| limit
 inline constexpr double kMinSeparation_m = 0.3;  ///< between slots, and between start points
 inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< ParseMissionText
+/// ParseMissionText: JSON values (scalars, arrays and objects) in one text. A mission with
+/// kMaxWaypoints waypoints and kMaxAgents agents has about 63000.
+inline constexpr std::size_t kMaxMissionValues = 200000;
 
 enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
 enum class FormationLawType : std::uint8_t { kIsmc, kSlot };
@@ -102,8 +105,12 @@ class MissionError : public std::runtime_error {
 Mission ParseMission(const nlohmann::json& doc);
 /// Same, from JSON text (syntax errors become rule "invalid_json" at path ""). Also rejects
 /// what a parsed document can no longer show: repeated keys ("duplicate_key"), numbers that
-/// overflow a double ("not_finite"), nesting deeper than 64 and texts over
-/// kMaxMissionTextBytes ("too_large").
+/// overflow a double ("not_finite"), nesting deeper than 64 ("invalid_json"), and, while
+/// parsing (time and memory linear in the text, bounded by these limits): texts over
+/// kMaxMissionTextBytes or with more than kMaxMissionValues values ("too_large"), arrays of
+/// more than kMaxWaypoints elements (the rule ParseMission gives that array:
+/// "too_many_agents" for slots and follower_ids, "out_of_range" for waypoints; else
+/// "too_large").
 Mission ParseMissionText(std::string_view text);
 /// The effective mission with every default filled in; ParseMission(ToJson(m)) == m.
 nlohmann::json ToJson(const Mission& m);
