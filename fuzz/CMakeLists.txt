@@ -17,7 +17,16 @@ target_link_libraries(fuzz_mission PRIVATE swarm::core swarm::warnings)
 swarm_add_fuzzer(fuzz_flightlog fuzz_flightlog.cpp)
 target_link_libraries(fuzz_flightlog PRIVATE swarm::flightlog swarm::warnings)
 
-if(TARGET swarm::dds AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_convert.cpp)
-  swarm_add_fuzzer(fuzz_convert fuzz_convert.cpp)
-  target_link_libraries(fuzz_convert PRIVATE swarm::dds swarm::warnings)
+# The IDL <-> core conversions: convert.cpp and the generated types only (not the whole
+# swarm::dds library, whose agent runner and participant code the harness never calls, so the
+# sanitized build stays small). The generated (de)serializers are instrumented too, for ASan
+# and for libFuzzer's coverage feedback.
+if(TARGET swarm::idl)
+  swarm_add_fuzzer(fuzz_convert fuzz_convert.cpp ${PROJECT_SOURCE_DIR}/agent/src/convert.cpp)
+  target_include_directories(fuzz_convert PRIVATE ${PROJECT_SOURCE_DIR}/agent/include)
+  target_link_libraries(fuzz_convert PRIVATE swarm::core swarm::idl nlohmann_json::nlohmann_json
+                                             swarm::warnings)
+  if(SWARM_SANITIZE)
+    target_compile_options(swarm_idl PRIVATE -fsanitize=${SWARM_SANITIZE} -fno-omit-frame-pointer)
+  endif()
 endif()

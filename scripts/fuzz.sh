@@ -2,13 +2,17 @@
 # Builds the libFuzzer harnesses with clang + ASan + UBSan and runs each for a bounded time
 # on a copy of its committed seed corpus (fuzz/corpus/<name>). Fails on any finding.
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 60)
+# Harnesses: fuzz_mission (mission parser and validator), fuzz_flightlog (flight-log reader),
+# fuzz_convert (IDL <-> core conversions and the DDS type support; SWARM_FUZZ_DDS=OFF skips
+# it and the Fast DDS generated code). SWARM_FUZZ_BUILD_DIR: build dir (default build-fuzz).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds="${1:-60}"
 build="${SWARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSWARM_FUZZ=ON -DSWARM_SANITIZE=address,undefined,fuzzer-no-link \
-  -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF -DSWARM_BUILD_DDS="${SWARM_FUZZ_DDS:-ON}" >/dev/null
+  -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF -DSWARM_BUILD_WEB=OFF \
+  -DSWARM_BUILD_DDS="${SWARM_FUZZ_DDS:-ON}" >/dev/null
 harnesses=(fuzz_mission fuzz_flightlog)
 [[ -n "$(grep -l fuzz_convert "$build/build.ninja" 2>/dev/null)" ]] && harnesses+=(fuzz_convert)
 cmake --build "$build" -j "${SWARM_JOBS:-$(nproc)}" --target "${harnesses[@]}"

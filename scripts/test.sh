@@ -15,9 +15,11 @@ cd "$SWARM_BUILD_DIR"
 ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 -LE "integration|browser" "$@"
 ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser" "$@"
 
-# libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness.
+# libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness, the
+# IDL <-> core conversions (fuzz_convert, needs the DDS types) included. The black-box HTTP
+# fuzz of a live server is a ctest (label faults) and ran in the first pass above.
 if command -v clang++ >/dev/null 2>&1; then
-  SWARM_FUZZ_DDS=OFF bash "$root/scripts/fuzz.sh" "${SWARM_FUZZ_SECONDS:-20}"
+  bash "$root/scripts/fuzz.sh" "${SWARM_FUZZ_SECONDS:-20}"
 else
   echo "test: clang++ not found, fuzzers skipped"
 fi

@@ -6,13 +6,15 @@ namespace swarm::dds {
 
 namespace {
 
-template <typename Eigen, std::size_t N>
-void Put(const Eigen& v, std::array<double, N>& out) {
+// (The template parameter must not be called Eigen: clang then reads Eigen::Index as a
+// dependent name, which needs `typename`, and cannot compile this file.)
+template <typename V, std::size_t N>
+void Put(const V& v, std::array<double, N>& out) {
   for (std::size_t i = 0; i < N; ++i) out[i] = v[static_cast<Eigen::Index>(i)];
 }
 
-template <typename Eigen, std::size_t N>
-void Get(const std::array<double, N>& in, Eigen& v) {
+template <typename V, std::size_t N>
+void Get(const std::array<double, N>& in, V& v) {
   for (std::size_t i = 0; i < N; ++i) v[static_cast<Eigen::Index>(i)] = in[i];
 }
 

@@ -1,18 +1,21 @@
 // IDL <-> core conversions (STYLE.md practice 9: free functions with round-trip tests), the
 // CDR wire format of the generated types, and the CSV record. Exact equality throughout:
 // conversions copy doubles, nothing may change a bit.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <random>
 #include <sstream>
+#include <vector>
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "swarm/dds/convert.hpp"
+#include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
 #include "swarm/dds/record.hpp"
 #include "swarm/idl/swarmPubSubTypes.h"
@@ -269,6 +272,76 @@ TEST(Qos, StateReaderAndWriterAreCompatible) {
   // Keyed readers keep one instance per agent (Fast DDS's default allows only 10).
   EXPECT_GE(AnnounceReaderQos().resource_limits().max_instances, 256);
   EXPECT_GE(ClockAckReaderQos().resource_limits().max_instances, 256);
+}
+
+// A malformed payload from a rogue or broken peer: the type support the agents and the server
+// register refuses it (the generated one throws fastcdr's BadParamException, which would end
+// the process from the DDS listener thread). Seeds in fuzz/corpus/convert carry the same bytes.
+template <typename T>
+void ExpectRefused(std::vector<unsigned char> bytes, const char* what) {
+  typename detail::PubSubOf<T>::type ts;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::copy(bytes.begin(), bytes.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  T out;
+  bool ok = true;
+  EXPECT_NO_THROW(ok = ts.deserialize(&payload, &out)) << what;
+  EXPECT_FALSE(ok) << what;
+}
+
+template <typename T>
+std::vector<unsigned char> Cdr(const T& in) {
+  typename detail::PubSubOf<T>::type ts;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(ts.getSerializedSizeProvider(const_cast<T*>(&in))());
+  EXPECT_TRUE(ts.serialize(const_cast<T*>(&in), &payload));
+  return {payload.data, payload.data + payload.length};
+}
+
+TEST(Cdr, MalformedPayloadsAreRefusedNotThrown) {
+  const std::vector<unsigned char> state = Cdr(ToIdl(core::AgentSample{}, 1, 0));
+  // The booleans are the bytes at which the generated type throws when set to 2.
+  int refused = 0;
+  for (std::size_t i = 4; i < state.size(); ++i) {
+    std::vector<unsigned char> bad = state;
+    bad[i] = 2;
+    idl::AgentStatePubSubType generated;
+    eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(bad.size()));
+    std::copy(bad.begin(), bad.end(), p.data);
+    p.length = static_cast<std::uint32_t>(bad.size());
+    idl::AgentState out;
+    bool threw = false;
+    try {
+      (void)generated.deserialize(&p, &out);
+    } catch (const std::exception&) {
+      threw = true;
+    }
+    if (threw) {
+      ExpectRefused<idl::AgentState>(bad, "a boolean byte of 2");
+      ++refused;
+    }
+  }
+  EXPECT_EQ(refused, 2);  // rotor_saturated and command_saturated
+  std::vector<unsigned char> bad = state;
+  bad[1] = 4;  // encapsulation kind
+  ExpectRefused<idl::AgentState>(bad, "encapsulation kind 4");
+  idl::AgentAnnounce a;
+  a.host("h");
+  bad = Cdr(a);
+  bad[1] = 0x7f;
+  ExpectRefused<idl::AgentAnnounce>(bad, "announce, encapsulation kind 0x7f");
+  idl::MissionSpec m;
+  m.mission_json("{}");
+  bad = Cdr(m);
+  bad[0] = 0xff;
+  bad[1] = 0xff;
+  ExpectRefused<idl::MissionSpec>(bad, "mission, encapsulation 0xffff");
+  // A well-formed payload still reads.
+  typename detail::PubSubOf<idl::AgentState>::type ts;
+  eprosima::fastrtps::rtps::SerializedPayload_t ok(static_cast<std::uint32_t>(state.size()));
+  std::copy(state.begin(), state.end(), ok.data);
+  ok.length = static_cast<std::uint32_t>(state.size());
+  idl::AgentState out;
+  EXPECT_TRUE(ts.deserialize(&ok, &out));
 }
 
 }  // namespace

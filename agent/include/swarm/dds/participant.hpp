@@ -114,13 +114,29 @@ struct EndpointEvents {
 };
 
 namespace detail {
+/// A generated type support that refuses a malformed payload instead of throwing. The
+/// generated deserialize() catches only fastcdr's NotEnoughMemoryException; a payload with an
+/// unknown encapsulation kind or a boolean byte other than 0 and 1 throws BadParamException,
+/// which would leave take_next_sample() on the DDS listener thread and end the process (found
+/// by fuzz/fuzz_convert.cpp). Same type name, so it matches the generated type on the wire.
+template <typename Generated>
+class Checked : public Generated {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return Generated::deserialize(payload, data);
+    } catch (const std::exception&) {  // fastcdr's exceptions derive from std::exception
+      return false;
+    }
+  }
+};
 template <typename T> struct PubSubOf;
-template <> struct PubSubOf<idl::AgentState> { using type = idl::AgentStatePubSubType; };
-template <> struct PubSubOf<idl::AgentAnnounce> { using type = idl::AgentAnnouncePubSubType; };
-template <> struct PubSubOf<idl::MissionSpec> { using type = idl::MissionSpecPubSubType; };
-template <> struct PubSubOf<idl::Command> { using type = idl::CommandPubSubType; };
-template <> struct PubSubOf<idl::ClockFrame> { using type = idl::ClockFramePubSubType; };
-template <> struct PubSubOf<idl::ClockAck> { using type = idl::ClockAckPubSubType; };
+template <> struct PubSubOf<idl::AgentState> { using type = Checked<idl::AgentStatePubSubType>; };
+template <> struct PubSubOf<idl::AgentAnnounce> { using type = Checked<idl::AgentAnnouncePubSubType>; };
+template <> struct PubSubOf<idl::MissionSpec> { using type = Checked<idl::MissionSpecPubSubType>; };
+template <> struct PubSubOf<idl::Command> { using type = Checked<idl::CommandPubSubType>; };
+template <> struct PubSubOf<idl::ClockFrame> { using type = Checked<idl::ClockFramePubSubType>; };
+template <> struct PubSubOf<idl::ClockAck> { using type = Checked<idl::ClockAckPubSubType>; };
 }  // namespace detail
 
 /// A data writer of T on one topic; deleted (before the participant) by the destructor.
