@@ -31,3 +31,25 @@ if(TARGET swarm::server)
     LIBS swarm::server_http)
   add_dependencies(test_server_sse swarm_server swarm_agent)
 endif()
+
+# Black-box HTTP fuzz of a live swarm_server (fuzz/http_fuzz.cpp; docs/reliability.md "Bad
+# input"): random and mutated requests for a bounded time, no 5xx, alive, /health OK, RSS
+# bounded. Once without DDS, once with DDS on (no agents) on domain 17.
+if(TARGET swarm_server)
+  add_executable(swarm_http_fuzz ${PROJECT_SOURCE_DIR}/fuzz/http_fuzz.cpp)
+  target_link_libraries(swarm_http_fuzz PRIVATE swarm::warnings)
+  add_dependencies(swarm_http_fuzz swarm_server)
+  foreach(run no_dds dds)
+    if(run STREQUAL "dds")
+      set(_mode --domain 17 --seed 2)
+    else()
+      set(_mode --no-dds --seed 1)
+    endif()
+    add_test(NAME http_fuzz_${run}
+             COMMAND swarm_http_fuzz --server $<TARGET_FILE:swarm_server>
+                     --missions ${PROJECT_SOURCE_DIR}/missions
+                     --work ${PROJECT_BINARY_DIR}/test-server-runs/http_fuzz_${run}
+                     --seconds 30 ${_mode})
+    set_tests_properties(http_fuzz_${run} PROPERTIES LABELS faults TIMEOUT 120)
+  endforeach()
+endif()

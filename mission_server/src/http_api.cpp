@@ -73,7 +73,9 @@ struct Route {
 
 void SendJson(httplib::Response& res, int status, const json& j) {
   res.status = status;
-  res.set_content(j.dump() + "\n", "application/json");
+  // Invalid UTF-8 from the request (a path, a query value, a header echoed in an error
+  // message) becomes U+FFFD: a strict dump throws, and the error reply turned into a 500.
+  res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace) + "\n", "application/json");
 }
 
 void SendError(httplib::Response& res, const ApiError& e) {

@@ -47,14 +47,16 @@ json StatusDetail(const std::string& mission_id, MissionStatus st, const std::st
           {"t_s", t_s}};
 }
 
-/// core::ParseMissionText's cost grows with the square of an array's length (10^6 slots
-/// would take many minutes), so a linear SAX pass first refuses what core would refuse
-/// anyway: arrays longer than any the format allows (10000 waypoints) and documents with
-/// more JSON values than any valid mission has. Syntax errors are left to core's messages.
+/// core::ParseMissionText's cost grew with the square of an array's length (10^6 slots
+/// would have taken many minutes; core is linear and applies the same limits since), so a
+/// linear SAX pass first refuses what core would refuse anyway: arrays longer than any the
+/// format allows (10000 waypoints) and documents with more JSON values than any valid
+/// mission has. Syntax errors are left to core's messages.
 class MissionPreScan {
  public:
   static constexpr std::size_t kMaxArray = static_cast<std::size_t>(core::kMaxWaypoints);
   static constexpr std::size_t kMaxValues = 200000;
+  static constexpr std::size_t kMaxDepth = 64;  // core's nesting limit
 
   static void Check(std::string_view text) {
     MissionPreScan h;
@@ -71,7 +73,7 @@ class MissionPreScan {
   bool string(json::string_t&) { return Value(); }
   bool binary(json::binary_t&) { return Value(); }
   bool start_object(std::size_t) {
-    if (!Value()) return false;
+    if (!Value() || TooDeep()) return false;
     stack_.push_back({false, 0, Pointer()});
     return true;
   }
@@ -84,7 +86,7 @@ class MissionPreScan {
     return true;
   }
   bool start_array(std::size_t) {
-    if (!Value()) return false;
+    if (!Value() || TooDeep()) return false;
     stack_.push_back({true, 0, Pointer()});
     return true;
   }
@@ -141,6 +143,11 @@ class MissionPreScan {
     }
     return true;
   }
+
+  // Each level keeps its JSON pointer, so a deep document cost O(depth^2) here: 10^4 '['
+  // took 2 s, 1.1 MB of them 5.5 GB of RAM (found by swarm_http_fuzz). Core refuses nesting
+  // deeper than 64 levels with its own message; stop there and leave it to core.
+  bool TooDeep() const { return stack_.size() >= kMaxDepth; }
 
   bool Fail(std::string rule, std::string path, std::string message) {
     error_rule_ = std::move(rule);
