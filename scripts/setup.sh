@@ -12,6 +12,7 @@ PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libcpp-httplib-dev libssl-dev libsqlite3-dev sqlite3
   iproute2 iputils-ping procps curl jq docker-compose
+  ethtool  # offloads off on the fault tests' namespace links (tests/faults)
 )
 
 missing=()

@@ -7,6 +7,10 @@
 #   netns_ip PREFIX NET I        -> 10.231.NET.I
 #   netns_exec PREFIX I cmd...   -> run in host I
 #   netns_link PREFIX I up|down  -> cut or restore host I's link
+# NETNS_SWITCH=none: no bridge; the switch namespace only holds the veth ends sw-h1 .. sw-hN,
+# for a user-space switch (tests/netimpair) to forward between them. The host ends then have
+# checksum and segmentation offload off (ethtool), since frames forwarded by a program are
+# not completed by the kernel.
 
 NETNS_PREFIXES=()
 
@@ -27,16 +31,23 @@ netns_setup() {
   NETNS_PREFIXES+=("$prefix")
   ip netns add "$prefix-sw"
   ip netns exec "$prefix-sw" ip link set lo up
-  ip netns exec "$prefix-sw" ip link add br0 type bridge
-  ip netns exec "$prefix-sw" ip link set br0 type bridge mcast_snooping 0
-  ip netns exec "$prefix-sw" ip link set br0 up
+  if [[ ${NETNS_SWITCH:-bridge} == bridge ]]; then
+    ip netns exec "$prefix-sw" ip link add br0 type bridge
+    ip netns exec "$prefix-sw" ip link set br0 type bridge mcast_snooping 0
+    ip netns exec "$prefix-sw" ip link set br0 up
+  fi
   for ((i = 1; i <= n; i++)); do
     ip netns add "$prefix-h$i"
     ip netns exec "$prefix-h$i" ip link set lo up
     # veth pair created inside the host namespace, one end moved to the switch namespace
     ip netns exec "$prefix-h$i" ip link add eth0 type veth peer name "sw-h$i"
     ip netns exec "$prefix-h$i" ip link set "sw-h$i" netns "$prefix-sw"
-    ip netns exec "$prefix-sw" ip link set "sw-h$i" master br0
+    if [[ ${NETNS_SWITCH:-bridge} == bridge ]]; then
+      ip netns exec "$prefix-sw" ip link set "sw-h$i" master br0
+    else
+      ip netns exec "$prefix-h$i" ethtool -K eth0 tx off tso off gso off gro off >/dev/null
+      ip netns exec "$prefix-sw" ethtool -K "sw-h$i" tx off tso off gso off gro off >/dev/null
+    fi
     ip netns exec "$prefix-sw" ip link set "sw-h$i" up
     ip netns exec "$prefix-h$i" ip addr add "$(netns_ip "$prefix" "$net" "$i")/24" dev eth0
     ip netns exec "$prefix-h$i" ip link set eth0 up
