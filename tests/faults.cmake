@@ -1,0 +1,44 @@
+# Fault tests (label `faults`; issue "Fault tolerance and security"). The multi-process ones
+# also carry `integration`, so scripts/test.sh runs them in its serial pass.
+#   test_kill_matrix: kill -9 of a follower, the leader and the server in each mission phase
+#                     (DDS domains 30-38, one per case).
+#   netimpair_*:      loss, delay with jitter and a healing partition in network namespaces,
+#                     through swarm_netimpair (a user-space switch: this kernel has no sch_netem).
+add_executable(swarm_netimpair netimpair/netimpair.cpp)
+target_link_libraries(swarm_netimpair PRIVATE swarm::warnings)
+
+if(TARGET swarm::dds)
+  # Formation error of a follower from the agents' CSV records (for the shell tests).
+  add_executable(swarm_formation_error faults/formation_error.cpp)
+  target_link_libraries(swarm_formation_error PRIVATE swarm::dds swarm::warnings)
+  target_compile_definitions(swarm_formation_error PRIVATE
+    SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+endif()
+
+if(TARGET swarm::server_http AND TARGET swarm::dds)
+  add_executable(test_kill_matrix faults/test_kill_matrix.cpp)
+  target_link_libraries(test_kill_matrix PRIVATE swarm::server_http swarm::dds GTest::gtest GTest::gtest_main
+                                                 swarm::warnings)
+  target_compile_definitions(test_kill_matrix PRIVATE
+    SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(test_kill_matrix swarm_server swarm_agent)
+  # One ctest entry per case (gtest_discover_tests cannot give a test two labels).
+  foreach(victim Follower Leader Server)
+    foreach(phase BeforeStart Converging Steady)
+      set(case ${victim}Killed${phase})
+      add_test(NAME KillMatrix.${case}
+               COMMAND test_kill_matrix --gtest_filter=Faults/KillMatrix.SurvivorsCopeAndTheVictimRejoins/${case})
+      set_tests_properties(KillMatrix.${case} PROPERTIES LABELS "integration;faults" TIMEOUT 150 RUN_SERIAL TRUE)
+    endforeach()
+  endforeach()
+endif()
+
+# Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise).
+if(TARGET swarm_server AND TARGET swarm_agent AND TARGET swarm_formation_error)
+  foreach(scenario loss10 loss30 delay20 partition)
+    add_test(NAME netimpair_${scenario}
+             COMMAND ${PROJECT_SOURCE_DIR}/tests/faults/test_netimpair.sh ${PROJECT_BINARY_DIR} ${scenario})
+    set_tests_properties(netimpair_${scenario} PROPERTIES LABELS "integration;faults" TIMEOUT 240
+                         RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+  endforeach()
+endif()

@@ -1,0 +1,322 @@
+// kill -9 fault matrix (issue "Fault tolerance and security", ctest label `faults`): a real
+// swarm_server and three real swarm_agent processes (leader 0, followers 1 and 2, paper
+// mission 1 shortened to 26 s, on_leader_loss promote) on their own DDS domain (30-38, one per
+// case). One process -- a follower (2), the leader (0) or the server -- is killed with SIGKILL
+// in one mission phase -- before the start (after dispatch, about 2.5 s before mission time
+// 0), converging (t = 2 s) or steady (t = 8 s) -- and restarted 1.5 s later. Checked:
+//   * the survivors: no leader loss when the leader lives; the policy (promotion of agent 1,
+//     agent 2 re-slotted on it) when it was killed in flight; every follower back within
+//     5 cm of its slot (against its actual leader's recorded state) at the end;
+//   * the restarted agent rejoins: it gets the mission from the transient-local mission topic
+//     (served by the server) and a restarted follower converges to its slot;
+//   * the server: the mission completes, the registry holds it with its history, its flight
+//     log reads back with every agent's samples; after a server crash the log as it was at the
+//     crash is readable and loses at most a second, and the restarted server resumes tracking.
+// A restarted ex-leader after a promotion is only measured, not checked (docs/reliability.md
+// "Faults": what it does now and what it should do).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "swarm/flightlog/flightlog.hpp"
+
+#include "../agent/agent_harness.hpp"
+#include "../server/server_harness.hpp"  // after Eigen (see there)
+
+namespace swarm::faults {
+namespace {
+
+namespace at = swarm::test;
+namespace st = swarm::servertest;
+using nlohmann::json;
+
+enum class Victim { kFollower, kLeader, kServer };
+enum class Phase { kBeforeStart, kConverging, kSteady };
+
+const char* Name(Victim v) { return v == Victim::kFollower ? "Follower" : v == Victim::kLeader ? "Leader" : "Server"; }
+const char* Name(Phase p) {
+  return p == Phase::kBeforeStart ? "BeforeStart" : p == Phase::kConverging ? "Converging" : "Steady";
+}
+
+constexpr double kDuration_s = 26.0;
+constexpr double kStartDelay_s = 5.0;   // server --start-delay-s: room for a kill before the start
+constexpr double kRestartAfter_s = 1.5;  // the victim is restarted this long after the kill
+constexpr double kSlotBound_m = 0.05;    // back within 5 cm of the slot ...
+constexpr double kEndFrom_s = 22.0;      // ... over mission time [22, 25.5] s
+constexpr double kEndTo_s = 25.5;
+
+double KillTime(Phase p) { return p == Phase::kBeforeStart ? -2.5 : p == Phase::kConverging ? 2.0 : 8.0; }
+
+struct Case {
+  Victim victim;
+  Phase phase;
+  int domain;
+};
+
+std::string CaseName(const testing::TestParamInfo<Case>& i) {
+  return std::string(Name(i.param.victim)) + "Killed" + Name(i.param.phase);
+}
+
+struct LogStats {
+  std::size_t states = 0;
+  double t_max = -1e300;
+  bool truncated = false;
+  std::map<int, std::size_t> per_agent;
+  std::vector<std::string> events;
+};
+
+LogStats ReadLog(const std::string& path) {
+  LogStats s;
+  flightlog::Reader r(path);
+  r.ReadHeader();
+  flightlog::Record rec;
+  while (r.Next(rec)) {
+    if (rec.kind == flightlog::Record::Kind::kState) {
+      ++s.states;
+      ++s.per_agent[rec.state.sample.agent_id];
+      s.t_max = std::max(s.t_max, rec.state.sample.t_s);
+    } else {
+      s.events.push_back(rec.event.kind);
+    }
+  }
+  s.truncated = r.truncated();
+  return s;
+}
+
+/// Rows of one DDS mission from an agent's record (a restarted agent idles before it).
+std::vector<dds::RecordRow> MissionRows(const std::string& csv, std::uint64_t mission_id) {
+  std::vector<dds::RecordRow> out;
+  if (!std::filesystem::exists(csv)) return out;
+  for (const auto& r : dds::ReadRecord(csv)) {
+    if (r.mission_id == mission_id) out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<dds::RecordRow> Concat(std::vector<dds::RecordRow> a, const std::vector<dds::RecordRow>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  std::sort(a.begin(), a.end(), [](const auto& x, const auto& y) { return x.s.t_s < y.s.t_s; });
+  return a;
+}
+
+/// First mission time from which every later error sample is within `bound`.
+double SettledFrom(const std::vector<at::ErrorSample>& e, double bound) {
+  double t = NAN;
+  for (auto it = e.rbegin(); it != e.rend(); ++it) {
+    if (it->error_m > bound) break;
+    t = it->t_s;
+  }
+  return t;
+}
+
+class KillMatrix : public testing::TestWithParam<Case> {};
+
+TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
+  const Case c = GetParam();
+  const std::string tag = std::string(Name(c.victim)) + Name(c.phase);
+  const std::string dir = at::TestDir("faults_" + tag);
+  at::CleanZombieShm(dir + "/shm_clean_before.log");
+  const double t_kill = KillTime(c.phase);
+
+  // The mission: paper mission 1, shorter, promote on leader loss.
+  json mj = json::parse(at::ReadText(at::Src("missions/paper_mission1.json")));
+  mj.erase("$schema");
+  mj["name"] = "faults-" + tag;
+  mj["duration_s"] = kDuration_s;
+  mj["steady_from_s"] = 15.0;
+  mj["on_leader_loss"] = "promote";
+  const core::Mission mission = core::ParseMissionText(mj.dump());
+
+  st::Server server(dir, c.domain, {"--start-delay-s", std::to_string(kStartDelay_s), "--recover-timeout-s", "10"});
+  std::map<int, std::unique_ptr<at::Proc>> agents;
+  auto record = [&](int id, int run) { return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".csv"; };
+  auto stats = [&](int id, int run) { return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".json"; };
+  auto start_agent = [&](int id, int run) {
+    const std::string n = std::to_string(id) + "_" + std::to_string(run);
+    agents[id] = std::make_unique<at::Proc>(
+        std::vector<std::string>{at::Bin("swarm_agent"), "--id", std::to_string(id), "--domain", std::to_string(c.domain),
+                                 "--announce-period-s", "0.2", "--rt-priority", "10", "--record", record(id, run),
+                                 "--stats", stats(id, run)},
+        dir + "/agent" + n + ".log");
+  };
+  for (int id : {0, 1, 2}) start_agent(id, 0);
+  at::Watcher watch(c.domain);
+  ASSERT_TRUE(st::WaitAgentsAlive(server, {0, 1, 2}, 30.0)) << "the server does not see the agents";
+
+  auto http = server.Client();
+  const st::Reply sub = st::PostJson(*http, "/api/v1/missions", mj.dump());
+  ASSERT_EQ(sub.status, 201) << sub.text;
+  const std::string mid = sub.body["id"];
+  // Dispatched: every agent holds the DDS mission.
+  ASSERT_TRUE(watch.WaitFor(
+      [](const auto& a) {
+        if (a.size() < 3) return false;
+        for (int id : {0, 1, 2}) {
+          if (!a.count(id) || a.at(id).mission_id == 0) return false;
+        }
+        return a.at(0).mission_id == a.at(1).mission_id && a.at(0).mission_id == a.at(2).mission_id;
+      },
+      20.0))
+      << "the mission did not reach every agent";
+  const std::uint64_t dds_mid = watch.Agents().at(0).mission_id;
+
+  // Wait for the phase, then kill -9.
+  ASSERT_TRUE(watch.WaitFor(
+      [&](const auto& a) { return a.count(1) && a.at(1).mission_id == dds_mid && a.at(1).mission_time_s >= t_kill; },
+      30.0));
+  const int victim_id = c.victim == Victim::kFollower ? 2 : c.victim == Victim::kLeader ? 0 : -1;
+  const std::string log_path = dir + "/data/logs/" + mid + ".swarmlog";
+  LogStats crash;
+  double t_seen = -1e9;
+  if (c.victim == Victim::kServer) {
+    const st::Reply before = st::Get(*http, "/api/v1/missions/" + mid);
+    t_seen = before.body.value("mission_time_s", -1e9);
+    server.Kill9();
+    if (std::filesystem::exists(log_path)) {
+      const std::string copy = dir + "/crash_copy.swarmlog";
+      std::filesystem::copy_file(log_path, copy, std::filesystem::copy_options::overwrite_existing);
+      crash = ReadLog(copy);
+      std::printf("server killed at t >= %.2f s; its log at the crash: %zu samples up to t = %.2f s%s\n", t_seen,
+                  crash.states, crash.states ? crash.t_max : 0.0, crash.truncated ? " (last message cut)" : "");
+      if (t_seen > 1.0) {
+        EXPECT_GE(crash.t_max, t_seen - 1.0) << "the flight log lost more than a second before the crash";
+      }
+    } else {
+      EXPECT_LT(t_seen, 0.5) << "no flight log although the mission was running";
+    }
+  } else {
+    agents[victim_id]->Signal(SIGKILL);
+    agents[victim_id]->Wait(5.0);
+  }
+  std::printf("%s: killed %s at mission time %.2f s\n", tag.c_str(), Name(c.victim), t_kill);
+  std::this_thread::sleep_for(std::chrono::duration<double>(kRestartAfter_s));
+
+  // Restart the victim.
+  if (c.victim == Victim::kServer) {
+    server.Start("server2");
+    http = server.Client();
+    const st::Reply list = st::Get(*http, "/api/v1/missions");
+    ASSERT_EQ(list.status, 200);
+    EXPECT_EQ(list.body["total"], 1) << "the registry lost or invented a mission";
+  } else {
+    start_agent(victim_id, 1);
+    EXPECT_TRUE(watch.WaitFor(
+        [&](const auto& a) { return a.count(victim_id) && a.at(victim_id).mission_id == dds_mid; }, 15.0))
+        << "the restarted agent did not get the mission (transient-local, served by the server)";
+    EXPECT_TRUE(st::WaitAgentsAlive(server, {0, 1, 2}, 15.0)) << "the server does not see the restarted agent";
+  }
+
+  // To the end of the mission; then the server's verdict.
+  const json done = st::WaitMission(
+      server, mid, [](const json& m) { const std::string s = m["status"]; return s != "pending" && s != "running"; },
+      kDuration_s + kStartDelay_s + 30.0);
+  for (auto& [id, p] : agents) p->Signal(SIGTERM);
+  for (auto& [id, p] : agents) {
+    if (p->Wait(5.0) < 0) p->Signal(SIGKILL);
+  }
+  at::CleanZombieShm(dir + "/shm_clean_after.log");
+  EXPECT_EQ(done["status"], "completed") << done.dump().substr(0, 2000);
+  if (c.victim == Victim::kServer && t_seen > 0.0) {
+    bool resumed = false;
+    for (const auto& h : done["history"]) {
+      if (h["reason"].get<std::string>().find("resumed") != std::string::npos) resumed = true;
+    }
+    EXPECT_TRUE(resumed) << done["history"].dump();
+  }
+  // The flight log: every agent's samples, up to the end.
+  LogStats fin = ReadLog(log_path);
+  std::printf("server log: %zu samples (agent 0: %zu, 1: %zu, 2: %zu) up to t = %.2f s\n", fin.states,
+              fin.per_agent[0], fin.per_agent[1], fin.per_agent[2], fin.t_max);
+  EXPECT_FALSE(fin.truncated);
+  EXPECT_GE(fin.t_max, kDuration_s - 1.0);
+  for (int id : {0, 1, 2}) EXPECT_GT(fin.per_agent[id], 500U) << "agent " << id;
+  if (c.victim == Victim::kServer) {
+    EXPECT_GE(fin.states + 3, crash.states) << "samples recorded before the crash are gone";
+  }
+
+  // The agents' own view.
+  auto stat = [&](int id, int run) { return at::ReadJson(stats(id, run)); };
+  const bool promoted = c.victim == Victim::kLeader && c.phase != Phase::kBeforeStart;
+  for (int id : {1, 2}) {
+    if (id == victim_id) continue;
+    const json s = stat(id, 0);
+    // Losses in flight: at the end of the mission the leader stops publishing first.
+    int in_flight = 0;
+    for (const auto& ev : s["leader_loss_events"]) {
+      std::printf("  loss event %s\n", ev.dump().c_str());
+      if (ev["t_s"].get<double>() < kDuration_s - 0.05) ++in_flight;
+    }
+    std::printf("agent %d: leader losses in flight %d (all %d), deadline misses %d, role %s, leader %d\n", id, in_flight,
+                s["leader_losses"].get<int>(), s["deadline_misses"].get<int>(), s["role"].get<std::string>().c_str(),
+                s["leader_id"].get<int>());
+    if (promoted) {
+      EXPECT_GE(in_flight, 1) << "agent " << id << " missed the leader's death";
+    } else {
+      EXPECT_EQ(in_flight, 0) << "agent " << id << " declared a live leader lost";
+    }
+  }
+  if (promoted) {
+    EXPECT_EQ(stat(1, 0)["role"], "leader");
+    EXPECT_EQ(stat(2, 0)["leader_id"], 1);
+  }
+
+  // Formation at the end, against the actual leader's record.
+  const core::SlotSpec* s1 = mission.SlotOf(1);
+  const core::SlotSpec* s2 = mission.SlotOf(2);
+  auto rows = [&](int id) {
+    auto r = MissionRows(record(id, 0), dds_mid);
+    if (id == victim_id) r = Concat(r, MissionRows(record(id, 1), dds_mid));
+    return r;
+  };
+  const auto L0 = rows(0), R1 = rows(1), R2 = rows(2);
+  struct Check {
+    int id;
+    const std::vector<dds::RecordRow>* leader;
+    core::Vec2 offset;
+    double dz;
+  };
+  std::vector<Check> checks;
+  if (promoted) {
+    checks.push_back({2, &R1, s2->offset_m - s1->offset_m, s2->dz_m - s1->dz_m});
+  } else {
+    checks.push_back({1, &L0, s1->offset_m, s1->dz_m});
+    checks.push_back({2, &L0, s2->offset_m, s2->dz_m});
+  }
+  for (const Check& k : checks) {
+    const auto& F = k.id == 1 ? R1 : R2;
+    const auto all = at::FormationErrors(F, *k.leader, k.offset, k.dz);
+    const auto end = at::FormationErrors(F, *k.leader, k.offset, k.dz, kEndFrom_s, kEndTo_s);
+    const double settled = SettledFrom(all, kSlotBound_m);
+    std::printf("agent %d: end error max %.1f mm, RMS %.1f mm (%zu samples); within 5 cm from t = %.2f s\n", k.id,
+                at::MaxOf(end) * 1e3, at::Rms(end) * 1e3, end.size(), settled);
+    ASSERT_GT(end.size(), 200U) << "agent " << k.id << ": too few samples at the end";
+    EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";
+  }
+  if (promoted) {
+    // The restarted ex-leader: measured only (what it should do: docs/reliability.md).
+    const json s0 = stat(0, 1);
+    const auto E = MissionRows(record(0, 1), dds_mid);
+    double dmin = 1e9;
+    for (const auto& r : E) {
+      const auto l = at::LeaderAt(R1, r.s.t_s);
+      if (l) dmin = std::min(dmin, (r.s.p_W - l->p_W).norm());
+    }
+    std::printf("restarted ex-leader: role %s, status %s, %zu samples, closest approach to the new leader %.2f m\n",
+                s0["role"].get<std::string>().c_str(), s0["status"].get<std::string>().c_str(), E.size(), dmin);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Faults, KillMatrix,
+                         testing::Values(Case{Victim::kFollower, Phase::kBeforeStart, 30},
+                                         Case{Victim::kFollower, Phase::kConverging, 31},
+                                         Case{Victim::kFollower, Phase::kSteady, 32},
+                                         Case{Victim::kLeader, Phase::kBeforeStart, 33},
+                                         Case{Victim::kLeader, Phase::kConverging, 34},
+                                         Case{Victim::kLeader, Phase::kSteady, 35},
+                                         Case{Victim::kServer, Phase::kBeforeStart, 36},
+                                         Case{Victim::kServer, Phase::kConverging, 37},
+                                         Case{Victim::kServer, Phase::kSteady, 38}),
+                         CaseName);
+
+}  // namespace
+}  // namespace swarm::faults
