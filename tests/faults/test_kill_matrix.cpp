@@ -109,6 +109,18 @@ double SettledFrom(const std::vector<at::ErrorSample>& e, double bound) {
   return t;
 }
 
+/// Extra swarm_agent flags: $SWARM_FAULTS_AGENT_ARGS (space-separated) if set, else a leader
+/// deadline and lease of 20 periods (200 ms). This shared 2-core VM stalls whole processes,
+/// SCHED_FIFO ones too, for about 100 ms every few tens of seconds (docs/reliability.md
+/// "Faults"), which trips the default 30 ms; the matrix is about kill -9, not about stalls.
+std::vector<std::string> AgentArgs() {
+  const char* env = std::getenv("SWARM_FAULTS_AGENT_ARGS");
+  std::istringstream in(env != nullptr ? env : "--deadline-periods 20 --lease-periods 20");
+  std::vector<std::string> out;
+  for (std::string a; in >> a;) out.push_back(a);
+  return out;
+}
+
 class KillMatrix : public testing::TestWithParam<Case> {};
 
 TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
@@ -133,11 +145,11 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   auto stats = [&](int id, int run) { return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".json"; };
   auto start_agent = [&](int id, int run) {
     const std::string n = std::to_string(id) + "_" + std::to_string(run);
-    agents[id] = std::make_unique<at::Proc>(
-        std::vector<std::string>{at::Bin("swarm_agent"), "--id", std::to_string(id), "--domain", std::to_string(c.domain),
-                                 "--announce-period-s", "0.2", "--rt-priority", "10", "--record", record(id, run),
-                                 "--stats", stats(id, run)},
-        dir + "/agent" + n + ".log");
+    std::vector<std::string> argv{at::Bin("swarm_agent"), "--id", std::to_string(id), "--domain", std::to_string(c.domain),
+                                  "--announce-period-s", "0.2", "--rt-priority", "10", "--record", record(id, run),
+                                  "--stats", stats(id, run)};
+    for (const auto& a : AgentArgs()) argv.push_back(a);
+    agents[id] = std::make_unique<at::Proc>(argv, dir + "/agent" + n + ".log");
   };
   for (int id : {0, 1, 2}) start_agent(id, 0);
   at::Watcher watch(c.domain);

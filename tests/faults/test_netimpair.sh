@@ -15,8 +15,11 @@
 # Results go to BUILD_DIR/test-faults-runs/netimpair-SCENARIO.json (docs/reliability.md).
 # Everything (processes by PID, namespaces, the work dir) is removed in the EXIT trap.
 #   tests/faults/test_netimpair.sh BUILD_DIR SCENARIO [NET]
-# Agent flags for every agent: FAULTS_AGENT_ARGS (default: the agents' defaults, plus
-# --deadline-periods/--lease-periods where a scenario needs them, see below).
+# Agent flags for every agent: SWARM_FAULTS_AGENT_ARGS (default: a leader deadline and lease of
+# 20 periods, 200 ms: this shared VM stalls whole processes for about 100 ms now and then, and
+# with the default 30 ms a 20 ms-delay or 10 %-loss network already trips them; both measured,
+# docs/reliability.md). FAULTS_BOUND_MM: the formation bound checked (default 30 mm).
+# FAULTS_KEEP=1 keeps the work dir.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${1:?usage: test_netimpair.sh BUILD_DIR SCENARIO [NET]}"
@@ -30,7 +33,7 @@ fi
 source "$root/tests/multihost/netns.sh"
 
 loss=0 delay=0 jitter=0
-bound_mm="${FAULTS_BOUND_MM:-}"
+bound_mm="${FAULTS_BOUND_MM:-30}"
 agent_args=()
 case "$scenario" in
   loss10) loss=10 ;;
@@ -39,7 +42,7 @@ case "$scenario" in
   partition) ;;
   *) echo "netimpair: unknown scenario $scenario" >&2; exit 2 ;;
 esac
-if [[ -n ${FAULTS_AGENT_ARGS:-} ]]; then read -r -a agent_args <<<"$FAULTS_AGENT_ARGS"; fi
+read -r -a agent_args <<<"${SWARM_FAULTS_AGENT_ARGS---deadline-periods 20 --lease-periods 20}"
 
 P="sfi$$"
 TOKEN="netimpair-test-token"
