@@ -11,7 +11,9 @@ cd "$SWARM_BUILD_DIR"
 # miss its 30 ms deadline); a failing test is rerun up to twice and counts as failed only if it
 # fails all three times (ctest prints every failed attempt).
 # Two passes: everything else in parallel, then the multi-process tests (integration, browser)
-# one at a time so that two swarms never compete for the two cores.
+# one at a time so that two swarms never compete for the two cores. The fault tests (label
+# `faults`: kill -9 matrix, network impairment in namespaces) carry `integration` too and run
+# in the second pass; `scripts/test.sh -L faults` runs only them.
 ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 -LE "integration|browser" "$@"
 ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser" "$@"
 

@@ -33,12 +33,18 @@ if(TARGET swarm::server_http AND TARGET swarm::dds)
   endforeach()
 endif()
 
-# Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise).
+# Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise). The bound
+# is the follower's max formation error over t = 10..19.5 s (measured values and why the
+# delay scenario needs a longer deadline: docs/reliability.md "Faults").
 if(TARGET swarm_server AND TARGET swarm_agent AND TARGET swarm_formation_error)
+  set(netimpair_env_loss10 "FAULTS_BOUND_MM=40")
+  set(netimpair_env_loss30 "FAULTS_BOUND_MM=80")
+  set(netimpair_env_delay20 "FAULTS_BOUND_MM=40;SWARM_FAULTS_AGENT_ARGS=--deadline-periods 6")
+  set(netimpair_env_partition "FAULTS_BOUND_MM=30")
   foreach(scenario loss10 loss30 delay20 partition)
     add_test(NAME netimpair_${scenario}
              COMMAND ${PROJECT_SOURCE_DIR}/tests/faults/test_netimpair.sh ${PROJECT_BINARY_DIR} ${scenario})
     set_tests_properties(netimpair_${scenario} PROPERTIES LABELS "integration;faults" TIMEOUT 240
-                         RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+                         RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${netimpair_env_${scenario}}")
   endforeach()
 endif()

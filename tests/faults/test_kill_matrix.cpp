@@ -109,13 +109,11 @@ double SettledFrom(const std::vector<at::ErrorSample>& e, double bound) {
   return t;
 }
 
-/// Extra swarm_agent flags: $SWARM_FAULTS_AGENT_ARGS (space-separated) if set, else a leader
-/// deadline and lease of 20 periods (200 ms). This shared 2-core VM stalls whole processes,
-/// SCHED_FIFO ones too, for about 100 ms every few tens of seconds (docs/reliability.md
-/// "Faults"), which trips the default 30 ms; the matrix is about kill -9, not about stalls.
+/// Extra swarm_agent flags: $SWARM_FAULTS_AGENT_ARGS (space-separated), none by default (the
+/// agents' defaults: deadline 3 periods, then a reversible hold; loss committed at the lease).
 std::vector<std::string> AgentArgs() {
   const char* env = std::getenv("SWARM_FAULTS_AGENT_ARGS");
-  std::istringstream in(env != nullptr ? env : "--deadline-periods 20 --lease-periods 20");
+  std::istringstream in(env != nullptr ? env : "");
   std::vector<std::string> out;
   for (std::string a; in >> a;) out.push_back(a);
   return out;

@@ -6,19 +6,19 @@
 # (this kernel has no sch_netem; tests/netimpair/netimpair.cpp). Scenarios:
 #   loss10, loss30  10 % / 30 % loss on every port (each direction of every hop) from the start
 #   delay20         20 ms +- 5 ms (uniform) on every port, in order
-#   partition       clean network; the server's host cut off for 4 s (t = 6..10 s), then
-#                   agent 2's host for 3 s (t = 12..15 s); both heal
+#   partition       clean network; the server's host cut off for 4 s (t = 6..10 s), agent 2's
+#                   host for 0.3 s (t = 11 s, shorter than the 0.5 s lease) and for 3 s
+#                   (t = 14..17 s); all heal
 # Checked: the mission completes; no follower declares a reachable leader lost (partition:
 # agent 2 may, its leader really was unreachable); each follower's formation error over
 # t = 10..19.5 s, from the agents' own records (swarm_formation_error), within the bound;
-# partition: the server marks the cut-off agents lost and sees them again after the heal.
+# partition: the server marks the cut-off agents lost and sees them again after the heal;
+# agent 2 only holds through the short cut and commits the loss in the long one.
 # Results go to BUILD_DIR/test-faults-runs/netimpair-SCENARIO.json (docs/reliability.md).
 # Everything (processes by PID, namespaces, the work dir) is removed in the EXIT trap.
 #   tests/faults/test_netimpair.sh BUILD_DIR SCENARIO [NET]
-# Agent flags for every agent: SWARM_FAULTS_AGENT_ARGS (default: a leader deadline and lease of
-# 20 periods, 200 ms: this shared VM stalls whole processes for about 100 ms now and then, and
-# with the default 30 ms a 20 ms-delay or 10 %-loss network already trips them; both measured,
-# docs/reliability.md). FAULTS_BOUND_MM: the formation bound checked (default 30 mm).
+# Agent flags for every agent: SWARM_FAULTS_AGENT_ARGS (default none: the agents' defaults).
+# FAULTS_BOUND_MM: the formation bound checked (default 30 mm).
 # FAULTS_KEEP=1 keeps the work dir.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -42,7 +42,7 @@ case "$scenario" in
   partition) ;;
   *) echo "netimpair: unknown scenario $scenario" >&2; exit 2 ;;
 esac
-read -r -a agent_args <<<"${SWARM_FAULTS_AGENT_ARGS---deadline-periods 20 --lease-periods 20}"
+read -r -a agent_args <<<"${SWARM_FAULTS_AGENT_ARGS:-}"
 
 P="sfi$$"
 TOKEN="netimpair-test-token"
@@ -109,6 +109,7 @@ control() {  # control "isolate 0" ...: new switch settings (loss/delay stay)
 
 spawn "$P-h1" "$work/server.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
   --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data"
+srv_pid=${pids[-1]}
 for i in 0 1 2; do
   spawn "$P-h$((i + 2))" "$work/agent$i.log" "$build/agent/swarm_agent" --id "$i" --domain "$DOMAIN" \
     --profile "$PROFILE" --rt-priority 10 --record "$work/agent$i.csv" --stats "$work/agent$i.json" "${agent_args[@]}"
@@ -116,6 +117,7 @@ done
 alive_ids() { curl_srv "$api/agents" 2>/dev/null | jq -c '[.agents[] | select(.status != "lost") | .id] | sort' 2>/dev/null || echo '[]'; }
 deadline=$((SECONDS + 60))
 while [[ $(alive_ids) != "[0,1,2]" ]]; do
+  kill -0 "$srv_pid" 2>/dev/null || fail "swarm_server exited: $(tail -3 "$work/server.log")"
   ((SECONDS < deadline)) || fail "the server sees $(alive_ids) of [0,1,2]"
   sleep 0.5
 done
@@ -158,9 +160,15 @@ if [[ $scenario == partition ]]; then
   control "isolate"
   srv_back=$(for a in 0 1 2; do wait_status "$a" alive 15; done | jq -s max)
   echo "netimpair: partition: the server marked $all_lost lost after $t_lost s; healed: all alive again after $srv_back s"
-  wait_time 12
+  # A cut shorter than the lease (0.5 s): agent 2 holds, and resumes, but loses nothing.
+  wait_time 11
   control "isolate 3"
-  echo "netimpair: partition: agent 2's host cut off at t = 12 s"
+  sleep 0.3
+  control "isolate"
+  echo "netimpair: partition: agent 2's host cut off for 0.3 s at t = 11 s"
+  wait_time 14
+  control "isolate 3"
+  echo "netimpair: partition: agent 2's host cut off at t = 14 s"
   a2_lost=$(wait_status 2 lost 8)
   a1=$(status_of 1)
   sleep "$(jq -n "[3 - $a2_lost, 0] | max")"
@@ -191,7 +199,7 @@ ferr() { "$build/tests/swarm_formation_error" "$work/mission.json" "$work/agent0
 e1=$(ferr 1) e2=$(ferr 2)
 # Leader losses in flight (at t >= 19.95 s the mission is over and the leader stops first).
 losses() { jq -c "{losses: ([.leader_loss_events[] | select(.t_s < 19.95)] | length), all_losses: .leader_losses, deadline_misses, loop_overruns, dds_deadline_missed, received: .leader_samples_received,
-                   accepted: .leader_accepted, latency_p99_ms: (.latency_us.p99 / 1000), events: [.leader_loss_events[] | {t_s, cause, last_leader_sample_t_s}]}" "$work/agent$1.json"; }
+                   accepted: .leader_accepted, latency_p99_ms: (.latency_us.p99 / 1000), holds: .deadline_misses, events: [.leader_loss_events[] | {t_s, cause, last_leader_sample_t_s}]}" "$work/agent$1.json"; }
 l1=$(losses 1) l2=$(losses 2)
 sw=$(jq -c '{settings, ports: [.ports[] | {name, rx, tx, lost, cut, loss_pct: (if (.tx + .lost) > 0 then (100 * .lost / (.tx + .lost) * 10 | round / 10) else 0 end)}]}' "$work/switch.json")
 srv_metrics=$(echo "$mission" | jq -c '[.metrics.agents[]? | {id, formation_rms_m, tracking_rms_m}]')
@@ -206,6 +214,12 @@ jq -n --arg sc "$scenario" --arg st "$st" --argjson e1 "$e1" --argjson e2 "$e2" 
 [[ $(echo "$l1" | jq .losses) == 0 ]] || fail "agent 1 declared its live, reachable leader lost: $l1"
 if [[ $scenario != partition ]]; then
   [[ $(echo "$l2" | jq .losses) == 0 ]] || fail "agent 2 declared its live, reachable leader lost: $l2"
+else
+  # Agent 2: no loss before its long cut (t = 14 s; the 0.3 s cut at 11 s is a hold), one in it.
+  echo "$l2" | jq -e '[.events[] | select(.t_s < 14)] | length == 0' >/dev/null ||
+    fail "agent 2 declared its leader lost before it was cut off for long (the 0.3 s cut is shorter than the lease): $l2"
+  echo "$l2" | jq -e '[.events[] | select(.t_s >= 14 and .t_s < 17.5)] | length == 1' >/dev/null ||
+    fail "agent 2 did not declare its unreachable leader lost during the 3 s cut: $l2"
 fi
 if [[ -n $bound_mm ]]; then
   for f in 1 2; do
