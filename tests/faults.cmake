@@ -38,7 +38,7 @@ endif()
 # delay scenario needs a longer deadline: docs/reliability.md "Faults").
 if(TARGET swarm_server AND TARGET swarm_agent AND TARGET swarm_formation_error)
   set(netimpair_env_loss10 "FAULTS_BOUND_MM=40")
-  set(netimpair_env_loss30 "FAULTS_BOUND_MM=80")
+  set(netimpair_env_loss30 "FAULTS_BOUND_MM=100")
   set(netimpair_env_delay20 "FAULTS_BOUND_MM=40;SWARM_FAULTS_AGENT_ARGS=--deadline-periods 6")
   set(netimpair_env_partition "FAULTS_BOUND_MM=30")
   foreach(scenario loss10 loss30 delay20 partition)

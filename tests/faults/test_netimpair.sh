@@ -6,7 +6,7 @@
 # (this kernel has no sch_netem; tests/netimpair/netimpair.cpp). Scenarios:
 #   loss10, loss30  10 % / 30 % loss on every port (each direction of every hop) from the start
 #   delay20         20 ms +- 5 ms (uniform) on every port, in order
-#   partition       clean network; the server's host cut off for 4 s (t = 6..10 s), agent 2's
+#   partition       clean network; the server's host cut off for 2.5 s (t = 6 s), agent 2's
 #                   host for 0.3 s (t = 11 s, shorter than the 0.5 s lease) and for 3 s
 #                   (t = 14..17 s); all heal
 # Checked: the mission completes; no follower declares a reachable leader lost (partition:
@@ -108,7 +108,7 @@ control() {  # control "isolate 0" ...: new switch settings (loss/delay stay)
 }
 
 spawn "$P-h1" "$work/server.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
-  --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data"
+  --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data" --agent-timeout-s 1.5
 srv_pid=${pids[-1]}
 for i in 0 1 2; do
   spawn "$P-h$((i + 2))" "$work/agent$i.log" "$build/agent/swarm_agent" --id "$i" --domain "$DOMAIN" \
@@ -132,7 +132,7 @@ mission_time() { curl_srv "$api/missions/$id" | jq -r '.mission_time_s // -99'; 
 wait_time() {  # wait_time T: until the server's mission time is >= T
   local until=$((SECONDS + 60))
   while jq -e -n "$(mission_time) < $1" >/dev/null; do
-    ((SECONDS < until)) || fail "mission time $1 s never reached"
+    ((SECONDS < until)) || fail "mission time $1 s never reached: $(curl_srv "$api/missions/$id" | jq -c '.history[-1]')"
     sleep 0.05
   done
 }
@@ -153,10 +153,10 @@ partition_json='null'
 if [[ $scenario == partition ]]; then
   wait_time 6
   control "isolate 0"
-  echo "netimpair: partition: the server's host cut off at t = 6 s"
+  echo "netimpair: partition: the server's host cut off at t = 6 s (server --agent-timeout-s 1.5)"
   t_lost=$(wait_status 0 lost 8)
   all_lost=$(curl_srv "$api/agents" | jq -c '[.agents[] | select(.status == "lost") | .id] | sort')
-  sleep "$(jq -n "[4 - $t_lost, 0] | max")"
+  sleep "$(jq -n "[2.5 - $t_lost, 0] | max")"
   control "isolate"
   srv_back=$(for a in 0 1 2; do wait_status "$a" alive 15; done | jq -s max)
   echo "netimpair: partition: the server marked $all_lost lost after $t_lost s; healed: all alive again after $srv_back s"
@@ -178,7 +178,7 @@ if [[ $scenario == partition ]]; then
   [[ $a1 != lost ]] || fail "agent 1 marked lost while only agent 2 was cut off"
   partition_json=$(jq -n -c --argjson sl "$t_lost" --arg al "$all_lost" --argjson sb "$srv_back" \
     --argjson a2l "$a2_lost" --argjson a2b "$a2_back" \
-    '{server_cut_s: 4, server_marked_lost_after_s: $sl, server_marked_lost: ($al | fromjson),
+    '{server_cut_s: 2.5, server_marked_lost_after_s: $sl, server_marked_lost: ($al | fromjson),
       server_view_back_after_s: $sb, agent2_cut_s: 3, agent2_marked_lost_after_s: $a2l, agent2_back_after_s: $a2b}')
 fi
 
