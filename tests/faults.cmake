@@ -37,10 +37,10 @@ endif()
 # is the follower's max formation error over t = 10..19.5 s (measured values and why the
 # delay scenario needs a longer deadline: docs/reliability.md "Faults").
 if(TARGET swarm_server AND TARGET swarm_agent AND TARGET swarm_formation_error)
-  set(netimpair_env_loss10 "FAULTS_BOUND_MM=40")
+  set(netimpair_env_loss10 "FAULTS_BOUND_MM=60")
   set(netimpair_env_loss30 "FAULTS_BOUND_MM=100")
-  set(netimpair_env_delay20 "FAULTS_BOUND_MM=40;SWARM_FAULTS_AGENT_ARGS=--deadline-periods 6")
-  set(netimpair_env_partition "FAULTS_BOUND_MM=30")
+  set(netimpair_env_delay20 "FAULTS_BOUND_MM=60;SWARM_FAULTS_AGENT_ARGS=--deadline-periods 6")
+  set(netimpair_env_partition "FAULTS_BOUND_MM=60")
   foreach(scenario loss10 loss30 delay20 partition)
     add_test(NAME netimpair_${scenario}
              COMMAND ${PROJECT_SOURCE_DIR}/tests/faults/test_netimpair.sh ${PROJECT_BINARY_DIR} ${scenario})

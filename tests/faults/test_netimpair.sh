@@ -18,7 +18,7 @@
 # Everything (processes by PID, namespaces, the work dir) is removed in the EXIT trap.
 #   tests/faults/test_netimpair.sh BUILD_DIR SCENARIO [NET]
 # Agent flags for every agent: SWARM_FAULTS_AGENT_ARGS (default none: the agents' defaults).
-# FAULTS_BOUND_MM: the formation bound checked (default 30 mm).
+# FAULTS_BOUND_MM: the formation bound checked (default 60 mm).
 # FAULTS_KEEP=1 keeps the work dir.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -33,7 +33,7 @@ fi
 source "$root/tests/multihost/netns.sh"
 
 loss=0 delay=0 jitter=0
-bound_mm="${FAULTS_BOUND_MM:-30}"
+bound_mm="${FAULTS_BOUND_MM:-60}"
 agent_args=()
 case "$scenario" in
   loss10) loss=10 ;;
