@@ -7,8 +7,9 @@ export SWARM_BUILD_DIR="${SWARM_BUILD_DIR:-$root/build}"
 bash "$root/scripts/setup.sh"
 bash "$root/scripts/build.sh" -DSWARM_WERROR=ON
 cd "$SWARM_BUILD_DIR"
-# Multi-process DDS tests are timing-sensitive on a loaded 2-core machine (a starved leader can
-# miss its 30 ms deadline); a failing test is rerun up to twice and counts as failed only if it
+# Multi-process DDS tests fly in real time on a shared 2-core machine: a long stall of the
+# whole machine can still spoil a flight's error bounds (followers hold when their leader's
+# samples stop for 30 ms). A failing test is rerun up to twice and counts as failed only if it
 # fails all three times (ctest prints every failed attempt).
 # Two passes: everything else in parallel, then the multi-process tests (integration, browser)
 # one at a time so that two swarms never compete for the two cores. The fault tests (label

@@ -164,6 +164,7 @@ struct AgentRunner::Impl {
     std::uint32_t dds_deadline_missed = 0;
     std::vector<int> lost_agents;
     std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids;
+    std::map<int, std::uint64_t> leaders;  ///< other agents announcing role leader: id -> mission id
     std::uint32_t qos_incompatible = 0;
     std::vector<std::string> events;
     std::vector<std::int64_t> latency_ns;
@@ -183,6 +184,7 @@ struct AgentRunner::Impl {
   std::int64_t mono0_ns_ = 0;     ///< monotonic time of mission time 0 (idle: boot)
   std::int64_t phase_ns_ = 0;     ///< wake offset (followers wake half a period after the leader)
   double since_t_s_ = 0.0;        ///< mission time from which the current leader is awaited
+  bool late_leader_ = false;      ///< joined its mission as leader after the start (restart)
   bool stale_episode_ = false;    ///< the leader estimate is older than the deadline (holding)
   double stale_since_t_s_ = 0.0;  ///< mission time the current stale episode began
   std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
@@ -306,11 +308,19 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         std::lock_guard<std::mutex> lock(in_.mu);
         if (info.valid_data) {
           in_.announce_ids[info.instance_handle] = a.agent_id();
+          if (a.agent_id() != opt_.agent_id) {
+            if (a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING) {
+              in_.leaders[a.agent_id()] = a.mission_id();
+            } else {
+              in_.leaders.erase(a.agent_id());
+            }
+          }
         } else if (info.instance_state != eprosima::fastdds::dds::ALIVE_INSTANCE_STATE) {
           // The agent's writer is gone (its participant left or its lease expired).
           auto it = in_.announce_ids.find(info.instance_handle);
           if (it != in_.announce_ids.end() && it->second != opt_.agent_id) {
             in_.lost_agents.push_back(it->second);
+            in_.leaders.erase(it->second);
           }
         }
       },
@@ -497,8 +507,10 @@ void AgentRunner::Impl::Drain() {
   std::deque<CommandMessage> commands;
   std::vector<int> lost;
   std::vector<std::string> events;
+  std::map<int, std::uint64_t> leaders;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
+    if (late_leader_) leaders = in_.leaders;
     mission.swap(in_.mission);
     commands.swap(in_.commands);
     lost.swap(in_.lost_agents);
@@ -531,6 +543,20 @@ void AgentRunner::Impl::Drain() {
     if (core_ && core_->has_mission() && reported_lost_.insert({mission_id_, id}).second) {
       spdlog::warn("agent {}: agent {} left (its participant is gone)", opt_.agent_id, id);
       core_->MarkAgentLost(id);
+    }
+  }
+  // The mission's leader restarted mid-mission (a late join as leader) while another agent
+  // already leads it (promoted when this one was lost): two leaders must not fly the same
+  // trajectory, so the late one holds where it is.
+  if (late_leader_ && core_ && core_->role() == AgentRole::kLeader && core_->status() == AgentStatus::kFlying) {
+    for (const auto& [id, mid] : leaders) {
+      if (mid != mission_id_) continue;
+      spdlog::warn("agent {}: agent {} already leads mission {} (promoted while this agent was gone): hovering",
+                   opt_.agent_id, id, mission_id_);
+      core_->CommandHover();
+      late_leader_ = false;
+      announce_now_ = true;
+      break;
     }
   }
 }
@@ -567,6 +593,8 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
   phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
   const double t_now = static_cast<double>(now_mono - mono0_ns_) * 1e-9;
   since_t_s_ = opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0;
+  // Joined as the leader after the start (a restart): it yields to a leader promoted meanwhile.
+  late_leader_ = opt_.mode == Mode::kRealtime && core_->role() == AgentRole::kLeader && t_now > 1.0;
   frame_ = 0;
   ready_ = false;
   mission_ = std::move(m);

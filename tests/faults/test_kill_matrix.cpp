@@ -12,8 +12,8 @@
 //   * the server: the mission completes, the registry holds it with its history, its flight
 //     log reads back with every agent's samples; after a server crash the log as it was at the
 //     crash is readable and loses at most a second, and the restarted server resumes tracking.
-// A restarted ex-leader after a promotion is only measured, not checked (docs/reliability.md
-// "Faults": what it does now and what it should do).
+// A restarted ex-leader after a promotion must hover, not lead a second time (docs/reliability.md
+// "Faults").
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -303,7 +303,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";
   }
   if (promoted) {
-    // The restarted ex-leader: measured only (what it should do: docs/reliability.md).
+    // The restarted ex-leader (docs/reliability.md "A restarted ex-leader").
     const json s0 = stat(0, 1);
     const auto E = MissionRows(record(0, 1), dds_mid);
     double dmin = 1e9;
@@ -313,6 +313,8 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     }
     std::printf("restarted ex-leader: role %s, status %s, %zu samples, closest approach to the new leader %.2f m\n",
                 s0["role"].get<std::string>().c_str(), s0["status"].get<std::string>().c_str(), E.size(), dmin);
+    // It joined late as the mission's leader while agent 1 led: it must not lead too.
+    EXPECT_EQ(s0["status"], "hovering") << "the restarted ex-leader flew as a second leader";
   }
 }
 
