@@ -27,6 +27,7 @@ set(SWARM_WEB_SOURCES
   src/plots.ts
   src/preview.ts
   src/scene.ts
+  src/stats.ts
   src/style.css
   src/telemetry.ts
   src/trajectory.ts

@@ -6,6 +6,7 @@ import { abortMission, getMission, listMissions, openStream, ApiError, type Miss
 import { h, statusBadge, fmt } from './dom';
 import { MissionView } from './missionview';
 import { parseTelemetry } from './telemetry';
+import { StreamStats } from './stats';
 import type { JsonObject } from './mission';
 
 const FINAL = new Set(['completed', 'aborted', 'failed', 'interrupted']);
@@ -25,6 +26,8 @@ export function missionDoc(m: MissionSummary): JsonObject | null {
 export class LiveView {
   readonly el: HTMLElement;
   readonly view: MissionView;
+  /** The stream's counters (window.__swarmStats). */
+  readonly stats = new StreamStats();
   missionId: string | null = null;
   private record: MissionSummary | null = null;
   private stream: StreamHandle | null = null;
@@ -84,6 +87,7 @@ export class LiveView {
     this.record = null;
     this.lastT = 0;
     this.status = '';
+    this.stats.reset();
     this.view.setMission(null);
     this.titleEl.textContent = id;
     this.setStatus('pending');
@@ -98,11 +102,14 @@ export class LiveView {
       onEvent: (e) => {
         if (id !== this.missionId) return;
         if (e.event === 'telemetry' || e.event === 'message') {
-          for (const f of parseTelemetry(e.data)) {
+          const t0 = performance.now();
+          const frames = parseTelemetry(e.data);
+          for (const f of frames) {
             this.view.push(f);
             this.lastT = f.t_s;
           }
           this.showTime();
+          this.stats.batch(e.id, frames[0]?.built_ns, Date.now(), performance.now() - t0);
         } else if (e.event === 'status') {
           try {
             const s = JSON.parse(e.data);

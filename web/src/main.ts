@@ -80,6 +80,7 @@ setInterval(() => {
 declare global {
   interface Window {
     swarmUi: unknown;
+    __swarmStats: unknown;
   }
 }
 window.swarmUi = {
@@ -90,3 +91,13 @@ window.swarmUi = {
   scene: () => live.view.scene.debug(),
   replayScene: () => (history as unknown as { player: { view: { scene: { debug(): unknown } } } | null }).player?.view.scene.debug() ?? null,
 };
+
+// Read-only counters of the live view, cheap enough to poll every second while it draws
+// (tests/browser/bench_ui_agents.mjs): frames drawn, batches received and their ids, lags.
+Object.defineProperty(window, '__swarmStats', {
+  value: Object.freeze({
+    snapshot: () => ({ ...live.stats.snapshot(), ...live.view.scene.counters(), plotMs: live.view.plotMs, mission: live.missionId }),
+    lags: (from = 0) => live.stats.lags(from),
+  }),
+  writable: false,
+});

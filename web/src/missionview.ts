@@ -16,6 +16,8 @@ export class MissionView {
   private order: number[] = [];
   private timer: ReturnType<typeof setInterval>;
   private agentCount = 0;
+  /** Time spent redrawing the plots [ms] (window.__swarmStats). */
+  plotMs = 0;
 
   constructor(readonly name: string) {
     const sceneBox = h('div', { class: 'scene', id: `${name}-scene` });
@@ -62,7 +64,11 @@ export class MissionView {
       this.plots[2].agent = Number(this.agentSel.value);
       this.plots[2].refresh(true);
     });
-    this.timer = setInterval(() => this.plots.forEach((p) => p.refresh()), 250);
+    this.timer = setInterval(() => {
+      const t0 = performance.now();
+      this.plots.forEach((p) => p.refresh());
+      this.plotMs += performance.now() - t0;
+    }, 250);
   }
 
   setMission(m: JsonObject | null): void {

@@ -97,6 +97,7 @@ export class SwarmScene {
   private raf = 0;
   private frames = 0;
   private renders = 0;
+  private renderMs = 0;
   private follow = true;
   private showLabels = true;
   private pathPoints = 0;
@@ -384,9 +385,16 @@ export class SwarmScene {
         }
       }
     }
+    const t0 = performance.now();
     this.renderer?.render(this.scene, this.camera);
     this.labels.render(this.scene, this.camera);
+    this.renderMs += performance.now() - t0;
     this.renders++;
+  }
+
+  /** Cheap counters (window.__swarmStats): frames applied, frames drawn, time in render calls [ms]. */
+  counters(): { frames: number; renders: number; renderMs: number } {
+    return { frames: this.frames, renders: this.renders, renderMs: this.renderMs };
   }
 
   /** What is drawn, for tests and diagnostics (read back from the instance matrices). */

@@ -25,6 +25,8 @@ export interface AgentTelemetry {
 export interface Frame {
   t_s: number;
   mission_id?: number | string;
+  /** When the server built the batch (CLOCK_REALTIME, ns; precise to ~0.3 us as a double). */
+  built_ns?: number;
   agents: AgentTelemetry[];
 }
 
@@ -132,7 +134,7 @@ export function parseTelemetry(data: string | unknown): Frame[] {
   for (const f of list) {
     if (!f || typeof f !== 'object' || typeof f.t_s !== 'number' || !Array.isArray(f.agents)) continue;
     const agents = f.agents.map(agentOf).filter((a: AgentTelemetry | null): a is AgentTelemetry => a !== null);
-    out.push({ t_s: f.t_s, mission_id: f.mission_id, agents });
+    out.push({ t_s: f.t_s, mission_id: f.mission_id, built_ns: typeof f.built_ns === 'number' ? f.built_ns : undefined, agents });
   }
   return out;
 }

@@ -38,6 +38,10 @@ describe('parseTelemetry', () => {
     expect(parseTelemetry(JSON.stringify({ frames: [one, one, one] }))).toHaveLength(3);
     expect(parseTelemetry(JSON.stringify(one))[0].agents[0].u).toEqual([1, 2, 3, 4]);
   });
+  it('keeps the batch build time (built_ns) when there is one', () => {
+    expect(parseTelemetry('{"t_s":1,"built_ns":1736942403264000000,"agents":[]}')[0].built_ns).toBeCloseTo(1736942403264000000, -4);
+    expect(parseTelemetry(JSON.stringify(one))[0].built_ns).toBeUndefined();
+  });
   it('reads the error as the norm the server sends, or null', () => {
     const f = parseTelemetry('{"t_s":1,"agents":[{"id":1,"p_m":[0,0,0],"error_m":0.25},{"id":2,"p_m":[0,0,0],"error_m":null}]}')[0];
     expect(f.agents[0].error_norm_m).toBe(0.25);
