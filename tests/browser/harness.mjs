@@ -46,8 +46,12 @@ export function tempDir(prefix) {
   return d;
 }
 
-/** Starts a process in its own process group, output to logDir/name.log. */
-export function startProcess(name, cmd, args, logDir, env = {}) {
+/**
+ * Starts a process in its own process group, output to logDir/name.log. `reaper: false`
+ * leaves out the per-process reaper (the caller then covers it with reapOnDeath: one shell
+ * for many processes, so that 50 agents do not come with 50 shells polling every second).
+ */
+export function startProcess(name, cmd, args, logDir, env = {}, { reaper = true } = {}) {
   const logFile = path.join(logDir, `${name}.log`);
   const fd = fs.openSync(logFile, 'w');
   const childEnv = { ...process.env, ...env };
@@ -60,13 +64,20 @@ export function startProcess(name, cmd, args, logDir, env = {}) {
     entry.code = code ?? sig;
   });
   children.push(entry);
-  // A reaper outlives a SIGKILLed harness (e.g. ctest's timeout): once this process is
-  // gone it stops the child's whole process group.
-  spawn('sh', ['-c', `while kill -0 ${process.pid} 2>/dev/null; do sleep 1; done; ` +
-    `kill -TERM -${child.pid} 2>/dev/null; sleep 3; kill -KILL -${child.pid} 2>/dev/null; exit 0`],
-  { detached: true, stdio: 'ignore' }).unref();
+  if (reaper) reapOnDeath([entry]);
   log(`started ${name} (pid ${child.pid}): ${cmd} ${args.join(' ')}`);
   return entry;
+}
+
+/**
+ * A reaper outlives a SIGKILLed harness (e.g. ctest's timeout): once this process is gone
+ * it stops the process groups of `entries` (from startProcess).
+ */
+export function reapOnDeath(entries) {
+  const groups = entries.map((e) => `-${e.child.pid}`).join(' ');
+  spawn('sh', ['-c', `while kill -0 ${process.pid} 2>/dev/null; do sleep 1; done; ` +
+    `kill -TERM ${groups} 2>/dev/null; sleep 3; kill -KILL ${groups} 2>/dev/null; exit 0`],
+  { detached: true, stdio: 'ignore' }).unref();
 }
 
 function killGroup(pid, sig) {
@@ -77,20 +88,43 @@ function killGroup(pid, sig) {
   }
 }
 
+/**
+ * Stops `list` (entries from startProcess): SIGTERM to each group, SIGKILL after `graceMs`;
+ * then removes the temp dirs `dirs` (from tempDir).
+ */
+export async function stopProcesses(list, dirs = [], graceMs = 5000) {
+  for (const c of [...list].reverse()) if (!c.exited) killGroup(c.child.pid, 'SIGTERM');
+  const deadline = Date.now() + graceMs;
+  while (list.some((c) => !c.exited) && Date.now() < deadline) await sleep(100);
+  for (const c of list) {
+    if (!c.exited) {
+      log(`${c.name} (pid ${c.child.pid}) ignored SIGTERM; SIGKILL`);
+      killGroup(c.child.pid, 'SIGKILL');
+    }
+  }
+  const killed = Date.now() + 2000;
+  while (list.some((c) => !c.exited) && Date.now() < killed) await sleep(50);
+  for (const d of dirs) {
+    fs.rmSync(d, { recursive: true, force: true });
+    const i = tempDirs.indexOf(d);
+    if (i >= 0) tempDirs.splice(i, 1);
+  }
+}
+
+const stopHooks = [];
+/** Runs `f` (async, e.g. closing a browser) first when stopAll runs. */
+export function atStop(f) {
+  stopHooks.push(f);
+}
+
 /** Stops every process this harness started: SIGTERM to each group, SIGKILL after 5 s. */
 export async function stopAll() {
   if (stopping) return stopping;
   stopping = (async () => {
-    for (const c of [...children].reverse()) if (!c.exited) killGroup(c.child.pid, 'SIGTERM');
-    const deadline = Date.now() + 5000;
-    while (children.some((c) => !c.exited) && Date.now() < deadline) await sleep(100);
-    for (const c of children) {
-      if (!c.exited) {
-        log(`${c.name} (pid ${c.child.pid}) ignored SIGTERM; SIGKILL`);
-        killGroup(c.child.pid, 'SIGKILL');
-      }
+    for (const f of stopHooks.splice(0)) {
+      await Promise.race([Promise.resolve().then(f).catch((e) => log(`stop hook: ${e.message}`)), sleep(10000)]);
     }
-    for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true });
+    await stopProcesses(children, [...tempDirs]);
   })();
   return stopping;
 }
@@ -153,8 +187,8 @@ export async function api(base, p, opts = {}) {
  * A swarm: agents `ids` on `domain`, a server on a free port with a temp data dir.
  * Returns {base, port, dataDir, logDir, agents}.
  */
-export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = [] } = {}) {
-  const logDir = path.join(o.artifacts, 'logs');
+export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = [], agentArgs = [], readyTimeoutMs = 45000, logDir: logDirOpt = '', sharedReaper = false } = {}) {
+  const logDir = logDirOpt || path.join(o.artifacts, 'logs');
   fs.mkdirSync(logDir, { recursive: true });
   for (const f of [o.server, o.agent]) if (!fs.existsSync(f)) throw new Error(`${f} not found (build the project first)`);
   if (!fs.existsSync(path.join(o['web-dir'], 'index.html'))) throw new Error(`${o['web-dir']}/index.html not found (build the web_ui target)`);
@@ -162,8 +196,10 @@ export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = 
   // The agents' default leader deadline and lease: with WebGL rendered on the CPU next to the
   // swarm, a starved leader costs its followers a short hold, not the mission.
   const agents = ids.map((id) =>
-    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn'], logDir),
+    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn', ...agentArgs], logDir, {},
+      { reaper: !sharedReaper }),
   );
+  if (sharedReaper) reapOnDeath(agents);
   // --port 0: the server picks a free port and writes it to --port-file (no race).
   const portFile = path.join(dataDir, 'port');
   const args = ['--bind', '127.0.0.1', '--port', '0', '--port-file', portFile, '--data-dir', dataDir,
@@ -188,7 +224,7 @@ export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = 
     const r = await api(base, '/agents');
     const list = Array.isArray(r.body) ? r.body : (r.body?.agents ?? r.body?.items ?? []);
     return ids.every((id) => list.some((a) => a.id === id && a.status !== 'lost'));
-  }, { timeout: 45000 });
+  }, { timeout: readyTimeoutMs, interval: ids.length > 10 ? 1000 : 250 });
   log(`swarm ready at ${base} (domain ${o.domain}, agents ${ids.join(', ')})`);
   return { base, port, dataDir, logDir, agents, server };
 }
@@ -220,7 +256,7 @@ export async function launchBrowser(o) {
     if (m.type() === 'error' && !/Failed to load resource/.test(m.text())) errors.push(`console: ${m.text()}`);
   });
   page.setDefaultTimeout(30000);
-  return { ctx, page, errors };
+  return { ctx, page, errors, profile };
 }
 
 export async function screenshot(o, page, name, docsName = '') {
