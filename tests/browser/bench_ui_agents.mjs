@@ -194,7 +194,7 @@ async function runOne(o, n, domain, artifacts) {
     ref?.close();
     if (ctx) await Promise.race([ctx.close().catch(() => {}), sleep(10000)]);
     ctx = null;
-    if (browserPid) {
+    if (browserPid && procStat(browserPid)?.comm === 'chromium') {
       // playwright started Chromium in its own process group; make sure it is gone.
       try {
         process.kill(-browserPid, 'SIGKILL');
@@ -202,6 +202,7 @@ async function runOne(o, n, domain, artifacts) {
         /* gone */
       }
     }
+    browserPid = 0;
     await stopProcesses(procs, dirs, 8000);
   };
   atStop(cleanup);

@@ -241,14 +241,20 @@ export async function launchBrowser(o) {
   const ctx = await chromium.launchPersistentContext(profile, {
     executablePath: CHROMIUM,
     headless: true,
+    // Our SIGINT/SIGTERM/SIGHUP handlers stop everything (stopAll closes this browser first);
+    // playwright's own would exit the process before the other processes and temp dirs are.
+    handleSIGINT: false,
+    handleSIGTERM: false,
+    handleSIGHUP: false,
     viewport: { width: 1500, height: 950 },
     args: [
       '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
       '--disable-background-networking', '--disable-component-update', '--disable-sync',
     ],
   });
-  // The browser is a child of this process (playwright spawns it in its own group); close
-  // it explicitly as well in stopAll's absence.
+  // The browser is a child of this process (playwright spawns it in its own group): stopAll
+  // closes it before it stops the other processes and removes the profile.
+  atStop(() => ctx.close());
   const page = ctx.pages()[0] ?? (await ctx.newPage());
   const errors = [];
   page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
