@@ -32,7 +32,7 @@
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { api, atStop, launchBrowser, log, sleep, startSwarm, stopAll, stopProcesses, tempDir, waitFor } from './harness.mjs';
+import { api, atStop, launchBrowser, log, reapOnDeath, sleep, startProcess, startSwarm, stopAll, stopProcesses, tempDir, waitFor } from './harness.mjs';
 
 function parseBenchArgs(argv = process.argv.slice(2)) {
   const o = { agents: '10,50', 'warmup-s': '10', 'window-s': '30', domain: '152', out: '', artifacts: '', 'timeout-s': '900' };
@@ -208,15 +208,15 @@ async function runOne(o, n, domain, artifacts) {
   atStop(cleanup);
   try {
     log(`== ${n} agents on DDS domain ${domain} ==`);
+    // The server first, then the browser with the UI loaded, then the agents: a user who has
+    // the UI open when the swarm starts (and, with 50 agents saturating the 2-core machine,
+    // the only way the first page load finishes in reasonable time).
     const swarm = await startSwarm({ ...o, domain, artifacts: runDir }, {
-      ids,
-      agentArgs: ['--rt-priority', '0', '--announce-period-s', '1'],
+      ids: [],
       serverArgs: ['--start-delay-s', String(startDelay), '--log-level', 'warn'],
-      readyTimeoutMs: 180000,
       logDir,
-      sharedReaper: true,
     });
-    procs.push(...swarm.agents, swarm.server);
+    procs.push(swarm.server);
     dirs.push(swarm.dataDir);
 
     const before = new Set(fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d)).map(Number));
@@ -225,6 +225,7 @@ async function runOne(o, n, domain, artifacts) {
     dirs.push(b.profile);
     const page = b.page;
     const own = new Set(procs.map((p) => p.child.pid));
+    const ownPids = () => new Set(procs.map((p) => p.child.pid));
     browserPid = chromiumProcs(own).map((p) => p.pid).find((p) => !before.has(p) && procStat(p)?.ppid === process.pid) ?? 0;
     log(`chromium pid ${browserPid || '?'}`);
     await page.addInitScript(INIT);
@@ -235,6 +236,20 @@ async function runOne(o, n, domain, artifacts) {
     page.setDefaultTimeout(120000);
     await page.goto(`${swarm.base}/#live`, { timeout: 120000 });
     await waitFor('the health badge', async () => (await page.textContent('#health')) === 'server ok', { timeout: 60000 });
+    const agents = ids.map((id) => startProcess(`agent${id}`, o.agent,
+      ['--id', String(id), '--domain', String(domain), '--log-level', 'warn', '--rt-priority', '0', '--announce-period-s', '1'],
+      logDir, {}, { reaper: false }));
+    reapOnDeath(agents);
+    procs.push(...agents);
+    swarm.agents = agents;
+    await waitFor(`${n} agents in /api/v1/agents`, async () => {
+      const dead = agents.find((a) => a.exited);
+      if (dead) throw new Error(`${dead.name} exited (${dead.code}); see ${dead.logFile}`);
+      const list = (await api(swarm.base, '/agents')).body;
+      const arr = Array.isArray(list) ? list : (list?.agents ?? list?.items ?? []);
+      return ids.every((id) => arr.some((a) => a.id === id && a.status !== 'lost'));
+    }, { timeout: 180000, interval: 1000 });
+    log(`${n} agents ready`);
     const sub = await api(swarm.base, '/missions', {
       method: 'POST',
       headers: { 'Content-Type': 'application/json' },
@@ -245,10 +260,17 @@ async function runOne(o, n, domain, artifacts) {
     log(`mission ${mid}: ${n} agents, ${duration} s, start in ${startDelay} s`);
     ref = referenceClient(`${swarm.base}/api/v1/missions/${mid}/telemetry`);
     // The live view attaches to the newest running mission by itself ("Watch: newest running").
-    await waitFor('the live view on the mission, batches arriving', async () => {
-      const s = await page.evaluate(() => window.__swarmStats.snapshot());
-      return s.mission === mid && s.batches > 5;
-    }, { timeout: 60000 + startDelay * 1000, interval: 500 });
+    try {
+      await waitFor('the live view on the mission, batches arriving', async () => {
+        const s = await page.evaluate(() => window.__swarmStats.snapshot());
+        return s.mission === mid && s.batches > 5;
+      }, { timeout: 180000 + startDelay * 1000, interval: 1000 });
+    } catch (e) {
+      const m = (await api(swarm.base, `/missions/${mid}`).catch(() => ({ body: {} }))).body;
+      const s = await page.evaluate(() => window.__swarmStats.snapshot()).catch((x) => x.message);
+      log(`not attached: mission status ${m.status ?? m.mission_record?.status}, reference client got ${ref.ids.length} batches, page ${JSON.stringify(s)}`);
+      throw e;
+    }
     const stat = () => page.evaluate(() => ({ now: performance.now(), wall: Date.now(), ...window.__swarmStats.snapshot() }));
     log(`flying; warm-up ${o['warmup-s']} s`);
     await sleep(o['warmup-s'] * 1000);
@@ -260,7 +282,7 @@ async function runOne(o, n, domain, artifacts) {
     };
     const perf = async () => Object.fromEntries((await cdp.send('Performance.getMetrics')).metrics.map((m) => [m.name, m.value]));
     const heap0 = await heap();
-    const chrome = chromiumProcs(own);
+    const chrome = chromiumProcs(ownPids());
     const agentPids = swarm.agents.map((a) => a.child.pid);
     const cpu0 = { agents: cpuOf(agentPids), server: cpuOf([swarm.server.child.pid]), m: machineCpu() };
     for (const c of chrome) cpu0[c.pid] = procStat(c.pid)?.cpu ?? 0;
