@@ -34,7 +34,8 @@ std::string GridMission(const std::string& dir, int followers, double duration_s
 }
 
 nlohmann::json RunOne(int n, double duration_s, int domain) {
-  const std::string dir = test::TestDir("bench_dds_scale_" + std::to_string(n));
+  // One directory per domain: two runs side by side (a variant against a baseline) keep apart.
+  const std::string dir = test::TestDir("bench_dds_scale_" + std::to_string(n) + "_d" + std::to_string(domain));
   const std::string file = GridMission(dir, n - 1, duration_s);
   const core::Mission m = core::ParseMissionText(test::ReadText(file));
   test::Swarm swarm(domain, dir);
