@@ -23,6 +23,7 @@
 
 #include "swarm/core/agent_core.hpp"
 #include "swarm/dds/convert.hpp"
+#include "swarm/dds/health_json.hpp"
 #include "swarm/dds/record.hpp"
 
 #ifndef SWARM_VERSION
@@ -835,30 +836,17 @@ void AgentRunner::Impl::WriteStats() {
       {"wall_s", wall},
       {"cpu_s", CpuSeconds() - boot_cpu_s_},
       {"wakes", wakes_},
-      {"steps", h.steps},
-      {"loop_overruns", h.loop_overruns},
       {"loop_work_max_ms", static_cast<double>(work_max_ns_) * 1e-6},
       {"loop_work_mean_us", wakes_ ? static_cast<double>(work_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
       {"state_write_mean_us", wakes_ ? static_cast<double>(write_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
-      {"deadline_misses", h.deadline_misses},
-      {"dds_deadline_missed", h.dds_deadline_missed},
-      {"leader_samples_received", h.leader_samples_received},
       {"leader_samples_malformed", leader_malformed_},
       {"leader_samples_other_mission", leader_other_mission_},
-      {"leader_accepted", h.leader_accepted},
-      {"leader_non_finite", h.leader_non_finite},
-      {"leader_out_of_order", h.leader_out_of_order},
-      {"leader_implausible", h.leader_implausible},
-      {"leader_wrong_sender", h.leader_wrong_sender},
-      {"leader_losses", h.leader_losses},
       {"leader_loss_events", loss_events_},
-      {"missions_rejected", h.missions_rejected},
-      {"qos_incompatible", h.qos_incompatible},
-      {"last_error", h.last_error},
       {"lockstep_frames", h.lockstep_frame},
       {"latency_us", {{"samples", lat.size()}, {"p50", pct(0.5)}, {"p90", pct(0.9)}, {"p99", pct(0.99)},
                       {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
   };
+  AddHealthCounters(j, h);
   std::ofstream out(opt_.stats_path);
   out << j.dump(2) << "\n";
   if (!out) spdlog::error("agent {}: cannot write stats '{}'", opt_.agent_id, opt_.stats_path);

@@ -34,6 +34,7 @@
 
 #include "swarm/core/mission.hpp"
 #include "swarm/dds/convert.hpp"
+#include "swarm/dds/health_json.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
 
@@ -384,22 +385,8 @@ int RunWatch(const Common& c, double duration_s, bool json) {
                           {"controller", h.controller},
                           {"mission_time_s", h.mission_time_s},
                           {"ready", h.ready},
-                          {"lockstep_frame", h.lockstep_frame},
-                          {"steps", h.steps},
-                          {"loop_overruns", h.loop_overruns},
-                          {"deadline_misses", h.deadline_misses},
-                          {"dds_deadline_missed", h.dds_deadline_missed},
-                          {"leader_samples_received", h.leader_samples_received},
-                          {"leader_accepted", h.leader_accepted},
-                          {"leader_non_finite", h.leader_non_finite},
-                          {"leader_out_of_order", h.leader_out_of_order},
-                          {"leader_implausible", h.leader_implausible},
-                          {"leader_wrong_sender", h.leader_wrong_sender},
-                          {"leader_losses", h.leader_losses},
-                          {"leader_loss_cause", h.leader_loss_cause},
-                          {"missions_rejected", h.missions_rejected},
-                          {"qos_incompatible", h.qos_incompatible},
-                          {"last_error", h.last_error}};
+                          {"lockstep_frame", h.lockstep_frame}};
+      dds::AddHealthCounters(j, h);
       std::printf("%s\n", j.dump().c_str());
     } else {
       std::printf(

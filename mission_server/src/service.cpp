@@ -8,6 +8,7 @@
 
 #include "swarm/core/metrics.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/dds/health_json.hpp"
 #include "swarm/server/formation_metrics.hpp"
 #include "swarm/server/recorder.hpp"
 #include "swarm/server/telemetry_json.hpp"
@@ -1159,22 +1160,8 @@ json MissionService::Agents() {
                      {"leader_id", h.leader_id},
                      {"mission_id", h.mission_id != 0 ? json(std::to_string(h.mission_id)) : json(nullptr)},
                      {"mission_name", h.mission_name},
-                     {"mission_time_s", h.mission_time_s},
-                     {"steps", h.steps},
-                     {"loop_overruns", h.loop_overruns},
-                     {"deadline_misses", h.deadline_misses},
-                     {"dds_deadline_missed", h.dds_deadline_missed},
-                     {"leader_samples_received", h.leader_samples_received},
-                     {"leader_accepted", h.leader_accepted},
-                     {"leader_non_finite", h.leader_non_finite},
-                     {"leader_out_of_order", h.leader_out_of_order},
-                     {"leader_implausible", h.leader_implausible},
-                     {"leader_wrong_sender", h.leader_wrong_sender},
-                     {"leader_losses", h.leader_losses},
-                     {"leader_loss_cause", h.leader_loss_cause},
-                     {"missions_rejected", h.missions_rejected},
-                     {"qos_incompatible", h.qos_incompatible},
-                     {"last_error", h.last_error}};
+                     {"mission_time_s", h.mission_time_s}};
+      dds::AddHealthCounters(j["health"], h);
     } else {
       j["role"] = a->latest ? core::ToString(a->latest->role) : "idle";
       j["host"] = nullptr;

@@ -37,7 +37,8 @@
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/record.hpp"
 
-extern char** environ;
+#include "../common/child_process.hpp"
+
 
 namespace swarm::test {
 
@@ -62,85 +63,8 @@ inline std::string TestDir(const std::string& name) {
   return d.string();
 }
 
-/// A child process (fork/exec); killed (SIGKILL) by the destructor if still running, and by
-/// the kernel if the test process dies, so every exit path of a test stops it.
-class Proc {
- public:
-  Proc() = default;
-  Proc(const std::vector<std::string>& argv, const std::string& log_path) { Start(argv, log_path); }
-  Proc(const Proc&) = delete;
-  Proc& operator=(const Proc&) = delete;
-  Proc(Proc&& o) noexcept : pid_(o.pid_), status_(o.status_), log_(std::move(o.log_)) { o.pid_ = -1; }
-  ~Proc() {
-    if (pid_ > 0 && Running()) {
-      ::kill(pid_, SIGKILL);
-      Wait(5.0);
-    }
-  }
-
-  void Start(const std::vector<std::string>& argv, const std::string& log_path) {
-    log_ = log_path;
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    const pid_t parent = getpid();
-    const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error("fork failed for " + argv[0]);
-    if (pid == 0) {
-      // Child: only async-signal-safe calls until exec. It dies with the test process, so a
-      // crashed or interrupted test leaves no agent behind.
-      prctl(PR_SET_PDEATHSIG, SIGKILL);
-      if (getppid() != parent) _exit(127);
-      const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (fd >= 0) {
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(fd);
-      }
-      execve(args[0], args.data(), environ);
-      _exit(127);
-    }
-    pid_ = pid;
-  }
-
-  [[nodiscard]] int pid() const { return pid_; }
-  [[nodiscard]] const std::string& log() const { return log_; }
-
-  bool Running() {
-    if (pid_ <= 0 || exited_) return false;
-    int st = 0;
-    const pid_t r = waitpid(pid_, &st, WNOHANG);
-    if (r == pid_) {
-      exited_ = true;
-      status_ = st;
-      return false;
-    }
-    return r == 0;
-  }
-
-  void Signal(int sig) {
-    if (Running()) ::kill(pid_, sig);
-  }
-
-  /// Waits for the exit; returns the exit code (128+signal if killed), or -1 on timeout.
-  int Wait(double timeout_s) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (Running()) {
-      if (std::chrono::steady_clock::now() > until) return -1;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    if (!exited_) return -1;
-    if (WIFEXITED(status_)) return WEXITSTATUS(status_);
-    if (WIFSIGNALED(status_)) return 128 + WTERMSIG(status_);
-    return -1;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int status_ = 0;
-  bool exited_ = false;
-  std::string log_;
-};
+/// A child process, SIGKILLed by the destructor if still running (tests/common/child_process.hpp).
+using Proc = testproc::Child;
 
 /// Every /dev/shm path a process maps or holds open.
 inline std::set<std::string> ShmFilesOf(int pid) {
@@ -408,6 +332,19 @@ class Swarm {
   std::map<int, int> exit_codes_;
   std::uint64_t mission_id_ = 0;
 };
+
+/// Starts every agent of the mission in `file`, waits (30 s) until all announce, publishes the
+/// mission to start in 1 s and waits (40 s) until every agent flies it past mission time
+/// `t_s`. Returns the mission id, or 0 if a wait timed out.
+inline std::uint64_t FlyMission(Swarm& swarm, Watcher& watch, const std::string& file, double t_s) {
+  const core::Mission m = core::ParseMissionText(ReadText(file));
+  const std::vector<int> ids = m.AgentIds();
+  for (int id : ids) swarm.StartAgent(id);
+  const std::size_t n = ids.size();
+  if (!watch.WaitFor([n](const auto& a) { return a.size() >= n; }, 30)) return 0;
+  const auto mid = swarm.StartMission(file, 1);
+  return watch.WaitMissionTime(ids, t_s, 40, mid) ? mid : 0;
+}
 
 /// Removes shared-memory segments left by killed Fast DDS processes (only unused ones).
 inline void CleanZombieShm(const std::string& log) {

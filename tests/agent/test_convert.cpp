@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "swarm/dds/convert.hpp"
+#include "swarm/dds/health_json.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
 #include "swarm/dds/record.hpp"
@@ -342,6 +343,45 @@ TEST(Cdr, MalformedPayloadsAreRefusedNotThrown) {
   ok.length = static_cast<std::uint32_t>(state.size());
   idl::AgentState out;
   EXPECT_TRUE(ts.deserialize(&ok, &out));
+}
+
+TEST(HealthJson, EveryCounterUnderItsOwnName) {
+  // Distinct values, so that a field written under another's name is seen.
+  AgentHealth h;
+  h.steps = 101;
+  h.loop_overruns = 102;
+  h.deadline_misses = 103;
+  h.dds_deadline_missed = 104;
+  h.leader_samples_received = 105;
+  h.leader_accepted = 106;
+  h.leader_non_finite = 107;
+  h.leader_out_of_order = 108;
+  h.leader_implausible = 109;
+  h.leader_wrong_sender = 110;
+  h.leader_losses = 111;
+  h.leader_loss_cause = "deadline+lease";
+  h.missions_rejected = 112;
+  h.qos_incompatible = 113;
+  h.last_error = "bad mission";
+  nlohmann::json j = {{"agent_id", 7}, {"steps", 0}};
+  AddHealthCounters(j, h);
+  const nlohmann::json want = {{"agent_id", 7},
+                               {"steps", 101},
+                               {"loop_overruns", 102},
+                               {"deadline_misses", 103},
+                               {"dds_deadline_missed", 104},
+                               {"leader_samples_received", 105},
+                               {"leader_accepted", 106},
+                               {"leader_non_finite", 107},
+                               {"leader_out_of_order", 108},
+                               {"leader_implausible", 109},
+                               {"leader_wrong_sender", 110},
+                               {"leader_losses", 111},
+                               {"leader_loss_cause", "deadline+lease"},
+                               {"missions_rejected", 112},
+                               {"qos_incompatible", 113},
+                               {"last_error", "bad mission"}};
+  EXPECT_EQ(j, want) << j.dump();
 }
 
 }  // namespace

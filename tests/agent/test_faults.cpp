@@ -209,10 +209,8 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
   Watcher watch(domain);
   const std::string file = Src("missions/paper_mission1.json");
   const core::Mission m = core::ParseMissionText(ReadText(file));
-  for (int id : m.AgentIds()) swarm.StartAgent(id);
-  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
-  const auto mid = swarm.StartMission(file, 1);
-  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 3.0, 40, mid));
+  const auto mid = FlyMission(swarm, watch, file, 3.0);
+  ASSERT_NE(mid, 0U) << "the swarm did not announce or start the mission";
   {
     // The rogue: a second writer on the leader's topic echoing each real sample corrupted.
     dds::Participant& p = watch.participant();

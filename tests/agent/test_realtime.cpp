@@ -104,10 +104,8 @@ TEST(AgentCommand, PromoteThenLandAll) {
   Watcher watch(domain);
   const std::string file = Src("missions/paper_mission1.json");
   const core::Mission m = core::ParseMissionText(ReadText(file));
-  for (int id : m.AgentIds()) swarm.StartAgent(id);
-  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
-  const auto mid = swarm.StartMission(file, 1);
-  ASSERT_TRUE(watch.WaitMissionTime(m.AgentIds(), 3.0, 40, mid));
+  const auto mid = FlyMission(swarm, watch, file, 3.0);
+  ASSERT_NE(mid, 0U) << "the swarm did not announce or start the mission";
   // Promote agent 2: it takes over the trajectory, 0 and 1 re-slot on it.
   Proc& promote = swarm.StartCtl("ctl_promote", {"command", "promote", "--target", "2"});
   ASSERT_EQ(promote.Wait(30), 0) << ReadText(promote.log());

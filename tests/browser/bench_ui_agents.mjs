@@ -23,6 +23,7 @@
 //   node tests/browser/bench_ui_agents.mjs --server build/mission_server/swarm_server \
 //     --agent build/agent/swarm_agent --web-dir web/dist --web-src web --source . \
 //     [--agents 10,50] [--warmup-s 10] [--window-s 30] [--domain 152] [--out FILE.json] \
+//     [--agent-rate-hz 100]    # the agents' state rate (the telemetry batches stay at 25 Hz) \
 //     [--artifacts DIR]        # keep logs and screenshots there (default: a temp dir, removed)
 // or: cmake --build build -t bench_ui_agents   (defaults; JSON in build/bench/ui_agents.json)
 //
@@ -35,7 +36,7 @@ import path from 'node:path';
 import { api, atStop, launchBrowser, log, reapOnDeath, sleep, startProcess, startSwarm, stopAll, stopProcesses, tempDir, waitFor } from './harness.mjs';
 
 function parseBenchArgs(argv = process.argv.slice(2)) {
-  const o = { agents: '10,50', 'warmup-s': '10', 'window-s': '30', domain: '152', out: '', artifacts: '', 'timeout-s': '900' };
+  const o = { agents: '10,50', 'warmup-s': '10', 'window-s': '30', domain: '152', out: '', artifacts: '', 'timeout-s': '900', 'agent-rate-hz': '100' };
   for (let i = 0; i < argv.length; ++i) {
     const m = /^--([a-z-]+)$/.exec(argv[i]);
     if (!m || !(m[1] in o || ['server', 'agent', 'web-dir', 'web-src', 'source'].includes(m[1]))) throw new Error(`unexpected argument ${argv[i]}`);
@@ -44,8 +45,9 @@ function parseBenchArgs(argv = process.argv.slice(2)) {
   for (const k of ['server', 'agent', 'web-dir', 'web-src', 'source']) if (!o[k]) throw new Error(`missing --${k}`);
   o.agents = o.agents.split(',').map(Number);
   if (o.agents.some((n) => !Number.isInteger(n) || n < 2 || n > 100)) throw new Error('--agents: counts in 2..100');
-  for (const k of ['warmup-s', 'window-s', 'domain', 'timeout-s']) o[k] = Number(o[k]);
+  for (const k of ['warmup-s', 'window-s', 'domain', 'timeout-s', 'agent-rate-hz']) o[k] = Number(o[k]);
   if (!(o['window-s'] >= 5)) throw new Error('--window-s: at least 5');
+  if (!(o['agent-rate-hz'] >= 10 && o['agent-rate-hz'] <= 1000)) throw new Error('--agent-rate-hz: 10..1000');
   return o;
 }
 
@@ -237,7 +239,8 @@ async function runOne(o, n, domain, artifacts) {
     await page.goto(`${swarm.base}/#live`, { timeout: 120000 });
     await waitFor('the health badge', async () => (await page.textContent('#health')) === 'server ok', { timeout: 60000 });
     const agents = ids.map((id) => startProcess(`agent${id}`, o.agent,
-      ['--id', String(id), '--domain', String(domain), '--log-level', 'warn', '--rt-priority', '0', '--announce-period-s', '1'],
+      ['--id', String(id), '--domain', String(domain), '--log-level', 'warn', '--rt-priority', '0', '--announce-period-s', '1',
+        '--rate-hz', String(o['agent-rate-hz'])],
       logDir, {}, { reaper: false }));
     reapOnDeath(agents);
     procs.push(...agents);
@@ -329,6 +332,7 @@ async function runOne(o, n, domain, artifacts) {
     const batches = s1.batches - s0.batches;
     const r = {
       agents: n,
+      agent_rate_hz: o['agent-rate-hz'],
       mission: mid,
       status_after_window: status,
       agents_drawn: drawn,
@@ -407,6 +411,8 @@ function table(rs) {
       `${f0(r.lag_ms_p50)} / ${f0(r.lag_ms_p95)} / ${f0(r.lag_ms_max)} ms (${f0(r.ref_lag_ms_p50)} ms) | ` +
       `${f1(r.heap_mb_start)} → ${f1(r.heap_mb_end)} MB (${r.heap_growth_mb >= 0 ? '+' : ''}${f2(r.heap_growth_mb)}) | ${f2(r.loadavg_start[0])} → ${f2(r.loadavg_end[0])} |`);
   }
+  L.push('');
+  L.push(`Agents' state rate ${rs.length ? rs[0].agent_rate_hz : '–'} Hz; telemetry batches at the server's default 25 Hz.`);
   L.push('');
   L.push('| agents | render [ms/frame] | batch handling [ms/batch] | plots [ms/s] | CPU [% of a core]: agents / server / Chromium renderer / GPU process / browser+other | machine busy [% of a core] | agents drawn |');
   L.push('|---|---|---|---|---|---|---|');

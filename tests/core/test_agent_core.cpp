@@ -5,21 +5,12 @@
 #include <gtest/gtest.h>
 
 #include "swarm/core/agent_core.hpp"
+#include "spiral_pair.hpp"
 
 namespace swarm::core {
 namespace {
 
-Mission SpiralPair() {
-  Mission m;
-  m.name = "stale";
-  m.duration_s = 30;
-  m.trajectory.type = TrajectoryType::kSpiral;
-  SlotSpec s;
-  s.id = 1;
-  s.offset_m = Vec2(1.0, 1.7);
-  m.slots.push_back(s);
-  return m;
-}
+Mission SpiralPair() { return fixtures::SpiralPairMission("stale"); }
 
 struct Pair {
   AgentCore leader, follower;

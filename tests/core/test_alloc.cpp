@@ -7,6 +7,7 @@
 #include <new>
 
 #include "swarm/core/agent_core.hpp"
+#include "spiral_pair.hpp"
 
 // The replaced operators pair malloc with free by design.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
@@ -31,14 +32,7 @@ namespace swarm::core {
 namespace {
 
 Mission TwoAgentMission() {
-  Mission m;
-  m.name = "alloc";
-  m.duration_s = 30;
-  m.trajectory.type = TrajectoryType::kSpiral;
-  SlotSpec s;
-  s.id = 1;
-  s.offset_m = Vec2(1.0, 1.7);
-  m.slots.push_back(s);
+  Mission m = fixtures::SpiralPairMission("alloc");
   m.wind.gust_stddev_m_s = 0.2;  // exercise the gust RNG too
   return m;
 }

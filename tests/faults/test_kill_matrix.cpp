@@ -18,9 +18,8 @@
 
 #include <filesystem>
 
-#include "swarm/flightlog/flightlog.hpp"
-
 #include "../agent/agent_harness.hpp"
+#include "../server/flightlog_summary.hpp"
 #include "../server/server_harness.hpp"  // after Eigen (see there)
 
 namespace swarm::faults {
@@ -55,32 +54,6 @@ struct Case {
 
 std::string CaseName(const testing::TestParamInfo<Case>& i) {
   return std::string(Name(i.param.victim)) + "Killed" + Name(i.param.phase);
-}
-
-struct LogStats {
-  std::size_t states = 0;
-  double t_max = -1e300;
-  bool truncated = false;
-  std::map<int, std::size_t> per_agent;
-  std::vector<std::string> events;
-};
-
-LogStats ReadLog(const std::string& path) {
-  LogStats s;
-  flightlog::Reader r(path);
-  r.ReadHeader();
-  flightlog::Record rec;
-  while (r.Next(rec)) {
-    if (rec.kind == flightlog::Record::Kind::kState) {
-      ++s.states;
-      ++s.per_agent[rec.state.sample.agent_id];
-      s.t_max = std::max(s.t_max, rec.state.sample.t_s);
-    } else {
-      s.events.push_back(rec.event.kind);
-    }
-  }
-  s.truncated = r.truncated();
-  return s;
 }
 
 /// Rows of one DDS mission from an agent's record (a restarted agent idles before it).
@@ -176,7 +149,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
       30.0));
   const int victim_id = c.victim == Victim::kFollower ? 2 : c.victim == Victim::kLeader ? 0 : -1;
   const std::string log_path = dir + "/data/logs/" + mid + ".swarmlog";
-  LogStats crash;
+  st::FlightLogSummary crash;
   double t_seen = -1e9;
   if (c.victim == Victim::kServer) {
     const st::Reply before = st::Get(*http, "/api/v1/missions/" + mid);
@@ -185,7 +158,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     if (std::filesystem::exists(log_path)) {
       const std::string copy = dir + "/crash_copy.swarmlog";
       std::filesystem::copy_file(log_path, copy, std::filesystem::copy_options::overwrite_existing);
-      crash = ReadLog(copy);
+      crash = st::SummarizeFlightLog(copy);
       std::printf("server killed at t >= %.2f s; its log at the crash: %zu samples up to t = %.2f s%s\n", t_seen,
                   crash.states, crash.states ? crash.t_max : 0.0, crash.truncated ? " (last message cut)" : "");
       if (t_seen > 1.0) {
@@ -234,7 +207,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     EXPECT_TRUE(resumed) << done["history"].dump();
   }
   // The flight log: every agent's samples, up to the end.
-  LogStats fin = ReadLog(log_path);
+  st::FlightLogSummary fin = st::SummarizeFlightLog(log_path);
   std::printf("server log: %zu samples (agent 0: %zu, 1: %zu, 2: %zu) up to t = %.2f s\n", fin.states,
               fin.per_agent[0], fin.per_agent[1], fin.per_agent[2], fin.t_max);
   EXPECT_FALSE(fin.truncated);

@@ -52,30 +52,9 @@ work="$(mktemp -d /tmp/swarm-netimpair.XXXXXX)"
 out_dir="$build/test-faults-runs"
 mkdir -p "$out_dir"
 result="$out_dir/netimpair-$scenario.json"
-pids=()
-sw_pid=""
-spawn() {  # spawn NAMESPACE LOG cmd...: `ip netns exec` execs the command, so $! is it
-  local ns=$1 log=$2
-  shift 2
-  ip netns exec "$ns" "$@" >"$log" 2>&1 &
-  pids+=($!)
-}
-stop_all() {
-  local p i alive
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  for ((i = 0; i < 50; i++)); do
-    alive=0
-    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-    ((alive)) || break
-    sleep 0.1
-  done
-  for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  pids=()
-}
 finish() {
   local rc=$?
-  stop_all
+  netns_stop_all
   if [[ -n $sw_pid ]]; then
     kill -TERM "$sw_pid" 2>/dev/null || true
     wait "$sw_pid" 2>/dev/null || true
@@ -107,11 +86,11 @@ control() {  # control "isolate 0" ...: new switch settings (loss/delay stay)
   kill -HUP "$sw_pid"
 }
 
-spawn "$P-h1" "$work/server.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
+netns_spawn "$P-h1" "$work/server.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
   --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data" --agent-timeout-s 1.5
-srv_pid=${pids[-1]}
+srv_pid=${NETNS_PIDS[-1]}
 for i in 0 1 2; do
-  spawn "$P-h$((i + 2))" "$work/agent$i.log" "$build/agent/swarm_agent" --id "$i" --domain "$DOMAIN" \
+  netns_spawn "$P-h$((i + 2))" "$work/agent$i.log" "$build/agent/swarm_agent" --id "$i" --domain "$DOMAIN" \
     --profile "$PROFILE" --rt-priority 10 --record "$work/agent$i.csv" --stats "$work/agent$i.json" "${agent_args[@]}"
 done
 alive_ids() { curl_srv "$api/agents" 2>/dev/null | jq -c '[.agents[] | select(.status != "lost") | .id] | sort' 2>/dev/null || echo '[]'; }
@@ -190,7 +169,7 @@ while ((SECONDS < deadline)); do
   sleep 0.5
 done
 mission=$(curl_srv "$api/missions/$id")
-stop_all  # SIGTERM: the agents write their stats
+netns_stop_all  # SIGTERM: the agents write their stats
 kill -TERM "$sw_pid" && wait "$sw_pid" || true
 sw_pid=""
 

@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Test hosts in Linux network namespaces (sourced by the multi-host tests).
 # One "switch" namespace holds a bridge; every host namespace has one veth to it, loopback up,
 # an address 10.231.<net>.<i>/24 and a multicast route, so Fast DDS discovery works as on a LAN.
@@ -7,12 +8,17 @@
 #   netns_ip PREFIX NET I        -> 10.231.NET.I
 #   netns_exec PREFIX I cmd...   -> run in host I
 #   netns_link PREFIX I up|down  -> cut or restore host I's link
+#   netns_spawn NS LOG cmd...    -> run cmd in namespace NS in the background, its PID appended
+#                                   to NETNS_PIDS (`ip netns exec` execs the command, so $! is
+#                                   the command itself and a signal reaches it)
+#   netns_stop_all               -> SIGTERM everything spawned, up to 5 s, then SIGKILL
 # NETNS_SWITCH=none: no bridge; the switch namespace only holds the veth ends sw-h1 .. sw-hN,
 # for a user-space switch (tests/netimpair) to forward between them. The host ends then have
 # checksum and segmentation offload off (ethtool), since frames forwarded by a program are
 # not completed by the kernel.
 
 NETNS_PREFIXES=()
+NETNS_PIDS=()
 
 netns_ip() { echo "10.231.$2.$3"; }
 
@@ -20,6 +26,27 @@ netns_exec() {
   local prefix=$1 i=$2
   shift 2
   ip netns exec "$prefix-h$i" "$@"
+}
+
+netns_spawn() {
+  local ns=$1 log=$2
+  shift 2
+  ip netns exec "$ns" "$@" >"$log" 2>&1 &
+  NETNS_PIDS+=($!)
+}
+
+netns_stop_all() {
+  local p i alive
+  for p in "${NETNS_PIDS[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for ((i = 0; i < 50; i++)); do
+    alive=0
+    for p in "${NETNS_PIDS[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    ((alive)) || break
+    sleep 0.1
+  done
+  for p in "${NETNS_PIDS[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
+  for p in "${NETNS_PIDS[@]}"; do wait "$p" 2>/dev/null || true; done
+  NETNS_PIDS=()
 }
 
 netns_link() {

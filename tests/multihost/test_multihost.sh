@@ -23,32 +23,15 @@ P="smh$$"
 TOKEN="multihost-test-token"
 PROFILE="$root/agent/profiles/udp_only.xml"
 work="$(mktemp -d)"
-pids=()
-# spawn HOST LOG cmd...: run cmd in host HOST's namespace in the background, its PID in pids
-# (`ip netns exec` execs the command, so $! is the command itself and a signal reaches it).
+# spawn HOST LOG cmd...: run cmd in host HOST's namespace in the background (netns.sh).
 spawn() {
-  local host=$1 log=$2
-  shift 2
-  ip netns exec "$P-h$host" "$@" >"$log" 2>&1 &
-  pids+=($!)
-}
-# stop_all: SIGTERM every process started, wait up to 5 s for each, then SIGKILL what is left.
-stop_all() {
-  local p i
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  for ((i = 0; i < 50; i++)); do
-    local alive=0
-    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-    ((alive)) || break
-    sleep 0.1
-  done
-  for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  pids=()
+  local host=$1
+  shift
+  netns_spawn "$P-h$host" "$@"
 }
 finish() {
   local rc=$?
-  stop_all
+  netns_stop_all
   netns_cleanup
   if ((rc != 0)); then
     echo "--- logs (last lines) ---"
@@ -125,7 +108,7 @@ st=$(wait_final "$id" 90)
 [[ $st == completed ]] || fail "ds: mission $id ended $st"
 check_formation "$id" '[1,2]'
 echo "multihost: ds: mission 1 completed"
-stop_all
+netns_stop_all
 
 # 2. multicast, then 3. link cut and restore
 start_swarm multicast 62

@@ -8,7 +8,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -39,7 +38,8 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "../common/child_process.hpp"
+
 
 namespace swarm::servertest {
 
@@ -121,74 +121,12 @@ inline std::string TestDir(const std::string& name) {
   return d.string();
 }
 
-/// A child process (posix_spawn), stdout+stderr to a log file. The destructor stops it
-/// (SIGTERM, then SIGKILL) if it still runs.
-class Proc {
+/// A child process, stdout+stderr appended to a log file (a restarted server keeps its log).
+/// The destructor stops it (SIGTERM, then SIGKILL after 3 s) if it still runs.
+class Proc : public testproc::Child {
  public:
-  Proc(const std::vector<std::string>& argv, const std::string& log_path) : log_(log_path) {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) throw std::runtime_error("posix_spawn " + argv[0] + " failed: " + std::to_string(rc));
-    pid_ = pid;
-  }
-  Proc(const Proc&) = delete;
-  Proc& operator=(const Proc&) = delete;
-  ~Proc() { Stop(3.0); }
-
-  [[nodiscard]] int pid() const { return pid_; }
-  [[nodiscard]] const std::string& log() const { return log_; }
-
-  bool Running() {
-    if (pid_ <= 0 || exited_) return false;
-    int st = 0;
-    const pid_t r = waitpid(pid_, &st, WNOHANG);
-    if (r == pid_) {
-      exited_ = true;
-      status_ = st;
-      return false;
-    }
-    return r == 0;
-  }
-  void Signal(int sig) {
-    if (Running()) ::kill(pid_, sig);
-  }
-  /// Exit code (128 + signal if killed), or -1 on timeout.
-  int Wait(double timeout_s) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (Running()) {
-      if (std::chrono::steady_clock::now() > until) return -1;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    if (!exited_) return -1;
-    if (WIFEXITED(status_)) return WEXITSTATUS(status_);
-    if (WIFSIGNALED(status_)) return 128 + WTERMSIG(status_);
-    return -1;
-  }
-  /// SIGTERM, then SIGKILL after timeout_s; returns the exit code.
-  int Stop(double timeout_s) {
-    if (!Running()) return Wait(0.0);
-    Signal(SIGTERM);
-    int rc = Wait(timeout_s);
-    if (rc < 0) {
-      Signal(SIGKILL);
-      rc = Wait(5.0);
-    }
-    return rc;
-  }
-
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
-  std::string log_;
+  Proc(const std::vector<std::string>& argv, const std::string& log_path)
+      : Child(argv, log_path, {.append_log = true, .stop_grace_s = 3.0}) {}
 };
 
 /// swarm_server on 127.0.0.1 and a free port.

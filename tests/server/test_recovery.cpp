@@ -6,40 +6,11 @@
 
 #include <filesystem>
 
-#include "swarm/flightlog/flightlog.hpp"
-
+#include "flightlog_summary.hpp"
 #include "server_harness.hpp"  // after Eigen (see there)
 
 namespace swarm::servertest {
 namespace {
-
-struct LogStats {
-  std::size_t states = 0;
-  double t_min = 1e300, t_max = -1e300;
-  bool truncated = false;
-  std::vector<double> times;
-  std::vector<std::string> events;
-};
-
-LogStats ReadLog(const std::string& path) {
-  LogStats s;
-  flightlog::Reader r(path);
-  r.ReadHeader();
-  flightlog::Record rec;
-  while (r.Next(rec)) {
-    if (rec.kind == flightlog::Record::Kind::kState) {
-      ++s.states;
-      const double t = rec.state.sample.t_s;
-      s.t_min = std::min(s.t_min, t);
-      s.t_max = std::max(s.t_max, t);
-      s.times.push_back(t);
-    } else {
-      s.events.push_back(rec.event.kind);
-    }
-  }
-  s.truncated = r.truncated();
-  return s;
-}
 
 std::string Mission(const std::string& name, double duration_s) {
   json m = json::parse(ReadText(Src("missions/paper_mission1.json")));
@@ -84,7 +55,7 @@ TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletio
   const std::string crash_copy = dir + "/crash_copy.swarmlog";
   std::filesystem::copy_file(log_a, crash_copy);
   // The log up to the crash is readable and loses at most the flush period (0.5 s).
-  const LogStats crash = ReadLog(crash_copy);
+  const FlightLogSummary crash = SummarizeFlightLog(crash_copy);
   EXPECT_GT(crash.states, 1000u);
   EXPECT_GE(crash.t_max, t_seen - 1.0) << "flight log lost more than a second before the crash";
   std::printf("crash at t >= %.2f s; log up to the crash: %zu samples up to t = %.2f s%s\n", t_seen, crash.states,
@@ -105,7 +76,7 @@ TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletio
   EXPECT_TRUE(HistoryHas(done, "running", "resumed")) << done["history"].dump();
   EXPECT_TRUE(done["metrics"].is_object());
   // The final log holds the samples from before the crash and after the restart.
-  const LogStats fin = ReadLog(log_a);
+  const FlightLogSummary fin = SummarizeFlightLog(log_a);
   EXPECT_FALSE(fin.truncated);
   EXPECT_GE(fin.t_max, 15.5);
   EXPECT_GE(fin.states, crash.states);
@@ -154,7 +125,7 @@ TEST(ServerRecovery, AMissionNobodyFliesAnyMoreIsMarkedInterrupted) {
   ASSERT_EQ(log.status, 200);
   const std::string path = dir + "/downloaded.swarmlog";
   { std::ofstream(path, std::ios::binary) << log.text; }
-  const LogStats s = ReadLog(path);
+  const FlightLogSummary s = SummarizeFlightLog(path);
   EXPECT_GT(s.states, 500u);
   EXPECT_GE(s.t_max, 3.0);
   // The server is healthy and accepts nothing for the dead agents.

@@ -1,0 +1,31 @@
+// An agent's health counters as JSON fields, the same names everywhere they are shown:
+// `swarm_ctl watch --json`, the server's /api/v1/agents, the agent's --stats file
+// (docs/agents.md "Health"). Header-only: the includer brings nlohmann-json.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "swarm/dds/health.hpp"
+
+namespace swarm::dds {
+
+/// Adds (or overwrites) the loop and leader-sample counters of `h` in the JSON object `j`.
+inline void AddHealthCounters(nlohmann::json& j, const AgentHealth& h) {
+  j["steps"] = h.steps;
+  j["loop_overruns"] = h.loop_overruns;
+  j["deadline_misses"] = h.deadline_misses;
+  j["dds_deadline_missed"] = h.dds_deadline_missed;
+  j["leader_samples_received"] = h.leader_samples_received;
+  j["leader_accepted"] = h.leader_accepted;
+  j["leader_non_finite"] = h.leader_non_finite;
+  j["leader_out_of_order"] = h.leader_out_of_order;
+  j["leader_implausible"] = h.leader_implausible;
+  j["leader_wrong_sender"] = h.leader_wrong_sender;
+  j["leader_losses"] = h.leader_losses;
+  j["leader_loss_cause"] = h.leader_loss_cause;
+  j["missions_rejected"] = h.missions_rejected;
+  j["qos_incompatible"] = h.qos_incompatible;
+  j["last_error"] = h.last_error;
+}
+
+}  // namespace swarm::dds
