@@ -598,6 +598,7 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
   late_leader_ = opt_.mode == Mode::kRealtime && core_->role() == AgentRole::kLeader && t_now > 1.0;
   frame_ = 0;
   ready_ = false;
+  stale_episode_ = false;  // a hold of the previous mission is not one of this mission's
   mission_ = std::move(m);
   announce_now_ = true;
   spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name,
