@@ -10,6 +10,7 @@
 #include "swarm/core/agent_core.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/sim/simulation.hpp"
+#include "../tests/core/mission_text.hpp"
 
 namespace {
 
@@ -77,18 +78,6 @@ void BM_SwarmSim(benchmark::State& state) {
 }
 BENCHMARK(BM_SwarmSim)->Arg(1)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
-// Mission text with n slots (ids 1..n): more than 255 are rejected (too_many_agents) by
-// ParseMission after the whole text is parsed, more than kMaxWaypoints while parsing.
-std::string SlotsText(std::int64_t n) {
-  std::string text =
-      R"({"version":1,"duration_s":10,"trajectory":{"type":"hover"},"formation":{"slots":[)";
-  for (std::int64_t i = 0; i < n; ++i) {
-    text += (i > 0 ? "," : "") + std::string(R"({"id":)") + std::to_string(i + 1) +
-            R"(,"offset_m":[)" + std::to_string(i) + ",1]}";
-  }
-  return text + "]}}";
-}
-
 // A valid mission with n waypoints: parsed and validated in full.
 std::string WaypointsText(std::int64_t n) {
   std::string text = R"({"version":1,"duration_s":3600,"trajectory":{"type":"waypoints","waypoints":[)";
@@ -100,7 +89,7 @@ std::string WaypointsText(std::int64_t n) {
 }
 
 void BM_ParseMissionSlots(benchmark::State& state) {
-  const std::string text = SlotsText(state.range(0));
+  const std::string text = swarm::core::fixtures::SlotsText(static_cast<std::size_t>(state.range(0)));
   for (auto _ : state) {
     try {
       benchmark::DoNotOptimize(core::ParseMissionText(text));

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "swarm/core/mission.hpp"
+#include "mission_text.hpp"
 
 namespace swarm::core {
 namespace {
@@ -504,15 +505,7 @@ TEST(Mission, IntegralFloatsAreIntegers) {
 // ParseMissionText is linear in the text and stops at the first over-limit array or value
 // count; bench_core's BM_ParseMissionText/slots measures the scaling (docs/benchmarks.md).
 
-std::string SlotsText(std::size_t n) {
-  std::string text =
-      R"({"version":1,"duration_s":10,"trajectory":{"type":"hover"},"formation":{"slots":[)";
-  for (std::size_t i = 0; i < n; ++i) {
-    text += (i > 0 ? "," : "") + std::string(R"({"id":)") + std::to_string(i + 1) +
-            R"(,"offset_m":[)" + std::to_string(i) + ",1]}";
-  }
-  return text + "]}}";
-}
+using fixtures::SlotsText;
 
 MissionError TextError(const std::string& text) {
   try {
