@@ -209,13 +209,29 @@ int RunCommand(const Common& c, const std::string& kind_text, const std::string&
   m.command_id = static_cast<std::uint64_t>(m.stamp_ns);
   dds::Participant p(c.dds);
   dds::Writer<idl::Command> w(p, std::string(dds::kCommandTopic), dds::kProfileCommandWriter, dds::CommandWriterQos());
-  // Volatile topic: wait for the agents' readers to match before writing.
+  // The command topic is volatile: an agent whose reader has not matched yet when the command
+  // is written never gets it. So wait until every agent that announces itself (transient
+  // local: the roster arrives with discovery) has a matched command reader, and both counts
+  // have held still for 200 ms. Commands are idempotent (land twice is land), so a reader that
+  // matches after the write gets the command written again.
+  AnnounceBoard board;
+  auto roster = WatchAnnounces(p, board);
+  auto alive_agents = [&board] {
+    std::lock_guard<std::mutex> lock(board.mu);
+    int n = 0;
+    for (const auto& [id, h] : board.agents) n += board.gone.count(id) == 0 ? 1 : 0;
+    return n;
+  };
+  auto target_announced = [&board, &m] {
+    std::lock_guard<std::mutex> lock(board.mu);
+    return m.target_id == -1 || board.agents.count(m.target_id) > 0;
+  };
   const auto until = Clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(wait_s * 1e3));
-  int last = -1;
+  std::pair<int, int> last{-1, -1};
   while (Clock::now() < until && !g_stop.load()) {
-    const int n = w.matched();
-    if (n > 0 && n == last) break;  // matched, and no more arriving in the last 200 ms
-    last = n;
+    const std::pair<int, int> now{w.matched(), alive_agents()};
+    if (now.first > 0 && now.first >= now.second && target_announced() && now == last) break;
+    last = now;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   if (w.matched() == 0) {
@@ -223,9 +239,28 @@ int RunCommand(const Common& c, const std::string& kind_text, const std::string&
                  c.dds.domain_id);
     return 1;
   }
+  if (w.matched() < alive_agents()) {
+    std::fprintf(stderr, "swarm_ctl: %d agents announce themselves but only %d command readers matched within %.1f s\n",
+                 alive_agents(), w.matched(), wait_s);
+  }
+  if (!target_announced()) {
+    std::fprintf(stderr, "swarm_ctl: agent %d has not announced itself; sending anyway\n", m.target_id);
+  }
   idl::Command cmd = dds::ToIdl(m);
+  int sent_to = w.matched();
   w.Write(cmd);
-  const bool acked = w.WaitForAcks(wait_s);
+  bool acked = false;
+  const auto ack_until = Clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(wait_s * 1e3));
+  while (!g_stop.load()) {
+    const double left_s = std::chrono::duration<double>(ack_until - Clock::now()).count();
+    acked = w.WaitForAcks(std::clamp(left_s, 0.0, 0.5));
+    if (w.matched() > sent_to) {  // a reader matched after the write: write again
+      sent_to = w.matched();
+      w.Write(cmd);
+      continue;
+    }
+    if (acked || left_s <= 0.0) break;
+  }
   std::printf("command %s target %s sent to %d agents%s\n", kind_text.c_str(), target.c_str(), w.matched(),
               acked ? "" : " (not all acknowledged)");
   return acked ? 0 : 1;
@@ -446,13 +481,14 @@ int CtlMain(int argc, char** argv) {
   AddCommon(mission, common);
 
   std::string kind, target = "all";
-  double cmd_wait_s = 3.0;
+  double cmd_wait_s = 5.0;
   auto* command = app.add_subcommand("command", "send abort, land, hover or promote");
   command->add_option("kind", kind, "abort | land | hover | promote")
       ->required()
       ->check(CLI::IsMember({"abort", "land", "hover", "promote"}));
   command->add_option("--target", target, "agent id, or all (promote: the new leader)")->capture_default_str();
-  command->add_option("--wait-s", cmd_wait_s, "how long to wait for agents to match and acknowledge")
+  command->add_option("--wait-s", cmd_wait_s, "how long to wait for every announced agent's command reader to match, and then for their acknowledgements")
+      ->capture_default_str()
       ->check(CLI::Range(0.1, 60.0));
   AddCommon(command, common);
 

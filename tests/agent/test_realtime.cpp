@@ -118,6 +118,8 @@ TEST(AgentCommand, PromoteThenLandAll) {
       << "promotion by command did not take effect";
   Proc& land = swarm.StartCtl("ctl_land", {"command", "land", "--target", "all"});
   ASSERT_EQ(land.Wait(30), 0) << ReadText(land.log());
+  // swarm_ctl waited for every announced agent's command reader before writing.
+  EXPECT_NE(ReadText(land.log()).find("sent to 3 agents"), std::string::npos) << ReadText(land.log());
   EXPECT_TRUE(watch.WaitFor(
       [](const auto& a) {
         for (int id : {0, 1, 2}) {
