@@ -849,9 +849,32 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
           if (transport_ != nullptr) transport_->PublishMission(t.msg);
           spdlog::info("recovery: mission {} is still flown; tracking it again at t = {:.1f} s", t.rec.id, t_now);
         } else if (real_ns >= t.recover_deadline_real_ns) {
+          // No state sample yet. If its agents announce that they fly it, the state readers
+          // are still matching (slow discovery on a loaded host): keep waiting while they do,
+          // up to the mission's end. Only a mission no agent announces is interrupted.
+          std::vector<int> flying;
+          for (const int id : t.rec.agent_ids) {
+            auto it = agents_.find(id);
+            if (it == agents_.end() || !it->second->health || !AliveLocked(*it->second, mono_ns)) continue;
+            const dds::AgentHealth& h = *it->second->health;
+            if (h.mission_id == t.msg.mission_id && h.status == core::AgentStatus::kFlying) flying.push_back(id);
+          }
+          if (!flying.empty() && t_now < t.mission.duration_s + opt_.complete_grace_s) {
+            t.recover_deadline_real_ns = real_ns + Ns(opt_.recover_timeout_s);
+            std::uint64_t rejected = 0;
+            for (const auto& [why, n] : rejected_) rejected += n;
+            std::string ids;
+            for (const int id : flying) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+            spdlog::warn("recovery: mission {}: agents {} announce that they fly it but no state sample was accepted "
+                         "yet ({} rejected, {} of other missions); waiting another {:.0f} s",
+                         t.rec.id, ids, rejected, samples_other_mission_, opt_.recover_timeout_s);
+            break;
+          }
           Finish(MissionStatus::kInterrupted,
-                 "server restarted and no agent was flying the mission within " +
-                     std::to_string(static_cast<int>(opt_.recover_timeout_s)) + " s",
+                 flying.empty() ? "server restarted and no agent was flying the mission within " +
+                                      std::to_string(static_cast<int>(opt_.recover_timeout_s)) + " s"
+                                : "server restarted; its agents announced the mission but no state sample arrived "
+                                  "before its end",
                  real_ns);
           return;
         }

@@ -1,13 +1,17 @@
 // kill -9 of the server mid-mission, then a restart on the same data dir (own DDS domains,
 // TestDomain(2) and (3)): the registry is intact (nothing acknowledged with 201 is lost, a queued mission
 // included), the mission the agents are still flying is tracked to completion, one whose
-// agents are gone is marked interrupted, and the flight log up to the crash is readable.
+// agents are gone is marked interrupted, one whose agents still announce it keeps waiting
+// for their samples, and the flight log up to the crash is readable.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
 #include "flightlog_summary.hpp"
 #include "server_harness.hpp"  // after Eigen (see there)
+#include "swarm/dds/convert.hpp"
+#include "swarm/dds/participant.hpp"
+#include "swarm/dds/qos.hpp"
 
 namespace swarm::servertest {
 namespace {
@@ -130,6 +134,82 @@ TEST(ServerRecovery, AMissionNobodyFliesAnyMoreIsMarkedInterrupted) {
   EXPECT_GE(s.t_max, 3.0);
   // The server is healthy and accepts nothing for the dead agents.
   EXPECT_EQ(Get(*lc, "/api/v1/health").status, 200);
+}
+
+// After a restart, state samples may take longer than --recover-timeout-s to arrive (state
+// readers still matching on a loaded host). Agents announcing that they fly the mission keep
+// it recovering; once nobody announces it, it is interrupted. The announces come from this
+// test (the real agents are dead), so no state sample can ever arrive.
+TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
+  const int kDomain = TestDomain(4);
+  const std::string dir = TestDir("recovery_announced");
+  Server server(dir, kDomain, {"--recover-timeout-s", "2"});
+  auto agents = std::make_unique<Agents>(dir, kDomain);
+  for (int id = 0; id < 3; ++id) agents->Start(id);
+  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2}, 30.0));
+  auto c = server.Client();
+  const Reply a = PostJson(*c, "/api/v1/missions", Mission("recovery-d", 40.0));
+  ASSERT_EQ(a.status, 201) << a.text;
+  const std::string id = a.body["id"];
+  const json running = WaitMission(
+      server, id, [](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= 2.0; },
+      30.0);
+  ASSERT_EQ(running["status"], "running");
+  std::uint64_t dds_id = 0;
+  const Reply roster = Get(*c, "/api/v1/agents");
+  for (const auto& ag : roster.body["agents"]) {
+    const json& mid = ag["health"]["mission_id"];
+    if (ag["id"] == 0 && mid.is_string()) dds_id = std::stoull(mid.get<std::string>());
+  }
+  ASSERT_NE(dds_id, 0U) << "agent 0 does not announce the mission: " << roster.text;
+  server.Kill9();
+  for (int aid = 0; aid < 3; ++aid) {
+    agents->at(aid).Signal(SIGKILL);
+    agents->at(aid).Wait(5.0);
+  }
+
+  // Announces of agents 0-2 flying the mission, from this process: no state topic at all.
+  dds::ParticipantOptions po;
+  po.domain_id = kDomain;
+  po.name = "fake_announcer";
+  auto p = std::make_unique<dds::Participant>(po);
+  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(*p, std::string(dds::kAnnounceTopic), "",
+                                                             dds::AnnounceWriterQos());
+  std::atomic<bool> stop{false};
+  std::thread announcer([&] {
+    while (!stop.load()) {
+      for (int aid = 0; aid < 3; ++aid) {
+        dds::AgentHealth h;
+        h.agent_id = aid;
+        h.host = "test";
+        h.role = aid == 0 ? core::AgentRole::kLeader : core::AgentRole::kFollower;
+        h.leader_id = 0;
+        h.status = core::AgentStatus::kFlying;
+        h.mission_id = dds_id;
+        h.mission_name = "recovery-d";
+        h.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
+        idl::AgentAnnounce msg = dds::ToIdl(h);
+        w->Write(msg);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  });
+  server.Start("server2");
+  std::this_thread::sleep_for(std::chrono::seconds(6));  // three recovery windows
+  auto c2 = server.Client();
+  const json waiting = Get(*c2, "/api/v1/missions/" + id).body;
+  EXPECT_EQ(waiting["status"], "running") << waiting.dump().substr(0, 1500);
+  EXPECT_NE(ReadText(server.log()).find("announce that they fly it"), std::string::npos);
+
+  stop.store(true);
+  announcer.join();
+  w.reset();  // disposes the three announce instances: the agents are gone
+  p.reset();
+  const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
+  EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
+  EXPECT_TRUE(HistoryHas(m, "interrupted", "no agent was flying")) << m["history"].dump();
 }
 
 }  // namespace
