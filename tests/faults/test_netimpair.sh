@@ -178,7 +178,8 @@ ferr() { "$build/tests/swarm_formation_error" "$work/mission.json" "$work/agent0
 e1=$(ferr 1) e2=$(ferr 2)
 # Leader losses in flight (at t >= 19.95 s the mission is over and the leader stops first).
 losses() { jq -c "{losses: ([.leader_loss_events[] | select(.t_s < 19.95)] | length), all_losses: .leader_losses, deadline_misses, loop_overruns, dds_deadline_missed, received: .leader_samples_received,
-                   accepted: .leader_accepted, latency_p99_ms: (.latency_us.p99 / 1000), holds: .deadline_misses, events: [.leader_loss_events[] | {t_s, cause, last_leader_sample_t_s}]}" "$work/agent$1.json"; }
+                   accepted: .leader_accepted, other_mission: .leader_samples_other_mission, non_finite: .leader_non_finite,
+                   out_of_order: .leader_out_of_order, implausible: .leader_implausible, wrong_sender: .leader_wrong_sender, latency_p99_ms: (.latency_us.p99 / 1000), holds: .deadline_misses, events: [.leader_loss_events[] | {t_s, cause, last_leader_sample_t_s}]}" "$work/agent$1.json"; }
 l1=$(losses 1) l2=$(losses 2)
 sw=$(jq -c '{settings, ports: [.ports[] | {name, rx, tx, lost, cut, loss_pct: (if (.tx + .lost) > 0 then (100 * .lost / (.tx + .lost) * 10 | round / 10) else 0 end)}]}' "$work/switch.json")
 srv_metrics=$(echo "$mission" | jq -c '[.metrics.agents[]? | {id, formation_rms_m, tracking_rms_m}]')
