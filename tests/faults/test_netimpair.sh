@@ -87,7 +87,7 @@ control() {  # control "isolate 0" ...: new switch settings (loss/delay stay)
 }
 
 netns_spawn "$P-h1" "$work/server.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
-  --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data" --agent-timeout-s 1.5
+  --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data" --agent-timeout-s 1.5 --start-delay-s 5
 srv_pid=${NETNS_PIDS[-1]}
 for i in 0 1 2; do
   netns_spawn "$P-h$((i + 2))" "$work/agent$i.log" "$build/agent/swarm_agent" --id "$i" --domain "$DOMAIN" \
