@@ -4,9 +4,15 @@
 // Results and how to reproduce them: docs/benchmarks.md "DDS agents".
 //
 //   swarm_bench_dds_scale [--agents 10,25,50] [--duration-s 30] [--domain 71] [--out FILE.json]
+//                         [--agent-args "--announce-period-s 5"] [--idle]
+// --idle: no mission; the CPU the N agents take while they only hover and announce (the
+// part of the cost that does not come from flying in formation).
 #include <algorithm>
 #include <cstdio>
 #include <numeric>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -33,7 +39,61 @@ std::string GridMission(const std::string& dir, int followers, double duration_s
   return path;
 }
 
-nlohmann::json RunOne(int n, double duration_s, int domain) {
+/// utime + stime of a process [s] (/proc/PID/stat fields 14 and 15).
+double CpuOf(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  std::getline(in, text);
+  const auto close = text.rfind(')');  // the command name may hold spaces
+  if (close == std::string::npos) return 0.0;
+  // After ") ": field 3 (state) onwards; utime and stime are fields 14 and 15.
+  std::vector<std::string> f;
+  std::string w;
+  for (std::istringstream rest(text.substr(close + 2)); rest >> w;) f.push_back(w);
+  if (f.size() < 13) return 0.0;
+  return (std::stod(f[11]) + std::stod(f[12])) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+std::vector<std::string> AgentArgs(const std::string& extra) {
+  std::vector<std::string> args{"--announce-period-s", "1", "--rt-priority", "0"};
+  std::istringstream in(extra);
+  for (std::string a; in >> a;) {
+    // A flag given here replaces the default's value.
+    auto it = std::find(args.begin(), args.end(), a);
+    if (it != args.end() && a.rfind("--", 0) == 0 && in >> a) {
+      *(it + 1) = a;
+      continue;
+    }
+    args.push_back(a);
+  }
+  return args;
+}
+
+/// N agents without a mission: CPU over duration_s once all have announced and 5 s passed.
+nlohmann::json RunIdle(int n, double duration_s, int domain, const std::vector<std::string>& args) {
+  const std::string dir = test::TestDir("bench_dds_idle_" + std::to_string(n) + "_d" + std::to_string(domain));
+  test::Swarm swarm(domain, dir);
+  test::Watcher watch(domain);
+  std::vector<int> pids;
+  for (int id = 0; id < n; ++id) pids.push_back(swarm.StartAgent(id, args).pid());
+  const bool all = watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 120);
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  auto total = [&] {
+    double c = 0.0;
+    for (int pid : pids) c += CpuOf(pid);
+    return c;
+  };
+  const double c0 = total();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(std::chrono::duration<double>(duration_s));
+  const double c1 = total();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  swarm.StopAll(10.0);
+  const double pct = 100.0 * (c1 - c0) / wall;
+  return {{"agents", n}, {"all_announced", all}, {"cpu_total_pct", pct}, {"cpu_per_agent_mean_pct", pct / n}};
+}
+
+nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<std::string>& args) {
   // One directory per domain: two runs side by side (a variant against a baseline) keep apart.
   const std::string dir = test::TestDir("bench_dds_scale_" + std::to_string(n) + "_d" + std::to_string(domain));
   const std::string file = GridMission(dir, n - 1, duration_s);
@@ -42,7 +102,7 @@ nlohmann::json RunOne(int n, double duration_s, int domain) {
   test::Watcher watch(domain);
   // Normal scheduling: N SCHED_FIFO processes would together take the whole machine while
   // they discover each other (and this is a benchmark of the shared 2-core box as it is).
-  for (int id : m.AgentIds()) swarm.StartAgent(id, {"--announce-period-s", "1", "--rt-priority", "0"});
+  for (int id : m.AgentIds()) swarm.StartAgent(id, args);
   if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 120)) {
     std::fprintf(stderr, "N=%d: only %zu agents announced\n", n, watch.Agents().size());
   }
@@ -107,19 +167,40 @@ int main(int argc, char** argv) {
   std::vector<int> agents{10, 25, 50};
   double duration_s = 30.0;
   int domain = 71;
-  std::string out;
+  std::string out, agent_args;
+  bool idle = false;
   app.add_option("--agents", agents, "agent counts to run")->delimiter(',');
+  app.add_option("--agent-args", agent_args,
+                 "extra flags for every agent, e.g. \"--announce-period-s 5\" (default: --announce-period-s 1 "
+                 "--rt-priority 0)");
+  app.add_flag("--idle", idle, "no mission: only the CPU of N hovering, announcing agents");
   app.add_option("--duration-s", duration_s)->check(CLI::Range(5.0, 600.0));
   app.add_option("--domain", domain)->check(CLI::Range(0, 232));
   app.add_option("--out", out, "also write the results as JSON");
   CLI11_PARSE(app, argc, argv);
   nlohmann::json all = nlohmann::json::array();
+  const auto args = swarm::bench::AgentArgs(agent_args);
+  std::string shown;
+  for (const auto& a : args) shown += " " + a;
+  std::printf("agent flags:%s\n", shown.c_str());
+  if (idle) {
+    std::printf("| agents (idle) | CPU total [%% core] | CPU/agent mean [%% core] |\n|---|---|---|\n");
+    for (int n : agents) {
+      const auto r = swarm::bench::RunIdle(n, duration_s, domain, args);
+      all.push_back(r);
+      std::printf("| %d%s | %.1f | %.2f |\n", n, r["all_announced"].get<bool>() ? "" : " (not all announced)",
+                  r["cpu_total_pct"].get<double>(), r["cpu_per_agent_mean_pct"].get<double>());
+      std::fflush(stdout);
+    }
+    if (!out.empty()) std::ofstream(out) << all.dump(2) << "\n";
+    return 0;
+  }
   std::printf("| agents | CPU/agent mean [%% core] | CPU/agent max | deadline misses | DDS deadline missed | "
               "loop overruns | leader losses | latency p50 / p99 [us] | worst formation RMS [mm] |\n"
               "|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   for (int n : agents) {
-    const auto r = swarm::bench::RunOne(n, duration_s, domain);
+    const auto r = swarm::bench::RunOne(n, duration_s, domain, args);
     all.push_back(r);
     std::printf("| %d%s | %.1f | %.1f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %llu | %.0f / %.0f | %.2f |\n",
                 n, r["completed"].get<bool>() ? "" : " (incomplete)", r["cpu_per_agent_mean_pct"].get<double>(),
