@@ -25,6 +25,39 @@ std::string Mission(const std::string& name, double duration_s) {
   return m.dump();
 }
 
+/// Starts agents 0-2, submits mission `name` and waits until the server reports it running at
+/// mission time >= t_min_s. Returns its id, or "" (with the failure recorded).
+std::string FlyThree(Server& server, Agents& agents, const std::string& name, double duration_s, double t_min_s) {
+  for (int id = 0; id < 3; ++id) agents.Start(id);
+  if (!WaitAgentsAlive(server, {0, 1, 2}, 30.0)) {
+    ADD_FAILURE() << "the server does not see agents 0, 1, 2";
+    return "";
+  }
+  auto c = server.Client();
+  const Reply a = PostJson(*c, "/api/v1/missions", Mission(name, duration_s));
+  if (a.status != 201) {
+    ADD_FAILURE() << "submission refused: " << a.text;
+    return "";
+  }
+  const std::string id = a.body["id"];
+  const json running = WaitMission(
+      server, id,
+      [t_min_s](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= t_min_s; },
+      30.0);
+  if (running["status"] != "running") {
+    ADD_FAILURE() << "mission " << id << " is not running: " << running.dump().substr(0, 1500);
+    return "";
+  }
+  return id;
+}
+
+void KillAgents(Agents& agents) {
+  for (int aid = 0; aid < 3; ++aid) {
+    agents.at(aid).Signal(SIGKILL);
+    agents.at(aid).Wait(5.0);
+  }
+}
+
 bool HistoryHas(const json& m, const std::string& status, const std::string& reason_part) {
   for (const auto& h : m["history"]) {
     if (h["status"] == status && h["reason"].get<std::string>().find(reason_part) != std::string::npos) return true;
@@ -105,21 +138,10 @@ TEST(ServerRecovery, AMissionNobodyFliesAnyMoreIsMarkedInterrupted) {
   const std::string dir = TestDir("recovery_interrupted");
   Server server(dir, kDomain, {"--recover-timeout-s", "3"});
   auto agents = std::make_unique<Agents>(dir, kDomain);
-  for (int id = 0; id < 3; ++id) agents->Start(id);
-  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2}, 30.0));
-  auto c = server.Client();
-  const Reply a = PostJson(*c, "/api/v1/missions", Mission("recovery-c", 20.0));
-  ASSERT_EQ(a.status, 201) << a.text;
-  const std::string id = a.body["id"];
-  const json running = WaitMission(
-      server, id, [](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= 4.0; },
-      30.0);
-  ASSERT_EQ(running["status"], "running");
+  const std::string id = FlyThree(server, *agents, "recovery-c", 20.0, 4.0);
+  ASSERT_FALSE(id.empty());
   server.Kill9();
-  for (int aid = 0; aid < 3; ++aid) {
-    agents->at(aid).Signal(SIGKILL);
-    agents->at(aid).Wait(5.0);
-  }
+  KillAgents(*agents);
   server.Start("server2");
   const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
   EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
@@ -145,16 +167,9 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   const std::string dir = TestDir("recovery_announced");
   Server server(dir, kDomain, {"--recover-timeout-s", "2"});
   auto agents = std::make_unique<Agents>(dir, kDomain);
-  for (int id = 0; id < 3; ++id) agents->Start(id);
-  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2}, 30.0));
+  const std::string id = FlyThree(server, *agents, "recovery-d", 40.0, 2.0);
+  ASSERT_FALSE(id.empty());
   auto c = server.Client();
-  const Reply a = PostJson(*c, "/api/v1/missions", Mission("recovery-d", 40.0));
-  ASSERT_EQ(a.status, 201) << a.text;
-  const std::string id = a.body["id"];
-  const json running = WaitMission(
-      server, id, [](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= 2.0; },
-      30.0);
-  ASSERT_EQ(running["status"], "running");
   std::uint64_t dds_id = 0;
   const Reply roster = Get(*c, "/api/v1/agents");
   for (const auto& ag : roster.body["agents"]) {
@@ -163,10 +178,7 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   }
   ASSERT_NE(dds_id, 0U) << "agent 0 does not announce the mission: " << roster.text;
   server.Kill9();
-  for (int aid = 0; aid < 3; ++aid) {
-    agents->at(aid).Signal(SIGKILL);
-    agents->at(aid).Wait(5.0);
-  }
+  KillAgents(*agents);
 
   // Announces of agents 0-2 flying the mission, from this process: no state topic at all.
   dds::ParticipantOptions po;
