@@ -396,6 +396,8 @@ struct SseLoadResult {
   int clients_in_order = 0;            ///< every batch id was the previous + 1
   std::uint64_t min_batches = 0;       ///< fewest batches any client received
   std::uint64_t max_batches = 0;
+  double min_span_s = 0.0;             ///< shortest first-to-last batch time of any client
+  double min_rate_hz = 0.0;            ///< lowest batches per second of any client over its span
   std::uint64_t gaps = 0;              ///< missing batch ids, all clients
   std::vector<double> sample_latency_ms;  ///< client receive - agent publish, per agent per batch
   /// The same for entries whose sample was at most 100 ms old when the batch was built: agents
@@ -414,9 +416,11 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
   std::mutex mu;
   std::vector<std::thread> threads;
   std::vector<std::uint64_t> counts(static_cast<std::size_t>(clients), 0);
+  std::vector<double> spans(static_cast<std::size_t>(clients), 0.0), rates(static_cast<std::size_t>(clients), 0.0);
   for (int i = 0; i < clients; ++i) {
     threads.emplace_back([&, i] {
       std::uint64_t last = 0, n = 0, gaps = 0;
+      std::int64_t first_ns = 0, last_ns = 0;
       bool ordered = true;
       std::vector<double> lat, lat_pub, fan;
       lat.reserve(static_cast<std::size_t>(duration_s * 25 * 8));
@@ -431,6 +435,8 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
             }
             last = k;
             ++n;
+            if (first_ns == 0) first_ns = e.recv_ns;
+            last_ns = e.recv_ns;
             const json d = json::parse(e.data);
             const std::int64_t built = d["built_ns"].get<std::int64_t>();
             fan.push_back(static_cast<double>(e.recv_ns - built) * 1e-6);
@@ -447,6 +453,9 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
       std::lock_guard<std::mutex> lock(mu);
       if (st != 200) ++out.http_errors;
       counts[static_cast<std::size_t>(i)] = n;
+      const double span = static_cast<double>(last_ns - first_ns) * 1e-9;
+      spans[static_cast<std::size_t>(i)] = span;
+      rates[static_cast<std::size_t>(i)] = span > 0.0 ? static_cast<double>(n - 1) / span : 0.0;
       if (ordered && n > 0) ++out.clients_in_order;
       out.gaps += gaps;
       out.sample_latency_ms.insert(out.sample_latency_ms.end(), lat.begin(), lat.end());
@@ -457,6 +466,8 @@ inline SseLoadResult RunSseLoad(const Server& s, const std::string& path, int cl
   for (auto& t : threads) t.join();
   out.min_batches = counts.empty() ? 0 : *std::min_element(counts.begin(), counts.end());
   out.max_batches = counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
+  out.min_span_s = spans.empty() ? 0.0 : *std::min_element(spans.begin(), spans.end());
+  out.min_rate_hz = rates.empty() ? 0.0 : *std::min_element(rates.begin(), rates.end());
   return out;
 }
 
