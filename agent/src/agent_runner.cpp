@@ -166,6 +166,8 @@ struct AgentRunner::Impl {
     std::vector<int> lost_agents;
     std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids;
     std::map<int, std::uint64_t> leaders;  ///< other agents announcing role leader: id -> mission id
+    /// Other agents' newest announce: id -> (monotonic time received, its mission id).
+    std::map<int, std::pair<std::int64_t, std::uint64_t>> announced;
     std::uint32_t qos_incompatible = 0;
     std::vector<std::string> events;
     std::vector<std::int64_t> latency_ns;
@@ -187,6 +189,8 @@ struct AgentRunner::Impl {
   double since_t_s_ = 0.0;        ///< mission time from which the current leader is awaited
   bool late_leader_ = false;      ///< joined its mission as leader after the start (restart)
   bool stale_episode_ = false;    ///< the leader estimate is older than the deadline (holding)
+  std::int64_t leader_announced_mono_ = 0;  ///< when the current leader last announced itself (0: never)
+  std::uint64_t leader_announced_mission_ = 0;  ///< the mission id of that announce
   double stale_since_t_s_ = 0.0;  ///< mission time the current stale episode began
   std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
   std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
@@ -207,7 +211,7 @@ struct AgentRunner::Impl {
   nlohmann::json loss_events_ = nlohmann::json::array();
   std::uint64_t verdicts_total_[6] = {};  // of earlier missions (core resets its counts)
   std::atomic<bool> count_dds_deadline_{false};
-  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0};
+  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0}, log_waiting_{5.0};
   std::int64_t write_ns_ = 0;     ///< time spent in the state write this wake
   std::int64_t work_max_ns_ = 0;  ///< longest loop iteration (wake to sleep)
   std::int64_t work_sum_ns_ = 0, write_sum_ns_ = 0;
@@ -310,6 +314,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         if (info.valid_data) {
           in_.announce_ids[info.instance_handle] = a.agent_id();
           if (a.agent_id() != opt_.agent_id) {
+            in_.announced[a.agent_id()] = {MonoNs(), a.mission_id()};
             if (a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING) {
               in_.leaders[a.agent_id()] = a.mission_id();
             } else {
@@ -322,6 +327,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
           if (it != in_.announce_ids.end() && it->second != opt_.agent_id) {
             in_.lost_agents.push_back(it->second);
             in_.leaders.erase(it->second);
+            in_.announced.erase(it->second);
           }
         }
       },
@@ -512,6 +518,11 @@ void AgentRunner::Impl::Drain() {
   {
     std::lock_guard<std::mutex> lock(in_.mu);
     if (late_leader_) leaders = in_.leaders;
+    if (core_) {
+      const auto it = in_.announced.find(core_->leader_id());
+      leader_announced_mono_ = it != in_.announced.end() ? it->second.first : 0;
+      leader_announced_mission_ = it != in_.announced.end() ? it->second.second : 0;
+    }
     mission.swap(in_.mission);
     commands.swap(in_.commands);
     lost.swap(in_.lost_agents);
@@ -713,7 +724,21 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
       // A late liveliness event while samples still arrive is ignored.
       DeclareLeaderLost("liveliness");
     } else if (!est.has_sample() && t_next - since_t_s_ > opt_.first_sample_grace_s) {
-      DeclareLeaderLost("timeout");
+      // No sample of the leader yet. If it announces itself (within the grace, with this
+      // mission or none yet), it is alive and its state writer is not matched yet (endpoint
+      // discovery is repaired only at Fast DDS's heartbeat period, seconds on a lossy link):
+      // keep waiting, hovering. Otherwise it never came: the loss is committed.
+      const bool announces =
+          leader_announced_mono_ > 0 &&
+          static_cast<double>(MonoNs() - leader_announced_mono_) * 1e-9 <= opt_.first_sample_grace_s &&
+          (leader_announced_mission_ == 0 || leader_announced_mission_ == mission_id_);
+      if (!announces) {
+        DeclareLeaderLost("timeout");
+      } else if (log_waiting_()) {
+        spdlog::warn("agent {}: no sample of leader {} {:.1f} s into the mission, but it announces itself: waiting "
+                     "for its state topic to match",
+                     opt_.agent_id, core_->leader_id(), t_next);
+      }
     }
     if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
       UpdateLeaderReader();

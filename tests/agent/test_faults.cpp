@@ -3,6 +3,7 @@
 // the leader's state topic. Domains 60-64.
 #include <atomic>
 #include <limits>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -165,6 +166,54 @@ TEST(AgentLeaderLoss, PromotionSkipsAFollowerThatIsGone) {
   ASSERT_FALSE(st["leader_loss_events"].empty());
   EXPECT_EQ(st["leader_loss_events"][0]["new_leader"], 2) << "promotion went to the lost agent 1 first";
   EXPECT_EQ(st["leader_losses"], 1);
+}
+
+// A leader that announces itself but whose state never arrives (its state writer not matched
+// yet, as when endpoint discovery is slow on a lossy link) is waited for, not declared lost by
+// the 3 s no-sample timeout; once its announces stop too, the timeout commits the loss. The
+// "leader" here is this test process announcing agent 0 flying the mission, with no state topic.
+TEST(AgentLeaderLoss, AnnouncingLeaderWithoutStateIsAwaitedThenLostWhenSilent) {
+  const int domain = 66;
+  Swarm swarm(domain, TestDir("announcing_leader"));
+  Watcher watch(domain);
+  const std::string file = Src("missions/paper_mission1.json");
+  swarm.StartAgent(1);
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.count(1) > 0; }, 30));
+  const auto mid = swarm.StartMission(file, 1);
+  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(watch.participant(), std::string(dds::kAnnounceTopic),
+                                                             "", dds::AnnounceWriterQos());
+  std::atomic<bool> stop{false};
+  std::thread announcer([&] {
+    while (!stop.load()) {
+      dds::AgentHealth h;
+      h.agent_id = 0;
+      h.host = "test";
+      h.role = core::AgentRole::kLeader;
+      h.status = core::AgentStatus::kFlying;
+      h.mission_id = mid;
+      h.mission_name = "paper-mission-1";
+      idl::AgentAnnounce msg = dds::ToIdl(h);
+      w->Write(msg);
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  });
+  // Past the 3 s grace, twice over: still waiting (no loss), holding its start.
+  const bool reached = watch.WaitMissionTime({1}, 7.0, 40, mid);
+  const dds::AgentHealth waiting = watch.Agents().at(1);
+  stop.store(true);
+  announcer.join();
+  ASSERT_TRUE(reached) << "agent 1 did not fly the mission to t = 7 s";
+  EXPECT_EQ(waiting.leader_losses, 0U) << "a leader that announces itself was declared lost";
+  EXPECT_EQ(waiting.role, core::AgentRole::kFollower);
+  // Silent now: lost by the timeout within the grace (3 s) of its last announce, plus a margin.
+  EXPECT_TRUE(watch.WaitFor([](const auto& a) { return a.count(1) && a.at(1).leader_losses >= 1; }, 8))
+      << "the silent leader was never declared lost";
+  swarm.StopAll(5.0);
+  const auto st = ReadJson(swarm.Stats(1));
+  ASSERT_FALSE(st["leader_loss_events"].empty());
+  EXPECT_EQ(st["leader_loss_events"][0]["cause"], "timeout");
+  EXPECT_GT(st["leader_loss_events"][0]["t_s"].get<double>(), 7.0);
+  EXPECT_NE(ReadText(swarm.dir() + "/agent1.log").find("but it announces itself"), std::string::npos);
 }
 
 TEST(AgentLateJoiner, FollowerStarted5sLateGetsTheMissionAndConverges) {
