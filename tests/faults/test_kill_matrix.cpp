@@ -272,6 +272,14 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     const double settled = SettledFrom(all, kSlotBound_m);
     std::printf("agent %d: end error max %.1f mm, RMS %.1f mm (%zu samples); within 5 cm from t = %.2f s\n", k.id,
                 at::MaxOf(end) * 1e3, at::Rms(end) * 1e3, end.size(), settled);
+    if (end.size() <= 200U && k.id == victim_id) {
+      // Seen once (session 4, fresh-clone CI, FollowerKilledSteady, passed on the rerun): the
+      // restarted follower had no sample of the mission at the end. Keep what tells why.
+      const std::string log = at::ReadText(dir + "/agent" + std::to_string(k.id) + "_1.log");
+      std::printf("restarted agent %d: %zu mission rows in its second record; its log (last 4000 chars):\n%s\n",
+                  k.id, MissionRows(record(k.id, 1), dds_mid).size(),
+                  log.substr(log.size() > 4000 ? log.size() - 4000 : 0).c_str());
+    }
     ASSERT_GT(end.size(), 200U) << "agent " << k.id << ": too few samples at the end";
     EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";
   }
