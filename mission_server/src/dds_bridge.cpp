@@ -19,7 +19,8 @@ dds::ReaderQos DdsBridge::ServerStateReaderQos() {
   return q;
 }
 
-DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sink) : sink_(sink) {
+DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sink, bool bind_announces)
+    : sink_(sink), bind_announces_(bind_announces) {
   dds::ParticipantOptions o = options;
   if (o.name.empty() || o.name == "swarm") o.name = "swarm_server";
   participant_ = std::make_unique<dds::Participant>(o);
@@ -40,29 +41,95 @@ DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sin
   aev.on_incompatible_qos = incompatible("announce reader");
   announce_reader_ = std::make_unique<dds::Reader<idl::AgentAnnounce>>(
       *participant_, std::string(dds::kAnnounceTopic), dds::kProfileAnnounceReader, dds::AnnounceReaderQos(),
-      [this](const idl::AgentAnnounce& a, const fdds::SampleInfo& info) {
-        if (info.valid_data) {
-          std::optional<dds::AgentHealth> h = dds::FromIdl(a);
-          if (!h) return;
-          {
-            std::lock_guard<std::mutex> lock(ids_mu_);
-            announce_ids_[info.instance_handle] = h->agent_id;
-          }
-          sink_.OnAnnounce(*h);
-        } else if (info.instance_state != fdds::ALIVE_INSTANCE_STATE) {
-          int id = -1;
-          {
-            std::lock_guard<std::mutex> lock(ids_mu_);
-            auto it = announce_ids_.find(info.instance_handle);
-            if (it != announce_ids_.end()) id = it->second;
-          }
-          if (id >= 0) sink_.OnAgentGone(id);
-        }
-      },
-      aev);
-  spdlog::info("DDS: participant on domain {}{}{}", participant_->domain_id(),
+      [this](const idl::AgentAnnounce& a, const fdds::SampleInfo& info) { OnAnnounceSample(a, info); }, aev);
+  spdlog::info("DDS: participant on domain {}{}{}{}", participant_->domain_id(),
                o.profile_file.empty() ? "" : ", profile " + o.profile_file,
-               o.discovery_server.empty() ? "" : ", discovery server " + o.discovery_server);
+               o.discovery_server.empty() ? "" : ", discovery server " + o.discovery_server,
+               bind_announces_ ? ", announces bound to state writers" : "");
+}
+
+namespace {
+std::string PrefixText(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
+  std::string out;
+  for (std::size_t i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i) {
+    out += fmt::format("{}{:02x}", i == 0 ? "" : ".", p.value[i]);
+  }
+  return out;
+}
+}  // namespace
+
+void DdsBridge::OnAnnounceSample(const idl::AgentAnnounce& a, const fdds::SampleInfo& info) {
+  const Prefix from = eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix;
+  if (info.valid_data) {
+    std::optional<dds::AgentHealth> h = dds::FromIdl(a);
+    if (!h) return;
+    bool deliver = true, heard = false;
+    {
+      std::lock_guard<std::mutex> lock(ids_mu_);
+      announce_ids_[info.instance_handle] = h->agent_id;
+      if (bind_announces_ && bindings_.count(h->agent_id) == 0 && bindings_.size() >= kMaxBindings) {
+        deliver = false;
+        Reject(h->agent_id, from, "too many agent ids announced");
+      } else if (bind_announces_) {
+        Binding& b = bindings_[h->agent_id];
+        if (b.writers.count(from) == 0) {
+          deliver = false;
+          if (!b.writers.empty()) {
+            Reject(h->agent_id, from, "another participant writes its state topic");
+          } else if (b.held.size() >= 4 && b.held.count(from) == 0) {
+            Reject(h->agent_id, from, "too many participants announce it");
+          } else {
+            b.held[from] = *h;
+            heard = !b.heard;
+            b.heard = true;
+          }
+        }
+      }
+    }
+    if (heard) sink_.OnAgentHeard(h->agent_id);
+    if (deliver) sink_.OnAnnounce(*h);
+  } else if (info.instance_state != fdds::ALIVE_INSTANCE_STATE) {
+    int id = -1;
+    {
+      std::lock_guard<std::mutex> lock(ids_mu_);
+      auto it = announce_ids_.find(info.instance_handle);
+      if (it != announce_ids_.end()) id = it->second;
+      if (id >= 0 && bind_announces_) {
+        // Only the agent itself (or, once it has no state writer left, anyone) ends it.
+        Binding& b = bindings_[id];
+        b.held.erase(from);
+        if (!b.writers.empty() && b.writers.count(from) == 0) id = -1;
+      }
+    }
+    if (id >= 0) sink_.OnAgentGone(id);
+  }
+}
+
+void DdsBridge::OnStateWriterMatched(int agent_id, const eprosima::fastrtps::rtps::GUID_t& writer, bool matched) {
+  if (!bind_announces_) return;
+  std::optional<dds::AgentHealth> deliver;
+  {
+    std::lock_guard<std::mutex> lock(ids_mu_);
+    Binding& b = bindings_[agent_id];
+    if (!matched) {
+      b.writers.erase(writer.guidPrefix);
+      return;
+    }
+    b.writers.insert(writer.guidPrefix);
+    if (auto it = b.held.find(writer.guidPrefix); it != b.held.end()) deliver = it->second;
+    b.held.clear();  // the others announce again and are rejected then
+  }
+  spdlog::debug("DDS: agent {} is participant {}", agent_id, PrefixText(writer.guidPrefix));
+  if (deliver) sink_.OnAnnounce(*deliver);
+}
+
+void DdsBridge::Reject(int agent_id, const Prefix& from, const char* why) {
+  sink_.OnAnnounceRejected();
+  const std::int64_t now = MonoNs();
+  if (now - last_reject_log_ns_ < 5'000'000'000) return;  // at most one line per 5 s
+  last_reject_log_ns_ = now;
+  spdlog::warn("DDS: announce of agent {} from participant {} rejected: {} (counted in /metrics)", agent_id,
+               PrefixText(from), why);
 }
 
 DdsBridge::~DdsBridge() {
@@ -97,6 +164,9 @@ void DdsBridge::WatchAgent(int agent_id) {
   dds::EndpointEvents ev;
   ev.on_incompatible_qos = [this, agent_id](std::string_view policy) {
     sink_.OnQosIncompatible("state reader of agent " + std::to_string(agent_id) + ": policy " + std::string(policy));
+  };
+  ev.on_writer_matched = [this, agent_id](const eprosima::fastrtps::rtps::GUID_t& w, bool matched) {
+    OnStateWriterMatched(agent_id, w, matched);
   };
   state_readers_[agent_id] = std::make_unique<dds::Reader<idl::AgentState>>(
       *participant_, dds::StateTopic(agent_id), kProfileServerStateReader, ServerStateReaderQos(),

@@ -101,6 +101,12 @@ int ServerMain(int argc, char** argv) {
   app.add_option("--security-identity", security_identity, "identity in --security-dir")
       ->capture_default_str()
       ->needs(sec);
+  std::string announce_binding = "auto";
+  app.add_option("--announce-binding", announce_binding,
+                 "believe an agent's announce only from the participant that writes its state topic: "
+                 "auto (on with --security-dir), on, off (docs/security.md)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
   app.add_option("--web-dir", http.web_dir,
                  "web UI served at / (default: web/ next to the binary, or <source>/web/dist; none: an index page)");
   app.add_option("--port-file", port_file, "write the actual port here once listening (for scripts and tests)");
@@ -193,13 +199,14 @@ int ServerMain(int argc, char** argv) {
   svc.producer = "swarm_server";
   dds.name = "swarm_server";
   if (!security_dir.empty()) dds.security = dds::SecurityFilesIn(security_dir, security_identity);
+  svc.announce_binding = announce_binding == "on" || (announce_binding == "auto" && dds.security.has_value());
   std::unique_ptr<server::MissionService> service;
   std::unique_ptr<server::DdsBridge> bridge;
   std::unique_ptr<server::HttpApi> api;
   try {
     service = std::make_unique<server::MissionService>(svc);
     if (!no_dds) {
-      bridge = std::make_unique<server::DdsBridge>(dds, *service);
+      bridge = std::make_unique<server::DdsBridge>(dds, *service, svc.announce_binding);
       service->SetTransport(bridge.get());
     }
     api = std::make_unique<server::HttpApi>(*service, http);

@@ -246,6 +246,15 @@ void MissionService::OnAgentGone(int agent_id) {
   in_.cv.notify_one();
 }
 
+void MissionService::OnAgentHeard(int agent_id) {
+  std::lock_guard<std::mutex> lock(in_.mu);
+  in_.heard.push_back(agent_id);
+  in_.wake = true;
+  in_.cv.notify_one();
+}
+
+void MissionService::OnAnnounceRejected() { announces_rejected_.fetch_add(1, std::memory_order_relaxed); }
+
 void MissionService::OnSample(const core::AgentSample& s, std::uint64_t dds_mission_id, std::int64_t stamp_ns) {
   samples_received_.fetch_add(1, std::memory_order_relaxed);
   std::lock_guard<std::mutex> lock(in_.mu);
@@ -299,17 +308,13 @@ void MissionService::Stop() {
   std::lock_guard<std::mutex> lock(mu_);
   {
     // What arrived after the worker's last pass is still recorded.
-    std::vector<SampleMsg> samples;
-    std::vector<dds::AgentHealth> announces;
-    std::vector<int> gone;
+    InboxBatch batch;
     {
       std::lock_guard<std::mutex> in_lock(in_.mu);
-      samples.swap(in_.samples);
-      announces.swap(in_.announces);
-      gone.swap(in_.gone);
+      batch.swap(in_);
     }
     try {
-      ProcessInbox(samples, announces, gone);
+      ProcessInbox(batch);
     } catch (const std::exception& e) {
       spdlog::error("service stop: {}", e.what());
     }
@@ -534,30 +539,24 @@ void MissionService::Recover() {
 }
 
 void MissionService::Run() {
-  std::vector<SampleMsg> samples;
-  std::vector<dds::AgentHealth> announces;
-  std::vector<int> gone;
+  InboxBatch batch;
   const std::int64_t tick_ns = 5'000'000;
   while (!stop_.load()) {
     {
       std::unique_lock<std::mutex> lock(in_.mu);
       in_.cv.wait_for(lock, std::chrono::nanoseconds(tick_ns), [this] { return in_.wake; });
       in_.wake = false;
-      samples.swap(in_.samples);
-      announces.swap(in_.announces);
-      gone.swap(in_.gone);
+      batch.swap(in_);
     }
     try {
       std::lock_guard<std::mutex> lock(mu_);
-      ProcessInbox(samples, announces, gone);
+      ProcessInbox(batch);
       ApplyDeferredLocked();
       Tick(RealNs(), MonoNs());
     } catch (const std::exception& e) {
       spdlog::error("service worker: {}", e.what());  // e.g. the registry's disk is full; keep serving
     }
-    samples.clear();
-    announces.clear();
-    gone.clear();
+    batch.clear();
   }
 }
 
@@ -575,11 +574,11 @@ void MissionService::Watch(int agent_id) {
   }
 }
 
-void MissionService::ProcessInbox(std::vector<SampleMsg>& samples, std::vector<dds::AgentHealth>& announces,
-                                  std::vector<int>& gone) {
+void MissionService::ProcessInbox(InboxBatch& in) {
   const std::int64_t mono = MonoNs();
   const std::int64_t real = RealNs();
-  for (const dds::AgentHealth& h : announces) {
+  for (const int id : in.heard) Watch(id);
+  for (const dds::AgentHealth& h : in.announces) {
     Watch(h.agent_id);
     AgentInfo& a = *agents_[h.agent_id];
     a.health = h;
@@ -587,11 +586,11 @@ void MissionService::ProcessInbox(std::vector<SampleMsg>& samples, std::vector<d
     a.last_seen_real = real;
     a.gone = false;
   }
-  for (const int id : gone) {
+  for (const int id : in.gone) {
     auto it = agents_.find(id);
     if (it != agents_.end()) it->second->gone = true;
   }
-  for (const SampleMsg& m : samples) HandleSample(m, mono);
+  for (const SampleMsg& m : in.samples) HandleSample(m, mono);
 }
 
 void MissionService::HandleSample(const SampleMsg& m, std::int64_t mono_ns) {
@@ -1226,7 +1225,11 @@ json MissionService::Health() {
   std::string status = "ok";
   json j = {{"version", SWARM_VERSION},
             {"uptime_s", Seconds(mono - boot_mono_ns_)},
-            {"dds", {{"domain_id", opt_.domain_id}, {"transport", transport_ != nullptr}}},
+            {"dds",
+             {{"domain_id", opt_.domain_id},
+              {"transport", transport_ != nullptr},
+              {"announce_binding", opt_.announce_binding},
+              {"announces_rejected", announces_rejected_.load()}}},
             {"registry", {{"schema_version", schema}, {"file", registry_->file().string()}}},
             {"agents", {{"alive", alive}, {"lost", lost}}},
             {"queue", counts.at(MissionStatus::kPending)}};
@@ -1294,6 +1297,10 @@ std::string MissionService::PrometheusText() {
     o << "swarm_samples_rejected_total{reason=\"" << r << "\"} " << n << "\n";
     rej_total += n;
   }
+  o << "# HELP swarm_announces_rejected_total Announces dropped: not from the participant that writes that "
+       "agent's state topic (--announce-binding).\n"
+       "# TYPE swarm_announces_rejected_total counter\nswarm_announces_rejected_total "
+    << announces_rejected_.load() << "\n";
   o << "# HELP swarm_samples_other_mission_total Samples of a mission the server does not track (not recorded).\n"
        "# TYPE swarm_samples_other_mission_total counter\nswarm_samples_other_mission_total "
     << samples_other_mission_ << "\n";

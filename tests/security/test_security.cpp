@@ -1,6 +1,7 @@
 // DDS Security (docs/security.md): agents, swarm_ctl and the test's watcher with certificates
 // from scripts/make_pki.sh, and participants without certificates, with another agent's
-// identity, and with a certificate of another CA. Domains 80-85 (docs/agents.md: agent tests
+// identity, and with a certificate of another CA; a secured swarm_server whose announce
+// binding drops an agent's announces of another. Domains 80-86 (docs/agents.md: agent tests
 // use 50-69, the DDS benchmarks 70-79).
 #include <gtest/gtest.h>
 
@@ -12,6 +13,8 @@
 
 #include "../agent/agent_harness.hpp"
 #include "swarm/sim/simulation.hpp"
+// After the project's headers (httplib.h's <resolv.h> breaks Eigen's headers after it).
+#include "../server/server_harness.hpp"
 
 namespace swarm::test {
 namespace {
@@ -363,6 +366,106 @@ TEST(SecureIdentity, CertificateFromAnotherCaIsRefused) {
     EXPECT_NE(std::string(e.what()).find("not valid under the identity CA"), std::string::npos) << e.what();
   }
   swarm.StopAll(5.0);
+}
+
+// (5) swarm/announce is one topic: DDS Security lets every agent write it, under any agent id.
+// A secured swarm_server (announce binding on by default with --security-dir) believes an
+// announce of agent N only from the participant whose writer matched on N's state topic,
+// which only agent N's certificate may write. Here agent 3's certificate writes its own state
+// topic, announces itself (believed) and announces as agent 2 (a real secured agent) and as
+// agent 4 (no such agent): the server never shows the forged announces, counts them, and the
+// forger's leaving does not end agent 2.
+TEST(SecureServer, AnnouncesOfAnotherAgentAreNotBelieved) {
+  const int domain = 86;
+  const std::string dir = TestDir("secure_announce_binding");
+  servertest::Server server(dir, domain, {"--security-dir", Pki::Dir(), "--agent-timeout-s", "3"});
+  Swarm swarm(domain, dir);
+  swarm.StartAgent(2, SecureArgs());
+
+  auto o = SecureOptions("agent3");
+  o.domain_id = domain;
+  o.name = "forger";
+  auto p = std::make_unique<dds::Participant>(o);
+  const dds::StateTiming timing{};
+  auto sw = std::make_unique<dds::Writer<idl::AgentState>>(*p, dds::StateTopic(3), "",
+                                                           dds::StateWriterQos(dds::Mode::kRealtime, timing));
+  auto aw = std::make_unique<dds::Writer<idl::AgentAnnounce>>(*p, std::string(dds::kAnnounceTopic), "",
+                                                              dds::AnnounceWriterQos());
+  std::atomic<bool> stop{false};
+  std::thread forger([&] {
+    while (!stop.load()) {
+      for (int aid : {2, 3, 4}) {
+        dds::AgentHealth h;
+        h.agent_id = aid;
+        h.host = aid == 3 ? "agent3-itself" : "forged";
+        h.pid = 4242;
+        h.role = core::AgentRole::kFollower;
+        h.status = aid == 3 ? core::AgentStatus::kIdle : core::AgentStatus::kFlying;
+        h.mission_id = aid == 3 ? 0 : 777;
+        h.stamp_ns = servertest::RealNs();
+        idl::AgentAnnounce msg = dds::ToIdl(h);
+        aw->Write(msg);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  auto c = server.Client();
+  auto roster = [&] {
+    std::map<int, servertest::json> out;
+    const servertest::Reply r = servertest::Get(*c, "/api/v1/agents");
+    if (r.status == 200) {
+      for (const auto& a : r.body["agents"]) out[a["id"].get<int>()] = a;
+    }
+    return out;
+  };
+  int forged_seen = 0, polls = 0;
+  auto check = [&](const std::map<int, servertest::json>& r) {
+    ++polls;
+    if (auto it = r.find(2); it != r.end() && it->second.value("host", servertest::json()).dump() == "\"forged\"") {
+      ++forged_seen;
+    }
+    if (r.count(4) != 0) ++forged_seen;
+  };
+  // Both agents listed (agent 2 by its own announces and state, agent 3 by its announces).
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(40);
+  std::map<int, servertest::json> r;
+  while (std::chrono::steady_clock::now() < until) {
+    r = roster();
+    check(r);
+    if (r.count(2) != 0 && r[2].contains("health") && r.count(3) != 0) break;
+    servertest::SleepS(0.1);
+  }
+  ASSERT_TRUE(r.count(2) != 0 && r.count(3) != 0) << "the server did not list agents 2 and 3: "
+                                                   << servertest::Get(*c, "/api/v1/agents").text;
+  EXPECT_EQ(r[3]["host"], "agent3-itself");
+  for (int i = 0; i < 30; ++i) {  // 3 s of forged announces, 10 a second for each of 2 and 4
+    check(roster());
+    servertest::SleepS(0.1);
+  }
+  r = roster();
+  EXPECT_EQ(r[2]["pid"], swarm.agent(2).pid()) << r[2].dump();
+  EXPECT_NE(r[2]["health"]["mission_id"], "777") << r[2].dump();
+  EXPECT_EQ(forged_seen, 0) << "the server showed a forged announce (agent 2 from the forger, or agent 4) "
+                            << forged_seen << " times in " << polls << " polls of /api/v1/agents";
+  const servertest::json health = servertest::Get(*c, "/api/v1/health").body;
+  EXPECT_EQ(health["dds"]["announce_binding"], true) << health.dump();
+  EXPECT_GE(health["dds"]["announces_rejected"].get<std::uint64_t>(), 20U) << health.dump();
+  EXPECT_NE(servertest::Get(*c, "/metrics").text.find("swarm_announces_rejected_total "), std::string::npos);
+
+  // The forger leaves: its dispose of agents 2 and 4 is not believed; agent 3 is gone.
+  stop.store(true);
+  forger.join();
+  aw.reset();
+  sw.reset();
+  p.reset();
+  servertest::SleepS(1.5);
+  r = roster();
+  EXPECT_EQ(r[2]["status"], "idle") << r[2].dump();
+  EXPECT_EQ(r.count(4), 0U);
+  EXPECT_NE(servertest::ReadText(server.log()).find("announce of agent"), std::string::npos)
+      << "no rejection logged; see " << server.log();
+  swarm.StopAll(5.0);
+  EXPECT_EQ(server.Stop(), 0);
 }
 
 // Bad or missing files: a clear error naming the file, from the library and from the binaries.

@@ -144,6 +144,9 @@ eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
 /// enqueue (STYLE.md: listeners only enqueue).
 struct EndpointEvents {
   std::function<void(int current_count)> on_matched;
+  /// Readers: a remote writer matched (`matched` true) or went away; its GUID (the first 12
+  /// bytes, the GUID prefix, name its participant).
+  std::function<void(const eprosima::fastrtps::rtps::GUID_t& writer, bool matched)> on_writer_matched;
   std::function<void(std::string_view policy)> on_incompatible_qos;
   std::function<void(std::uint32_t total_count)> on_deadline_missed;  ///< readers
   /// Readers: number of alive / not-alive writers after a liveliness change.
@@ -243,6 +246,11 @@ class Reader {
     }
     void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                  const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+      if (ev_.on_writer_matched && s.current_count_change != 0) {
+        eprosima::fastrtps::rtps::GUID_t g;
+        eprosima::fastrtps::rtps::iHandle2GUID(g, s.last_publication_handle);
+        ev_.on_writer_matched(g, s.current_count_change > 0);
+      }
       if (ev_.on_matched) ev_.on_matched(s.current_count);
     }
     void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,

@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 
 #include "swarm/dds/participant.hpp"
 #include "swarm/server/service.hpp"
@@ -19,7 +20,9 @@ inline constexpr std::string_view kProfileServerStateReader = "server_state_read
 class DdsBridge : public Transport {
  public:
   /// Creates the participant and the fixed endpoints; throws dds::DdsError.
-  DdsBridge(const dds::ParticipantOptions& options, MissionService& sink);
+  /// `bind_announces`: believe an announce of agent N only from a participant that writes N's
+  /// state topic (see Binding below; docs/security.md "Announces").
+  DdsBridge(const dds::ParticipantOptions& options, MissionService& sink, bool bind_announces = false);
   ~DdsBridge() override;
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;
@@ -41,8 +44,30 @@ class DdsBridge : public Transport {
   std::unique_ptr<dds::Reader<idl::AgentAnnounce>> announce_reader_;
   std::mutex mu_;
   std::map<int, std::unique_ptr<dds::Reader<idl::AgentState>>> state_readers_;
-  std::mutex ids_mu_;
+  using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
+  /// Announce binding of one agent id. swarm/announce is one topic for all agents, and DDS
+  /// Security grants topics, not keys: any certified participant may write an announce that
+  /// names any agent. The state topic swarm/agent/N/state is granted to agent N alone (the
+  /// server's participant matches only writers whose signed permissions allow it), so the
+  /// participants (GUID prefixes) of the state writers matched on N's topic are agent N: an
+  /// announce of N is delivered only when it comes from one of them. Until one has matched, the
+  /// latest announce of each announcing participant waits here and the state topic is
+  /// subscribed (OnAgentHeard); a mismatch is counted and dropped.
+  struct Binding {
+    std::set<Prefix> writers;                 ///< participants with a matched N state writer
+    std::map<Prefix, dds::AgentHealth> held;  ///< latest announce of not yet bound participants
+    bool heard = false;                       ///< OnAgentHeard sent
+  };
+  void OnAnnounceSample(const idl::AgentAnnounce& a, const eprosima::fastdds::dds::SampleInfo& info);
+  void OnStateWriterMatched(int agent_id, const eprosima::fastrtps::rtps::GUID_t& writer, bool matched);
+  void Reject(int agent_id, const Prefix& from, const char* why);
+
+  static constexpr std::size_t kMaxBindings = 4096;  ///< agent ids tracked (65536 possible)
+  const bool bind_announces_;
+  std::mutex ids_mu_;  // guards announce_ids_, bindings_, last_reject_log_ns_
   std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids_;
+  std::map<int, Binding> bindings_;
+  std::int64_t last_reject_log_ns_ = 0;
   std::atomic<std::uint64_t> command_seq_{0};
 };
 

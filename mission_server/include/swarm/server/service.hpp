@@ -50,6 +50,7 @@ struct ServiceOptions {
   std::size_t sse_client_queue = 250;  ///< batches a client may lag before it is dropped (10 s)
   std::size_t sse_ring = 1500;         ///< batches kept for Last-Event-ID resume (60 s)
   int domain_id = 0;                   ///< reported by /health
+  bool announce_binding = false;       ///< reported by /health (the DdsBridge applies it)
   std::string producer = "swarm_server";
   double storage_probe_s = 1.0;        ///< how often the data directory is checked (storage.hpp)
   std::uint64_t min_free_bytes = std::uint64_t{256} << 10;  ///< less free space: the storage is "full"
@@ -86,6 +87,11 @@ class MissionService {
   void OnAnnounce(const dds::AgentHealth& h);
   /// The agent's announce instance is gone (its participant left).
   void OnAgentGone(int agent_id);
+  /// An announce of this agent came from a participant not yet known to be it: subscribe its
+  /// state topic (the announce itself is held by the bridge; DdsBridge::Binding).
+  void OnAgentHeard(int agent_id);
+  /// An announce was dropped by the announce binding.
+  void OnAnnounceRejected();
   void OnSample(const core::AgentSample& s, std::uint64_t dds_mission_id, std::int64_t stamp_ns);
   /// A state sample that did not convert (bad enum on the wire).
   void OnMalformedSample();
@@ -130,8 +136,8 @@ class MissionService {
   };
 
   void Run();
-  void ProcessInbox(std::vector<SampleMsg>& samples, std::vector<dds::AgentHealth>& announces,
-                    std::vector<int>& gone);
+  struct InboxBatch;
+  void ProcessInbox(InboxBatch& in);
   void HandleSample(const SampleMsg& m, std::int64_t mono_ns);
   void Tick(std::int64_t real_ns, std::int64_t mono_ns);
   void DispatchNext(std::int64_t real_ns);
@@ -163,14 +169,30 @@ class MissionService {
   const std::int64_t boot_mono_ns_;
 
   // Inbox (DDS threads -> worker).
-  struct Inbox {
-    std::mutex mu;
-    std::condition_variable cv;
+  struct InboxBatch {
     std::vector<SampleMsg> samples;
     std::vector<dds::AgentHealth> announces;
     std::vector<int> gone;
+    std::vector<int> heard;  ///< OnAgentHeard
+    void clear() {
+      samples.clear();
+      announces.clear();
+      gone.clear();
+      heard.clear();
+    }
+    void swap(InboxBatch& o) noexcept {
+      samples.swap(o.samples);
+      announces.swap(o.announces);
+      gone.swap(o.gone);
+      heard.swap(o.heard);
+    }
+  };
+  struct Inbox : InboxBatch {
+    std::mutex mu;
+    std::condition_variable cv;
     bool wake = false;
   } in_;
+  std::atomic<std::uint64_t> announces_rejected_{0};
   std::atomic<std::uint64_t> samples_received_{0};
   std::atomic<std::uint64_t> rejected_malformed_{0};
   std::atomic<std::uint64_t> rejected_overflow_{0};
