@@ -468,6 +468,40 @@ TEST(SecureServer, AnnouncesOfAnotherAgentAreNotBelieved) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+// (6) The whole secured chain: a mission submitted over HTTP to a secured swarm_server is
+// dispatched to secured agents (whose announces the binding believed) and flown to completion
+// with its metrics and flight log.
+TEST(SecureServer, FliesAMissionSubmittedOverHttp) {
+  const int domain = 84;
+  const std::string dir = TestDir("secure_server_mission");
+  servertest::Server server(dir, domain, {"--security-dir", Pki::Dir()});
+  Swarm swarm(domain, dir);
+  const core::Mission m = LoadMission(Src("missions/paper_mission1.json"));
+  for (int id : m.AgentIds()) swarm.StartAgent(id, SecureArgs());
+  ASSERT_TRUE(servertest::WaitAgentsAlive(server, m.AgentIds(), 40.0))
+      << servertest::Get(*server.Client(), "/api/v1/agents").text;
+  auto c = server.Client();
+  const servertest::Reply r =
+      servertest::PostJson(*c, "/api/v1/missions", servertest::ReadText(Src("missions/paper_mission1.json")));
+  ASSERT_EQ(r.status, 201) << r.text;
+  const std::string id = r.body["id"];
+  const servertest::json done = servertest::WaitMission(
+      server, id, [](const servertest::json& j) { return j["status"] != "pending" && j["status"] != "running"; },
+      m.duration_s + 60.0);
+  ASSERT_EQ(done["status"], "completed") << done.dump().substr(0, 1500);
+  ASSERT_TRUE(done["metrics"].is_object()) << done.dump().substr(0, 1500);
+  for (const auto& a : done["metrics"]["agents"]) {
+    std::printf("secured server: agent %d, %d samples, steady formation RMS %.2f mm\n", a["id"].get<int>(),
+                a["samples"].get<int>(), a.value("formation_rms_m", 0.0) * 1e3);
+    EXPECT_GE(a["samples"].get<int>(), 2400) << a.dump();
+  }
+  const servertest::json health = servertest::Get(*c, "/api/v1/health").body;
+  EXPECT_EQ(health["dds"]["announce_binding"], true);
+  EXPECT_EQ(health["dds"]["announces_rejected"], 0) << health.dump();
+  EXPECT_GE(swarm.StopAll(5.0), 0.0) << "an agent had to be killed";
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 // Bad or missing files: a clear error naming the file, from the library and from the binaries.
 TEST(SecurityFiles, BadFilesAreNamed) {
   const std::string dir = TestDir("secure_bad_files");
