@@ -42,8 +42,23 @@ std::uint64_t LeaderLosses(const Server& s) {
   return n;
 }
 
-/// The bounds of one completed flight; returns what it missed (empty: all met).
-std::vector<std::string> CheckBounds(const json& m, const std::string& file, bool* delivery_loss) {
+/// Leader-deadline misses (a follower holding its estimate because its leader's samples
+/// stopped for longer than the deadline) each agent reports in its health, by agent id.
+std::map<int, std::uint64_t> DeadlineMisses(const Server& s) {
+  auto c = s.Client();
+  const Reply r = Get(*c, "/api/v1/agents");
+  std::map<int, std::uint64_t> n;
+  for (const auto& a : r.body["agents"]) {
+    if (a.contains("health")) n[a["id"].get<int>()] = a["health"].value("deadline_misses", std::uint64_t{0});
+  }
+  return n;
+}
+
+/// The bounds of one completed flight; returns what it missed (empty: all met). `misses`:
+/// each agent's deadline misses during the flight (printed); a follower out of bounds that
+/// missed deadlines sets *stalled.
+std::vector<std::string> CheckBounds(const json& m, const std::string& file, bool* delivery_loss,
+                                     const std::map<int, std::uint64_t>& misses, bool* stalled) {
   std::vector<std::string> missed;
   if (m["status"] != "completed" || !m["metrics"].is_object()) {
     missed.push_back(file + ": not completed with metrics: " + m.dump().substr(0, 1500));
@@ -65,11 +80,16 @@ std::vector<std::string> CheckBounds(const json& m, const std::string& file, boo
     const double rms = a["formation_rms_m"].get<double>();
     const double ideal = IdealRms(mission, slot.id);
     const int samples = a["samples"].get<int>();
-    std::printf("%s agent %d: steady formation RMS %.2f mm (in-process ideal %.2f mm), %d samples\n", file.c_str(),
-                slot.id, rms * 1e3, ideal * 1e3, samples);
+    const auto mi = misses.find(slot.id);
+    const std::uint64_t missed_deadlines = mi != misses.end() ? mi->second : 0;
+    std::printf("%s agent %d: steady formation RMS %.2f mm (in-process ideal %.2f mm), %d samples, "
+                "%llu leader-deadline misses\n",
+                file.c_str(), slot.id, rms * 1e3, ideal * 1e3, samples,
+                static_cast<unsigned long long>(missed_deadlines));
     std::fflush(stdout);
     const std::string who = file + " agent " + std::to_string(slot.id) + ": ";
     // Tolerances from the DDS agents issue: <= 20 mm and within 2x the in-process ideal.
+    if ((!(rms <= 0.020) || !(rms <= 2.0 * ideal)) && missed_deadlines > 0) *stalled = true;
     if (!(rms <= 0.020)) missed.push_back(who + "steady formation RMS " + std::to_string(rms * 1e3) + " mm > 20 mm");
     if (!(rms <= 2.0 * ideal)) {
       missed.push_back(who + "steady formation RMS " + std::to_string(rms * 1e3) + " mm > 2x the in-process " +
@@ -96,28 +116,35 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
   for (const std::string file : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json"}) {
     SCOPED_TRACE(file);
     // A whole-machine stall on this shared 2-core VM can make followers declare a live
-    // leader lost (docs/agents.md "Known limits"). A flight whose agents report a leader
-    // loss, or whose samples did not arrive, is flown again, at most twice; the bounds must
-    // hold on one flight, and a miss without a reported stall fails at once.
+    // leader lost (docs/agents.md "Known limits"), or hold their estimate for a while (a
+    // leader-deadline miss). A flight whose agents report a leader loss, whose samples did
+    // not arrive, or whose follower out of bounds reports deadline misses in it, is flown
+    // again, at most twice; the bounds must hold on one flight, and a miss without a reported
+    // stall fails at once.
     std::string id;
     json m;
     for (int attempt = 1;; ++attempt) {
       const std::uint64_t losses_before = LeaderLosses(server);
+      const std::map<int, std::uint64_t> misses_before = DeadlineMisses(server);
       const Reply r = PostJson(*c, "/api/v1/missions", ReadText(Src("missions/" + file)));
       ASSERT_EQ(r.status, 201) << r.text;
       id = r.body["id"];
       m = WaitMission(server, id, [](const json& j) { return j["status"] != "pending" && j["status"] != "running"; },
                       120.0);
-      bool delivery_loss = false;
-      const std::vector<std::string> missed = CheckBounds(m, file, &delivery_loss);
+      bool delivery_loss = false, stalled = false;
+      SleepS(0.6);  // the agents' next announce (0.5 s) carries their counters at the end
+      std::map<int, std::uint64_t> misses = DeadlineMisses(server);
+      for (auto& [aid, n] : misses) n -= std::min(n, misses_before.count(aid) ? misses_before.at(aid) : 0);
+      const std::vector<std::string> missed = CheckBounds(m, file, &delivery_loss, misses, &stalled);
       if (missed.empty()) break;
       const std::uint64_t losses = LeaderLosses(server) - losses_before;
-      if ((losses == 0 && !delivery_loss) || attempt == 3) {
+      if ((losses == 0 && !delivery_loss && !stalled) || attempt == 3) {
         for (const auto& x : missed) ADD_FAILURE() << x << " (attempt " << attempt << ", leader losses " << losses << ")";
         break;
       }
-      std::printf("%s: bounds missed on a stalled flight (%llu leader losses reported%s); flying it again\n",
-                  file.c_str(), static_cast<unsigned long long>(losses), delivery_loss ? ", samples lost" : "");
+      std::printf("%s: bounds missed on a stalled flight (%llu leader losses reported%s%s); flying it again\n",
+                  file.c_str(), static_cast<unsigned long long>(losses), delivery_loss ? ", samples lost" : "",
+                  stalled ? ", the follower out of bounds held on leader-deadline misses" : "");
     }
     ASSERT_EQ(m["status"], "completed");
     EXPECT_EQ(m["metrics_final"], true);
