@@ -53,6 +53,12 @@ inline std::string AgentBin() {
   const char* env = std::getenv("SWARM_TEST_AGENT_BIN");
   return env != nullptr && *env != '\0' ? std::string(env) : Bin("agent/swarm_agent");
 }
+/// The server binary: $SWARM_TEST_SERVER_BIN if set (e.g. a wrapper that runs it under a
+/// profiler), else the build tree's.
+inline std::string ServerBin() {
+  const char* env = std::getenv("SWARM_TEST_SERVER_BIN");
+  return env != nullptr && *env != '\0' ? std::string(env) : Bin("mission_server/swarm_server");
+}
 inline std::string Src(const std::string& rel) { return std::string(SWARM_SOURCE_DIR) + "/" + rel; }
 
 inline std::string ReadText(const std::string& path) {
@@ -141,7 +147,7 @@ class Server {
   void Start(const std::string& tag = "server") {
     const std::string port_file = dir_ + "/" + tag + ".port";
     fs::remove(port_file);
-    std::vector<std::string> argv = {Bin("mission_server/swarm_server"), "--port", "0", "--port-file", port_file,
+    std::vector<std::string> argv = {ServerBin(), "--port", "0", "--port-file", port_file,
                                      "--data-dir", dir_ + "/data", "--domain", std::to_string(domain_),
                                      "--log-level", "info"};
     argv.insert(argv.end(), extra_.begin(), extra_.end());
