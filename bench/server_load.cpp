@@ -15,7 +15,7 @@
 // accepted mission right away (one more mutating request each), which keeps the queue empty.
 //
 //   swarm_bench_server_load [--sse-clients 100] [--rate 20] [--duration-s 60] [--agents 10]
-//                           [--mission-s 1] [--abort-queued] [--domain D] [--out FILE.json]
+//                           [--mission-s 1] [--abort-queued] [--prime-s 0] [--domain D] [--out FILE.json]
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Load benchmark of swarm_server: SSE clients + mission submissions + live agents "
                "(docs/benchmarks.md \"Mission server: load\")"};
   int sse_clients = 100, agents = 10, domain = -1, submitters = 4;
-  double rate = 20.0, duration_s = 60.0, mission_s = 1.0, warmup_s = 65.0;
+  double rate = 20.0, duration_s = 60.0, mission_s = 1.0, warmup_s = 65.0, prime_s = 0.0;
   bool abort_queued = false;
   std::string out;
   app.add_option("--sse-clients", sse_clients, "concurrent clients of /api/v1/telemetry")
@@ -96,6 +96,11 @@ int main(int argc, char** argv) {
                  "SSE clients and agents only, before the submissions (the live stream's 60 s ring fills)")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  app.add_option("--prime-s", prime_s,
+                 "submit (and abort) at --rate during the last PRIME_S seconds of the warm-up too, so that "
+                 "every HTTP connection thread has served requests before the measured window")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   app.add_option("--mission-s", mission_s, "duration of each submitted mission")->check(CLI::Range(0.1, 60.0))
       ->capture_default_str();
   app.add_option("--submitters", submitters, "client threads sharing the submission schedule")
@@ -105,6 +110,10 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id (default: a free one in 100-229)")->check(CLI::Range(0, 232));
   app.add_option("--out", out, "also write the results as JSON here");
   CLI11_PARSE(app, argc, argv);
+  if (prime_s > warmup_s) {
+    std::fprintf(stderr, "--prime-s %.0f must not exceed --warmup-s %.0f\n", prime_s, warmup_s);
+    return 2;
+  }
 
   // Normal scheduling for the agents (bench/dds_scale.cpp): ten SCHED_FIFO processes would
   // take this 2-core machine from everything else.
@@ -160,42 +169,57 @@ int main(int argc, char** argv) {
     hwm_kb = ProcStatusKb(server.pid(), "VmHWM:");
   });
 
-  std::this_thread::sleep_until(load_start);
-  // Submissions, open loop.
+  // Submissions, open loop: `n` of them from t0 on at `rate`; recorded only if `record`.
   std::mutex mu;
   std::map<int, int> codes;
   std::map<int, int> abort_codes;
+  std::map<int, int> prime_codes;
   std::vector<double> submit_ms, abort_ms;
+  auto submit = [&](std::chrono::steady_clock::time_point t0, long n, bool record) {
+    std::vector<std::thread> subs;
+    for (int w = 0; w < submitters; ++w) {
+      subs.emplace_back([&, w] {
+        auto c = server.Client(30.0);
+        for (long k = w; k < n; k += submitters) {
+          std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                 std::chrono::duration<double>(static_cast<double>(k) / rate)));
+          const auto a = std::chrono::steady_clock::now();
+          const Reply r = PostJson(*c, "/api/v1/missions", mission);
+          const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+          int ac = 0;
+          double ams = 0.0;
+          if (abort_queued && r.status == 201) {
+            const auto b = std::chrono::steady_clock::now();
+            ac = PostJson(*c, "/api/v1/missions/" + r.body["id"].get<std::string>() + "/abort", "").status;
+            ams = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b).count();
+          }
+          std::lock_guard<std::mutex> lock(mu);
+          if (!record) {
+            ++prime_codes[r.status];
+            if (ac != 0) ++prime_codes[ac];
+            continue;
+          }
+          ++codes[r.status];
+          submit_ms.push_back(ms);
+          if (ac != 0) {
+            ++abort_codes[ac];
+            abort_ms.push_back(ams);
+          }
+        }
+      });
+    }
+    for (auto& t : subs) t.join();
+  };
+  if (prime_s > 0.0) {
+    const auto p0 = load_start - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                     std::chrono::duration<double>(prime_s));
+    std::this_thread::sleep_until(p0);
+    submit(p0, std::llround(rate * prime_s) - 1, false);
+  }
+  std::this_thread::sleep_until(load_start);
   const auto total = static_cast<long>(std::llround(rate * duration_s));
   const auto t0 = load_start;
-  std::vector<std::thread> subs;
-  for (int w = 0; w < submitters; ++w) {
-    subs.emplace_back([&, w] {
-      auto c = server.Client(30.0);
-      for (long k = w; k < total; k += submitters) {
-        std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                               std::chrono::duration<double>(static_cast<double>(k) / rate)));
-        const auto a = std::chrono::steady_clock::now();
-        const Reply r = PostJson(*c, "/api/v1/missions", mission);
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
-        int ac = 0;
-        double ams = 0.0;
-        if (abort_queued && r.status == 201) {
-          const auto b = std::chrono::steady_clock::now();
-          ac = PostJson(*c, "/api/v1/missions/" + r.body["id"].get<std::string>() + "/abort", "").status;
-          ams = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b).count();
-        }
-        std::lock_guard<std::mutex> lock(mu);
-        ++codes[r.status];
-        submit_ms.push_back(ms);
-        if (ac != 0) {
-          ++abort_codes[ac];
-          abort_ms.push_back(ams);
-        }
-      }
-    });
-  }
-  for (auto& t : subs) t.join();
+  submit(t0, total, true);
   const double submit_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   sse_thread.join();
   sampling.store(false);
@@ -244,6 +268,12 @@ int main(int argc, char** argv) {
       {"agents", agents},
       {"mission_s", mission_s},
       {"abort_queued", abort_queued},
+      {"prime_s", prime_s},
+      {"prime_codes", [&] {
+         json pj = json::object();
+         for (const auto& [code, n] : prime_codes) pj[std::to_string(code)] = n;
+         return pj;
+       }()},
       {"submissions", {{"sent", total}, {"wall_s", submit_wall_s}, {"codes", codes_j}, {"latency_ms", Pct(submit_ms)}}},
       {"aborts", {{"codes", abort_j}, {"latency_ms", Pct(abort_ms)}}},
       {"errors", errors},
