@@ -487,7 +487,9 @@ int CtlMain(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"abort", "land", "hover", "promote"}));
   command->add_option("--target", target, "agent id, or all (promote: the new leader)")->capture_default_str();
-  command->add_option("--wait-s", cmd_wait_s, "how long to wait for every announced agent's command reader to match, and then for their acknowledgements")
+  command->add_option("--wait-s", cmd_wait_s,
+                      "how long to wait for every announced agent's command reader to match, "
+                      "then for their acknowledgements")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 60.0));
   AddCommon(command, common);
