@@ -1,8 +1,10 @@
 // kill -9 of the server mid-mission, then a restart on the same data dir (own DDS domains,
-// TestDomain(2) and (3)): the registry is intact (nothing acknowledged with 201 is lost, a queued mission
+// TestDomain(2) to (4)): the registry is intact (nothing acknowledged with 201 is lost, a queued mission
 // included), the mission the agents are still flying is tracked to completion, one whose
 // agents are gone is marked interrupted, one whose agents still announce it keeps waiting
-// for their samples, and the flight log up to the crash is readable.
+// for their samples, and the flight log up to the crash is readable. Also the announce
+// binding without DDS Security (TestDomain(0)): forged announces dropped, a restarted agent
+// believed again.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -222,6 +224,70 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
   EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
   EXPECT_TRUE(HistoryHas(m, "interrupted", "no agent was flying")) << m["history"].dump();
+}
+
+// --announce-binding on without DDS Security: announces of agents 1 and 5 from a participant
+// that writes neither state topic are never shown, while the real agent 1 is; agent 1 killed
+// with -9 and restarted (a new participant) is believed again.
+TEST(ServerAnnounceBinding, ForgedAnnouncesAreDroppedAndARestartedAgentIsBelievedAgain) {
+  const int kDomain = TestDomain(0);
+  const std::string dir = TestDir("announce_binding");
+  Server server(dir, kDomain, {"--announce-binding", "on"});
+  Agents agents(dir, kDomain);
+  const int pid1 = agents.Start(1).pid();
+  dds::ParticipantOptions po;
+  po.domain_id = kDomain;
+  po.name = "forger";
+  auto p = std::make_unique<dds::Participant>(po);
+  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(*p, std::string(dds::kAnnounceTopic), "",
+                                                             dds::AnnounceWriterQos());
+  std::atomic<bool> stop{false};
+  std::thread forger([&] {
+    while (!stop.load()) {
+      for (int aid : {1, 5}) {
+        dds::AgentHealth h;
+        h.agent_id = aid;
+        h.host = "forged";
+        h.pid = 4242;
+        h.stamp_ns = RealNs();
+        idl::AgentAnnounce msg = dds::ToIdl(h);
+        w->Write(msg);
+      }
+      SleepS(0.1);
+    }
+  });
+  auto c = server.Client();
+  int forged = 0, polls = 0;
+  // Polls until agent 1 is listed with `pid`, counting forged entries; true if it was.
+  auto until_listed = [&](int pid, double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    bool listed = false;
+    while (std::chrono::steady_clock::now() < until) {
+      const Reply r = Get(*c, "/api/v1/agents");
+      ++polls;
+      for (const auto& a : r.body["agents"]) {
+        if (a["id"] == 5 || a.value("host", json()) == "forged") ++forged;
+        if (a["id"] == 1 && a.value("pid", json()) == pid && a["status"] != "lost") listed = true;
+      }
+      if (listed) return true;
+      SleepS(0.1);
+    }
+    return false;
+  };
+  ASSERT_TRUE(until_listed(pid1, 30.0)) << Get(*c, "/api/v1/agents").text;
+  until_listed(-1, 2.5);  // no agent has pid -1: 2.5 s more polls for forged entries
+  agents.at(1).Signal(SIGKILL);
+  agents.at(1).Wait(5.0);
+  const int pid2 = agents.Start(1).pid();
+  EXPECT_TRUE(until_listed(pid2, 30.0)) << "the restarted agent 1 is not believed: " << Get(*c, "/api/v1/agents").text;
+  stop.store(true);
+  forger.join();
+  EXPECT_EQ(forged, 0) << "forged announces shown " << forged << " times in " << polls << " polls";
+  const json health = Get(*c, "/api/v1/health").body;
+  EXPECT_EQ(health["dds"]["announce_binding"], true);
+  EXPECT_GE(health["dds"]["announces_rejected"].get<std::uint64_t>(), 20U) << health.dump();
+  w.reset();
+  p.reset();
 }
 
 }  // namespace
