@@ -67,6 +67,49 @@ bool HistoryHas(const json& m, const std::string& status, const std::string& rea
   return false;
 }
 
+/// Announces from this process (no state topic): `fill(h)` for each id every `period_s`,
+/// until Stop() (which deletes the writer: its instances are disposed, the agents gone).
+class FakeAnnouncer {
+ public:
+  FakeAnnouncer(int domain, const std::string& name, std::vector<int> ids,
+                std::function<void(dds::AgentHealth&)> fill, double period_s) {
+    dds::ParticipantOptions po;
+    po.domain_id = domain;
+    po.name = name;
+    p_ = std::make_unique<dds::Participant>(po);
+    w_ = std::make_unique<dds::Writer<idl::AgentAnnounce>>(*p_, std::string(dds::kAnnounceTopic), "",
+                                                           dds::AnnounceWriterQos());
+    thread_ = std::thread([this, ids = std::move(ids), fill = std::move(fill), period_s] {
+      while (!stop_.load()) {
+        for (const int aid : ids) {
+          dds::AgentHealth h;
+          h.agent_id = aid;
+          fill(h);
+          h.stamp_ns = RealNs();
+          idl::AgentAnnounce msg = dds::ToIdl(h);
+          w_->Write(msg);
+        }
+        SleepS(period_s);
+      }
+    });
+  }
+  ~FakeAnnouncer() { Stop(); }
+  FakeAnnouncer(const FakeAnnouncer&) = delete;
+  FakeAnnouncer& operator=(const FakeAnnouncer&) = delete;
+  void Stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+    w_.reset();
+    p_.reset();
+  }
+
+ private:
+  std::unique_ptr<dds::Participant> p_;
+  std::unique_ptr<dds::Writer<idl::AgentAnnounce>> w_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletion) {
   const int kDomain = TestDomain(2);
   const std::string dir = TestDir("recovery_resume");
@@ -183,33 +226,14 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   KillAgents(*agents);
 
   // Announces of agents 0-2 flying the mission, from this process: no state topic at all.
-  dds::ParticipantOptions po;
-  po.domain_id = kDomain;
-  po.name = "fake_announcer";
-  auto p = std::make_unique<dds::Participant>(po);
-  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(*p, std::string(dds::kAnnounceTopic), "",
-                                                             dds::AnnounceWriterQos());
-  std::atomic<bool> stop{false};
-  std::thread announcer([&] {
-    while (!stop.load()) {
-      for (int aid = 0; aid < 3; ++aid) {
-        dds::AgentHealth h;
-        h.agent_id = aid;
-        h.host = "test";
-        h.role = aid == 0 ? core::AgentRole::kLeader : core::AgentRole::kFollower;
-        h.leader_id = 0;
-        h.status = core::AgentStatus::kFlying;
-        h.mission_id = dds_id;
-        h.mission_name = "recovery-d";
-        h.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                         std::chrono::system_clock::now().time_since_epoch())
-                         .count();
-        idl::AgentAnnounce msg = dds::ToIdl(h);
-        w->Write(msg);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-  });
+  FakeAnnouncer fake(kDomain, "fake_announcer", {0, 1, 2}, [dds_id](dds::AgentHealth& h) {
+    h.host = "test";
+    h.role = h.agent_id == 0 ? core::AgentRole::kLeader : core::AgentRole::kFollower;
+    h.leader_id = 0;
+    h.status = core::AgentStatus::kFlying;
+    h.mission_id = dds_id;
+    h.mission_name = "recovery-d";
+  }, 0.2);
   server.Start("server2");
   std::this_thread::sleep_for(std::chrono::seconds(6));  // three recovery windows
   auto c2 = server.Client();
@@ -217,10 +241,7 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   EXPECT_EQ(waiting["status"], "running") << waiting.dump().substr(0, 1500);
   EXPECT_NE(ReadText(server.log()).find("announce that they fly it"), std::string::npos);
 
-  stop.store(true);
-  announcer.join();
-  w.reset();  // disposes the three announce instances: the agents are gone
-  p.reset();
+  fake.Stop();  // disposes the three announce instances: the agents are gone
   const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
   EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
   EXPECT_TRUE(HistoryHas(m, "interrupted", "no agent was flying")) << m["history"].dump();
@@ -235,27 +256,10 @@ TEST(ServerAnnounceBinding, ForgedAnnouncesAreDroppedAndARestartedAgentIsBelieve
   Server server(dir, kDomain, {"--announce-binding", "on"});
   Agents agents(dir, kDomain);
   const int pid1 = agents.Start(1).pid();
-  dds::ParticipantOptions po;
-  po.domain_id = kDomain;
-  po.name = "forger";
-  auto p = std::make_unique<dds::Participant>(po);
-  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(*p, std::string(dds::kAnnounceTopic), "",
-                                                             dds::AnnounceWriterQos());
-  std::atomic<bool> stop{false};
-  std::thread forger([&] {
-    while (!stop.load()) {
-      for (int aid : {1, 5}) {
-        dds::AgentHealth h;
-        h.agent_id = aid;
-        h.host = "forged";
-        h.pid = 4242;
-        h.stamp_ns = RealNs();
-        idl::AgentAnnounce msg = dds::ToIdl(h);
-        w->Write(msg);
-      }
-      SleepS(0.1);
-    }
-  });
+  FakeAnnouncer forger(kDomain, "forger", {1, 5}, [](dds::AgentHealth& h) {
+    h.host = "forged";
+    h.pid = 4242;
+  }, 0.1);
   auto c = server.Client();
   int forged = 0, polls = 0;
   // Polls until agent 1 is listed with `pid`, counting forged entries; true if it was.
@@ -280,14 +284,11 @@ TEST(ServerAnnounceBinding, ForgedAnnouncesAreDroppedAndARestartedAgentIsBelieve
   agents.at(1).Wait(5.0);
   const int pid2 = agents.Start(1).pid();
   EXPECT_TRUE(until_listed(pid2, 30.0)) << "the restarted agent 1 is not believed: " << Get(*c, "/api/v1/agents").text;
-  stop.store(true);
-  forger.join();
+  forger.Stop();
   EXPECT_EQ(forged, 0) << "forged announces shown " << forged << " times in " << polls << " polls";
   const json health = Get(*c, "/api/v1/health").body;
   EXPECT_EQ(health["dds"]["announce_binding"], true);
   EXPECT_GE(health["dds"]["announces_rejected"].get<std::uint64_t>(), 20U) << health.dump();
-  w.reset();
-  p.reset();
 }
 
 }  // namespace
