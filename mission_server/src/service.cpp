@@ -814,6 +814,17 @@ void MissionService::Finish(MissionStatus st, const std::string& reason, std::in
   dispatch_dirty_ = true;
 }
 
+std::vector<int> MissionService::AnnouncingFlyingLocked(const Tracker& t, std::int64_t mono_ns) const {
+  std::vector<int> flying;
+  for (const int id : t.rec.agent_ids) {
+    auto it = agents_.find(id);
+    if (it == agents_.end() || !it->second->health || !AliveLocked(*it->second, mono_ns)) continue;
+    const dds::AgentHealth& h = *it->second->health;
+    if (h.mission_id == t.msg.mission_id && h.status == core::AgentStatus::kFlying) flying.push_back(id);
+  }
+  return flying;
+}
+
 void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
   if (!active_ && (dispatch_dirty_ || mono_ns >= next_dispatch_check_mono_ns_)) {
     dispatch_dirty_ = false;
@@ -851,13 +862,7 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
           // No state sample yet. If its agents announce that they fly it, the state readers
           // are still matching (slow discovery on a loaded host): keep waiting while they do,
           // up to the mission's end. Only a mission no agent announces is interrupted.
-          std::vector<int> flying;
-          for (const int id : t.rec.agent_ids) {
-            auto it = agents_.find(id);
-            if (it == agents_.end() || !it->second->health || !AliveLocked(*it->second, mono_ns)) continue;
-            const dds::AgentHealth& h = *it->second->health;
-            if (h.mission_id == t.msg.mission_id && h.status == core::AgentStatus::kFlying) flying.push_back(id);
-          }
+          const std::vector<int> flying = AnnouncingFlyingLocked(t, mono_ns);
           if (!flying.empty() && t_now < t.mission.duration_s + opt_.complete_grace_s) {
             t.recover_deadline_real_ns = real_ns + Ns(opt_.recover_timeout_s);
             std::uint64_t rejected = 0;
@@ -901,6 +906,16 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
           return;
         }
         if (Seconds(real_ns - t.last_sample_real_ns) > opt_.no_telemetry_fail_s) {
+          // Live agents that announce that they fly it are not lost: the server's state
+          // readers are not matched (yet, or again), e.g. a restarted server on a loaded host
+          // whose endpoint discovery is slow. Wait while they announce it, up to its end.
+          if (const std::vector<int> flying = AnnouncingFlyingLocked(t, mono_ns); !flying.empty()) {
+            t.last_sample_real_ns = real_ns;  // re-armed: checked again in no_telemetry_fail_s
+            spdlog::warn("mission {}: no state sample for {:.0f} s, but agents {} announce that they fly it; "
+                         "waiting for their samples",
+                         t.rec.id, opt_.no_telemetry_fail_s, IdList(flying));
+            break;
+          }
           Finish(MissionStatus::kFailed,
                  "no telemetry from any agent for " + std::to_string(static_cast<int>(opt_.no_telemetry_fail_s)) +
                      " s (all agents lost)",

@@ -236,6 +236,45 @@ TEST(MissionService, QueueAbortAndFailed) {
   s.Stop();
 }
 
+// A running mission with no state sample for no_telemetry_fail_s is not failed while its
+// agent announces that it flies it (the state readers are only not matched); once the agent
+// stops announcing, it is failed.
+TEST(MissionService, NoTelemetryWhileItsAgentAnnouncesFlyingItKeepsItRunning) {
+  ServiceOptions o = Options("announced_no_telemetry");
+  o.agent_timeout_s = 1.0;
+  fs::remove_all(o.data_dir);
+  FakeTransport fake;
+  MissionService s(o);
+  s.SetTransport(&fake);
+  s.Start();
+  Announce(s, 0);
+  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
+  const std::string id = s.Submit(Hover(10.0, "announced"))["id"];
+  ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
+  const std::uint64_t dds_id = fake.Last()->mission_id;
+  std::atomic<bool> announcing{true};
+  std::thread announcer([&] {
+    while (announcing.load()) {
+      dds::AgentHealth h;
+      h.agent_id = 0;
+      h.host = "test";
+      h.role = core::AgentRole::kLeader;
+      h.status = core::AgentStatus::kFlying;
+      h.mission_id = dds_id;
+      s.OnAnnounce(h);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // start 0.3 s, then 2.7 s of no samples
+  EXPECT_EQ(StatusOf(s, id), "running") << s.GetMission(id).dump();
+  announcing.store(false);
+  announcer.join();
+  // Lost after agent_timeout_s (1 s), then failed at the next no-telemetry check (<= 1 s).
+  ASSERT_TRUE(WaitFor([&] { return StatusOf(s, id) == "failed"; }, 5.0)) << s.GetMission(id).dump();
+  EXPECT_NE(s.GetMission(id)["reason"].get<std::string>().find("no telemetry"), std::string::npos);
+  s.Stop();
+}
+
 TEST(MissionService, ARestartedServiceResumesOrInterrupts) {
   const ServiceOptions o = Options("recover");
   fs::remove_all(o.data_dir);

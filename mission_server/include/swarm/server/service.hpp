@@ -150,6 +150,8 @@ class MissionService {
   bool AliveLocked(const AgentInfo& a, std::int64_t mono_ns) const;
   std::string AgentStateLocked(const AgentInfo& a, std::int64_t mono_ns) const;
   std::shared_ptr<TelemetryStream> StreamLocked(const std::string& mission_id);
+  /// Mission agents alive that announce flying this mission (status flying, its DDS id).
+  std::vector<int> AnnouncingFlyingLocked(const Tracker& t, std::int64_t mono_ns) const;
   std::vector<int> MissingAgentsLocked(const std::vector<int>& ids, std::int64_t mono_ns) const;
   nlohmann::json MissionJsonLocked(const MissionRecord& r);
   std::filesystem::path LogPathOf(const std::string& id) const;
