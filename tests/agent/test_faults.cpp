@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../common/announces.hpp"
 #include "agent_harness.hpp"
 
 namespace swarm::test {
@@ -185,14 +186,8 @@ TEST(AgentLeaderLoss, AnnouncingLeaderWithoutStateIsAwaitedThenLostWhenSilent) {
   std::atomic<bool> stop{false};
   std::thread announcer([&] {
     while (!stop.load()) {
-      dds::AgentHealth h;
-      h.agent_id = 0;
-      h.host = "test";
-      h.role = core::AgentRole::kLeader;
-      h.status = core::AgentStatus::kFlying;
-      h.mission_id = mid;
-      h.mission_name = "paper-mission-1";
-      idl::AgentAnnounce msg = dds::ToIdl(h);
+      idl::AgentAnnounce msg =
+          dds::ToIdl(testannounce::Flying(0, core::AgentRole::kLeader, mid, "paper-mission-1"));
       w->Write(msg);
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }

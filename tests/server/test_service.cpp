@@ -12,6 +12,7 @@
 #include <mutex>
 #include <thread>
 
+#include "../common/announces.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/server/service.hpp"
 #include "swarm/server/time_util.hpp"
@@ -188,15 +189,26 @@ TEST(MissionService, SubmitDispatchRunComplete) {
   s.Stop();
 }
 
+/// A started service with a fake transport (its data dir cleared first) and agent 0 announced.
+struct ServiceWithAgent0 {
+  FakeTransport fake;  // declared first: outlives the service
+  MissionService s;
+  explicit ServiceWithAgent0(const ServiceOptions& o) : s((fs::remove_all(o.data_dir), o)) {
+    s.SetTransport(&fake);
+    s.Start();
+    Announce(s, 0);
+  }
+  /// The service lists agent 0.
+  bool Listed() {
+    return WaitFor([this] { return s.Agents().size() == 1; });
+  }
+};
+
 TEST(MissionService, QueueAbortAndFailed) {
-  const ServiceOptions o = Options("queue");
-  fs::remove_all(o.data_dir);
-  FakeTransport fake;
-  MissionService s(o);
-  s.SetTransport(&fake);
-  s.Start();
-  Announce(s, 0);
-  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
+  ServiceWithAgent0 svc(Options("queue"));
+  MissionService& s = svc.s;
+  FakeTransport& fake = svc.fake;
+  ASSERT_TRUE(svc.Listed());
   const std::string a = s.Submit(Hover(5.0, "a"))["id"];
   const json rb = s.Submit(Hover(5.0, "b"));
   const std::string b = rb["id"];
@@ -242,26 +254,17 @@ TEST(MissionService, QueueAbortAndFailed) {
 TEST(MissionService, NoTelemetryWhileItsAgentAnnouncesFlyingItKeepsItRunning) {
   ServiceOptions o = Options("announced_no_telemetry");
   o.agent_timeout_s = 1.0;
-  fs::remove_all(o.data_dir);
-  FakeTransport fake;
-  MissionService s(o);
-  s.SetTransport(&fake);
-  s.Start();
-  Announce(s, 0);
-  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
+  ServiceWithAgent0 svc(o);
+  MissionService& s = svc.s;
+  FakeTransport& fake = svc.fake;
+  ASSERT_TRUE(svc.Listed());
   const std::string id = s.Submit(Hover(10.0, "announced"))["id"];
   ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
   const std::uint64_t dds_id = fake.Last()->mission_id;
   std::atomic<bool> announcing{true};
   std::thread announcer([&] {
     while (announcing.load()) {
-      dds::AgentHealth h;
-      h.agent_id = 0;
-      h.host = "test";
-      h.role = core::AgentRole::kLeader;
-      h.status = core::AgentStatus::kFlying;
-      h.mission_id = dds_id;
-      s.OnAnnounce(h);
+      s.OnAnnounce(testannounce::Flying(0, core::AgentRole::kLeader, dds_id));
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   });
