@@ -151,6 +151,13 @@ struct AgentRunner::Impl {
   double boot_cpu_s_;
 
   // ---- inbox: written by DDS listener threads, read by the control thread ----
+  /// Something a DDS thread saw, logged by the control thread.
+  struct Event {
+    spdlog::level::level_enum level;
+    std::string text;
+  };
+  static Event Info(std::string t) { return {spdlog::level::info, std::move(t)}; }
+  static Event Warn(std::string t) { return {spdlog::level::warn, std::move(t)}; }
   struct Inbox {
     std::mutex mu;
     std::condition_variable cv;
@@ -169,7 +176,7 @@ struct AgentRunner::Impl {
     /// Other agents' newest announce: id -> (monotonic time received, its mission id).
     std::map<int, std::pair<std::int64_t, std::uint64_t>> announced;
     std::uint32_t qos_incompatible = 0;
-    std::vector<std::string> events;
+    std::vector<Event> events;  ///< logged by the loop thread
     std::vector<std::int64_t> latency_ns;
   } in_;
   std::atomic<int> current_leader_{-1};  // the leader whose samples the listeners keep
@@ -262,7 +269,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     return [this, what](std::string_view policy) {
       std::lock_guard<std::mutex> lock(in_.mu);
       ++in_.qos_incompatible;
-      in_.events.push_back(std::string("incompatible QoS on ") + what + ": policy " + std::string(policy));
+      in_.events.push_back(Warn(std::string("incompatible QoS on ") + what + ": policy " + std::string(policy)));
     };
   };
   EndpointEvents wev;
@@ -277,6 +284,14 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
 
   EndpointEvents mev;
   mev.on_incompatible_qos = incompatible("mission reader");
+  // Logged: a late joiner that never gets the mission is told apart from one whose mission
+  // reader never matched a writer (docs/reliability.md "Limits of these tests").
+  mev.on_writer_matched = [this](const eprosima::fastrtps::rtps::GUID_t& w, bool matched) {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    in_.events.push_back(Info(std::string(matched ? "mission reader matched the writer of participant "
+                                                  : "mission reader lost the writer of participant ") +
+                              PrefixText(w.guidPrefix)));
+  };
   mission_reader_ = std::make_unique<Reader<idl::MissionSpec>>(
       *participant_, std::string(kMissionTopic), kProfileMissionReader, MissionReaderQos(),
       [this](const idl::MissionSpec& m, const eprosima::fastdds::dds::SampleInfo& info) {
@@ -296,7 +311,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         if (auto m = FromIdl(c)) {
           in_.commands.push_back(*m);
         } else {
-          in_.events.push_back("ignored a command with an unknown kind");
+          in_.events.push_back(Warn("ignored a command with an unknown kind"));
         }
         in_.cv.notify_all();
       },
@@ -360,8 +375,8 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         *participant_, std::string(kClockAckTopic), kProfileClockAckWriter, ClockAckWriterQos(), xev);
   }
   io_thread_ = std::thread([this] { IoLoop(); });
-  spdlog::info("agent {} up: domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
-               o.agent_id, o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
+  spdlog::info("agent {} up: participant {}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
+               o.agent_id, PrefixText(participant_->raw()->guid().guidPrefix), o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
                timing_.lease_s() * 1e3, o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
                o.dds.discovery_server.empty() ? "" : ", discovery server " + o.dds.discovery_server);
 }
@@ -445,7 +460,7 @@ void AgentRunner::Impl::IoLoop() {
         CreateLeaderReader(want);
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(in_.mu);
-        in_.events.push_back(std::string("cannot subscribe to the leader: ") + e.what());
+        in_.events.push_back(Warn(std::string("cannot subscribe to the leader: ") + e.what()));
         continue;
       }
     }
@@ -458,8 +473,8 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
   ev.on_incompatible_qos = [this, want](std::string_view policy) {
     std::lock_guard<std::mutex> lock(in_.mu);
     ++in_.qos_incompatible;
-    in_.events.push_back("incompatible QoS with the state writer of agent " + std::to_string(want) +
-                         ": policy " + std::string(policy));
+    in_.events.push_back(Warn("incompatible QoS with the state writer of agent " + std::to_string(want) +
+                              ": policy " + std::string(policy)));
   };
   ev.on_deadline_missed = [this, want](std::uint32_t) {
     if (current_leader_.load() != want || !count_dds_deadline_.load()) return;
@@ -504,8 +519,8 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
       ev);
   const std::int64_t ms = (MonoNs() - t0) / 1'000'000;
   std::lock_guard<std::mutex> lock(in_.mu);
-  in_.events.push_back("following agent " + std::to_string(want) + " on " + StateTopic(want) +
-                       (ms > 5 ? " (creating the reader took " + std::to_string(ms) + " ms)" : ""));
+  in_.events.push_back(Info("following agent " + std::to_string(want) + " on " + StateTopic(want) +
+                            (ms > 5 ? " (creating the reader took " + std::to_string(ms) + " ms)" : "")));
   in_.cv.notify_all();
 }
 
@@ -513,7 +528,7 @@ void AgentRunner::Impl::Drain() {
   std::optional<idl::MissionSpec> mission;
   std::deque<CommandMessage> commands;
   std::vector<int> lost;
-  std::vector<std::string> events;
+  std::vector<Event> events;
   std::map<int, std::uint64_t> leaders;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
@@ -542,13 +557,7 @@ void AgentRunner::Impl::Drain() {
       in_.leader.pop_front();
     }
   }
-  for (const std::string& e : events) {
-    if (e.rfind("following", 0) == 0) {
-      spdlog::info("agent {}: {}", opt_.agent_id, e);
-    } else {
-      spdlog::warn("agent {}: {}", opt_.agent_id, e);
-    }
-  }
+  for (const Event& e : events) spdlog::log(e.level, "agent {}: {}", opt_.agent_id, e.text);
   if (mission) ApplyMission(*mission);
   for (const CommandMessage& c : commands) ApplyCommand(c);
   for (int id : lost) {

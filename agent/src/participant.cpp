@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 
 #include <charconv>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -140,6 +141,16 @@ SecurityFiles SecurityFilesIn(const std::string& dir, const std::string& identit
 }
 
 std::string AgentIdentity(int agent_id) { return "agent" + std::to_string(agent_id); }
+
+std::string PrefixText(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
+  std::string out;
+  for (std::size_t i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i) {
+    char byte[4];
+    std::snprintf(byte, sizeof byte, "%s%02x", i == 0 ? "" : ".", static_cast<unsigned>(p.value[i]));
+    out += byte;
+  }
+  return out;
+}
 
 void CheckSecurityFiles(const SecurityFiles& f) {
   const auto ca = ReadCert("identity CA certificate", f.identity_ca);

@@ -9,6 +9,7 @@
 namespace swarm::server {
 
 namespace fdds = eprosima::fastdds::dds;
+using dds::PrefixText;
 
 dds::ReaderQos DdsBridge::ServerStateReaderQos() {
   dds::ReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
@@ -47,16 +48,6 @@ DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sin
                o.discovery_server.empty() ? "" : ", discovery server " + o.discovery_server,
                bind_announces_ ? ", announces bound to state writers" : "");
 }
-
-namespace {
-std::string PrefixText(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
-  std::string out;
-  for (std::size_t i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i) {
-    out += fmt::format("{}{:02x}", i == 0 ? "" : ".", p.value[i]);
-  }
-  return out;
-}
-}  // namespace
 
 void DdsBridge::OnAnnounceSample(const idl::AgentAnnounce& a, const fdds::SampleInfo& info) {
   const Prefix from = eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix;

@@ -1,7 +1,8 @@
 // A child process for the tests and benchmarks (tests/agent/agent_harness.hpp,
 // tests/server/server_harness.hpp): fork/exec with stdout and stderr to a log file, stopped by
 // PID on every exit path of a test. The child gets SIGKILL from the kernel when the thread
-// that started it dies (PR_SET_PDEATHSIG), so even a crashed test leaves nothing behind.
+// that started it dies (PR_SET_PDEATHSIG), so even a crashed test leaves nothing behind. It
+// inherits no descriptor of the test's but stdin and its log on 1 and 2.
 #pragma once
 
 #include <fcntl.h>
@@ -61,6 +62,9 @@ class Child {
         dup2(fd, 2);
         close(fd);
       }
+      // Nothing else of the test's: its own DDS participant's sockets and shared-memory
+      // locks would otherwise live on in every agent or server it starts after it.
+      close_range(3, ~0U, 0);
       execve(args[0], args.data(), environ);
       _exit(127);
     }

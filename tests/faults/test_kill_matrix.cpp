@@ -16,7 +16,10 @@
 // "Faults").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <sstream>
+#include <vector>
 
 #include "../agent/agent_harness.hpp"
 #include "../server/flightlog_summary.hpp"
@@ -92,12 +95,49 @@ std::vector<std::string> AgentArgs() {
   return out;
 }
 
+/// On a failure, what every process of the case logged: its warnings and errors, then its last
+/// lines. ctest's rerun of a failed attempt overwrites the logs, so this output is all that is
+/// left of it.
+struct DumpLogsOnFailure {
+  std::string dir;
+  explicit DumpLogsOnFailure(std::string d) : dir(std::move(d)) {}
+  DumpLogsOnFailure(const DumpLogsOnFailure&) = delete;
+  DumpLogsOnFailure& operator=(const DumpLogsOnFailure&) = delete;
+  ~DumpLogsOnFailure() {
+    if (!testing::Test::HasFailure()) return;
+    std::vector<std::filesystem::path> logs;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      if (e.path().extension() == ".log" && e.path().filename().string().rfind("shm_clean", 0) != 0) {
+        logs.push_back(e.path());
+      }
+    }
+    std::sort(logs.begin(), logs.end());
+    for (const auto& path : logs) {
+      std::vector<std::string> lines;
+      std::istringstream in(at::ReadText(path.string()));
+      for (std::string l; std::getline(in, l);) lines.push_back(l);
+      std::printf("---- %s: warnings and errors (first 40), then the last 8 lines\n", path.filename().c_str());
+      int shown = 0;
+      for (const auto& l : lines) {
+        const bool bad = l.find("[warning]") != std::string::npos || l.find("[error]") != std::string::npos ||
+                         l.find("[critical]") != std::string::npos;
+        if (bad && shown++ < 40) std::printf("%s\n", l.c_str());
+      }
+      std::printf("  ...\n");
+      for (std::size_t i = lines.size() > 8 ? lines.size() - 8 : 0; i < lines.size(); ++i) {
+        std::printf("%s\n", lines[i].c_str());
+      }
+    }
+  }
+};
+
 class KillMatrix : public testing::TestWithParam<Case> {};
 
 TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   const Case c = GetParam();
   const std::string tag = std::string(Name(c.victim)) + Name(c.phase);
   const std::string dir = at::TestDir("faults_" + tag);
+  const DumpLogsOnFailure dump{dir};  // destroyed last: after every process has stopped
   at::CleanZombieShm(dir + "/shm_clean_before.log");
   const double t_kill = KillTime(c.phase);
 
@@ -273,12 +313,11 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     std::printf("agent %d: end error max %.1f mm, RMS %.1f mm (%zu samples); within 5 cm from t = %.2f s\n", k.id,
                 at::MaxOf(end) * 1e3, at::Rms(end) * 1e3, end.size(), settled);
     if (end.size() <= 200U && k.id == victim_id) {
-      // Seen once (session 4, fresh-clone CI, FollowerKilledSteady, passed on the rerun): the
-      // restarted follower had no sample of the mission at the end. Keep what tells why.
-      const std::string log = at::ReadText(dir + "/agent" + std::to_string(k.id) + "_1.log");
-      std::printf("restarted agent %d: %zu mission rows in its second record; its log (last 4000 chars):\n%s\n",
-                  k.id, MissionRows(record(k.id, 1), dds_mid).size(),
-                  log.substr(log.size() > 4000 ? log.size() - 4000 : 0).c_str());
+      // Seen in sessions 4 and 5 (fresh-clone CI, FollowerKilledSteady, passed on the rerun):
+      // the restarted follower had no sample of the mission at the end. Its log is printed
+      // below with the others'.
+      std::printf("restarted agent %d: %zu mission rows in its second record\n", k.id,
+                  MissionRows(record(k.id, 1), dds_mid).size());
     }
     ASSERT_GT(end.size(), 200U) << "agent " << k.id << ": too few samples at the end";
     EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";

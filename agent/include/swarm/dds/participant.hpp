@@ -54,6 +54,8 @@ struct SecurityFiles {
 SecurityFiles SecurityFilesIn(const std::string& dir, const std::string& identity);
 /// The identity name of agent `id` in a make_pki.sh directory: "agent<id>".
 std::string AgentIdentity(int agent_id);
+/// A GUID prefix (the 12 bytes naming a participant) as "01.0f.2a...", for logs.
+std::string PrefixText(const eprosima::fastrtps::rtps::GuidPrefix_t& p);
 /// Checks that every file exists and is what it should be (certificates and key parse, the key
 /// belongs to the certificate, the certificate is signed by the identity CA, the documents are
 /// signed by the permissions CA). Throws DdsError naming the file and what is wrong.
