@@ -375,8 +375,9 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         *participant_, std::string(kClockAckTopic), kProfileClockAckWriter, ClockAckWriterQos(), xev);
   }
   io_thread_ = std::thread([this] { IoLoop(); });
-  spdlog::info("agent {} up: participant {}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
-               o.agent_id, PrefixText(participant_->raw()->guid().guidPrefix), o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
+  spdlog::info("agent {} up: participant {}{}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
+               o.agent_id, PrefixText(participant_->raw()->guid().guidPrefix), ParticipantIdText(*participant_),
+               o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
                timing_.lease_s() * 1e3, o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
                o.dds.discovery_server.empty() ? "" : ", discovery server " + o.dds.discovery_server);
 }

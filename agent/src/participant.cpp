@@ -4,6 +4,7 @@
 #include <arpa/inet.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -57,6 +58,36 @@ std::pair<std::string, std::uint16_t> ParseHostPort(std::string_view s) {
 }
 
 namespace {
+
+/// The first participant id of `domain` neither of whose unicast ports (metatraffic and user,
+/// which the shared-memory transport uses as its port numbers too) has the lock file of a
+/// shared-memory listener under /dev/shm (fastrtps_port<N>_el), or -1 if every id up to the
+/// domain's last has one.
+///
+/// A live participant holds that lock (Fast DDS would move on to the next port anyway). A
+/// participant killed with SIGKILL leaves it behind, unlocked: Fast DDS 2.9 then lets the next
+/// participant that takes the same id replace the port by a new segment of the same name, but
+/// a peer that had the old one open keeps writing into it unless its shared-memory watchdog
+/// saw the dead listener frozen in its wait, which it cannot see if the listener was busy at
+/// the kill (SharedMemGlobal's watchdog checks waiting listeners only). Such a peer never
+/// reaches the restarted participant over shared memory: no endpoint match, a restarted agent
+/// that gets no mission, a restarted server that hears no agent (docs/agents.md "Restarts and
+/// shared memory"). A participant that exits cleanly removes its lock file and the next one
+/// reuses its segment, which its peers still have open: that id is fine.
+int FreshParticipantId(int domain, const eprosima::fastrtps::rtps::PortParameters& port, std::vector<int>* skipped) {
+  const auto base = static_cast<long>(port.portBase) + static_cast<long>(port.domainIDGain) * domain;
+  for (int id = 0;; ++id) {
+    const long meta = base + port.offsetd1 + static_cast<long>(port.participantIDGain) * id;
+    const long user = base + port.offsetd3 + static_cast<long>(port.participantIDGain) * id;
+    // The last id whose ports stay inside this domain's range (Fast DDS's own limit).
+    if (std::max(meta, user) - base >= port.domainIDGain || user > 65535) return -1;
+    std::error_code ec;
+    const bool used = std::filesystem::exists("/dev/shm/fastrtps_port" + std::to_string(meta) + "_el", ec) ||
+                      std::filesystem::exists("/dev/shm/fastrtps_port" + std::to_string(user) + "_el", ec);
+    if (!used) return id;
+    if (skipped != nullptr) skipped->push_back(id);
+  }
+}
 
 bool DefinesProfile(const std::string& xml, std::string_view name) {
   const std::regex re("profile_name\\s*=\\s*[\"']" + std::string(name) + "[\"']");
@@ -141,6 +172,23 @@ SecurityFiles SecurityFilesIn(const std::string& dir, const std::string& identit
 }
 
 std::string AgentIdentity(int agent_id) { return "agent" + std::to_string(agent_id); }
+
+std::string ParticipantIdText(const Participant& p) {
+  if (p.participant_id() < 0) return "";
+  std::string out = " (id " + std::to_string(p.participant_id()) + " asked";
+  const std::vector<int>& skipped = p.skipped_participant_ids();
+  if (!skipped.empty()) {
+    out += "; ids ";
+    for (std::size_t i = 0; i < skipped.size();) {
+      std::size_t j = i;
+      while (j + 1 < skipped.size() && skipped[j + 1] == skipped[j] + 1) ++j;
+      out += (i == 0 ? "" : ",") + std::to_string(skipped[i]) + (j > i ? "-" + std::to_string(skipped[j]) : "");
+      i = j + 1;
+    }
+    out += " skipped: shared-memory port locked or left by a killed process";
+  }
+  return out + ")";
+}
 
 std::string PrefixText(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
   std::string out;
@@ -248,7 +296,23 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
   for (const auto& t : qos.transport().user_transports) {
     if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) shm_ = true;
   }
+  auto& wire = qos.wire_protocol();
+  bool chosen = false;
+  if (shm_ && wire.participant_id < 0 && wire.builtin.discovery_config.discoveryProtocol !=
+                                             eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT) {
+    // Not a port a killed participant left behind (FreshParticipantId). A profile's own
+    // participant id is kept; so is Fast DDS's choice for Discovery Server clients.
+    wire.participant_id = FreshParticipantId(o.domain_id, wire.port, &skipped_ids_);
+    chosen = wire.participant_id >= 0;
+  }
+  participant_id_ = wire.participant_id;
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain_id), qos);
+  if (participant_ == nullptr && chosen) {
+    // The id was taken meanwhile by another participant of this process: let Fast DDS choose.
+    wire.participant_id = -1;
+    participant_id_ = -1;
+    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain_id), qos);
+  }
   if (participant_ == nullptr) {
     if (secure_) {
       // The files passed the checks above; what is left is a permissions document without a

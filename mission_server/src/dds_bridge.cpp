@@ -43,7 +43,8 @@ DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sin
   announce_reader_ = std::make_unique<dds::Reader<idl::AgentAnnounce>>(
       *participant_, std::string(dds::kAnnounceTopic), dds::kProfileAnnounceReader, dds::AnnounceReaderQos(),
       [this](const idl::AgentAnnounce& a, const fdds::SampleInfo& info) { OnAnnounceSample(a, info); }, aev);
-  spdlog::info("DDS: participant on domain {}{}{}{}", participant_->domain_id(),
+  spdlog::info("DDS: participant {}{} on domain {}{}{}{}", PrefixText(participant_->raw()->guid().guidPrefix),
+               dds::ParticipantIdText(*participant_), participant_->domain_id(),
                o.profile_file.empty() ? "" : ", profile " + o.profile_file,
                o.discovery_server.empty() ? "" : ", discovery server " + o.discovery_server,
                bind_announces_ ? ", announces bound to state writers" : "");

@@ -1,7 +1,9 @@
 // Real-time multi-process runs: paper mission 1 with three agent processes at 100 Hz, clean
-// shutdown, mission validation over DDS, CLI errors, Discovery Server and UDP-only profile.
-// Domains 50-54.
+// shutdown, mission validation over DDS, CLI errors, Discovery Server and UDP-only profile,
+// the participant id choice. Domains 50-54.
 #include <gtest/gtest.h>
+
+#include <fastdds/rtps/common/PortParameters.h>
 
 #include "agent_harness.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -195,6 +197,44 @@ TEST(AgentDiscovery, UdpOnlyProfileUsesNoSharedMemory) {
   const auto shm = swarm.ShmFiles();
   for (const auto& f : shm) ADD_FAILURE() << "UDP-only agent maps shared memory: " << f;
   swarm.StopAll(5.0);
+}
+
+TEST(AgentDiscovery, ParticipantIdSkipsPortsThatALiveOrKilledListenerHolds) {
+  // docs/agents.md "Restarts and shared memory": a participant does not take the id of a
+  // killed one (its shared-memory lock file left behind) nor of a live one, and takes the id
+  // of one that left cleanly.
+  const int domain = 54;
+  const eprosima::fastrtps::rtps::PortParameters port;  // Fast DDS's defaults, as the agents'
+  auto lock_file = [&](int id, bool user) {
+    const auto meta = port.getUnicastPort(static_cast<std::uint32_t>(domain), static_cast<std::uint32_t>(id));
+    return "/dev/shm/fastrtps_port" + std::to_string(user ? meta + 1 : meta) + "_el";
+  };
+  // What a killed process leaves: the lock file of one port of id 0 and of the other of id 1.
+  const std::vector<std::string> left = {lock_file(0, false), lock_file(1, true)};
+  CleanZombieShm(TestDir("participant_id") + "/shm_clean.log");
+  for (const auto& f : left) std::ofstream(f).put('\n');
+  struct RemoveAtEnd {
+    const std::vector<std::string>& files;
+    ~RemoveAtEnd() {
+      for (const auto& f : files) std::remove(f.c_str());
+    }
+  } remove_at_end{left};
+
+  dds::ParticipantOptions o;
+  o.domain_id = domain;
+  auto a = std::make_unique<dds::Participant>(o);
+  EXPECT_EQ(a->participant_id(), 2);
+  EXPECT_EQ(a->skipped_participant_ids(), (std::vector<int>{0, 1}));
+  EXPECT_EQ(dds::ParticipantIdText(*a),
+            " (id 2 asked; ids 0-1 skipped: shared-memory port locked or left by a killed process)");
+  EXPECT_TRUE(std::filesystem::exists(lock_file(2, false))) << "Fast DDS did not open id 2's ports";
+  auto b = std::make_unique<dds::Participant>(o);  // a is live: its lock is held
+  EXPECT_EQ(b->participant_id(), 3);
+  a.reset();  // a clean exit removes its lock files: id 2 is free again
+  EXPECT_FALSE(std::filesystem::exists(lock_file(2, false)));
+  dds::Participant c(o);
+  EXPECT_EQ(c.participant_id(), 2);
+  for (const auto& f : left) EXPECT_TRUE(std::filesystem::exists(f)) << f << " was touched";
 }
 
 }  // namespace

@@ -223,9 +223,16 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     EXPECT_EQ(list.body["total"], 1) << "the registry lost or invented a mission";
   } else {
     start_agent(victim_id, 1);
+    // The announce must come from the restarted process: the watcher still holds the killed
+    // one's last announce (which named the mission) until its writer's lease ends.
+    const int restarted_pid = agents[victim_id]->pid();
     EXPECT_TRUE(watch.WaitFor(
-        [&](const auto& a) { return a.count(victim_id) && a.at(victim_id).mission_id == dds_mid; }, 15.0))
-        << "the restarted agent did not get the mission (transient-local, served by the server)";
+        [&](const auto& a) {
+          return a.count(victim_id) && a.at(victim_id).pid == restarted_pid && a.at(victim_id).mission_id == dds_mid;
+        },
+        15.0))
+        << "the restarted agent (pid " << restarted_pid
+        << ") did not announce the mission within 15 s (transient-local, served by the server)";
     EXPECT_TRUE(st::WaitAgentsAlive(server, {0, 1, 2}, 15.0)) << "the server does not see the restarted agent";
   }
 

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -56,6 +57,12 @@ SecurityFiles SecurityFilesIn(const std::string& dir, const std::string& identit
 std::string AgentIdentity(int agent_id);
 /// A GUID prefix (the 12 bytes naming a participant) as "01.0f.2a...", for logs.
 std::string PrefixText(const eprosima::fastrtps::rtps::GuidPrefix_t& p);
+class Participant;
+/// For logs: " (id 3 asked)", with the lower ids skipped because a shared-memory listener of
+/// theirs is live or was killed (" (id 5 asked; ids 0-2,4 skipped: shared-memory port locked or
+/// left by a killed process)"), or "" when Fast DDS chose the id. "Asked": two participants
+/// that start at once may ask for the same id; Fast DDS then moves the second one's ports on.
+std::string ParticipantIdText(const Participant& p);
 /// Checks that every file exists and is what it should be (certificates and key parse, the key
 /// belongs to the certificate, the certificate is signed by the identity CA, the documents are
 /// signed by the permissions CA). Throws DdsError naming the file and what is wrong.
@@ -106,6 +113,11 @@ class Participant {
   [[nodiscard]] eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   [[nodiscard]] eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   [[nodiscard]] int domain_id() const { return domain_id_; }
+  /// The participant id asked of Fast DDS (-1: Fast DDS chose), and the lower ids skipped
+  /// because a shared-memory listener's lock file of theirs exists (docs/agents.md "Restarts
+  /// and shared memory").
+  [[nodiscard]] int participant_id() const { return participant_id_; }
+  [[nodiscard]] const std::vector<int>& skipped_participant_ids() const { return skipped_ids_; }
 
  private:
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
@@ -126,6 +138,8 @@ class Participant {
   Listener listener_;
 
   int domain_id_ = 0;
+  int participant_id_ = -1;
+  std::vector<int> skipped_ids_;
   bool have_profiles_ = false;
   bool shm_ = true;  ///< the shared-memory transport is in use
   bool secure_ = false;  ///< DDS Security plugins configured
