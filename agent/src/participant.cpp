@@ -298,10 +298,9 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
   }
   auto& wire = qos.wire_protocol();
   bool chosen = false;
-  if (shm_ && wire.participant_id < 0 && wire.builtin.discovery_config.discoveryProtocol !=
-                                             eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT) {
+  if (shm_ && wire.participant_id < 0) {
     // Not a port a killed participant left behind (FreshParticipantId). A profile's own
-    // participant id is kept; so is Fast DDS's choice for Discovery Server clients.
+    // participant id is kept.
     wire.participant_id = FreshParticipantId(o.domain_id, wire.port, &skipped_ids_);
     chosen = wire.participant_id >= 0;
   }
