@@ -223,8 +223,8 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     EXPECT_EQ(list.body["total"], 1) << "the registry lost or invented a mission";
   } else {
     start_agent(victim_id, 1);
-    // The announce must come from the restarted process: the watcher still holds the killed
-    // one's last announce (which named the mission) until its writer's lease ends.
+    // The announce must come from the restarted process: the watcher keeps the killed one's
+    // last announce, which named the mission.
     const int restarted_pid = agents[victim_id]->pid();
     EXPECT_TRUE(watch.WaitFor(
         [&](const auto& a) {
