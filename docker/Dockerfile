@@ -1,17 +1,40 @@
 # One image for the mission server, the agents and the Fast DDS discovery server.
 #   docker build -f docker/Dockerfile -t quadswarm .        (from the repository root)
-# Build stage: the project's own set-up script installs every build dependency, so the image
-# and a developer machine use the same Debian packages (checked by docker/check_packages.sh).
+#   scripts/containers.sh build                             (Docker, or podman where no engine runs)
+# Stages: `build` (a clean Debian 12 set up by the project's own scripts/setup.sh: the proof
+# that set-up installs everything building needs), `test` (the test set-up on top, then the
+# unit tests inside that clean container) and `runtime` (the default: binaries, shared
+# libraries and a non-root user; no compilers, headers or Node.js).
+#
+# The npm registry may sit behind a TLS-inspecting proxy whose CA a fresh Debian lacks: pass
+# the host's bundle as the build secret `ca` (`--secret id=ca,src=/etc/ssl/certs/ca-certificates.crt`)
+# and npm trusts it for that step only; it is never stored in a layer.
 FROM debian:bookworm AS build
 ENV DEBIAN_FRONTEND=noninteractive
 WORKDIR /src
-COPY scripts/setup.sh scripts/setup.sh
-RUN bash scripts/setup.sh && rm -rf /var/lib/apt/lists/*
+# Set-up first, from the files it reads, so that a source change does not repeat it.
+COPY scripts/setup.sh scripts/setup_web.sh scripts/
+COPY web/package.json web/package-lock.json web/
+RUN --mount=type=secret,id=ca \
+    if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
+ && bash scripts/setup.sh build \
+ && rm -rf /var/lib/apt/lists/* /root/.npm
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF \
  && cmake --build /build -j "$(nproc)" \
  && cmake --install /build --prefix /opt/quadswarm
+
+# Test stage: `docker build --target test -f docker/Dockerfile .` (scripts/containers.sh
+# fresh-test). The test set-up on the clean system, then the unit tests built and run there.
+FROM build AS test
+RUN --mount=type=secret,id=ca \
+    if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
+ && bash scripts/setup.sh test \
+ && rm -rf /var/lib/apt/lists/* /root/.npm
+RUN cmake -S . -B /build -DSWARM_BUILD_TESTS=ON -DSWARM_WERROR=ON \
+ && cmake --build /build -j "$(nproc)" \
+ && cd /build && ctest --output-on-failure -j "$(nproc)" -L unit
 
 # Runtime stage: shared libraries of the installed binaries only, and a non-root user.
 FROM debian:bookworm-slim AS runtime

@@ -24,8 +24,9 @@ done
 
 # 2. build stage uses the set-up script
 df="$root/docker/Dockerfile"
-grep -q '^COPY scripts/setup.sh scripts/setup.sh' "$df" && grep -q '^RUN bash scripts/setup.sh' "$df" \
-  || err "the Dockerfile's build stage must install with scripts/setup.sh"
+grep -q '^COPY scripts/setup.sh scripts/setup_web.sh scripts/' "$df" && grep -q '&& bash scripts/setup.sh build' "$df" \
+  && grep -q '&& bash scripts/setup.sh test' "$df" \
+  || err "the Dockerfile's build and test stages must install with scripts/setup.sh build / test"
 
 # 3. runtime packages
 runtime=$(sed -n 's/^ARG RUNTIME_PACKAGES="\(.*\)"/\1/p' "$df")

@@ -45,7 +45,7 @@ echo "demo: build   $build"
 echo "demo: data, flight logs and process logs in $out"
 
 if ((do_build)); then
-  bash "$root/scripts/setup.sh"
+  bash "$root/scripts/setup.sh" build
   SWARM_BUILD_DIR="$build" bash "$root/scripts/build.sh"
 fi
 server_bin="$build/mission_server/swarm_server"

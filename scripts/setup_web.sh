@@ -1,34 +1,29 @@
 #!/usr/bin/env bash
-# Set-up for the browser UI and its tests (docs/ui.md): Debian's Chromium and ChromeDriver
-# (the browser tests drive /usr/bin/chromium with playwright-core; no browser download), and
-# the UI's npm packages (`npm ci` in web/, from package-lock.json). Idempotent: apt-get runs
-# only when /usr/bin/chromium is missing, `npm ci` only when web/node_modules is older than
-# web/package-lock.json. Called by scripts/setup.sh.
+# The browser UI's npm packages (docs/ui.md): `npm ci` in web/, from package-lock.json, when
+# web/node_modules is missing or older than the lock file. Checks first that Node.js is new
+# enough for the UI's toolchain (web/package.json "engines": Debian 12's 18.20 is). Called by
+# scripts/setup.sh, which installs Node.js, npm and, for the tests, Debian's Chromium.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+web="$root/web"
+min_major=18
+min_minor=19
 
-if [[ -x /usr/bin/chromium ]]; then
-  echo "setup_web: chromium present"
-else
-  echo "setup_web: installing chromium chromium-driver"
-  SUDO=""
-  if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
-  export DEBIAN_FRONTEND=noninteractive
-  if ! $SUDO apt-get install -y -q --no-install-recommends chromium chromium-driver; then
-    $SUDO apt-get update -q
-    $SUDO apt-get install -y -q --no-install-recommends chromium chromium-driver
-  fi
-fi
-
-if ! command -v npm >/dev/null 2>&1; then
-  echo "setup_web: npm not found; install Node.js 20+ and npm to build the UI (docs/ui.md)" >&2
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  echo "setup_web: node and npm not found; scripts/setup.sh installs Debian's (apt-get install nodejs npm)" >&2
   exit 1
 fi
-web="$root/web"
+version="$(node --version)"            # v18.20.4
+IFS=. read -r major minor _ <<<"${version#v}"
+if ((major < min_major || (major == min_major && minor < min_minor))); then
+  echo "setup_web: Node.js $version is too old for the UI's toolchain (needs $min_major.$min_minor or newer)" >&2
+  exit 1
+fi
+
 stamp="$web/node_modules/.package-lock.json"
 if [[ -f "$stamp" && ! "$web/package-lock.json" -nt "$stamp" ]]; then
-  echo "setup_web: web/node_modules up to date"
+  echo "setup_web: web/node_modules up to date (Node.js $version)"
 else
-  echo "setup_web: npm ci in web/"
+  echo "setup_web: npm ci in web/ (Node.js $version, npm $(npm --version))"
   (cd "$web" && npm ci --no-audit --no-fund)
 fi

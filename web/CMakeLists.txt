@@ -44,11 +44,11 @@ set(stamp ${CMAKE_CURRENT_BINARY_DIR}/web_ui.stamp)
 
 if(NOT SWARM_NPM_EXECUTABLE OR NOT SWARM_NODE_EXECUTABLE)
   message(STATUS "web: npm/node not found: the browser UI (web/dist) is not built and the browser "
-                 "tests are skipped. Install Node.js 20+ with npm, then run scripts/setup_web.sh "
-                 "(docs/ui.md).")
+                 "tests are skipped. Install Node.js 18.19+ and npm (scripts/setup.sh installs Debian's) "
+                 "and configure again (docs/ui.md).")
   # Still offer the target, so `cmake --build . -t web_ui` explains itself.
   add_custom_target(web_ui
-    COMMAND ${CMAKE_COMMAND} -E echo "web_ui: npm not found; install Node.js 20+ and npm (docs/ui.md)"
+    COMMAND ${CMAKE_COMMAND} -E echo "web_ui: npm not found; install Node.js 18.19+ and npm: scripts/setup.sh (docs/ui.md)"
     COMMAND ${CMAKE_COMMAND} -E false)
   return()
 endif()
