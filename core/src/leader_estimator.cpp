@@ -72,7 +72,8 @@ SampleVerdict LeaderEstimator::Offer(const AgentSample& s, int expected_leader_i
 }
 
 LeaderEstimate LeaderEstimator::Estimate(double t_now, double dt_s) {
-  // Extrapolate by the sample's age with its reference acceleration (ARCHITECTURE.md "Rates").
+  // Extrapolate by the sample's age with its reference acceleration (ARCHITECTURE.md "One agent
+  // step, two transports").
   const double age = std::max(0.0, t_now - last_.t_s);
   LeaderEstimate L;
   L.p_W = last_.p_W + last_.v_W * age + 0.5 * last_.a_ref_W * age * age;
