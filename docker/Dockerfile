@@ -19,11 +19,17 @@ RUN --mount=type=secret,id=ca \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && bash scripts/setup.sh build \
  && rm -rf /var/lib/apt/lists/* /root/.npm
+# ccache in a build cache (not a layer): a rebuild after a source change, or from another
+# clone of the same sources, compiles only what changed.
+RUN apt-get update && apt-get install -y --no-install-recommends ccache && rm -rf /var/lib/apt/lists/*
+ENV CCACHE_DIR=/ccache
 COPY . .
-RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+RUN --mount=type=cache,target=/ccache \
+    cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
       -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF \
  && cmake --build /build -j "$(nproc)" \
- && cmake --install /build --prefix /opt/quadswarm
+ && cmake --install /build --prefix /opt/quadswarm \
+ && { ccache --show-stats | grep -E "Hits|Misses|Cacheable" || true; }
 
 # Test stage: `docker build --target test -f docker/Dockerfile .` (scripts/containers.sh
 # fresh-test). The test set-up on the clean system, then the unit tests built and run there.
@@ -32,7 +38,8 @@ RUN --mount=type=secret,id=ca \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && bash scripts/setup.sh test \
  && rm -rf /var/lib/apt/lists/* /root/.npm
-RUN cmake -S . -B /build -DSWARM_BUILD_TESTS=ON -DSWARM_WERROR=ON \
+RUN --mount=type=cache,target=/ccache \
+    cmake -S . -B /build -DSWARM_BUILD_TESTS=ON -DSWARM_WERROR=ON \
  && cmake --build /build -j "$(nproc)" \
  && cd /build && ctest --output-on-failure -j "$(nproc)" -L unit
 

@@ -2,7 +2,8 @@
 # container. Shared memory does not cross containers, so every participant uses the UDP-only
 # profile and finds the others through the discovery server.
 #   SWARM_TOKEN=secret docker-compose -f docker/compose.mission3.yml up --build
-# UI and API: http://localhost:8080/ (SWARM_TOKEN is the bearer token for submitting missions).
+# UI and API: http://localhost:8080/ (SWARM_TOKEN is the bearer token for submitting missions;
+# SWARM_HTTP_PORT moves the published port, SWARM_HTTP_BIND=0.0.0.0 publishes it beyond localhost).
 x-image: &image
   image: quadswarm:latest
   build:
@@ -42,7 +43,7 @@ services:
       discovery:
         condition: service_healthy
     ports:
-      - "8080:8080"
+      - "${SWARM_HTTP_BIND:-127.0.0.1}:${SWARM_HTTP_PORT:-8080}:8080"
     volumes:
       - server-data:/data
     environment:
@@ -97,7 +98,9 @@ services:
         condition: service_started
     environment:
       SWARM_SERVER_TOKEN: ${SWARM_TOKEN:?set SWARM_TOKEN to the API token}
-    command: ["sh", "-c", "sleep 5 && curl -fsS -X POST -H 'Content-Type: application/json' -H \"Authorization: Bearer $$SWARM_SERVER_TOKEN\" --data @/opt/quadswarm/share/quadswarm/missions/paper_mission3.json http://server:8080/api/v1/missions"]
+    # Retries until the server answers and every agent of the mission is alive (409 until then):
+    # podman-compose starts services without waiting for their dependencies' health.
+    command: ["sh", "-c", "for i in $$(seq 90); do curl -fsS -X POST -H 'Content-Type: application/json' -H \"Authorization: Bearer $$SWARM_SERVER_TOKEN\" --data @/opt/quadswarm/share/quadswarm/missions/paper_mission3.json http://server:8080/api/v1/missions && exit 0; sleep 1; done; exit 1"]
 
 volumes:
   server-data:

@@ -11,12 +11,13 @@ cd "$SWARM_BUILD_DIR"
 # whole machine can still spoil a flight's error bounds (followers hold when their leader's
 # samples stop for 30 ms). A failing test is rerun up to twice and counts as failed only if it
 # fails all three times (ctest prints every failed attempt).
-# Two passes: everything else in parallel, then the multi-process tests (integration, browser)
-# one at a time so that two swarms never compete for the two cores. The fault tests (label
-# `faults`: kill -9 matrix, network impairment in namespaces) carry `integration` too and run
-# in the second pass; `scripts/test.sh -L faults` runs only them.
-ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 -LE "integration|browser" "$@"
-ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser" "$@"
+# Two passes: everything else in parallel, then the multi-process tests (integration, browser,
+# containers) one at a time so that two swarms never compete for the two cores. The fault tests
+# (label `faults`: kill -9 matrix, network impairment in namespaces) carry `integration` too and
+# run in the second pass; `scripts/test.sh -L faults` runs only them, `-L containers` only the
+# image build and the compose demos (docs/deployment.md).
+ctest --output-on-failure -j "${SWARM_TEST_JOBS:-2}" --timeout 900 --repeat until-pass:3 -LE "integration|browser|containers" "$@"
+ctest --output-on-failure -j 1 --timeout 900 --repeat until-pass:3 -L "integration|browser|containers" "$@"
 
 # libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness, the
 # IDL <-> core conversions (fuzz_convert, needs the DDS types) included. The black-box HTTP

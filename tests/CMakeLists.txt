@@ -24,7 +24,7 @@ swarm_add_gtest(test_mission LABEL unit
   LIBS swarm::core)
 
 # Test groups owned by other parts of the tree.
-foreach(group outputs sim agent server browser docker multihost install security faults)
+foreach(group outputs sim agent server browser docker multihost install security faults containers)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${group}.cmake)
   endif()

@@ -1,0 +1,16 @@
+# Containers run for real (docs/deployment.md): the image is built once per test run
+# (containers_image, a fixture; scripts/containers.sh prepares Docker or podman), then each
+# compose demo is brought up, flown, faulted and brought down (tests/containers/).
+# Label `containers`; they run in scripts/test.sh's serial pass. Without root and without a
+# Docker engine the engine cannot be set up: skipped.
+set(SWARM_CONTAINER_TESTS_SKIP 77)
+add_test(NAME containers_image
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/containers/build_image.sh)
+set_tests_properties(containers_image PROPERTIES LABELS containers TIMEOUT 3000 RUN_SERIAL TRUE
+                     FIXTURES_SETUP containers_image SKIP_RETURN_CODE ${SWARM_CONTAINER_TESTS_SKIP})
+foreach(demo mission1 mission3)
+  add_test(NAME containers_compose_${demo}
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/containers/test_compose.sh docker/compose.${demo}.yml)
+  set_tests_properties(containers_compose_${demo} PROPERTIES LABELS containers TIMEOUT 900 RUN_SERIAL TRUE
+                       FIXTURES_REQUIRED containers_image)
+endforeach()
