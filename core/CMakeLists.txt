@@ -8,6 +8,12 @@ add_library(swarm_core STATIC
   src/controller.cpp
   src/trajectory.cpp
   src/mission.cpp
+  src/mission_format.cpp
+  src/mission_json_reader.cpp
+  src/mission_sections.cpp
+  src/mission_parse.cpp
+  src/mission_text_parser.cpp
+  src/mission_to_json.cpp
   src/formation.cpp
   src/leader_estimator.cpp
   src/agent_core.cpp
