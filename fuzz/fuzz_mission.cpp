@@ -1,4 +1,4 @@
-// Fuzzes the mission parser and validator (core/src/mission.cpp). Any input must either
+// Fuzzes the mission parser and validator (core/src/mission_*.cpp). Any input must either
 // parse into a mission whose effective JSON parses back to the same mission, or be rejected
 // with a MissionError; anything else (another exception, a crash, ASan/UBSan report) is a
 // finding.

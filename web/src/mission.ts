@@ -1,6 +1,6 @@
 // Mission documents (docs/missions.md, format version 1): the pieces of the format the UI
 // needs to preview a mission before the server sees it: ids, slot geometry (presets
-// expanded exactly as core/src/mission.cpp PresetOffset does), start positions, and the
+// expanded exactly as core/src/mission_sections.cpp PresetOffset does), start positions, and the
 // paper presets. Pure functions, no DOM.
 
 import mission1 from '../../missions/paper_mission1.json';
@@ -59,7 +59,7 @@ export function deepCopy<T>(v: T): T {
   return JSON.parse(JSON.stringify(v)) as T;
 }
 
-/** Offset of follower k (1-based) of n in a preset; core/src/mission.cpp PresetOffset. */
+/** Offset of follower k (1-based) of n in a preset; core/src/mission_sections.cpp PresetOffset. */
 export function presetOffset(preset: PresetName, k: number, n: number, spacing: number, angle: number): Vec2 {
   const row = Math.ceil(k / 2);
   switch (preset) {

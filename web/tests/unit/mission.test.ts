@@ -1,6 +1,6 @@
 // Preset expansion and slot geometry against docs/missions.md "Presets" and the paper
 // missions (missions/paper_mission*.json). Tolerance 1e-12 m: the same double formulas as
-// core/src/mission.cpp PresetOffset, so only the last bits may differ.
+// core/src/mission_sections.cpp PresetOffset, so only the last bits may differ.
 import { describe, expect, it } from 'vitest';
 import {
   agentIds, explicitSlots, formationSlots, geometryWarnings, presetFormation, presetMission,
