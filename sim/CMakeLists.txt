@@ -2,7 +2,13 @@
 add_library(swarm_sim_lib STATIC
   src/bus.cpp
   src/simulation.cpp
-  src/outputs.cpp
+  src/atomic_write.cpp
+  src/svg.cpp
+  src/plot_figure.cpp
+  src/plots.cpp
+  src/plot_3d.cpp
+  src/telemetry_csv.cpp
+  src/flightlog_adapter.cpp
   src/experiments.cpp
 )
 add_library(swarm::simlib ALIAS swarm_sim_lib)
