@@ -2,7 +2,8 @@
 # Multi-host swarm on one machine: Linux network namespaces, one per host, veth pairs on one
 # bridge. Host 1 runs the mission server (and a Fast DDS Discovery Server), hosts 2-4 one agent
 # each (UDP-only profile: no shared memory between hosts).
-#   1. paper mission 1 over the Discovery Server completes with the formation bound;
+#   1. paper mission 1 over the Discovery Server completes with the formation bound, although
+#      the discovery server is killed mid-mission and restarted; a newcomer then joins;
 #   2. paper mission 1 again over multicast discovery;
 #   3. mid-mission, agent 2's link is cut: the server marks it lost and the others keep
 #      formation; the link is restored and the agent is seen again.
@@ -53,6 +54,7 @@ start_swarm() {  # $1: ds|multicast, $2: domain
   local mode=$1 domain=$2 ds=() i
   if [[ $mode == ds ]]; then
     spawn 1 "$work/ds-$domain.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811
+    ds_pid=${NETNS_PIDS[-1]}
     ds=(--discovery-server "$srv_ip:11811")
   fi
   spawn 1 "$work/server-$domain.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
@@ -101,13 +103,32 @@ check_formation() {  # $1 mission id, $2 follower ids (JSON array): steady forma
     >/dev/null || fail "formation bound not met for followers $2"
 }
 
-# 1. Discovery Server
+# 1. Discovery Server, killed (SIGKILL) mid-mission and restarted 2 s later: the swarm flies on
+# (data goes between the participants, not through the server), and after the restart a
+# newcomer is discovered through it (agent 3, a second process on host 2).
 start_swarm ds 61
 id=$(submit)
+sleep 10  # mission start delay + a few seconds of flight
+kill -KILL "$ds_pid"
+echo "multihost: ds: discovery server killed (pid $ds_pid) while mission $id flies"
+sleep 2
+spawn 1 "$work/ds-61-restarted.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811
+echo "multihost: ds: discovery server restarted"
 st=$(wait_final "$id" 90)
-[[ $st == completed ]] || fail "ds: mission $id ended $st"
+[[ $st == completed ]] || fail "ds: mission $id ended $st after the discovery server's restart"
 check_formation "$id" '[1,2]'
-echo "multihost: ds: mission 1 completed"
+echo "multihost: ds: mission 1 completed across the discovery server's restart"
+spawn 2 "$work/agent3-61.log" "$build/agent/swarm_agent" --id 3 --domain 61 --profile "$PROFILE" \
+  --discovery-server "$srv_ip:11811"
+deadline=$((SECONDS + 40))
+n=0
+while ((SECONDS < deadline)); do
+  n=$(curl_srv "$api/agents" 2>/dev/null | jq '[.agents[] | select(.status != "lost")] | length' 2>/dev/null || echo 0)
+  [[ "$n" == 4 ]] && break
+  sleep 0.5
+done
+[[ "$n" == 4 ]] || fail "ds: the newcomer (agent 3) was not discovered after the restart: the server sees $n of 4 agents"
+echo "multihost: ds: newcomer agent 3 discovered through the restarted discovery server"
 netns_stop_all
 
 # 2. multicast, then 3. link cut and restore
@@ -143,4 +164,4 @@ st=$(wait_final "$id" 60)
 [[ $st == completed ]] || fail "multicast: mission $id ended $st"
 check_formation "$id" '[1]'  # agent 2 hovered while cut off (leader lost)
 echo "multihost: multicast: mission 1 completed"
-echo "multihost: 3 passed, 0 failed"
+echo "multihost: 4 passed, 0 failed"
