@@ -8,7 +8,7 @@ add_test(NAME containers_image
          COMMAND ${PROJECT_SOURCE_DIR}/tests/containers/build_image.sh)
 set_tests_properties(containers_image PROPERTIES LABELS containers TIMEOUT 3000 RUN_SERIAL TRUE
                      FIXTURES_SETUP containers_image SKIP_RETURN_CODE ${SWARM_CONTAINER_TESTS_SKIP})
-foreach(demo mission1 mission3)
+foreach(demo mission1 mission3 scale10)
   add_test(NAME containers_compose_${demo}
            COMMAND ${PROJECT_SOURCE_DIR}/tests/containers/test_compose.sh docker/compose.${demo}.yml)
   set_tests_properties(containers_compose_${demo} PROPERTIES LABELS containers TIMEOUT 900 RUN_SERIAL TRUE

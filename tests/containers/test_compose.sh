@@ -34,8 +34,8 @@ export SWARM_TOKEN="compose-test-$$"
 export SWARM_HTTP_PORT
 SWARM_HTTP_PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 api="http://127.0.0.1:$SWARM_HTTP_PORT/api/v1"
-mission_file="$(grep -o 'missions/paper_mission[0-9]*\.json' "$file" | head -1)"
-[[ -n "$mission_file" ]] || fail "$file names no paper mission"
+mission_file="$(grep -o 'missions/[a-z0-9_]*\.json' "$file" | head -1)"
+[[ -n "$mission_file" ]] || fail "$file names no mission file (missions/*.json)"
 work="$(mktemp -d)"
 compose() { "${COMPOSE[@]}" -p "$proj" -f "$file" "$@"; }
 project_ids() { "$E" ps -a -q --filter "label=com.docker.compose.project=$proj" 2>/dev/null || true; }
@@ -126,7 +126,7 @@ wait_final() {  # wait_final ID TIMEOUT_S -> final status
 check_flight() {  # check_flight ID FOLLOWER_IDS_JSON: every agent in the log, followers within 20 mm
   local m ids
   m=$(get "missions/$1")
-  echo "$m" | jq -c '[.metrics.agents[] | {id, role, formation_rms_mm: ((.formation_rms_m // 0) * 1000 | round / 1), tracking_rms_mm: ((.tracking_rms_m // 0) * 1000 | round / 1)}]'
+  echo "$m" | jq -c '[.metrics.agents[] | {id, role, formation_rms_mm: ((.formation_rms_m // 0) * 10000 | round / 10), tracking_rms_mm: ((.tracking_rms_m // 0) * 10000 | round / 10)}]'
   echo "$m" | jq -e --argjson ids "$2" \
     '[.metrics.agents[] | select(.id as $i | $ids | index($i)) | .formation_rms_m <= 0.020] | (all and length == ($ids | length))' \
     >/dev/null || fail "mission $1: a follower's steady formation RMS is over 20 mm"
@@ -148,7 +148,8 @@ t_submit=$SECONDS
 id=$(submit "$mission")
 st=$(wait_final "$id" 150)
 [[ $st == completed ]] || fail "mission $id ($mission_file) ended '$st'"
-log "mission $id ($mission_file) completed $((SECONDS - t_submit)) s after submission, $((SECONDS - t0)) s after up"
+t_first=$((SECONDS - t0))
+log "mission $id ($mission_file) completed $((SECONDS - t_submit)) s after submission, $t_first s after up"
 check_flight "$id" "$followers"
 
 # 3. again, with the leader's container killed mid-flight
@@ -176,18 +177,23 @@ done
 log "mission $id2: agent $first promoted to leader"
 # The container restarts, and the restarted agent (a new process) rejoins and hovers.
 deadline=$((SECONDS + 40))
-until (($("$E" inspect --format '{{.RestartCount}}' "$c") > restarts0)) \
-  && [[ "$(get agents | jq -r --argjson l "$leader" '.agents[] | select(.id == $l) | .status')" == hovering ]]; do
-  ((SECONDS < deadline)) || fail "the leader's container did not restart and rejoin hovering within 40 s ($(get agents | jq -c '[.agents[] | {id, status, role, pid}]'))"
-  sleep 1
+seen=""
+while :; do
+  restarts=$("$E" inspect --format '{{.RestartCount}}' "$c")
+  now=$(get agents | jq -r --argjson l "$leader" '.agents[] | select(.id == $l) | "\(.health.agent_status) \(.role)"')
+  [[ "$now" != "${seen##*, }" ]] && seen+=", $now"
+  ((restarts > restarts0)) && [[ "$now" == "hovering "* ]] && break
+  ((SECONDS < deadline)) || fail "the leader's container did not restart and rejoin hovering within 40 s (restart count $restarts; agent $leader seen as: ${seen#, })"
+  sleep 0.5
 done
 log "mission $id2: the leader's container restarted (restart count $("$E" inspect --format '{{.RestartCount}}' "$c")), agent $leader rejoined hovering"
-st=$(wait_final "$id2" 120)
-[[ $st == completed ]] || fail "mission $id2 ended '$st'"
 others=$(jq -c --argjson f "$first" '[.formation.slots[].id | select(. != $f)]' <<<"$mission")
 get agents | jq -e --argjson o "$others" --argjson f "$first" \
-  '[.agents[] | select(.id as $i | $o | index($i)) | .state.leader_id == $f] | all' >/dev/null \
-  || fail "mission $id2: followers $others do not follow agent $first"
-log "mission $id2 completed; followers $others followed agent $first"
-log "time to the first healthy mission: healthy ${t_healthy} s, first mission completed $((t_submit - t0)) + its flight"
+  '[.agents[] | select(.id as $i | $o | index($i)) | .health.agent_status == "flying" and .health.leader_id == $f] | all' \
+  >/dev/null || fail "mission $id2: followers $others do not fly behind agent $first ($(get agents | jq -c '[.agents[] | {id, role, health: .health.agent_status, leader: .health.leader_id}]'))"
+log "mission $id2: followers $others fly behind agent $first"
+st=$(wait_final "$id2" 120)
+[[ $st == completed ]] || fail "mission $id2 ended '$st'"
+log "mission $id2 completed"
+log "from up: every service healthy in ${t_healthy} s, the first mission completed in ${t_first} s"
 echo "$name: 3 passed, 0 failed"
