@@ -23,7 +23,17 @@ RUN --mount=type=secret,id=ca \
 # clone of the same sources, compiles only what changed.
 RUN apt-get update && apt-get install -y --no-install-recommends ccache && rm -rf /var/lib/apt/lists/*
 ENV CCACHE_DIR=/ccache
-COPY . .
+# What the build reads, and nothing else: an edit of the docs or the tests does not rebuild.
+COPY CMakeLists.txt ./
+COPY cmake cmake
+COPY core core
+COPY idl idl
+COPY sim sim
+COPY agent agent
+COPY mission_server mission_server
+COPY web web
+COPY missions missions
+COPY docs/mission.schema.json docs/
 RUN --mount=type=cache,target=/ccache \
     cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
       -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF \
@@ -33,17 +43,22 @@ RUN --mount=type=cache,target=/ccache \
 
 # Test stage: `docker build --target test -f docker/Dockerfile .` (scripts/containers.sh
 # fresh-test). The test set-up on the clean system, then the unit tests built and run there.
+# The build stage's build directory is reused, so only the tests compile (the flags stay the
+# same: -Werror is the native build's check, scripts/test.sh).
 FROM build AS test
 RUN --mount=type=secret,id=ca \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && bash scripts/setup.sh test \
  && rm -rf /var/lib/apt/lists/* /root/.npm
+COPY . .
 RUN --mount=type=cache,target=/ccache \
-    cmake -S . -B /build -DSWARM_BUILD_TESTS=ON -DSWARM_WERROR=ON \
+    cmake -S . -B /build -DSWARM_BUILD_TESTS=ON \
  && cmake --build /build -j "$(nproc)" \
  && cd /build && ctest --output-on-failure -j "$(nproc)" -L unit
 
-# Runtime stage: shared libraries of the installed binaries only, and a non-root user.
+# Runtime stage: shared libraries of the installed binaries only, and a non-root user. /data is
+# the server's data dir: mount a volume there (the compose files do); the image declares none, so
+# agent containers get no anonymous volumes.
 FROM debian:bookworm-slim AS runtime
 ARG RUNTIME_PACKAGES="libfastrtps2.9 libfastcdr1 libfoonathan-memory0.7.2 libtinyxml2-9 libprotobuf32 libsqlite3-0 libspdlog1.10 libfmt9 libssl3 libcpp-httplib0.11 libbrotli1 fastdds-tools curl ca-certificates"
 ENV DEBIAN_FRONTEND=noninteractive
@@ -56,6 +71,5 @@ COPY --from=build /opt/quadswarm /opt/quadswarm
 ENV PATH=/opt/quadswarm/bin:$PATH
 USER swarm
 WORKDIR /home/swarm
-VOLUME ["/data"]
 EXPOSE 8080 11811/udp
 CMD ["swarm_server", "--help"]

@@ -8,6 +8,7 @@
 #   scripts/containers.sh fresh-test   engine, then build the Dockerfile's test stage: the
 #                                      project's set-up and unit tests on a clean Debian 12
 #   scripts/containers.sh sizes        the sizes of the build, test and runtime images
+#   scripts/containers.sh possible     exit 0 if an engine can be used or set up here, else 77
 #
 # The engine: Docker when a Docker engine answers (`docker info`); otherwise Debian's podman,
 # set up only as far as this machine needs:
@@ -141,6 +142,13 @@ sizes() {
 
 cmd="${1:-engine}"
 case "$cmd" in
+  possible)
+    # Exit 0 when an engine answers or podman can be set up here, 77 (a test's "skipped") not.
+    if docker_answers || command -v podman >/dev/null 2>&1 || [[ $(id -u) -eq 0 ]] || sudo -n true 2>/dev/null; then
+      exit 0
+    fi
+    say "no Docker engine answers, and podman is not installed and cannot be without root"
+    exit 77 ;;
   engine)
     prepare_engine
     say "engine $engine, compose '${compose[*]}'${CONTAINERS_CONF:+, CONTAINERS_CONF=$CONTAINERS_CONF}" ;;
@@ -159,6 +167,6 @@ case "$cmd" in
   sizes)
     prepare_engine
     sizes ;;
-  -h|--help|help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' ;;
-  *) die "unknown command '$cmd' (engine, env, build, fresh-test, sizes; --help)" ;;
+  -h|--help|help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//' ;;
+  *) die "unknown command '$cmd' (engine, env, build, fresh-test, sizes, possible; --help)" ;;
 esac

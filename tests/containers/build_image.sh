@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# ctest containers_image: prepares the container engine and builds quadswarm:latest once per
-# test run (scripts/containers.sh build); prints the build time and the image sizes.
+# ctest containers_image (`build`: quadswarm:latest, once per test run, then the image sizes)
+# and containers_fresh_debian_unit (`fresh-test`: the Dockerfile's test stage, set-up and unit
+# tests on a clean Debian 12), through scripts/containers.sh.
 # Exit 77 (skipped) when no Docker engine answers and podman cannot be set up (not root).
+#   tests/containers/build_image.sh build|fresh-test
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-if ! { command -v docker >/dev/null && timeout 20 docker info >/dev/null 2>&1; } \
-   && [[ $(id -u) -ne 0 ]] && ! command -v podman >/dev/null; then
-  echo "containers: skipped (no Docker engine, and podman is not installed and cannot be without root)"
-  exit 77
-fi
-bash "$root/scripts/containers.sh" build
+what="${1:?usage: build_image.sh build|fresh-test}"
+bash "$root/scripts/containers.sh" possible || exit $?
+t0=$SECONDS
+bash "$root/scripts/containers.sh" "$what"
+echo "containers: $what took $((SECONDS - t0)) s"
 bash "$root/scripts/containers.sh" sizes

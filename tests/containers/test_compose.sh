@@ -23,6 +23,7 @@ name="$(basename "$file" .yml)"
 log() { echo "$name: $*"; }
 fail() { echo "$name: FAIL: $*" >&2; exit 1; }
 
+bash "$root/scripts/containers.sh" possible || exit $?
 eval "$(bash "$root/scripts/containers.sh" env)"
 read -r -a COMPOSE <<<"$SWARM_COMPOSE"
 E="$SWARM_ENGINE"
@@ -50,13 +51,18 @@ finish() {
       "$E" logs --tail "${COMPOSE_LOG_LINES:-15}" "$c" 2>&1 || true
     done
   fi
+  # The project's volumes, named or anonymous (compose down -v of podman-compose 1.0 leaves
+  # anonymous ones).
+  local vols v
+  vols=$(for c in $(project_ids); do "$E" inspect --format '{{range .Mounts}}{{if .Name}}{{.Name}} {{end}}{{end}}' "$c" 2>/dev/null; done)
   compose down -v >"$work/down.log" 2>&1 || { echo "compose down failed:"; tail -5 "$work/down.log"; }
   # Whatever compose down left (a failed up can leave containers it no longer tracks).
   for c in $(project_ids); do "$E" rm -f -v "$c" >/dev/null 2>&1 || true; done
   "$E" network rm "${proj}_default" >/dev/null 2>&1 || true
-  "$E" volume rm "${proj}_server-data" >/dev/null 2>&1 || true
+  for v in $vols "${proj}_server-data"; do "$E" volume rm -f "$v" >/dev/null 2>&1 || true; done
   local left
-  left="$(project_ids)$("$E" volume ls -q | grep "^${proj}_" || true)$("$E" network ls --format '{{.Name}}' | grep "^${proj}_" || true)"
+  left="$(project_ids)$("$E" network ls --format '{{.Name}}' | grep "^${proj}_" || true)"
+  for v in $vols; do "$E" volume inspect "$v" >/dev/null 2>&1 && left+=" volume $v"; done
   if [[ -n "$left" ]]; then echo "$name: left behind: $left" >&2; ((rc)) || rc=1; fi
   rm -rf "$work"
   exit $rc
