@@ -24,6 +24,12 @@ add_library(swarm_server_lib STATIC
   src/formation_metrics.cpp
   src/replay.cpp
   src/service.cpp
+  src/mission_lifecycle.cpp
+  src/storage_guard.cpp
+  src/telemetry_streams.cpp
+  src/mission_requests.cpp
+  src/json_views.cpp
+  src/prometheus_text.cpp
   src/dds_bridge.cpp
   src/time_util.cpp
   src/storage.cpp
