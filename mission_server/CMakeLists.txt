@@ -9,7 +9,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 find_package(SQLite3 REQUIRED)
 find_package(spdlog REQUIRED)
-find_package(OpenSSL REQUIRED)  # TLS (--tls-cert/--tls-key): the certificate checks in http_api.cpp
+find_package(OpenSSL REQUIRED)  # TLS (--tls-cert/--tls-key): the certificate checks in http_tls.cpp
 
 # The mission JSON Schema, embedded so that GET /api/v1/schema/mission needs no source tree.
 # configure_file re-runs when docs/mission.schema.json changes.
@@ -44,6 +44,13 @@ target_compile_definitions(swarm_server_lib PRIVATE SWARM_VERSION="${PROJECT_VER
 
 add_library(swarm_server_http STATIC
   src/http_api.cpp
+  src/http_routes.cpp
+  src/http_requests.cpp
+  src/http_responses.cpp
+  src/http_sse.cpp
+  src/http_files.cpp
+  src/http_metrics.cpp
+  src/http_tls.cpp
   src/static_files.cpp
 )
 add_library(swarm::server_http ALIAS swarm_server_http)
