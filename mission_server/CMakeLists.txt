@@ -30,6 +30,7 @@ add_library(swarm_server_lib STATIC
   src/mission_requests.cpp
   src/json_views.cpp
   src/prometheus_text.cpp
+  src/prometheus_writer.cpp
   src/dds_bridge.cpp
   src/time_util.cpp
   src/storage.cpp

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "http_internal.hpp"
+#include "prometheus_writer.hpp"
 
 namespace swarm::server {
 
@@ -25,29 +26,31 @@ void HttpApi::Impl::Record(const std::string& route, const std::string& method, 
 std::string HttpApi::Impl::MetricsText() {
   std::ostringstream o;
   o << svc.PrometheusText();
-  o << "# HELP swarm_sse_clients Connected Server-Sent-Events clients.\n# TYPE swarm_sse_clients gauge\n"
-    << "swarm_sse_clients " << sse_clients.load() << "\n";
-  o << "# HELP swarm_sse_sessions_total SSE sessions opened since the server started.\n"
-    << "# TYPE swarm_sse_sessions_total counter\nswarm_sse_sessions_total " << sse_sessions.load() << "\n";
+  prometheus::Writer w(o);
+  w.Metric("swarm_sse_clients", "gauge", "Connected Server-Sent-Events clients.", sse_clients.load());
+  w.Metric("swarm_sse_sessions_total", "counter", "SSE sessions opened since the server started.",
+           sse_sessions.load());
   std::lock_guard<std::mutex> lock(stats_mu);
-  o << "# HELP swarm_http_requests_total HTTP requests by route, method and status code.\n"
-    << "# TYPE swarm_http_requests_total counter\n";
+  w.Family("swarm_http_requests_total", "counter", "HTTP requests by route, method and status code.");
   for (const auto& [route, s] : stats) {
     for (const auto& [mc, n] : s.by_method_code) {
-      o << "swarm_http_requests_total{route=\"" << route << "\",method=\"" << mc.first << "\",code=\"" << mc.second
-        << "\"} " << n << "\n";
+      w.Sample("swarm_http_requests_total",
+               prometheus::Label("route", route) + "," + prometheus::Label("method", mc.first) + "," +
+                   prometheus::Label("code", mc.second),
+               n);
     }
   }
-  o << "# HELP swarm_http_request_duration_seconds Time to handle a request (SSE: until streaming starts).\n"
-    << "# TYPE swarm_http_request_duration_seconds histogram\n";
+  w.Family("swarm_http_request_duration_seconds", "histogram",
+           "Time to handle a request (SSE: until streaming starts).");
   for (const auto& [route, s] : stats) {
+    const std::string r = prometheus::Label("route", route);
     for (std::size_t i = 0; i < kLatencyBuckets_s.size(); ++i) {
-      o << "swarm_http_request_duration_seconds_bucket{route=\"" << route << "\",le=\"" << kLatencyBuckets_s[i]
-        << "\"} " << s.buckets[i] << "\n";
+      w.Sample("swarm_http_request_duration_seconds_bucket", r + "," + prometheus::Label("le", kLatencyBuckets_s[i]),
+               s.buckets[i]);
     }
-    o << "swarm_http_request_duration_seconds_bucket{route=\"" << route << "\",le=\"+Inf\"} " << s.count << "\n";
-    o << "swarm_http_request_duration_seconds_sum{route=\"" << route << "\"} " << s.sum_s << "\n";
-    o << "swarm_http_request_duration_seconds_count{route=\"" << route << "\"} " << s.count << "\n";
+    w.Sample("swarm_http_request_duration_seconds_bucket", r + "," + prometheus::Label("le", "+Inf"), s.count);
+    w.Sample("swarm_http_request_duration_seconds_sum", r, s.sum_s);
+    w.Sample("swarm_http_request_duration_seconds_count", r, s.count);
   }
   return o.str();
 }
