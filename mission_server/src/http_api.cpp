@@ -12,8 +12,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace http_detail;
 
 bool IsLoopback(const std::string& host) {

@@ -12,10 +12,6 @@
 #include "swarm/server/static_files.hpp"
 #include "swarm/sim/outputs.hpp"
 
-#ifndef SWARM_VERSION
-#define SWARM_VERSION "0.0.0"
-#endif
-
 namespace swarm::server {
 
 namespace fs = std::filesystem;

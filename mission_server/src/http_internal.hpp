@@ -27,6 +27,10 @@
 #include "swarm/server/http_api.hpp"
 #include "swarm/server/service.hpp"
 
+#ifndef SWARM_VERSION
+#define SWARM_VERSION "0.0.0"
+#endif
+
 namespace swarm::server {
 
 namespace http_detail {

@@ -8,8 +8,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace http_detail;
 
 void HttpApi::Impl::Record(const std::string& route, const std::string& method, int code, double seconds) {

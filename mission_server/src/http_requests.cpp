@@ -10,8 +10,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace http_detail;
 
 namespace {

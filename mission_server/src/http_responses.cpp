@@ -5,7 +5,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace http_detail {

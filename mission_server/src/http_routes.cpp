@@ -7,13 +7,8 @@
 #include "http_internal.hpp"
 #include "swarm/server/schema.hpp"
 
-#ifndef SWARM_VERSION
-#define SWARM_VERSION "0.0.0"
-#endif
-
 namespace swarm::server {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace http_detail;
 

@@ -14,7 +14,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace http_detail;
 

@@ -15,9 +15,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
-using nlohmann::json;
-
 namespace {
 
 /// The oldest OpenSSL error on this thread's queue, as text (and clears the queue).

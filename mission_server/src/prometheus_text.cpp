@@ -9,8 +9,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace service_detail;
 
 std::string MissionService::PrometheusText() {

@@ -8,7 +8,6 @@
 
 namespace swarm::server {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace service_detail;
 

@@ -9,7 +9,6 @@
 namespace swarm::server {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace service_detail;
 
 void MissionService::EmitMissionBatches(std::int64_t real_ns) {
