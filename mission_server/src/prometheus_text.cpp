@@ -1,0 +1,99 @@
+// MissionService: the service's metrics as Prometheus text (GET /metrics; the HTTP layer
+// appends its own).
+#include "swarm/server/service.hpp"
+
+#include <sstream>
+
+#include "prometheus_writer.hpp"
+#include "service_internal.hpp"
+
+namespace swarm::server {
+
+using namespace service_detail;
+
+std::string MissionService::PrometheusText() {
+  const auto counts = registry_->CountByStatus();
+  std::ostringstream o;
+  prometheus::Writer w(o);
+  w.Family("swarm_missions", "gauge", "Missions in the registry by status.");
+  for (const auto& [st, n] : counts) w.Sample("swarm_missions", prometheus::Label("status", ToString(st)), n);
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::int64_t mono = MonoNs();
+  int alive = 0, lost = 0;
+  std::uint64_t deadline = 0, dds_deadline = 0, overruns = 0, leader_losses = 0;
+  for (const auto& [id, a] : agents_) {
+    if (!a->health && !a->latest) continue;
+    (AliveLocked(*a, mono) ? alive : lost)++;
+    if (a->health) {
+      deadline += a->health->deadline_misses;
+      dds_deadline += a->health->dds_deadline_missed;
+      overruns += a->health->loop_overruns;
+      leader_losses += a->health->leader_losses;
+    }
+  }
+  w.Family("swarm_agents", "gauge", "Agents seen on swarm/announce, alive or lost.");
+  w.Sample("swarm_agents", prometheus::Label("state", "alive"), alive);
+  w.Sample("swarm_agents", prometheus::Label("state", "lost"), lost);
+  w.Metric("swarm_agents_alive", "gauge", "Agents alive.", alive);
+  w.Metric("swarm_agents_lost", "gauge", "Agents lost.", lost);
+  w.Metric("swarm_samples_received_total", "counter", "State samples received over DDS.", samples_received_.load());
+  std::map<std::string, std::uint64_t> rej = rejected_;
+  rej["malformed"] += rejected_malformed_.load();
+  rej["overflow"] += rejected_overflow_.load();
+  for (const char* r : {"non_finite", "duplicate", "unknown_agent"}) rej[r] += 0;
+  std::uint64_t rej_total = 0;
+  w.Family("swarm_samples_rejected_total", "counter", "State samples rejected, by reason.");
+  for (const auto& [r, n] : rej) {
+    w.Sample("swarm_samples_rejected_total", prometheus::Label("reason", r), n);
+    rej_total += n;
+  }
+  w.Metric("swarm_announces_rejected_total", "counter",
+           "Announces dropped: not from the participant that writes that agent's state topic (--announce-binding).",
+           announces_rejected_.load());
+  w.Metric("swarm_samples_other_mission_total", "counter",
+           "Samples of a mission the server does not track (not recorded).", samples_other_mission_);
+  w.Metric("swarm_deadline_misses_total", "counter",
+           "Leader-deadline misses reported by the agents (announce/health).", deadline);
+  w.Metric("swarm_dds_deadline_missed_total", "counter", "Requested-deadline-missed events reported by the agents.",
+           dds_deadline);
+  w.Metric("swarm_sample_gaps_total", "counter", "Gaps of more than 3 publish periods in a mission agent's samples.",
+           sample_gaps_);
+  w.Metric("swarm_agent_loop_overruns_total", "counter", "Loop overruns reported by the agents.", overruns);
+  w.Metric("swarm_leader_losses_total", "counter", "Leader losses reported by the agents.", leader_losses);
+  w.Metric("swarm_telemetry_batches_total", "counter", "Telemetry batches built (all streams).", batches_);
+  std::uint64_t dropped = dropped_clients_closed_ + live_.dropped();
+  for (const auto& [id, s] : streams_) dropped += s->dropped();
+  w.Metric("swarm_sse_dropped_clients_total", "counter", "SSE clients dropped for falling behind.", dropped);
+  w.Metric("swarm_dds_qos_incompatible_total", "counter", "Incompatible-QoS events on the server's endpoints.",
+           qos_incompatible_.load());
+  w.Metric("swarm_missions_dispatched_total", "counter", "Missions handed to the agents since the server started.",
+           missions_started_);
+  if (active_ && active_->recorder) {
+    w.Metric("swarm_flightlog_bytes", "gauge", "Bytes written to the active mission's flight log.",
+             active_->recorder->bytes_written());
+  }
+  const StorageStatus st = Storage();
+  std::uint64_t failures = 0;
+  {
+    std::lock_guard<std::mutex> slock(storage_mu_);
+    failures = storage_failures_;
+  }
+  w.Metric("swarm_storage_ok", "gauge", "1 if the data directory takes writes (registry, flight logs), else 0.",
+           st.ok() ? 1 : 0);
+  w.Family("swarm_storage_state", "gauge", "The data directory's state (1 for the current one).");
+  for (const auto s : {StorageStatus::State::kOk, StorageStatus::State::kFull, StorageStatus::State::kReadOnly,
+                       StorageStatus::State::kError}) {
+    w.Sample("swarm_storage_state", prometheus::Label("state", ToString(s)), st.state == s ? 1 : 0);
+  }
+  if (st.free_bytes) {
+    w.Metric("swarm_storage_free_bytes", "gauge", "Bytes available in the data directory's filesystem.",
+             *st.free_bytes);
+  }
+  w.Metric("swarm_storage_deferred_writes", "gauge",
+           "Registry writes waiting for the data directory to be writable.", deferred_.size());
+  w.Metric("swarm_storage_failures_total", "counter", "Times the data directory stopped taking writes.", failures);
+  (void)rej_total;
+  return o.str();
+}
+
+}  // namespace swarm::server
