@@ -149,9 +149,11 @@ EOF
 
 # 2. the compose file's mission
 mission=$(jq -c 'del(."$schema")' "$root/$mission_file")
-followers=$(jq -c '[.formation.slots[].id]' <<<"$mission")
 t_submit=$SECONDS
 id=$(submit "$mission")
+# The effective mission (presets expanded) names the followers in slot order.
+effective=$(get "missions/$id" | jq -c .mission)
+followers=$(jq -c '[.formation.slots[].id]' <<<"$effective")
 st=$(wait_final "$id" 150)
 [[ $st == completed ]] || fail "mission $id ($mission_file) ended '$st'"
 t_first=$((SECONDS - t0))
@@ -160,7 +162,7 @@ check_flight "$id" "$followers"
 
 # 3. again, with the leader's container killed mid-flight
 leader=$(jq -r '.leader.id' <<<"$mission")
-first=$(jq -r '.formation.slots[0].id' <<<"$mission")
+first=$(jq -r '.formation.slots[0].id' <<<"$effective")
 mission2=$(jq -c '.name += "-leader-killed" | .on_leader_loss = "promote"' <<<"$mission")
 c=$(ctr_of "agent$leader")
 restarts0=$("$E" inspect --format '{{.RestartCount}}' "$c")
@@ -193,7 +195,7 @@ while :; do
   sleep 0.5
 done
 log "mission $id2: the leader's container restarted (restart count $("$E" inspect --format '{{.RestartCount}}' "$c")), agent $leader rejoined hovering"
-others=$(jq -c --argjson f "$first" '[.formation.slots[].id | select(. != $f)]' <<<"$mission")
+others=$(jq -c --argjson f "$first" '[.formation.slots[].id | select(. != $f)]' <<<"$effective")
 get agents | jq -e --argjson o "$others" --argjson f "$first" \
   '[.agents[] | select(.id as $i | $o | index($i)) | .health.agent_status == "flying" and .health.leader_id == $f] | all' \
   >/dev/null || fail "mission $id2: followers $others do not fly behind agent $first ($(get agents | jq -c '[.agents[] | {id, role, health: .health.agent_status, leader: .health.leader_id}]'))"
