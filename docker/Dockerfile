@@ -40,6 +40,7 @@ RUN --mount=type=cache,target=/ccache \
  && cmake --build /build -j "$(nproc)" \
  && cmake --install /build --prefix /opt/quadswarm \
  && { ccache --show-stats | grep -E "Hits|Misses|Cacheable" || true; }
+LABEL org.opencontainers.image.title="quadswarm"
 
 # Test stage: `docker build --target test -f docker/Dockerfile .` (scripts/containers.sh
 # fresh-test). The test set-up on the clean system, then the unit tests built and run there.
@@ -73,3 +74,4 @@ USER swarm
 WORKDIR /home/swarm
 EXPOSE 8080 11811/udp
 CMD ["swarm_server", "--help"]
+LABEL org.opencontainers.image.title="quadswarm"

@@ -129,6 +129,8 @@ build_target() {                # build_target STAGE TAG
     podman build "${args[@]}" --target "$stage" -t "$tag" "$root"
   fi
   say "built $tag in $(( $(date +%s) - t0 )) s"
+  # The images this replaced (untagged now), and only the project's own.
+  "$engine" image prune -f --filter label=org.opencontainers.image.title=quadswarm >/dev/null 2>&1 || true
 }
 
 sizes() {
