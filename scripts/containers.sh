@@ -61,13 +61,14 @@ base_image() {
     else
       local dir
       dir="$(mktemp -d /var/tmp/quadswarm-rootfs.XXXXXX)"
-      # shellcheck disable=SC2064
-      trap "$SUDO rm -rf '$dir'" RETURN
       say "no registry answers: making $base_ref:bookworm with debootstrap (minbase, a few minutes)"
-      $SUDO debootstrap --variant=minbase bookworm "$dir" http://deb.debian.org/debian >"$dir.log" 2>&1 \
-        || { tail -20 "$dir.log" >&2; rm -f "$dir.log"; die "debootstrap failed"; }
-      rm -f "$dir.log"
+      if ! $SUDO debootstrap --variant=minbase bookworm "$dir" http://deb.debian.org/debian >"$dir.log" 2>&1; then
+        tail -20 "$dir.log" >&2
+        $SUDO rm -rf "$dir" "$dir.log"
+        die "debootstrap failed"
+      fi
       $SUDO tar -C "$dir" -c . | podman import -q - "$base_ref:bookworm" >/dev/null
+      $SUDO rm -rf "$dir" "$dir.log"
       say "made $base_ref:bookworm"
     fi
   fi
@@ -114,7 +115,7 @@ prepare_engine() {
 
 build_args() {
   local args=(-f "$root/docker/Dockerfile" --force-rm)
-  [[ -s /etc/ssl/certs/ca-certificates.crt ]] && args+=(--secret id=ca,src=/etc/ssl/certs/ca-certificates.crt)
+  [[ -s /etc/ssl/certs/ca-certificates.crt ]] && args+=(--secret "id=ca,src=/etc/ssl/certs/ca-certificates.crt")
   printf '%s\n' "${args[@]}"
 }
 
