@@ -14,7 +14,7 @@ add_library(swarm_dds STATIC
 )
 add_library(swarm::dds ALIAS swarm_dds)
 target_include_directories(swarm_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(swarm_dds PUBLIC swarm::core swarm::idl fastrtps spdlog::spdlog Threads::Threads
+target_link_libraries(swarm_dds PUBLIC swarm::core swarm::idl swarm::flightlog fastrtps spdlog::spdlog Threads::Threads
                                 PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto swarm::warnings)
 target_compile_definitions(swarm_dds PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 

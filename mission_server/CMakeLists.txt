@@ -39,7 +39,7 @@ add_library(swarm_server_lib STATIC
 add_library(swarm::server ALIAS swarm_server_lib)
 target_include_directories(swarm_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarm_server_lib
-  PUBLIC swarm::core swarm::flightlog swarm::dds swarm::simlib nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC swarm::core swarm::flightlog swarm::dds nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE SQLite::SQLite3 spdlog::spdlog swarm::warnings)
 target_compile_definitions(swarm_server_lib PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
@@ -66,3 +66,7 @@ target_compile_definitions(swarm_server PRIVATE SWARM_VERSION="${PROJECT_VERSION
                                                 SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 install(TARGETS swarm_server RUNTIME DESTINATION bin)
+
+# The server records and exports flight logs with swarm::flightlog alone: the in-process
+# simulator (swarm::simlib) is not part of it.
+swarm_check_link_closure(swarm_server "swarm_sim_lib|simlib")

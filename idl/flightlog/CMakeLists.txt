@@ -1,4 +1,5 @@
-# swarm::flightlog: the protobuf flight-log codec (flightlog.proto). The C++ code is
+# swarm::flightlog: the recordings. The protobuf flight-log codec (flightlog.proto) and the
+# CSV of agent samples (csv.hpp) that every CSV of samples uses. The protobuf C++ code is
 # generated at build time and compiled in its own target without the strict warnings.
 set(_fl_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(_fl_out_dir ${_fl_gen_dir}/swarm/flightlog)
@@ -20,7 +21,7 @@ target_include_directories(swarm_flightlog_proto PRIVATE ${_fl_out_dir})
 target_include_directories(swarm_flightlog_proto SYSTEM PUBLIC ${_fl_gen_dir})
 target_link_libraries(swarm_flightlog_proto PUBLIC protobuf::libprotobuf)
 
-add_library(swarm_flightlog STATIC src/flightlog.cpp)
+add_library(swarm_flightlog STATIC src/flightlog.cpp src/csv.cpp)
 add_library(swarm::flightlog ALIAS swarm_flightlog)
 target_include_directories(swarm_flightlog PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarm_flightlog

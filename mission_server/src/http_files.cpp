@@ -3,30 +3,18 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 #include "http_internal.hpp"
+#include "swarm/flightlog/csv.hpp"
+#include "swarm/flightlog/flightlog.hpp"
 #include "swarm/server/static_files.hpp"
-#include "swarm/sim/outputs.hpp"
 
 namespace swarm::server {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace http_detail;
-
-namespace {
-
-std::string RandomSuffix() {
-  static std::atomic<std::uint64_t> n{0};
-  std::random_device rd;
-  return std::to_string(rd()) + "-" + std::to_string(n.fetch_add(1));
-}
-
-}  // namespace
 
 // ---- log download ----------------------------------------------------------------------
 
@@ -40,38 +28,21 @@ void HttpApi::Impl::ServeLog(Ctx& c) {
   }
   const fs::path log = svc.LogFile(id);
   if (format == "csv") {
+    // Into memory, not streamed: the status (500 for a corrupt log) and X-Swarm-Log-Truncated
+    // are known only once the whole log is read.
+    std::ostringstream body;
     bool truncated = false;
-    sim::FlightRecording rec;
     try {
-      rec = sim::ReadRecording(log, &truncated);
+      flightlog::Reader reader(log);
+      flightlog::WriteCsv(reader, body);
+      truncated = reader.truncated();
     } catch (const std::exception& e) {
       throw ApiError(500, "corrupt_flight_log", std::string("cannot read the flight log: ") + e.what(), "url.id");
     }
-    const fs::path tmp = svc.options().data_dir / "tmp" / (id + "-" + RandomSuffix() + ".csv");
-    std::string body;
-    try {
-      sim::WriteTelemetryCsv(rec, tmp);
-      std::ifstream in(tmp, std::ios::binary);
-      std::ostringstream ss;
-      ss << in.rdbuf();
-      body = ss.str();
-    } catch (const std::exception& e) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      if (const StorageStatus st = svc.Storage(); !st.ok()) {
-        throw ApiError(503, StorageErrorCode(st.state),
-                       "CSV export needs room in the data directory: " + st.message +
-                           "; the protobuf log (format=protobuf) is served without it",
-                       "", json{{"storage", ToString(st.state)}});
-      }
-      throw ApiError(500, "internal", std::string("CSV export failed: ") + e.what(), "");
-    }
-    std::error_code ec;
-    fs::remove(tmp, ec);
     c.res.status = 200;
     c.res.set_header("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
     c.res.set_header("X-Swarm-Log-Truncated", truncated ? "true" : "false");
-    c.res.set_content(body, "text/csv; charset=utf-8");
+    c.res.set_content(body.str(), "text/csv; charset=utf-8");
     return;
   }
   std::error_code ec;

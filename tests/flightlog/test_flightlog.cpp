@@ -1,4 +1,5 @@
-// swarm::flightlog: proto conversions, Writer/Reader round trip, truncation and corruption.
+// swarm::flightlog: proto conversions, Writer/Reader round trip, truncation and corruption;
+// the CSV of agent samples (csv.hpp).
 // Tolerances: none; every value must come back bit for bit (doubles are stored as doubles).
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/zero_copy_stream_impl.h>
@@ -12,9 +13,11 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/flightlog/flightlog.pb.h"
 
@@ -478,4 +481,104 @@ TEST(FlightLog, WriterMisuseAndBadInput) {
   ASSERT_TRUE(r.Next(rec));
   ExpectSameSample(MakeSample(1), rec.state.sample);
   EXPECT_FALSE(r.Next(rec));
+}
+
+// --- CSV ----------------------------------------------------------------------------------
+
+TEST(FlightLogCsv, RoundTripIsExactWithAndWithoutOptionalCells) {
+  std::ostringstream out;
+  std::vector<fl::CsvRow> in;
+  {
+    fl::CsvWriter w(out, 0);
+    for (int k = 0; k < 20; ++k) {
+      fl::CsvRow r;
+      r.sample = MakeSample(k);
+      if (k % 2 == 0) r.true_error_m = Vec3(1e-17 * k, -0.0, 1.0 / 7.0);
+      if (k % 3 == 0) {
+        const std::uint64_t base = 0xfedcba9876543210ULL;
+        r.mission_id = base + static_cast<unsigned>(k);
+        r.stamp_ns = -1'800'000'000'000'000'001LL - k;
+      }
+      w.Write(r);
+      in.push_back(r);
+    }
+  }
+  const std::string text = out.str();
+  EXPECT_EQ(text.substr(0, text.find('\n')), fl::CsvHeader());
+  EXPECT_EQ(fl::CsvColumns().size(), 53U);
+  EXPECT_EQ(fl::CsvColumns()[1], "agent_id");
+  std::istringstream back_in(text);
+  bool truncated = true;
+  const auto back = fl::ReadCsv(back_in, "mem", &truncated);
+  EXPECT_FALSE(truncated);
+  ASSERT_EQ(back.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    SCOPED_TRACE(i);
+    ExpectSameSample(back[i].sample, in[i].sample);
+    ASSERT_EQ(back[i].true_error_m.has_value(), in[i].true_error_m.has_value());
+    if (in[i].true_error_m) {
+      EXPECT_TRUE(SameBits(*back[i].true_error_m, *in[i].true_error_m));
+    }
+    EXPECT_EQ(back[i].mission_id, in[i].mission_id);
+    EXPECT_EQ(back[i].stamp_ns, in[i].stamp_ns);
+  }
+  // Role and status are text.
+  EXPECT_NE(text.find(",follower,hovering,"), std::string::npos);
+
+  // A last line cut short is dropped; the rows before it stay.
+  std::istringstream cut(text.substr(0, text.size() - 5));
+  const auto rows = fl::ReadCsv(cut, "mem", &truncated);
+  EXPECT_TRUE(truncated);
+  EXPECT_EQ(rows.size(), in.size() - 1);
+}
+
+TEST(FlightLogCsv, MalformedInputThrowsNamingTheLine) {
+  std::istringstream bad_header("t_s,agent\n");
+  EXPECT_THROW(fl::ReadCsv(bad_header, "x.csv"), std::runtime_error);
+  std::ostringstream out;
+  {
+    fl::CsvWriter w(out);
+    fl::CsvRow r;
+    r.sample = MakeSample(1);
+    w.Write(r);
+  }
+  std::string text = out.str();
+  const std::size_t role = text.find(",leader,");
+  ASSERT_NE(role, std::string::npos);
+  std::string unknown = text;
+  unknown.replace(role, 8, ",admiral,");
+  std::istringstream in(unknown);
+  try {
+    fl::ReadCsv(in, "x.csv");
+    ADD_FAILURE() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("x.csv:2: column role"), std::string::npos) << e.what();
+  }
+  std::istringstream extra(text.substr(0, text.size() - 1) + ",1\n");
+  EXPECT_THROW(fl::ReadCsv(extra, "x.csv"), std::runtime_error);
+}
+
+TEST(FlightLogCsv, WriteCsvOfALogHasARowPerStateRecord) {
+  TempDir dir;
+  const fs::path file = dir.path() / "f.swarmlog";
+  {
+    fl::Writer w(file);
+    w.WriteHeader(MakeHeader());
+    const Vec3 truth(0.5, -0.25, 0.125);
+    w.Write(MakeSample(0), &truth);
+    w.WriteEvent(0.5, "status_change", "{}");
+    w.Write(MakeSample(1));
+    w.Close();
+  }
+  fl::Reader r(file);
+  std::ostringstream out;
+  EXPECT_EQ(fl::WriteCsv(r, out), 2U);
+  std::istringstream in(out.str());
+  const auto rows = fl::ReadCsv(in, "log");
+  ASSERT_EQ(rows.size(), 2U);
+  ExpectSameSample(rows[0].sample, MakeSample(0));
+  ASSERT_TRUE(rows[0].true_error_m.has_value());
+  EXPECT_TRUE(SameBits(*rows[0].true_error_m, Vec3(0.5, -0.25, 0.125)));
+  EXPECT_FALSE(rows[1].true_error_m.has_value());
+  EXPECT_FALSE(rows[1].mission_id.has_value());
 }

@@ -13,6 +13,7 @@
 #include <set>
 
 #include "swarm/core/mission.hpp"
+#include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -178,15 +179,14 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
     for (const int aid : mission.AgentIds()) EXPECT_GE(per_agent[aid], 2400) << "agent " << aid;
     EXPECT_TRUE(statuses.count("running") && statuses.count("completed"));
 
-    // CSV export: the simulator's columns, a row per recorded sample.
+    // CSV export: flightlog's CSV of agent samples (the simulator's columns), a row per
+    // recorded sample.
     const Reply csv = Get(*lc, "/api/v1/missions/" + id + "/log?format=csv");
     ASSERT_EQ(csv.status, 200);
     std::istringstream lines(csv.text);
     std::string header;
     std::getline(lines, header);
-    std::string expect;
-    for (const auto& col : sim::TelemetryCsvColumns()) expect += (expect.empty() ? "" : ",") + col;
-    EXPECT_EQ(header, expect);
+    EXPECT_EQ(header, flightlog::CsvHeader());
     std::map<int, int> csv_rows;
     std::string line;
     while (std::getline(lines, line)) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "swarm/core/mission.hpp"
+#include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -238,12 +239,13 @@ TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
   const std::vector<std::string> lines = Split(ReadAll(file), '\n');
   ASSERT_EQ(lines.size(), rec.records.size() + 2);  // header, rows, "" after the final newline
   EXPECT_TRUE(lines.back().empty());
-  const auto& cols = swarm::sim::TelemetryCsvColumns();
+  const auto& cols = swarm::flightlog::CsvColumns();
   EXPECT_EQ(Split(lines[0], ','), cols);
-  EXPECT_EQ(cols.size(), 51U);
+  EXPECT_EQ(cols.size(), 53U);
   for (const char* c :
        {"t_s", "p_x_m", "v_z_m_s", "a_ref_y_m_s2", "psi_rad", "omega_b_x_rad_s", "rotor4_rad_s",
-        "u1_n", "u4_n_m", "theta_cmd_rad", "s_psi", "p_ref_z_m", "true_error_x_m"}) {
+        "u1_n", "u4_n_m", "theta_cmd_rad", "s_psi", "p_ref_z_m", "true_error_x_m", "mission_id",
+        "stamp_ns"}) {
     EXPECT_NE(std::find(cols.begin(), cols.end(), c), cols.end()) << c;
   }
 
@@ -253,9 +255,12 @@ TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
     ASSERT_EQ(f.size(), cols.size()) << "row " << i;
     EXPECT_EQ(f[3], swarm::core::ToString(r.s.role));
     EXPECT_EQ(f[4], swarm::core::ToString(r.s.status));
+    // mission_id and stamp_ns (the last two) belong to an agent's record: empty here.
+    EXPECT_EQ(f[f.size() - 2], "");
+    EXPECT_EQ(f[f.size() - 1], "");
     const std::vector<double> want = NumericFields(r);
     std::size_t w = 0;
-    for (std::size_t c = 0; c < f.size(); ++c) {
+    for (std::size_t c = 0; c + 2 < f.size(); ++c) {
       if (c == 3 || c == 4) continue;
       double v = 0.0;
       const auto res = std::from_chars(f[c].data(), f[c].data() + f[c].size(), v);

@@ -1,14 +1,17 @@
 // CSV record of the samples an agent published (swarm_agent --record FILE): one line per
-// published sample, full double precision, so that runs can be compared sample for sample
-// (lockstep vs the in-process sim, tests/agent/).
+// published sample in swarm::flightlog's CSV of agent samples (flightlog/csv.hpp, the
+// columns of swarm_sim's telemetry.csv), full precision, so that runs can be compared
+// sample for sample (lockstep vs the in-process sim, tests/agent/).
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
+#include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "swarm/core/agent_sample.hpp"
+#include "swarm/flightlog/csv.hpp"
 
 namespace swarm::dds {
 
@@ -29,12 +32,12 @@ class SampleRecorder {
   void Flush();
 
  private:
-  std::FILE* f_ = nullptr;
+  std::ofstream out_;
+  std::optional<flightlog::CsvWriter> csv_;
 };
 
-/// The CSV header line (without newline).
-std::string RecordHeader();
-/// Reads a record file; throws std::runtime_error naming the line on malformed input.
+/// Reads a record file; throws std::runtime_error naming the line on malformed input. A
+/// truncated last line (the agent killed mid-write) is dropped.
 std::vector<RecordRow> ReadRecord(const std::string& path);
 
 }  // namespace swarm::dds

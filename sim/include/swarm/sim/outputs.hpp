@@ -12,9 +12,10 @@
 
 namespace swarm::sim {
 
-/// One row per record: t_s, agent_id, role, status, position, velocity, attitude, commands,
-/// surfaces, reference, true error (columns named with units). Written atomically
-/// (temporary file + rename).
+/// One row per record in swarm::flightlog's CSV of agent samples (flightlog::CsvColumns():
+/// t_s, agent_id, role, status, position, velocity, attitude, commands, surfaces, reference,
+/// error, true error; mission_id and stamp_ns empty). Written atomically (temporary file +
+/// rename).
 void WriteTelemetryCsv(const FlightRecording& rec, const std::filesystem::path& file);
 
 /// The flight log of rec (swarm::flightlog format, mission_json = core::ToJson(mission)), with
@@ -29,9 +30,6 @@ void WriteFlightLogFile(const FlightRecording& rec, const std::filesystem::path&
 /// crash yields the records before the cut, and sets *truncated (if given). Throws
 /// flightlog::FlightLogError for a corrupt log.
 FlightRecording ReadRecording(const std::filesystem::path& file, bool* truncated = nullptr);
-
-/// Column names of the telemetry CSV, in order (units in the names).
-const std::vector<std::string>& TelemetryCsvColumns();
 
 /// Writes the plots into dir and returns the file names written:
 /// trajectories_3d.svg (3-D view with formation snapshots), position.svg and attitude.svg
