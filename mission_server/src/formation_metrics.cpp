@@ -4,18 +4,9 @@
 #include <cmath>
 
 #include "swarm/core/formation.hpp"
+#include "swarm/core/leader_estimator.hpp"
 
 namespace swarm::server {
-
-std::string_view ToString(SampleVerdict v) {
-  switch (v) {
-    case SampleVerdict::kAccepted: return "accepted";
-    case SampleVerdict::kUnknownAgent: return "unknown_agent";
-    case SampleVerdict::kNonFinite: return "non_finite";
-    case SampleVerdict::kDuplicate: return "duplicate";
-  }
-  return "unknown";
-}
 
 namespace {
 
@@ -62,7 +53,7 @@ void FormationMetrics::Add(const core::AgentSample& s, std::int64_t stamp_ns, st
   Agent& a = agents_.at(s.agent_id);
   a.last_seq = std::max<std::int64_t>(a.last_seq, s.seq);
   newest_t_s_ = std::max(newest_t_s_, s.t_s);
-  a.history.push_back({s.t_s, s.p_W, s.v_W, s.a_ref_W, s.euler_rad.z(), s.yaw_rate_rad_s});
+  a.history.push_back(core::PointOf(s));
   while (!a.history.empty() && a.history.front().t_s < s.t_s - kHistory_s) a.history.pop_front();
 
   const bool follows_mission_leader =
@@ -93,7 +84,7 @@ void FormationMetrics::Flush(bool force, std::vector<ProcessedSample>& out) {
 
 void FormationMetrics::Drain(Agent& f, bool force, std::vector<ProcessedSample>& out) {
   const auto lit = agents_.find(mission_.leader_id);
-  const std::deque<LeaderPoint>* hist = lit != agents_.end() ? &lit->second.history : nullptr;
+  const std::deque<core::LeaderPoint>* hist = lit != agents_.end() ? &lit->second.history : nullptr;
   while (!f.waiting.empty()) {
     const core::AgentSample& w = f.waiting.front().first;
     const double t = w.t_s;
@@ -101,34 +92,18 @@ void FormationMetrics::Drain(Agent& f, bool force, std::vector<ProcessedSample>&
     bool complete = false;
     if (hist != nullptr && !hist->empty()) {
       const auto b = std::lower_bound(hist->begin(), hist->end(), t,
-                                      [](const LeaderPoint& p, double x) { return p.t_s < x; });
+                                      [](const core::LeaderPoint& p, double x) { return p.t_s < x; });
       if (b != hist->end()) {
         complete = true;  // the leader is past t: interpolate, or extrapolate back from b
         if (b != hist->begin() && b->t_s - std::prev(b)->t_s <= kMaxBracket_s) {
-          const LeaderPoint& p0 = *std::prev(b);
-          const LeaderPoint& p1 = *b;
-          const double span = p1.t_s - p0.t_s;
-          const double u = span > 0.0 ? (t - p0.t_s) / span : 0.0;
-          core::LeaderEstimate e;
-          e.p_W = p0.p + u * (p1.p - p0.p);
-          e.v_W = p0.v + u * (p1.v - p0.v);
-          e.a_ref_W = p0.a_ref + u * (p1.a_ref - p0.a_ref);
-          e.yaw_rad = core::WrapAngle(p0.yaw + u * core::WrapAngle(p1.yaw - p0.yaw));
-          e.yaw_rate_rad_s = p0.yaw_rate + u * (p1.yaw_rate - p0.yaw_rate);
-          est = e;
+          est = core::Interpolate(*std::prev(b), *b, t);
         } else if (b->t_s - t <= kMaxExtrapolate_s) {
-          const double dt = t - b->t_s;  // <= 0
-          est = core::LeaderEstimate{b->p + b->v * dt + 0.5 * b->a_ref * dt * dt, b->v + b->a_ref * dt, b->a_ref,
-                                     core::WrapAngle(b->yaw + b->yaw_rate * dt), b->yaw_rate};
+          est = core::Extrapolate(*b, t - b->t_s);  // back in time
         }
       } else if (force || newest_t_s_ - t > horizon_s_) {
         complete = true;  // the leader fell silent: extrapolate its last state, if recent
-        const LeaderPoint& l = hist->back();
-        const double dt = t - l.t_s;
-        if (dt <= kMaxExtrapolate_s) {
-          est = core::LeaderEstimate{l.p + l.v * dt + 0.5 * l.a_ref * dt * dt, l.v + l.a_ref * dt, l.a_ref,
-                                     core::WrapAngle(l.yaw + l.yaw_rate * dt), l.yaw_rate};
-        }
+        const core::LeaderPoint& l = hist->back();
+        if (t - l.t_s <= kMaxExtrapolate_s) est = core::Extrapolate(l, t - l.t_s);
       }
     } else if (force || newest_t_s_ - t > horizon_s_) {
       complete = true;

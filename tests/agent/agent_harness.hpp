@@ -32,6 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "swarm/core/formation.hpp"
+#include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/participant.hpp"
@@ -187,14 +188,7 @@ inline std::optional<core::LeaderEstimate> LeaderAt(const std::vector<dds::Recor
   const auto& b = it->s;
   const auto& a = std::prev(it)->s;
   if (b.t_s - a.t_s > 0.05) return std::nullopt;  // a gap (the leader was not running)
-  const double w = b.t_s > a.t_s ? (t - a.t_s) / (b.t_s - a.t_s) : 0.0;
-  core::LeaderEstimate e;
-  e.p_W = a.p_W + w * (b.p_W - a.p_W);
-  e.v_W = a.v_W + w * (b.v_W - a.v_W);
-  e.a_ref_W = a.a_ref_W + w * (b.a_ref_W - a.a_ref_W);
-  e.yaw_rad = core::WrapAngle(a.euler_rad.z() + w * core::WrapAngle(b.euler_rad.z() - a.euler_rad.z()));
-  e.yaw_rate_rad_s = a.yaw_rate_rad_s + w * (b.yaw_rate_rad_s - a.yaw_rate_rad_s);
-  return e;
+  return core::Interpolate(core::PointOf(a), core::PointOf(b), t);
 }
 
 struct ErrorSample {

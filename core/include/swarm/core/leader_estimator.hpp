@@ -1,5 +1,8 @@
 // A follower's view of its leader: validates incoming samples, extrapolates the latest one by
 // its age and low-passes yaw and yaw rate. MATH.md §7; ARCHITECTURE.md "Faults".
+// Also the leader-state interpolation and extrapolation that every consumer of leader
+// samples uses (the estimator, the server's formation metrics, the tests' error analysis),
+// and the one verdict on a received sample.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +12,8 @@
 
 namespace swarm::core {
 
+/// What a receiver makes of a sample: LeaderEstimator::Offer (a follower) and the mission
+/// server's FormationMetrics::Check (any agent of the mission).
 enum class SampleVerdict : std::uint8_t {
   kAccepted,
   kDuplicate,  ///< already seen (same time stamp): ignored, not counted
@@ -16,9 +21,29 @@ enum class SampleVerdict : std::uint8_t {
   kOutOfOrder,
   kImplausible,  ///< out of range, from the future, or a jump no quadrotor can make
   kWrongSender,
+  kUnknownAgent,  ///< from an agent the mission does not have (the server; after the others,
+                  ///< so that AgentCore's counts indexed by the estimator's verdicts stay 6)
 };
 
 std::string_view ToString(SampleVerdict v);
+
+/// The kinematic state a leader sample carries, at its time.
+struct LeaderPoint {
+  double t_s = 0.0;
+  Vec3 p_W = Vec3::Zero();
+  Vec3 v_W = Vec3::Zero();
+  Vec3 a_ref_W = Vec3::Zero();
+  double yaw_rad = 0.0;
+  double yaw_rate_rad_s = 0.0;
+};
+
+LeaderPoint PointOf(const AgentSample& s);
+/// The state `dt_s` after p (before it for dt_s < 0): constant reference acceleration, yaw
+/// advanced by its rate.
+LeaderEstimate Extrapolate(const LeaderPoint& p, double dt_s);
+/// The state at t_s on the straight line from p0 to p1 (yaw the short way round); p0 itself
+/// when p1 is not later than p0.
+LeaderEstimate Interpolate(const LeaderPoint& p0, const LeaderPoint& p1, double t_s);
 
 struct LeaderEstimatorParams {
   double yaw_filter_tau_s = 0.1;

@@ -18,13 +18,15 @@
 #include <vector>
 
 #include "swarm/core/agent_sample.hpp"
+#include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/metrics.hpp"
 #include "swarm/core/mission.hpp"
 
 namespace swarm::server {
 
-enum class SampleVerdict : std::uint8_t { kAccepted, kUnknownAgent, kNonFinite, kDuplicate };
-std::string_view ToString(SampleVerdict v);
+/// Check's verdicts: kAccepted, kUnknownAgent, kNonFinite, kDuplicate (not newer than the
+/// agent's last sample).
+using core::SampleVerdict;
 
 struct ProcessedSample {
   core::AgentSample s{};
@@ -57,17 +59,12 @@ class FormationMetrics {
   [[nodiscard]] std::uint64_t processed() const { return processed_; }
 
  private:
-  struct LeaderPoint {
-    double t_s;
-    core::Vec3 p, v, a_ref;
-    double yaw, yaw_rate;
-  };
   struct Agent {
     int id = 0;
     std::size_t index = 0;  ///< into metrics_
     const core::SlotSpec* slot = nullptr;
     std::int64_t last_seq = -1;
-    std::deque<LeaderPoint> history;       ///< the last ~2 s, for followers of this agent
+    std::deque<core::LeaderPoint> history;       ///< the last ~2 s, for followers of this agent
     std::deque<std::pair<core::AgentSample, std::int64_t>> waiting;  ///< follower samples (and stamps) waiting for their leader
   };
 
