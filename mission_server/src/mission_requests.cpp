@@ -5,7 +5,6 @@
 
 #include <algorithm>
 
-#include "mission_prescan.hpp"
 #include "service_internal.hpp"
 
 namespace swarm::server {
@@ -17,7 +16,8 @@ using namespace service_detail;
 
 json MissionService::Submit(std::string_view body) {
   core::Mission m;
-  if (body.size() <= core::kMaxMissionTextBytes) MissionPreScan::Check(body);
+  // core's parser is linear and bounds the text while parsing (size, nesting, values, array
+  // lengths: core::ParseMissionText), so the body goes to it as it is.
   try {
     m = core::ParseMissionText(body);
   } catch (const core::MissionError& e) {
