@@ -26,6 +26,7 @@
 #include <spdlog/spdlog.h>
 
 #include "swarm/dds/agent_runner.hpp"
+#include "swarm/dds/cli.hpp"
 
 namespace {
 
@@ -113,25 +114,14 @@ int AgentMain(int argc, char** argv) {
   app.add_option("--id", o.agent_id, "agent id (the mission names the leader and each slot's id)")
       ->required()
       ->check(CLI::Range(0, 65535));
-  app.add_option("--domain", o.dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  dds::SecurityFlags security;
+  dds::AddParticipantFlags(app, o.dds, security, "default: agent<id>");
   app.add_option("--rate-hz", o.rate_hz, "state publish rate = loop wake rate [Hz]")
       ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   app.add_option("--mode", mode, "realtime: paced on the monotonic clock; lockstep: driven by swarm/clock")
       ->check(CLI::IsMember({"realtime", "lockstep"}))
       ->capture_default_str();
-  app.add_option("--profile", o.dds.profile_file, "Fast DDS XML profiles file (agent/profiles/*.xml)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--discovery-server", o.dds.discovery_server,
-                 "HOST:PORT of a Fast DDS Discovery Server (fastdds discovery -i ID -l HOST -p PORT)");
-  app.add_option("--discovery-server-id", o.dds.discovery_server_id, "the server's id (-i), default 0")
-      ->check(CLI::Range(0, 255));
-  std::string security_dir, security_identity;
-  auto* sec = app.add_option("--security-dir", security_dir,
-                             "DDS Security: a PKI directory made by scripts/make_pki.sh (docs/security.md)")
-                  ->check(CLI::ExistingDirectory);
-  app.add_option("--security-identity", security_identity, "identity in --security-dir (default: agent<id>)")
-      ->needs(sec);
   app.add_option("--log-level", level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -170,10 +160,7 @@ int AgentMain(int argc, char** argv) {
     return 2;
   }
   o.mode = mode == "lockstep" ? dds::Mode::kLockstep : dds::Mode::kRealtime;
-  if (!security_dir.empty()) {
-    o.dds.security =
-        dds::SecurityFilesIn(security_dir, security_identity.empty() ? dds::AgentIdentity(o.agent_id) : security_identity);
-  }
+  dds::ApplySecurityFlags(security, o.dds, dds::AgentIdentity(o.agent_id));
   o.start_m = core::Vec3(start[0], start[1], start[2]);
   spdlog::set_level(spdlog::level::from_str(level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e [%^%l%$] %v");

@@ -35,6 +35,7 @@
 #include "swarm/core/mission.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/health_json.hpp"
+#include "swarm/dds/cli.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
 
@@ -55,8 +56,7 @@ std::int64_t RealNs() {
 struct Common {
   dds::ParticipantOptions dds;
   std::string log_level = "warn";
-  std::string security_dir;
-  std::string security_identity = "ctl";
+  dds::SecurityFlags security{"", "ctl"};
 };
 
 /// Announces seen so far, by agent id.
@@ -446,16 +446,7 @@ int RunWatch(const Common& c, double duration_s, bool json) {
 }
 
 void AddCommon(CLI::App* app, Common& c) {
-  app->add_option("--domain", c.dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-  app->add_option("--profile", c.dds.profile_file, "Fast DDS XML profiles file")->check(CLI::ExistingFile);
-  app->add_option("--discovery-server", c.dds.discovery_server, "HOST:PORT of a Fast DDS Discovery Server");
-  app->add_option("--discovery-server-id", c.dds.discovery_server_id, "the server's id (-i)")->check(CLI::Range(0, 255));
-  auto* sec = app->add_option("--security-dir", c.security_dir,
-                              "DDS Security: a PKI directory made by scripts/make_pki.sh (docs/security.md)")
-                  ->check(CLI::ExistingDirectory);
-  app->add_option("--security-identity", c.security_identity, "identity in --security-dir")
-      ->capture_default_str()
-      ->needs(sec);
+  dds::AddParticipantFlags(*app, c.dds, c.security);
   app->add_option("--log-level", c.log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
 }
@@ -527,9 +518,7 @@ int CtlMain(int argc, char** argv) {
     return 2;
   }
   spdlog::set_level(spdlog::level::from_str(common.log_level));
-  if (!common.security_dir.empty()) {
-    common.dds.security = dds::SecurityFilesIn(common.security_dir, common.security_identity);
-  }
+  dds::ApplySecurityFlags(common.security, common.dds);
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);

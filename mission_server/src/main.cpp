@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "swarm/dds/cli.hpp"
 #include "swarm/server/dds_bridge.hpp"
 #include "swarm/server/http_api.hpp"
 #include "swarm/server/service.hpp"
@@ -88,19 +89,8 @@ int ServerMain(int argc, char** argv) {
   app.add_flag("--auth-reads", http.auth_reads, "require the token for reads (GET) too");
   app.add_option("--tls-cert", http.tls_cert, "serve HTTPS with this PEM certificate (chain); needs --tls-key");
   app.add_option("--tls-key", http.tls_key, "the PEM private key of --tls-cert");
-  app.add_option("--domain", dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-  app.add_option("--profile", dds.profile_file, "Fast DDS XML profiles file (agent/profiles/*.xml)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--discovery-server", dds.discovery_server, "HOST:PORT of a Fast DDS Discovery Server");
-  app.add_option("--discovery-server-id", dds.discovery_server_id, "the discovery server's id (-i)")
-      ->check(CLI::Range(0, 255));
-  std::string security_dir, security_identity = "server";
-  auto* sec = app.add_option("--security-dir", security_dir,
-                             "DDS Security: a PKI directory made by scripts/make_pki.sh (docs/security.md)")
-                  ->check(CLI::ExistingDirectory);
-  app.add_option("--security-identity", security_identity, "identity in --security-dir")
-      ->capture_default_str()
-      ->needs(sec);
+  dds::SecurityFlags security{"", "server"};
+  dds::AddParticipantFlags(app, dds, security);
   std::string announce_binding = "auto";
   app.add_option("--announce-binding", announce_binding,
                  "believe an agent's announce only from the participant that writes its state topic: "
@@ -198,7 +188,7 @@ int ServerMain(int argc, char** argv) {
   svc.domain_id = dds.domain_id;
   svc.producer = "swarm_server";
   dds.name = "swarm_server";
-  if (!security_dir.empty()) dds.security = dds::SecurityFilesIn(security_dir, security_identity);
+  dds::ApplySecurityFlags(security, dds);
   svc.announce_binding = announce_binding == "on" || (announce_binding == "auto" && dds.security.has_value());
   std::unique_ptr<server::MissionService> service;
   std::unique_ptr<server::DdsBridge> bridge;
@@ -220,7 +210,7 @@ int ServerMain(int argc, char** argv) {
                 SWARM_VERSION, scheme, http.bind.c_str(), port, scheme, host.c_str(), port, fs::absolute(data_dir).c_str(),
                 no_dds ? "off"
                        : ("domain " + std::to_string(dds.domain_id) +
-                          (dds.security ? " (DDS Security, identity " + security_identity + ")" : std::string()))
+                          (dds.security ? " (DDS Security, identity " + security.identity + ")" : std::string()))
                              .c_str(),
                 http.token.empty() ? "none" : (http.auth_reads ? "bearer token (all)" : "bearer token (mutating)"),
                 http.web_dir.empty() ? "(none: index page)" : http.web_dir.c_str());
