@@ -17,7 +17,7 @@ endfunction()
 
 swarm_add_gtest(test_core_unit LABEL unit
   SOURCES core/test_physics.cpp core/test_controllers.cpp core/test_formation.cpp
-          core/test_alloc.cpp core/test_agent_core.cpp
+          core/test_alloc.cpp core/test_agent_core.cpp core/test_leader_supervisor.cpp
   LIBS swarm::core)
 swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_trajectory.cpp

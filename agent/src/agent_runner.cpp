@@ -95,6 +95,13 @@ class RateLimit {
   std::uint64_t suppressed_ = 0;
 };
 
+/// What an agent's announce tells a peer's leader supervision.
+struct Announced {
+  std::int64_t mono_ns = 0;  ///< when it was received
+  std::uint64_t mission_id = 0;
+  bool leads = false;  ///< role leader, status flying
+};
+
 struct LeaderMsg {
   AgentSample s{};
   std::uint64_t mission_id = 0;
@@ -130,12 +137,13 @@ struct AgentRunner::Impl {
   void UpdateLeaderReader();
   void IoLoop();
   void CreateLeaderReader(int agent_id);  // io thread
-  void DeclareLeaderLost(const char* cause);
+  void ReportLeaderLoss();
+  [[nodiscard]] double MissionTime(std::int64_t mono_ns) const { return static_cast<double>(mono_ns - mono0_ns_) * 1e-9; }
+  [[nodiscard]] std::uint64_t DeadlineMisses() const { return deadline_misses_before_ + core_->leader_stale_episodes(); }
   // Real-time stepping.
   void StepTo(double t_target_s);
   const AgentSample* NextLeaderSample(double t_s, double t_target_s);
   void Publish(const AgentSample& s);
-  bool NewerSamplePending(double t_s, double t_target_s) const;
   void WaitForLeaderCatchUp(double t_target_s);
   bool FrameDueLocked() const;  // in_.mu held
   void Announce();
@@ -172,9 +180,10 @@ struct AgentRunner::Impl {
     std::uint32_t dds_deadline_missed = 0;
     std::vector<int> lost_agents;
     std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids;
-    std::map<int, std::uint64_t> leaders;  ///< other agents announcing role leader: id -> mission id
-    /// Other agents' newest announce: id -> (monotonic time received, its mission id).
-    std::map<int, std::pair<std::int64_t, std::uint64_t>> announced;
+    /// Other agents' newest announce (replayed to the core of a new mission) and the announces
+    /// received since the last Drain (forwarded to core: AgentCore::OnAgentAnnounced).
+    std::map<int, Announced> announced;
+    std::vector<std::pair<int, Announced>> announces;
     std::uint32_t qos_incompatible = 0;
     std::vector<Event> events;  ///< logged by the loop thread
     std::vector<std::int64_t> latency_ns;
@@ -185,6 +194,7 @@ struct AgentRunner::Impl {
   /// proves life again (the "regained" event can lag behind the data).
   static constexpr std::uint64_t kNoLivelinessLoss = ~std::uint64_t{0};
   std::atomic<std::uint64_t> liveliness_lost_at_{kNoLivelinessLoss};
+  std::atomic<std::int64_t> liveliness_lost_mono_{0};  ///< when it was lost
   std::atomic<std::uint64_t> leader_received_total_{0};
 
   // ---- control-thread state ----
@@ -193,12 +203,8 @@ struct AgentRunner::Impl {
   std::uint64_t mission_id_ = 0;
   std::int64_t mono0_ns_ = 0;     ///< monotonic time of mission time 0 (idle: boot)
   std::int64_t phase_ns_ = 0;     ///< wake offset (followers wake half a period after the leader)
-  double since_t_s_ = 0.0;        ///< mission time from which the current leader is awaited
-  bool late_leader_ = false;      ///< joined its mission as leader after the start (restart)
-  bool stale_episode_ = false;    ///< the leader estimate is older than the deadline (holding)
-  std::int64_t leader_announced_mono_ = 0;  ///< when the current leader last announced itself (0: never)
-  std::uint64_t leader_announced_mission_ = 0;  ///< the mission id of that announce
-  double stale_since_t_s_ = 0.0;  ///< mission time the current stale episode began
+  std::uint32_t losses_reported_ = 0;  ///< core's committed leader losses already reported
+  int yield_reported_ = -1;           ///< core's yielded_to() already reported
   std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
   std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
   LeaderMsg offer_{};
@@ -210,7 +216,8 @@ struct AgentRunner::Impl {
   idl::AgentState out_state_{};
 
   // Health.
-  std::uint64_t steps_ = 0, wakes_ = 0, overruns_ = 0, deadline_misses_ = 0;
+  std::uint64_t steps_ = 0, wakes_ = 0, overruns_ = 0;
+  std::uint64_t deadline_misses_before_ = 0;  ///< holds of earlier missions (core counts this one's)
   std::uint64_t leader_received_ = 0, leader_malformed_ = 0, leader_other_mission_ = 0;
   std::uint32_t dds_deadline_missed_ = 0;
   std::uint32_t leader_losses_ = 0, missions_rejected_ = 0, qos_incompatible_ = 0;
@@ -329,19 +336,15 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         if (info.valid_data) {
           in_.announce_ids[info.instance_handle] = a.agent_id();
           if (a.agent_id() != opt_.agent_id) {
-            in_.announced[a.agent_id()] = {MonoNs(), a.mission_id()};
-            if (a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING) {
-              in_.leaders[a.agent_id()] = a.mission_id();
-            } else {
-              in_.leaders.erase(a.agent_id());
-            }
+            const Announced n{MonoNs(), a.mission_id(), a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING};
+            in_.announced[a.agent_id()] = n;
+            in_.announces.emplace_back(a.agent_id(), n);
           }
         } else if (info.instance_state != eprosima::fastdds::dds::ALIVE_INSTANCE_STATE) {
           // The agent's writer is gone (its participant left or its lease expired).
           auto it = in_.announce_ids.find(info.instance_handle);
           if (it != in_.announce_ids.end() && it->second != opt_.agent_id) {
             in_.lost_agents.push_back(it->second);
-            in_.leaders.erase(it->second);
             in_.announced.erase(it->second);
           }
         }
@@ -401,26 +404,15 @@ AgentRunner::Impl::~Impl() {
   participant_.reset();
 }
 
-namespace {
-// core's AgentConfig is gaining a separate no-sample-yet timeout; set it where it exists.
-template <typename Config>
-void SetFirstSampleTimeout(Config& c, double s) {
-  if constexpr (requires { c.first_sample_timeout_s; }) c.first_sample_timeout_s = s;
-}
-}  // namespace
-
 core::AgentConfig AgentRunner::Impl::ConfigFor(const core::Mission* /*m*/) const {
   core::AgentConfig cfg;  // lockstep: exactly the in-process sim's defaults
   if (opt_.mode == Mode::kRealtime) {
-    // The deadline is enforced by this runner (DeclareLeaderLost, before the stale estimate
-    // is flown for longer than the deadline). core's own timeout is measured from mission
-    // time 0 when no sample has arrived and re-fires right after a promotion (cascading
-    // promotions), so it is set out of the way here; see docs/agents.md "Leader loss".
-    cfg.leader_timeout_s = 1e9;
-    SetFirstSampleTimeout(cfg, 1e9);
-    // core holds the follower where it is once the leader estimate is older than the
-    // deadline (reversible); the runner commits the loss at deadline + lease (StepTo).
-    cfg.leader_stale_s = timing_.deadline_s();
+    // core's LeaderSupervisor owns the rule (docs/agents.md "Leader loss"); it gets the state
+    // topic's deadline and lease (the QoS the readers request) and this runner's signals.
+    cfg.supervision.deadline_s = timing_.deadline_s();
+    cfg.supervision.lease_s = timing_.lease_s();
+    cfg.supervision.first_sample_grace_s = opt_.first_sample_grace_s;
+    cfg.supervision.publish_period_s = timing_.publish_period_s;
   }
   return cfg;
 }
@@ -484,6 +476,7 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
   };
   ev.on_liveliness_changed = [this, want](int alive, int /*not_alive*/) {
     if (current_leader_.load() != want) return;
+    if (alive == 0) liveliness_lost_mono_.store(MonoNs());
     liveliness_lost_at_.store(alive == 0 ? leader_received_total_.load() : kNoLivelinessLoss);
   };
   const bool lockstep = opt_.mode == Mode::kLockstep;
@@ -530,15 +523,10 @@ void AgentRunner::Impl::Drain() {
   std::deque<CommandMessage> commands;
   std::vector<int> lost;
   std::vector<Event> events;
-  std::map<int, std::uint64_t> leaders;
+  std::vector<std::pair<int, Announced>> announces;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
-    if (late_leader_) leaders = in_.leaders;
-    if (core_) {
-      const auto it = in_.announced.find(core_->leader_id());
-      leader_announced_mono_ = it != in_.announced.end() ? it->second.first : 0;
-      leader_announced_mission_ = it != in_.announced.end() ? it->second.second : 0;
-    }
+    announces.swap(in_.announces);
     mission.swap(in_.mission);
     commands.swap(in_.commands);
     lost.swap(in_.lost_agents);
@@ -552,6 +540,8 @@ void AgentRunner::Impl::Drain() {
       if (m.mission_id == mission_id_ && mission_id_ != 0) {
         if (pending_.size() >= kMaxPendingLeaderSamples) pending_.pop_front();
         pending_.push_back(m);
+        // Received: proves the leader alive, also before core's step reaches its time.
+        if (opt_.mode == Mode::kRealtime) core_->OnLeaderSampleReceived(current_leader_.load(), m.s.t_s, MissionTime(MonoNs()));
       } else {
         ++leader_other_mission_;
       }
@@ -567,19 +557,22 @@ void AgentRunner::Impl::Drain() {
       core_->MarkAgentLost(id);
     }
   }
-  // The mission's leader restarted mid-mission (a late join as leader) while another agent
-  // already leads it (promoted when this one was lost): two leaders must not fly the same
-  // trajectory, so the late one holds where it is.
-  if (late_leader_ && core_ && core_->role() == AgentRole::kLeader && core_->status() == AgentStatus::kFlying) {
-    for (const auto& [id, mid] : leaders) {
-      if (mid != mission_id_) continue;
-      spdlog::warn("agent {}: agent {} already leads mission {} (promoted while this agent was gone): hovering",
-                   opt_.agent_id, id, mission_id_);
-      core_->CommandHover();
-      late_leader_ = false;
-      announce_now_ = true;
-      break;
+  // The transport's signals for core's leader supervision (docs/agents.md "Leader loss").
+  for (const auto& [id, a] : announces) core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+  if (opt_.mode == Mode::kRealtime && current_leader_.load() >= 0) {
+    // Liveliness of the leader's state topic, lost with no sample received since.
+    const std::uint64_t lost_at = liveliness_lost_at_.load();
+    if (lost_at == kNoLivelinessLoss) {
+      core_->OnLeaderLivelinessRegained(current_leader_.load());
+    } else if (lost_at == leader_received_total_.load()) {
+      core_->OnLeaderLivelinessLost(current_leader_.load(), MissionTime(liveliness_lost_mono_.load()));
     }
+  }
+  if (core_->yielded_to() >= 0 && core_->yielded_to() != yield_reported_) {
+    yield_reported_ = core_->yielded_to();
+    spdlog::warn("agent {}: agent {} already leads mission {} (promoted while this agent was gone): hovering",
+                 opt_.agent_id, yield_reported_, mission_id_);
+    announce_now_ = true;
   }
 }
 
@@ -607,19 +600,25 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
     return;
   }
   for (std::size_t i = 0; i < 6; ++i) verdicts_total_[i] += core_->verdict_counts()[i];
-  core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
-  core_->SetMission(m.mission, /*place_at_start=*/true);
-  mission_id_ = m.mission_id;
+  deadline_misses_before_ += core_->leader_stale_episodes();
   const std::int64_t now_mono = MonoNs();
   mono0_ns_ = now_mono + (m.start_time_ns - RealNs());
+  const double t_now = MissionTime(now_mono);
+  core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
+  // A real-time agent joins at the mission time it is now: a late joiner awaits its leader
+  // from then, and a late leader yields to one promoted meanwhile (core's LeaderSupervisor).
+  core_->SetMission(m.mission, /*place_at_start=*/true,
+                    {m.mission_id, opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0});
+  losses_reported_ = 0;
+  yield_reported_ = -1;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    for (const auto& [id, a] : in_.announced) core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+  }
+  mission_id_ = m.mission_id;
   phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
-  const double t_now = static_cast<double>(now_mono - mono0_ns_) * 1e-9;
-  since_t_s_ = opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0;
-  // Joined as the leader after the start (a restart): it yields to a leader promoted meanwhile.
-  late_leader_ = opt_.mode == Mode::kRealtime && core_->role() == AgentRole::kLeader && t_now > 1.0;
   frame_ = 0;
   ready_ = false;
-  stale_episode_ = false;  // a hold of the previous mission is not one of this mission's
   mission_ = std::move(m);
   announce_now_ = true;
   spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name,
@@ -637,7 +636,6 @@ void AgentRunner::Impl::ApplyCommand(const CommandMessage& c) {
     if (!core_->has_mission()) return;
     spdlog::warn("agent {}: command promote: agent {} leads", opt_.agent_id, c.target_id);
     core_->PromoteLeader(c.target_id);
-    since_t_s_ = std::max(0.0, core_->time_s());
     UpdateLeaderReader();
     announce_now_ = true;
     return;
@@ -652,29 +650,24 @@ void AgentRunner::Impl::ApplyCommand(const CommandMessage& c) {
   announce_now_ = true;
 }
 
-void AgentRunner::Impl::DeclareLeaderLost(const char* cause) {
-  const int old_leader = core_->leader_id();
-  const auto& est = core_->leader_estimator();
-  const double t = core_->time_s();
-  const double last_t = est.has_sample() ? est.last().t_s : -1.0;  // before a promotion resets it
+void AgentRunner::Impl::ReportLeaderLoss() {
+  // core's LeaderSupervisor committed a loss at this step (and applied the policy).
+  losses_reported_ = core_->leader_losses();
+  const core::LeaderLossEvent& e = core_->leader_loss();
+  const std::string cause(core::ToString(e.cause));
   ++leader_losses_;
   leader_loss_cause_ = cause;
-  core_->NotifyLeaderLost();
-  // When it stopped flying the leader estimate: the start of the hold this loss ends, or now.
-  const double hold_t = stale_episode_ ? stale_since_t_s_ : t;
-  stale_episode_ = false;
-  nlohmann::json ev = {{"t_s", t},
-                       {"hold_t_s", hold_t},
+  nlohmann::json ev = {{"t_s", e.t_s},
+                       {"hold_t_s", e.hold_t_s},
                        {"cause", cause},
-                       {"lost_leader", old_leader},
-                       {"last_leader_sample_t_s", last_t},
+                       {"lost_leader", e.lost_leader},
+                       {"last_leader_sample_t_s", e.last_sample_t_s},
                        {"status", core::ToString(core_->status())},
                        {"new_leader", core_->role() == AgentRole::kLeader ? opt_.agent_id : core_->leader_id()}};
   loss_events_.push_back(ev);
-  spdlog::warn("agent {}: leader {} lost ({}) at t={:.3f} s, last sample t={:.3f} s: now {} {}",
-               opt_.agent_id, old_leader, cause, t, last_t,
-               core::ToString(core_->role()), core::ToString(core_->status()));
-  if (core_->leader_id() != old_leader || core_->role() != AgentRole::kFollower) since_t_s_ = t;
+  spdlog::warn("agent {}: leader {} lost ({}) at t={:.3f} s, last sample t={:.3f} s: now {} {}", opt_.agent_id,
+               e.lost_leader, cause, e.t_s, e.last_sample_t_s, core::ToString(core_->role()),
+               core::ToString(core_->status()));
   announce_now_ = true;
 }
 
@@ -691,7 +684,6 @@ const AgentSample* AgentRunner::Impl::NextLeaderSample(double t_s, double t_targ
 
 void AgentRunner::Impl::StepTo(double t_target_s) {
   const AgentSample* last = nullptr;
-  const double deadline = timing_.deadline_s();
   // At most 2 s of simulated time per wake (a few ms of CPU): a process far behind (a late
   // join, a long stall) catches up over several wakes instead of hogging a core, which
   // matters under SCHED_FIFO.
@@ -704,51 +696,11 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
     ++steps_;
     const bool flying_follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
     count_dds_deadline_.store(flying_follower && core_->leader_estimator().has_sample(), std::memory_order_relaxed);
-    if (!flying_follower) continue;
-    // Two stages (docs/agents.md "Leader loss"). Older than the deadline, core no longer flies
-    // the leader estimate: the follower holds where it is (a deadline miss, reversible: a fresh
-    // sample resumes the formation). The loss is committed, and the mission's policy applied,
-    // when the leader's liveliness is lost (no sample within the lease) or its estimate is older
-    // than the deadline plus the lease: a real loss is committed within 3 periods + lease of
-    // the last sample, and a starved or lossy link costs a short hold instead of the mission.
-    const auto& est = core_->leader_estimator();
-    const double t_next = core_->time_s();
-    const double age_next = est.has_sample() ? t_next - est.last().t_s : 0.0;
-    const bool stale = est.has_sample() && age_next > deadline + 1e-9;
-    if (stale && !stale_episode_) {
-      ++deadline_misses_;
-      stale_since_t_s_ = t_next;
-    }
-    stale_episode_ = stale;
-    const bool expired = est.has_sample() && age_next > deadline + timing_.lease_s() + 1e-9;
-    const bool not_alive = est.has_sample() && liveliness_lost_at_.load(std::memory_order_relaxed) ==
-                                                   leader_received_total_.load(std::memory_order_relaxed) &&
-                           age_next > 1.5 * timing_.publish_period_s;
-    if ((expired || not_alive) && NewerSamplePending(t_next, t_target_s)) {
-      // Catching up after this process stalled: the leader has already published a sample
-      // later than this replayed instant, so it is alive. Not a loss.
-    } else if (expired) {
-      DeclareLeaderLost("deadline+lease");
-    } else if (not_alive) {
-      // Liveliness lost (no writer asserted the topic within the lease) and no fresh sample.
-      // A late liveliness event while samples still arrive is ignored.
-      DeclareLeaderLost("liveliness");
-    } else if (!est.has_sample() && t_next - since_t_s_ > opt_.first_sample_grace_s) {
-      // No sample of the leader yet. If it announces itself (within the grace, with this
-      // mission or none yet), it is alive and its state writer is not matched yet (endpoint
-      // discovery is repaired only at Fast DDS's heartbeat period, seconds on a lossy link):
-      // keep waiting, hovering. Otherwise it never came: the loss is committed.
-      const bool announces =
-          leader_announced_mono_ > 0 &&
-          static_cast<double>(MonoNs() - leader_announced_mono_) * 1e-9 <= opt_.first_sample_grace_s &&
-          (leader_announced_mission_ == 0 || leader_announced_mission_ == mission_id_);
-      if (!announces) {
-        DeclareLeaderLost("timeout");
-      } else if (log_waiting_()) {
-        spdlog::warn("agent {}: no sample of leader {} {:.1f} s into the mission, but it announces itself: waiting "
-                     "for its state topic to match",
-                     opt_.agent_id, core_->leader_id(), t_next);
-      }
+    if (core_->leader_losses() != losses_reported_) ReportLeaderLoss();
+    if (flying_follower && core_->supervisor().waiting_on_announced_leader() && log_waiting_()) {
+      spdlog::warn("agent {}: no sample of leader {} {:.1f} s into the mission, but it announces itself: waiting "
+                   "for its state topic to match",
+                   opt_.agent_id, core_->leader_id(), core_->time_s());
     }
     if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
       UpdateLeaderReader();
@@ -756,13 +708,6 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
   }
   // Publish once caught up: a sample from the middle of a long catch-up is already history.
   if (last != nullptr && core_->time_s() > t_target_s - timing_.publish_period_s) Publish(*last);
-}
-
-bool AgentRunner::Impl::NewerSamplePending(double t_s, double t_target_s) const {
-  for (const LeaderMsg& m : pending_) {
-    if (m.s.t_s > t_s && m.s.t_s <= t_target_s + 1e-9) return true;
-  }
-  return false;
 }
 
 void AgentRunner::Impl::WaitForLeaderCatchUp(double t_target_s) {
@@ -816,7 +761,7 @@ AgentHealth AgentRunner::Impl::Health() const {
   h.lockstep_frame = frame_;
   h.steps = steps_;
   h.loop_overruns = overruns_;
-  h.deadline_misses = deadline_misses_;
+  h.deadline_misses = DeadlineMisses();
   h.dds_deadline_missed = dds_deadline_missed_;
   h.leader_samples_received = leader_received_;
   const auto& v = core_->verdict_counts();
@@ -891,7 +836,7 @@ void AgentRunner::Impl::WriteStats() {
 int AgentRunner::Impl::Run(const std::atomic<bool>& stop) {
   const int rc = opt_.mode == Mode::kLockstep ? RunLockstep(stop) : RunRealtime(stop);
   spdlog::info("agent {}: stopping after {} steps ({} overruns, {} deadline misses, {} leader losses)",
-               opt_.agent_id, steps_, overruns_, deadline_misses_, leader_losses_);
+               opt_.agent_id, steps_, overruns_, DeadlineMisses(), leader_losses_);
   // Tell watchers we are gone before the participant disappears.
   WriteStats();
   return rc;
@@ -1006,6 +951,7 @@ int AgentRunner::Impl::RunLockstep(const std::atomic<bool>& stop) {
         const AgentSample* offer = (i == 0 && leader) ? &leader->s : nullptr;
         const AgentSample& s = core_->Step(offer);
         ++steps_;
+        if (core_->leader_losses() != losses_reported_) ReportLeaderLoss();
         if (i == 0) Publish(s);
       }
       idl::ClockAck ack;

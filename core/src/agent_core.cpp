@@ -67,7 +67,8 @@ AgentCore::AgentCore(int agent_id, const Vec3& start_W, const AgentConfig& cfg)
       x_(HoverState(cfg.nominal, start_W)),
       wind_(WindParams{.mode = WindMode::kNone}),
       ctrl_(cfg.nominal, ControllerConfig{}, cfg.limits),
-      estimator_(cfg.estimator) {
+      estimator_(cfg.estimator),
+      supervisor_(cfg.supervision) {
   if (cfg.dt_s <= 0.0 || cfg.plant_substeps < 1) {
     throw std::invalid_argument("AgentConfig: dt_s must be > 0 and plant_substeps >= 1");
   }
@@ -75,7 +76,7 @@ AgentCore::AgentCore(int agent_id, const Vec3& start_W, const AgentConfig& cfg)
   HoldHere(AgentStatus::kIdle);
 }
 
-void AgentCore::SetMission(const Mission& m, bool place_at_start) {
+void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJoin& join) {
   const bool is_leader = m.leader_id == id_;
   const SlotSpec* slot = m.SlotOf(id_);
   if (!is_leader && slot == nullptr) {
@@ -102,8 +103,10 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start) {
     formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
   status_ = AgentStatus::kFlying;
   t_ = 0.0;
-  waiting_since_t_ = 0.0;
   step_ = 0;
+  yielded_to_ = -1;
+  supervisor_.StartMission(join.mission_id, join.joined_at_s, is_leader);
+  supervisor_.Await(leader_id_, std::max(0.0, join.joined_at_s));
 }
 
 void AgentCore::ClearMission() {
@@ -130,11 +133,27 @@ void AgentCore::MarkAgentLost(int agent_id) {
   if (std::find(lost_ids_.begin(), lost_ids_.end(), agent_id) == lost_ids_.end()) {
     lost_ids_.push_back(agent_id);
   }
+  supervisor_.OnAgentGone(agent_id);
 }
 
-void AgentCore::NotifyLeaderLost() {
-  if (role_ == AgentRole::kFollower && status_ == AgentStatus::kFlying) {
-    ApplyLeaderLoss(LeaderLossCause::kNotified);
+void AgentCore::OnLeaderSampleReceived(int leader_id, double sample_t_s, double t_s) {
+  if (role_ == AgentRole::kFollower && leader_id == leader_id_) supervisor_.OnSampleReceived(sample_t_s, t_s);
+}
+
+void AgentCore::OnLeaderLivelinessLost(int leader_id, double t_s) {
+  if (role_ == AgentRole::kFollower && leader_id == leader_id_) supervisor_.OnLivelinessLost(t_s);
+}
+
+void AgentCore::OnLeaderLivelinessRegained(int leader_id) {
+  if (role_ == AgentRole::kFollower && leader_id == leader_id_) supervisor_.OnLivelinessRegained();
+}
+
+void AgentCore::OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool leads, double t_s) {
+  if (agent_id == id_) return;
+  const bool yield = supervisor_.OnAnnounce(agent_id, mission_id, leads, t_s);
+  if (yield && role_ == AgentRole::kLeader && status_ == AgentStatus::kFlying) {
+    yielded_to_ = agent_id;
+    CommandHover();
   }
 }
 
@@ -165,7 +184,7 @@ void AgentCore::PromoteLeader(int new_leader_id) {
   const SlotSpec* theirs = mission_->SlotOf(new_leader_id);
   leader_id_ = new_leader_id;
   estimator_.Reset();
-  waiting_since_t_ = t_;
+  supervisor_.Await(new_leader_id, t_);
   status_ = AgentStatus::kFlying;
   if (new_leader_id == id_) {
     // Take over the trajectory from where this agent is now.
@@ -194,33 +213,30 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
       const SampleVerdict v = estimator_.Offer(*leader, leader_id_, t_);
       ++verdicts_[static_cast<std::size_t>(v)];
     }
-    // Without any sample yet (no estimate to go stale) the follower holds its position, and the
-    // wait counts from the mission start or the last promotion.
-    const bool timed_out = estimator_.has_sample()
-                               ? estimator_.age_s(t_) > cfg_.leader_timeout_s
-                               : t_ - waiting_since_t_ > cfg_.first_sample_timeout_s;
-    if (timed_out) {
-      ApplyLeaderLoss(LeaderLossCause::kTimeout);
-      return ComputeReference(nullptr);  // now a hold, or the promoted role
-    }
-    if (!estimator_.has_sample()) {
-      ref.p_W = hold_W_ = p;  // waiting for the leader's first sample
-      ref.yaw_rad = x_[idx::kEuler + 2];
-      sample_.error_m.setZero();
-      return ref;
-    }
-    if (estimator_.age_s(t_) > cfg_.leader_stale_s) {
-      // The estimate is older than the deadline: hold where the vehicle is rather than fly
-      // an extrapolation (reversible; the loss itself is committed above or by the transport).
-      if (!leader_stale_) {
-        leader_stale_ = true;
-        ++stale_episodes_;
-        hold_W_ = p;
-        hold_yaw_ = x_[idx::kEuler + 2];
-      }
-      ref.p_W = hold_W_;
-      ref.yaw_rad = hold_yaw_;
-      return ref;
+    // What to fly is LeaderSupervisor's call (ARCHITECTURE.md "Faults the design expects").
+    switch (supervisor_.Evaluate(t_, estimator_.has_sample(), estimator_.last().t_s)) {
+      case LeaderSupervisor::Decision::kCommit:
+        ApplyLeaderLoss(supervisor_.event().cause);
+        return ComputeReference(nullptr);  // now a hold, or the promoted role
+      case LeaderSupervisor::Decision::kAwaitFirst:
+        // No sample of this leader yet (no estimate to go stale): hold the position.
+        ref.p_W = hold_W_ = p;
+        ref.yaw_rad = x_[idx::kEuler + 2];
+        sample_.error_m.setZero();
+        return ref;
+      case LeaderSupervisor::Decision::kHold:
+        // The estimate is older than the deadline: hold where the vehicle is rather than fly
+        // an extrapolation (reversible; the loss itself is committed by the supervisor).
+        if (!leader_stale_) {
+          leader_stale_ = true;
+          hold_W_ = p;
+          hold_yaw_ = x_[idx::kEuler + 2];
+        }
+        ref.p_W = hold_W_;
+        ref.yaw_rad = hold_yaw_;
+        return ref;
+      case LeaderSupervisor::Decision::kFollow:
+        break;
     }
     const LeaderEstimate L = estimator_.Estimate(t_, dt);
     if (!formation_.initialized() || leader_stale_) {

@@ -17,6 +17,10 @@ void Validate(const DeliveryModel& d, double dt_s) {
   if (!std::isfinite(d.loss_probability) || d.loss_probability < 0.0 || d.loss_probability >= 1.0) {
     bad("loss_probability must be in [0, 1)");
   }
+  if (!std::isfinite(d.participant_lease_s) || d.participant_lease_s < 0.0) bad("participant_lease_s must be >= 0");
+  if (!std::isfinite(d.announce_period_s) || d.announce_period_s < dt_s * 0.999) {
+    bad("announce_period_s must be >= the control period");
+  }
 }
 
 InMemoryBus::InMemoryBus(const DeliveryModel& model, double dt_s, int max_agent_id)
@@ -26,7 +30,8 @@ InMemoryBus::InMemoryBus(const DeliveryModel& model, double dt_s, int max_agent_
       loss_(model.loss_probability),
       rng_(model.seed),
       latest_(static_cast<std::size_t>(max_agent_id + 1)),
-      has_(static_cast<std::size_t>(max_agent_id + 1), false) {
+      has_(static_cast<std::size_t>(max_agent_id + 1), false),
+      delivered_at_(static_cast<std::size_t>(max_agent_id + 1), 0) {
   Validate(model, dt_s);
   if (period_ticks_ == 0) period_ticks_ = 1;
 }
@@ -47,6 +52,7 @@ void InMemoryBus::Deliver(std::uint64_t tick) {
     if (i < latest_.size()) {
       latest_[i] = s;
       has_[i] = true;
+      delivered_at_[i] = tick;
     }
     in_flight_.pop_front();
   }
@@ -58,6 +64,10 @@ const core::AgentSample* InMemoryBus::Latest(int id) const {
     return nullptr;
   }
   return &latest_[static_cast<std::size_t>(id)];
+}
+
+std::uint64_t InMemoryBus::DeliveredAt(int id) const {
+  return Latest(id) != nullptr ? delivered_at_[static_cast<std::size_t>(id)] : 0;
 }
 
 }  // namespace swarm::sim

@@ -154,7 +154,8 @@ int CmdRun(const RunArgs& a) {
         {"latency_s", opt.delivery.latency_s},
         {"loss_probability", opt.delivery.loss_probability},
         {"seed", opt.delivery.seed}}},
-      {"leader_timeout_s", opt.agent.leader_timeout_s},
+      // The age at which a silent leader is lost (LeaderSupervisor: deadline + lease).
+      {"leader_timeout_s", opt.agent.supervision.deadline_s + opt.agent.supervision.lease_s},
       {"kills", nlohmann::json::array()},
   };
   for (const auto& k : opt.kills)

@@ -26,6 +26,57 @@ void Validate(const SimOptions& o, const core::Mission& m) {
   }
 }
 
+namespace {
+
+/// The transport's signals to every live agent at tick k, as the DDS agent's runner feeds them
+/// (ARCHITECTURE.md "Faults the design expects"; LeaderSupervisor owns the rule):
+///   * a sample of its leader delivered at this tick: received;
+///   * no sample of its leader delivered for the lease: liveliness lost (MANUAL_BY_TOPIC,
+///     asserted by every write; lease 0: no liveliness, DDS's infinite lease);
+///   * every announce period, each live agent announces itself to the others;
+///   * a killed agent is gone for the others one participant lease after the kill.
+class Signals {
+ public:
+  Signals(const SimOptions& o, double dt) : o_(o), dt_(dt) {
+    announce_ticks_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(o.delivery.announce_period_s / dt)));
+  }
+  void Feed(std::uint64_t k, std::vector<core::AgentCore>& agents, const std::vector<bool>& alive,
+            const std::vector<double>& kill_t, const InMemoryBus& bus) {
+    const double t = static_cast<double>(k) * dt_;
+    const double lease = o_.agent.supervision.lease_s;
+    for (std::size_t i = 0; i < agents.size(); ++i) {
+      if (!alive[i]) continue;
+      core::AgentCore& a = agents[i];
+      if (a.role() == core::AgentRole::kFollower) {
+        const int j = a.leader_id();
+        if (const core::AgentSample* s = bus.Latest(j)) {
+          const double delivered_t = static_cast<double>(bus.DeliveredAt(j)) * dt_;
+          if (bus.DeliveredAt(j) == k) a.OnLeaderSampleReceived(j, s->t_s, t);
+          if (lease > 0.0 && t >= delivered_t + lease - 1e-9) a.OnLeaderLivelinessLost(j, delivered_t + lease);
+        }
+      }
+      if (k % announce_ticks_ == 0) {
+        for (std::size_t m = 0; m < agents.size(); ++m) {
+          if (m == i || !alive[m]) continue;
+          const core::AgentCore& b = agents[m];
+          const bool leads = b.role() == core::AgentRole::kLeader && b.status() == core::AgentStatus::kFlying;
+          a.OnAgentAnnounced(b.id(), 0, leads, t);
+        }
+      }
+      for (std::size_t m = 0; m < agents.size() && !o_.kills.empty(); ++m) {
+        if (!alive[m] && t >= kill_t[m] + o_.delivery.participant_lease_s - 1e-9) a.MarkAgentLost(agents[m].id());
+      }
+    }
+  }
+
+ private:
+  const SimOptions& o_;
+  double dt_;
+  std::uint64_t announce_ticks_ = 1;
+};
+
+}  // namespace
+
 Simulation::Simulation(const core::Mission& mission, const SimOptions& options)
     : mission_(mission), opt_(options) {
   Validate(opt_, mission_);
@@ -43,8 +94,11 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
   std::vector<core::ErrorMetrics> metrics;
   std::vector<double> kill_t(n, INFINITY);
   std::vector<int> index_of(static_cast<std::size_t>(max_id + 1), -1);
+  // The agents are told the bus's publish period (swarm_agent derives it from --rate-hz).
+  core::AgentConfig cfg = opt_.agent;
+  cfg.supervision.publish_period_s = opt_.delivery.publish_period_s;
   for (std::size_t i = 0; i < n; ++i) {
-    agents.emplace_back(ids[i], mission_.StartOf(ids[i]), opt_.agent);
+    agents.emplace_back(ids[i], mission_.StartOf(ids[i]), cfg);
     agents.back().SetMission(mission_, true);
     metrics.emplace_back(ids[i], agents.back().role(), mission_.steady_from_s);
     index_of[static_cast<std::size_t>(ids[i])] = static_cast<int>(i);
@@ -68,6 +122,7 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
 
   std::vector<const core::AgentSample*> out(n, nullptr);
   std::vector<bool> alive(n, true);
+  Signals signals(opt_, dt);
   std::uint64_t agent_steps = 0;
   const auto wall0 = std::chrono::steady_clock::now();
 
@@ -76,12 +131,20 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
     bus.Deliver(k);
     for (std::size_t i = 0; i < n; ++i) {
       if (alive[i] && t >= kill_t[i]) alive[i] = false;
+    }
+    signals.Feed(k, agents, alive, kill_t, bus);
+    for (std::size_t i = 0; i < n; ++i) {
       if (!alive[i]) continue;
       core::AgentCore& a = agents[i];
       const core::AgentSample* leader =
           a.role() == core::AgentRole::kFollower ? bus.Latest(a.leader_id()) : nullptr;
+      const std::uint32_t losses = a.leader_losses();
       out[i] = &a.Step(leader);
       ++agent_steps;
+      if (a.leader_losses() != losses) {
+        result.leader_losses.push_back({a.id(), a.leader_loss(), a.role(), a.status(),
+                                        a.role() == core::AgentRole::kLeader ? a.id() : a.leader_id()});
+      }
     }
     for (std::size_t i = 0; i < n; ++i) {
       if (alive[i]) bus.Publish(k, *out[i]);

@@ -1,4 +1,4 @@
-// AgentCore's two-stage leader loss (AgentConfig::leader_stale_s, then leader_timeout_s):
+// AgentCore's two-stage leader loss (LeaderSupervisor: the deadline, then deadline + lease):
 // older than the deadline the follower holds where it is instead of flying the extrapolated
 // estimate; fresh samples resume the formation; only the timeout (or the transport) commits
 // the loss and applies the mission's policy.
@@ -35,8 +35,8 @@ struct Pair {
 
 AgentConfig TwoStage() {
   AgentConfig cfg;
-  cfg.leader_stale_s = 0.03;
-  cfg.leader_timeout_s = 0.5;
+  cfg.supervision.deadline_s = 0.03;
+  cfg.supervision.lease_s = 0.47;
   return cfg;
 }
 
@@ -88,7 +88,7 @@ TEST(AgentCoreLeaderStale, ALongSilenceCommitsTheLossAndHoversAtTheHoldPoint) {
   }
   ASSERT_TRUE(held);
   EXPECT_EQ(p.follower.status(), AgentStatus::kHovering);  // the mission's default policy
-  EXPECT_EQ(p.follower.leader_loss_cause(), LeaderLossCause::kTimeout);
+  EXPECT_EQ(p.follower.leader_loss_cause(), LeaderLossCause::kDeadlineLease);
   // Committed by the first step whose estimate is older than 0.5 s (Step then advances 1 ms).
   EXPECT_GT(p.follower.time_s() - last_sample_t, 0.5);
   EXPECT_LE(p.follower.time_s() - last_sample_t, 0.5 + 0.002 + 1e-9);
@@ -100,7 +100,7 @@ TEST(AgentCoreLeaderStale, ALongSilenceCommitsTheLossAndHoversAtTheHoldPoint) {
 }
 
 TEST(AgentCoreLeaderStale, DefaultConfigHasNoHoldStage) {
-  Pair p(AgentConfig{});  // leader_stale_s == leader_timeout_s: the simulator's behaviour
+  Pair p(AgentConfig{});  // lease 0: the loss is committed at the deadline (the simulator's default)
   p.Run(10.0, true);
   while (p.follower.status() == AgentStatus::kFlying && p.follower.time_s() < 11.0) {
     p.Step(false);

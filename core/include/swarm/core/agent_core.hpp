@@ -12,6 +12,7 @@
 #include "swarm/core/controller.hpp"
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
+#include "swarm/core/leader_supervisor.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/core/plant.hpp"
 #include "swarm/core/trajectory.hpp"
@@ -21,24 +22,21 @@ namespace swarm::core {
 struct AgentConfig {
   double dt_s = 0.001;            ///< control period (= RK4 step h, MATH.md §5 numerics)
   int plant_substeps = 1;         ///< RK4 steps per control period
-  double leader_timeout_s = 0.1;  ///< leader declared lost after this age without a sample
-  /// Deadline of the leader estimate (ARCHITECTURE.md "Faults": a follower never flies a stale
-  /// estimate for longer than the deadline). Older than this, a flying follower holds where it
-  /// is instead of following the extrapolated estimate; a fresh sample resumes the formation
-  /// law from where the vehicle is. The loss is committed (policy applied) only at
-  /// leader_timeout_s or by NotifyLeaderLost. Equal to leader_timeout_s: no hold stage.
-  double leader_stale_s = 0.1;
-  /// Before the first sample of a (new) leader: how long a follower holds its position while
-  /// discovery completes (DDS endpoint discovery can take seconds) before declaring it lost.
-  double first_sample_timeout_s = 5.0;
+  /// Leader supervision (hold at the deadline, commit at deadline + lease or on lost
+  /// liveliness, the first-sample grace; LeaderSupervisor). The defaults are the simulator's:
+  /// no hold stage, the loss committed at 0.1 s; the DDS agent sets its deadline and lease.
+  LeaderSupervisionParams supervision{};
   double land_speed_m_s = 0.5;
   LeaderEstimatorParams estimator{};
   QuadrotorParams nominal{};  ///< what the controller believes
   CommandLimits limits{};
 };
 
-/// Why the leader was declared lost (for health reporting).
-enum class LeaderLossCause : std::uint8_t { kNone, kTimeout, kNotified };
+/// How an agent joined its mission (the transport knows; the simulator starts every agent at 0).
+struct MissionJoin {
+  std::uint64_t mission_id = 0;  ///< the mission's id on the transport (0: none)
+  double joined_at_s = 0.0;      ///< mission time at which it joined (> 0: late join, restart)
+};
 
 class AgentCore {
  public:
@@ -49,7 +47,9 @@ class AgentCore {
   /// With place_at_start the plant is reset to the mission's start position for this agent
   /// (simulated agents are "placed" like the paper's initial conditions, MATH.md §8).
   /// Throws std::invalid_argument if agent_id is not in the mission.
-  void SetMission(const Mission& mission, bool place_at_start = true);
+  /// `join`: a late joiner awaits its leader's first sample from the time it joined, and a
+  /// leader that joined late yields to one promoted meanwhile (LeaderSupervisor).
+  void SetMission(const Mission& mission, bool place_at_start = true, const MissionJoin& join = {});
   /// Drops the mission and hovers where it is.
   void ClearMission();
 
@@ -59,9 +59,18 @@ class AgentCore {
   /// the plant to t + dt.
   const AgentSample& Step(const AgentSample* leader);
 
-  /// Transport-level loss detection (DDS liveliness/deadline); applies the mission policy.
-  void NotifyLeaderLost();
-  /// Marks another agent as gone, so that promotion skips it.
+  // ---- the transport's signals (ARCHITECTURE.md "Faults the design expects"): the DDS agent
+  // and the simulator feed the same ones; LeaderSupervisor owns the rule. t_s: mission time.
+  /// A sample of the current leader, stamped sample_t_s, was received (it may be offered to
+  /// Step only later). Ignored unless this agent follows `leader_id`.
+  void OnLeaderSampleReceived(int leader_id, double sample_t_s, double t_s);
+  /// The current leader's state topic lost liveliness at t_s, or regained it.
+  void OnLeaderLivelinessLost(int leader_id, double t_s);
+  void OnLeaderLivelinessRegained(int leader_id);
+  /// Another agent announced itself: its mission id and whether it flies as a leader. A
+  /// late-joined leader of the same mission hovers (yields) when another one leads it.
+  void OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
+  /// Marks another agent as gone, so that promotion skips it (and it no longer announces).
   void MarkAgentLost(int agent_id);
   /// Makes `new_leader_id` the leader (promotion): if it is this agent, it takes over the
   /// trajectory from where it is; otherwise this agent re-slots on the new leader.
@@ -84,11 +93,17 @@ class AgentCore {
   [[nodiscard]] const LeaderEstimator& leader_estimator() const { return estimator_; }
   [[nodiscard]] const FlightReference& reference() const { return ref_; }
   [[nodiscard]] LeaderLossCause leader_loss_cause() const { return loss_cause_; }
-  /// True while a flying follower holds because its leader estimate is older than
-  /// AgentConfig::leader_stale_s.
+  [[nodiscard]] const LeaderSupervisor& supervisor() const { return supervisor_; }
+  /// The latest committed leader loss and how many were committed (LeaderSupervisor).
+  [[nodiscard]] const LeaderLossEvent& leader_loss() const { return supervisor_.event(); }
+  [[nodiscard]] std::uint32_t leader_losses() const { return supervisor_.losses(); }
+  /// The agent this late-joined leader yielded to (hovering), or -1.
+  [[nodiscard]] int yielded_to() const { return yielded_to_; }
+  /// True while a flying follower holds because its leader estimate is older than the
+  /// deadline (AgentConfig::supervision).
   [[nodiscard]] bool leader_stale() const { return leader_stale_; }
   /// Times the leader estimate went stale (each a hold, resumed or committed as a loss).
-  [[nodiscard]] std::uint32_t leader_stale_episodes() const { return stale_episodes_; }
+  [[nodiscard]] std::uint32_t leader_stale_episodes() const { return supervisor_.stale_episodes(); }
   [[nodiscard]] std::uint32_t leader_samples_rejected() const { return estimator_.rejected(); }
   /// Counts of samples rejected by verdict (index = SampleVerdict).
   [[nodiscard]] const std::array<std::uint32_t, 6>& verdict_counts() const { return verdicts_; }
@@ -109,6 +124,7 @@ class AgentCore {
   Vec3 traj_offset_W_ = Vec3::Zero();
   FormationLaw formation_;
   LeaderEstimator estimator_;
+  LeaderSupervisor supervisor_;
   AgentRole role_ = AgentRole::kIdle;
   AgentStatus status_ = AgentStatus::kIdle;
   int leader_id_ = -1;
@@ -117,13 +133,12 @@ class AgentCore {
   double land_start_t_ = 0.0;
   double hold_yaw_ = 0.0;
   double t_ = 0.0;
-  double waiting_since_t_ = 0.0;
   std::uint64_t step_ = 0;
   FlightReference ref_{};
   AgentSample sample_{};
   LeaderLossCause loss_cause_ = LeaderLossCause::kNone;
   bool leader_stale_ = false;
-  std::uint32_t stale_episodes_ = 0;
+  int yielded_to_ = -1;
   std::array<std::uint32_t, 6> verdicts_{};
 };
 

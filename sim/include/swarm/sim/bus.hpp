@@ -16,6 +16,11 @@ struct DeliveryModel {
   double latency_s = 0.0;           ///< a sample is visible no earlier than one tick later
   double loss_probability = 0.0;
   std::uint64_t seed = 1;
+  /// How long after its last delivered sample a killed agent's peers see it gone (its DDS
+  /// participant's lease, agent/src/participant.cpp): promotion skips it from then on.
+  double participant_lease_s = 3.0;
+  /// How often every live agent announces itself (swarm_agent --announce-period-s).
+  double announce_period_s = 1.0;
 };
 
 /// Validates a delivery model against the control period; throws std::invalid_argument.
@@ -30,7 +35,8 @@ class InMemoryBus {
   void Deliver(std::uint64_t tick);
   /// The latest delivered sample of agent id, or nullptr.
   [[nodiscard]] const core::AgentSample* Latest(int id) const;
-  /// Drops an agent (it stops publishing; its last sample stays visible, like a DDS reader).
+  /// The tick at which agent id's latest sample was delivered (only valid with Latest(id)).
+  [[nodiscard]] std::uint64_t DeliveredAt(int id) const;
   [[nodiscard]] std::uint64_t period_ticks() const { return period_ticks_; }
   [[nodiscard]] std::uint64_t latency_ticks() const { return latency_ticks_; }
   [[nodiscard]] std::uint64_t lost() const { return lost_; }
@@ -46,6 +52,7 @@ class InMemoryBus {
   std::deque<InFlight> in_flight_;  // due ticks are non-decreasing: FIFO
   std::vector<core::AgentSample> latest_;
   std::vector<bool> has_;
+  std::vector<std::uint64_t> delivered_at_;
   std::uint64_t lost_ = 0;
 };
 

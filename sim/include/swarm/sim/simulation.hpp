@@ -43,10 +43,20 @@ struct FlightRecording {
   std::vector<TelemetryRecord> records;  ///< time-ordered; per tick in agent_ids order
 };
 
+/// A leader loss an agent committed (core's LeaderSupervisor), with what it did about it.
+struct LeaderLossRecord {
+  int agent_id = 0;
+  core::LeaderLossEvent event{};
+  core::AgentRole role = core::AgentRole::kIdle;  ///< after the policy was applied
+  core::AgentStatus status = core::AgentStatus::kIdle;
+  int new_leader = -1;  ///< the agent it follows now, or its own id if it was promoted
+};
+
 struct SimResult {
   core::RunMetrics metrics{};
   FlightRecording recording{};
   std::uint64_t bus_samples_lost = 0;
+  std::vector<LeaderLossRecord> leader_losses;  ///< in the order they were committed
 };
 
 class Simulation {

@@ -1,0 +1,137 @@
+#include "swarm/core/leader_supervisor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace swarm::core {
+
+namespace {
+// Ages are differences of mission times on the 1 ms grid: a sample exactly one deadline old
+// (8.03 - 8.00) must not count as older than the deadline through rounding.
+constexpr double kEps_s = 1e-9;
+}  // namespace
+
+std::string_view ToString(LeaderLossCause c) {
+  switch (c) {
+    case LeaderLossCause::kNone:
+      return "";
+    case LeaderLossCause::kDeadlineLease:
+      return "deadline+lease";
+    case LeaderLossCause::kLiveliness:
+      return "liveliness";
+    case LeaderLossCause::kNoFirstSample:
+      return "timeout";
+  }
+  return "?";
+}
+
+LeaderSupervisor::LeaderSupervisor(const LeaderSupervisionParams& p) : p_(p) {}
+
+void LeaderSupervisor::StartMission(std::uint64_t mission_id, double joined_at_s, bool leads) {
+  mission_id_ = mission_id;
+  late_ = leads && joined_at_s > p_.late_join_s;
+  holding_ = false;
+}
+
+void LeaderSupervisor::Await(int leader_id, double t_s) {
+  leader_id_ = leader_id;
+  waiting_since_t_ = t_s;
+  newest_received_t_ = -1e300;
+  liveliness_lost_ = false;
+  holding_ = false;
+  waiting_announced_ = false;
+}
+
+void LeaderSupervisor::OnSampleReceived(double sample_t_s, double t_s) {
+  // A sample received after a liveliness loss proves life again (the "regained" event can
+  // lag behind the data). A stamp from the future (a skewed clock) does not count as "in hand".
+  liveliness_lost_ = false;
+  if (std::isfinite(sample_t_s) && sample_t_s <= t_s + kEps_s) {
+    newest_received_t_ = std::max(newest_received_t_, sample_t_s);
+  }
+}
+
+void LeaderSupervisor::OnLivelinessLost(double t_s) {
+  if (!liveliness_lost_) liveliness_lost_t_ = t_s;
+  liveliness_lost_ = true;
+}
+
+void LeaderSupervisor::OnLivelinessRegained() { liveliness_lost_ = false; }
+
+bool LeaderSupervisor::OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads, double t_s) {
+  auto it = std::find_if(roster_.begin(), roster_.end(), [&](const Announce& a) { return a.id == agent_id; });
+  if (it == roster_.end()) {
+    roster_.push_back({agent_id, mission_id, leads, t_s});
+  } else {
+    *it = {agent_id, mission_id, leads, t_s};
+  }
+  // The mission's leader restarted mid-mission (a late join as leader) while another agent
+  // already leads it (promoted when this one was lost): two leaders must not fly the same
+  // trajectory, so the late one yields (docs/reliability.md "A restarted ex-leader").
+  if (late_ && leads && mission_id == mission_id_) {
+    late_ = false;
+    return true;
+  }
+  return false;
+}
+
+void LeaderSupervisor::OnAgentGone(int agent_id) {
+  roster_.erase(std::remove_if(roster_.begin(), roster_.end(), [&](const Announce& a) { return a.id == agent_id; }),
+                roster_.end());
+}
+
+bool LeaderSupervisor::LeaderAnnounces(double t_s) const {
+  for (const Announce& a : roster_) {
+    if (a.id != leader_id_) continue;
+    return t_s - a.t_s <= p_.first_sample_grace_s && (a.mission_id == 0 || a.mission_id == mission_id_);
+  }
+  return false;
+}
+
+LeaderSupervisor::Decision LeaderSupervisor::Evaluate(double t_s, bool has_sample, double last_sample_t_s) {
+  // Two stages (docs/agents.md "Leader loss"). Older than the deadline the follower holds
+  // where it is (reversible: a fresh sample resumes the formation). The loss is committed, and
+  // the mission's policy applied, when the estimate is older than deadline + lease, or when
+  // the leader's liveliness is lost and its newest sample is not fresh: a real loss is
+  // committed within the deadline + lease of the last sample, and a starved or lossy link
+  // costs a short hold instead of the mission.
+  LeaderLossCause cause = LeaderLossCause::kNone;
+  waiting_announced_ = false;
+  if (has_sample) {
+    const double age = t_s - last_sample_t_s;
+    const bool expired = age > p_.deadline_s + p_.lease_s + kEps_s;
+    const bool not_alive = liveliness_lost_ && t_s >= liveliness_lost_t_ - kEps_s && age > 1.5 * p_.publish_period_s + kEps_s;
+    // Catching up after the transport stalled: a sample later than this (replayed) instant is
+    // already in hand, so the leader is alive. Not a loss.
+    const bool alive_later = newest_received_t_ > t_s + kEps_s;
+    if ((expired || not_alive) && !alive_later) {
+      cause = expired ? LeaderLossCause::kDeadlineLease : LeaderLossCause::kLiveliness;
+    } else if (age > p_.deadline_s + kEps_s) {
+      if (!holding_) {
+        holding_ = true;
+        hold_since_t_ = t_s;
+        ++stale_episodes_;
+      }
+      return Decision::kHold;
+    } else {
+      holding_ = false;
+      return Decision::kFollow;
+    }
+  } else {
+    if (t_s - waiting_since_t_ <= p_.first_sample_grace_s) return Decision::kAwaitFirst;
+    // No sample of the leader yet. If it announces itself (within the grace, with this mission
+    // or none yet), it is alive and only its state topic is not matched yet (DDS endpoint
+    // discovery is repaired at the heartbeat period, seconds on a lossy link): keep waiting.
+    if (LeaderAnnounces(t_s)) {
+      waiting_announced_ = true;
+      return Decision::kAwaitFirst;
+    }
+    cause = LeaderLossCause::kNoFirstSample;
+  }
+  event_ = {t_s, holding_ ? hold_since_t_ : t_s, has_sample ? last_sample_t_s : -1.0, leader_id_, cause};
+  ++losses_;
+  holding_ = false;
+  return Decision::kCommit;
+}
+
+}  // namespace swarm::core
