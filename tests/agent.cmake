@@ -8,6 +8,7 @@ if(TARGET swarm::dds)
   if(TARGET swarm::simlib)
     swarm_add_gtest(test_agent_integration LABEL integration TIMEOUT 240
       SOURCES agent/test_realtime.cpp agent/test_lockstep.cpp agent/test_faults.cpp
+              agent/test_leader_kill_prediction.cpp
       LIBS swarm::dds swarm::simlib)
     add_dependencies(test_agent_integration swarm_agent swarm_ctl)
   endif()
