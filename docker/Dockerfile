@@ -8,7 +8,9 @@
 #
 # The npm registry may sit behind a TLS-inspecting proxy whose CA a fresh Debian lacks: pass
 # the host's bundle as the build secret `ca` (`--secret id=ca,src=/etc/ssl/certs/ca-certificates.crt`)
-# and npm trusts it for that step only; it is never stored in a layer.
+# and npm trusts it in the steps that may run npm (set-up, and the UI build, which runs `npm ci`
+# again when the copied package-lock.json is newer than node_modules); it is never stored in a
+# layer.
 FROM debian:bookworm AS build
 ENV DEBIAN_FRONTEND=noninteractive
 WORKDIR /src
@@ -34,8 +36,9 @@ COPY mission_server mission_server
 COPY web web
 COPY missions missions
 COPY docs/mission.schema.json docs/
-RUN --mount=type=cache,target=/ccache \
-    cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
+RUN --mount=type=cache,target=/ccache --mount=type=secret,id=ca \
+    if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
+ && cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
       -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF \
  && cmake --build /build -j "$(nproc)" \
  && cmake --install /build --prefix /opt/quadswarm \
@@ -52,8 +55,9 @@ RUN --mount=type=secret,id=ca \
  && bash scripts/setup.sh test \
  && rm -rf /var/lib/apt/lists/* /root/.npm
 COPY . .
-RUN --mount=type=cache,target=/ccache \
-    cmake -S . -B /build -DSWARM_BUILD_TESTS=ON \
+RUN --mount=type=cache,target=/ccache --mount=type=secret,id=ca \
+    if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
+ && cmake -S . -B /build -DSWARM_BUILD_TESTS=ON \
  && cmake --build /build -j "$(nproc)" \
  && cd /build && ctest --output-on-failure -j "$(nproc)" -L unit
 
