@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../tests/agent/agent_harness.hpp"
+#include "swarm/dds/clock.hpp"
 #include "swarm/idl/swarmPubSubTypes.h"
 
 namespace swarm::bench {
@@ -37,11 +38,7 @@ using test::Proc;
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
-std::int64_t RealNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using dds::RealNs;  // swarm/dds/clock.hpp
 
 constexpr const char* kProbeTopic = "bench/probe";
 

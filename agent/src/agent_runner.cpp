@@ -22,6 +22,7 @@
 #include <spdlog/spdlog.h>
 
 #include "swarm/core/agent_core.hpp"
+#include "swarm/dds/clock.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/health_json.hpp"
 #include "swarm/dds/record.hpp"
@@ -37,18 +38,6 @@ namespace {
 using core::AgentRole;
 using core::AgentSample;
 using core::AgentStatus;
-
-std::int64_t MonoNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-std::int64_t RealNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 /// Sleeps until the absolute monotonic time, or until `stop` (signals interrupt the sleep).
 void SleepUntil(std::int64_t mono_ns, const std::atomic<bool>& stop) {

@@ -33,9 +33,10 @@
 #include <spdlog/spdlog.h>
 
 #include "swarm/core/mission.hpp"
+#include "swarm/dds/cli.hpp"
+#include "swarm/dds/clock.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/health_json.hpp"
-#include "swarm/dds/cli.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
 
@@ -47,11 +48,7 @@ using Clock = std::chrono::steady_clock;
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int /*sig*/) { g_stop.store(true); }
 
-std::int64_t RealNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using dds::RealNs;
 
 struct Common {
   dds::ParticipantOptions dds;

@@ -7,18 +7,6 @@
 
 namespace swarm::server {
 
-std::int64_t RealNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-std::int64_t MonoNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
 std::string Iso8601(std::int64_t real_ns) {
   if (real_ns <= 0) return "";
   const auto secs = static_cast<time_t>(real_ns / 1'000'000'000);

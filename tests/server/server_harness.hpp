@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "../common/child_process.hpp"
+#include "swarm/dds/clock.hpp"
 
 
 namespace swarm::servertest {
@@ -68,11 +69,7 @@ inline std::string ReadText(const std::string& path) {
   return ss.str();
 }
 
-inline std::int64_t RealNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using dds::RealNs;  // swarm/dds/clock.hpp
 
 inline void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 

@@ -6,12 +6,12 @@
 #include <cstdint>
 #include <string>
 
+#include "swarm/dds/clock.hpp"
+
 namespace swarm::server {
 
-/// CLOCK_REALTIME in ns since the Unix epoch.
-std::int64_t RealNs();
-/// CLOCK_MONOTONIC in ns.
-std::int64_t MonoNs();
+using dds::MonoNs;  // swarm/dds/clock.hpp
+using dds::RealNs;
 /// "2024-05-01T12:00:00.123Z" (UTC, milliseconds); "" for 0.
 std::string Iso8601(std::int64_t real_ns);
 
