@@ -18,6 +18,7 @@ add_library(swarm_core STATIC
   src/leader_estimator.cpp
   src/agent_core.cpp
   src/metrics.cpp
+  src/utf8.cpp
 )
 add_library(swarm::core ALIAS swarm_core)
 target_include_directories(swarm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -15,23 +15,11 @@
 #include "mission_json_reader.hpp"
 #include "mission_sections.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/utf8.hpp"
 
 namespace swarm::core {
 
 using namespace mission_detail;
-
-namespace {
-
-bool ValidUtf8(const std::string& s) {
-  try {
-    (void)json(s).dump();
-    return true;
-  } catch (const json::type_error&) {
-    return false;
-  }
-}
-
-}  // namespace
 
 Mission ParseMission(const json& doc) {
   if (!doc.is_object()) {
@@ -77,7 +65,7 @@ Mission ParseMission(const json& doc) {
            "expected at most " + std::to_string(kMaxDescriptionBytes) + " bytes, found " +
                std::to_string(d.size()));
     }
-    if (!ValidUtf8(d)) Fail("/description", "invalid_characters", "expected valid UTF-8 text");
+    if (!IsUtf8(d)) Fail("/description", "invalid_characters", "expected valid UTF-8 text");
     m.description = d;
   }
   m.duration_s = ReadNumber(top.Require("duration_s", "mission length in s"), "/duration_s",

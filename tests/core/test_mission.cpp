@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "swarm/core/mission.hpp"
+#include "swarm/core/utf8.hpp"
 #include "mission_text.hpp"
 
 namespace swarm::core {
@@ -552,6 +553,23 @@ TEST(MissionText, OverLongArraysNameTheirRuleAndPath) {
   e = TextError(doc.dump());
   EXPECT_EQ(e.rule(), "too_large") << e.what();
   EXPECT_EQ(e.path(), "/description") << e.what();
+}
+
+TEST(MissionText, DescriptionMustBeUtf8) {
+  // core::IsUtf8, the check the flight log's strings use too.
+  EXPECT_TRUE(IsUtf8("d\xc3\xa9j\xc3\xa0 vu \xf0\x9f\x9a\x81"));
+  for (const char* bad : {"\xc3\x28", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"}) {
+    EXPECT_FALSE(IsUtf8(bad)) << bad;
+  }
+  json doc = {{"version", 1}, {"duration_s", 10}, {"trajectory", {{"type", "hover"}}}};
+  doc["description"] = std::string("\xc0\xaf");
+  try {
+    (void)ParseMission(doc);
+    ADD_FAILURE() << "accepted";
+  } catch (const MissionError& e) {
+    EXPECT_EQ(e.rule(), "invalid_characters") << e.what();
+    EXPECT_EQ(e.path(), "/description");
+  }
 }
 
 TEST(MissionText, TooManyValuesAreRejectedWhileParsing) {
