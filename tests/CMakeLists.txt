@@ -15,13 +15,20 @@ function(swarm_add_gtest name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# swarm_test_support: the helpers under tests/common (header-only: child processes, announces,
+# a JSON Schema validator), for the tests and benchmarks that include them by name.
+add_library(swarm_test_support INTERFACE)
+add_library(swarm::test_support ALIAS swarm_test_support)
+target_include_directories(swarm_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(swarm_test_support INTERFACE nlohmann_json::nlohmann_json)
+
 swarm_add_gtest(test_core_unit LABEL unit
   SOURCES core/test_physics.cpp core/test_controllers.cpp core/test_formation.cpp
           core/test_alloc.cpp core/test_agent_core.cpp
   LIBS swarm::core)
 swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_trajectory.cpp
-  LIBS swarm::core)
+  LIBS swarm::core swarm::test_support)
 
 # Test groups owned by other parts of the tree.
 foreach(group outputs sim agent server browser docker multihost install security faults containers)
