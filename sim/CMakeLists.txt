@@ -17,3 +17,4 @@ target_link_libraries(swarm_sim_lib PUBLIC swarm::core swarm::flightlog PRIVATE 
 
 add_executable(swarm_sim src/main.cpp src/progress.cpp)
 target_link_libraries(swarm_sim PRIVATE swarm::simlib CLI11::CLI11 swarm::warnings)
+target_compile_definitions(swarm_sim PRIVATE SWARM_VERSION="${PROJECT_VERSION}")

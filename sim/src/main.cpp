@@ -26,7 +26,8 @@ using namespace swarm;
 
 namespace {
 
-constexpr const char* kVersion = "0.1.0";
+// project(VERSION) in the top-level CMakeLists.txt, as for swarm_agent and swarm_server.
+constexpr const char* kVersion = SWARM_VERSION;
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
