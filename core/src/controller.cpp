@@ -4,35 +4,15 @@
 #include <stdexcept>
 #include <string>
 
+#include "mission_format.hpp"  // the enum name tables of the mission format
+
 namespace swarm::core {
 
-std::string_view ToString(ControllerType t) {
-  switch (t) {
-    case ControllerType::kSmc:
-      return "smc";
-    case ControllerType::kNtsm:
-      return "ntsmc";
-    case ControllerType::kSt:
-      return "stsmc";
-    case ControllerType::kNtst:
-      return "ntstsmc";
-  }
-  return "?";
-}
+std::string_view ToString(ControllerType t) { return NameOf(mission_detail::kControllerTypes, t); }
 
-std::string_view ToString(Switching s) {
-  switch (s) {
-    case Switching::kSign:
-      return "sign";
-    case Switching::kSat:
-      return "sat";
-    case Switching::kTanh:
-      return "tanh";
-  }
-  return "?";
-}
+std::string_view ToString(Switching s) { return NameOf(mission_detail::kSwitchings, s); }
 
-std::string_view ToString(GainSet g) { return g == GainSet::kPaper ? "paper" : "tuned"; }
+std::string_view ToString(GainSet g) { return NameOf(mission_detail::kGainSets, g); }
 
 namespace {
 

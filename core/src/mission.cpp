@@ -11,29 +11,13 @@
 #include <utility>
 #include <vector>
 
+#include "mission_format.hpp"
+
 namespace swarm::core {
 
-std::string_view ToString(LeaderLossPolicy p) {
-  switch (p) {
-    case LeaderLossPolicy::kHover:
-      return "hover";
-    case LeaderLossPolicy::kLand:
-      return "land";
-    case LeaderLossPolicy::kPromote:
-      return "promote";
-  }
-  return "unknown";
-}
+std::string_view ToString(LeaderLossPolicy p) { return NameOf(mission_detail::kPolicies, p); }
 
-std::string_view ToString(FormationLawType f) {
-  switch (f) {
-    case FormationLawType::kIsmc:
-      return "ismc";
-    case FormationLawType::kSlot:
-      return "slot";
-  }
-  return "unknown";
-}
+std::string_view ToString(FormationLawType f) { return NameOf(mission_detail::kLaws, f); }
 
 MissionError::MissionError(std::string path, std::string rule, const std::string& message)
     : std::runtime_error(message), path_(std::move(path)), rule_(std::move(rule)) {}

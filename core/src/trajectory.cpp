@@ -7,27 +7,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "mission_format.hpp"  // the enum name tables of the mission format
+
 namespace swarm::core {
 
-std::string_view ToString(TrajectoryType t) {
-  switch (t) {
-    case TrajectoryType::kSpiral:
-      return "spiral";
-    case TrajectoryType::kSPath:
-      return "s_path";
-    case TrajectoryType::kLine:
-      return "line";
-    case TrajectoryType::kCircle:
-      return "circle";
-    case TrajectoryType::kFigureEight:
-      return "figure_eight";
-    case TrajectoryType::kHover:
-      return "hover";
-    case TrajectoryType::kWaypoints:
-      return "waypoints";
-  }
-  return "unknown";
-}
+std::string_view ToString(TrajectoryType t) { return NameOf(mission_detail::kTrajectoryTypes, t); }
 
 namespace {
 

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <initializer_list>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -82,16 +83,18 @@ E ParseEnum(const std::map<std::string, E>& table, const std::string& v, const c
   return it->second;
 }
 
-const std::map<std::string, core::GainSet> kGainSets = {{"paper", core::GainSet::kPaper},
-                                                        {"tuned", core::GainSet::kTuned}};
-const std::map<std::string, core::Switching> kSwitching = {{"sign", core::Switching::kSign},
-                                                           {"sat", core::Switching::kSat},
-                                                           {"tanh", core::Switching::kTanh}};
-const std::map<std::string, core::ControllerType> kControllers = {
-    {"smc", core::ControllerType::kSmc},
-    {"ntsmc", core::ControllerType::kNtsm},
-    {"stsmc", core::ControllerType::kSt},
-    {"ntstsmc", core::ControllerType::kNtst}};
+/// The flag values: core's names (core::ToString, the mission format's) of these values.
+template <typename E>
+std::map<std::string, E> NamesOf(std::initializer_list<E> values) {
+  std::map<std::string, E> m;
+  for (const E v : values) m.emplace(std::string(core::ToString(v)), v);
+  return m;
+}
+
+const auto kGainSets = NamesOf({core::GainSet::kPaper, core::GainSet::kTuned});
+const auto kSwitching = NamesOf({core::Switching::kSign, core::Switching::kSat, core::Switching::kTanh});
+const auto kControllers = NamesOf({core::ControllerType::kSmc, core::ControllerType::kNtsm, core::ControllerType::kSt,
+                                   core::ControllerType::kNtst});
 
 struct RunArgs {
   std::string mission, out, controller, switching, gains;
