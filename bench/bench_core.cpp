@@ -1,5 +1,6 @@
 // Core speed: the full agent step (RK4 plant + NTST + formation law), the in-process swarm
-// at 1, 10, 100 and 1000 agents, and mission parsing against the array length. Run: build/bench/bench_core --benchmark_repetitions=5
+// at 1, 10, 100 and 1000 agents, and mission parsing against the array length. Run: build/bench/bench_core
+// --benchmark_repetitions=5
 // --benchmark_report_aggregates_only=true (docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
@@ -7,10 +8,10 @@
 #include <cstdint>
 #include <string>
 
+#include "../tests/core/mission_text.hpp"
 #include "swarm/core/agent_core.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/sim/simulation.hpp"
-#include "../tests/core/mission_text.hpp"
 
 namespace {
 
@@ -101,7 +102,11 @@ void BM_ParseMissionSlots(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
 }
 // 100000 slots (2.9 MB) stop at the 10001st element; not part of the complexity fit.
-BENCHMARK(BM_ParseMissionSlots)->Arg(1000)->Arg(3000)->Arg(10000)->Complexity(benchmark::oN)
+BENCHMARK(BM_ParseMissionSlots)
+    ->Arg(1000)
+    ->Arg(3000)
+    ->Arg(10000)
+    ->Complexity(benchmark::oN)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParseMissionSlots)->Arg(100000)->Unit(benchmark::kMillisecond);
 
@@ -111,7 +116,11 @@ void BM_ParseMissionWaypoints(benchmark::State& state) {
   state.SetComplexityN(state.range(0));
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
 }
-BENCHMARK(BM_ParseMissionWaypoints)->Arg(100)->Arg(1000)->Arg(10000)->Complexity(benchmark::oN)
+BENCHMARK(BM_ParseMissionWaypoints)
+    ->Arg(100)
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Complexity(benchmark::oN)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -11,18 +11,17 @@
 #include <sched.h>
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <thread>
-
-#include <CLI/CLI.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "../tests/agent/agent_harness.hpp"
 #include "swarm/dds/clock.hpp"
@@ -52,7 +51,8 @@ int Probe(bool publisher, int domain, double rate_hz, const std::string& out) {
   sp.sched_priority = 10;
   sched_setscheduler(0, SCHED_FIFO, &sp);
   auto* f = fdds::DomainParticipantFactory::get_instance();
-  fdds::DomainParticipant* p = f->create_participant(static_cast<fdds::DomainId_t>(domain), fdds::PARTICIPANT_QOS_DEFAULT);
+  fdds::DomainParticipant* p =
+      f->create_participant(static_cast<fdds::DomainId_t>(domain), fdds::PARTICIPANT_QOS_DEFAULT);
   fdds::TypeSupport type(new idl::AgentStatePubSubType());
   type.register_type(p);
   fdds::Topic* topic = p->create_topic(kProbeTopic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -112,11 +112,17 @@ int Probe(bool publisher, int domain, double rate_hz, const std::string& out) {
     }
     std::sort(lat.begin(), lat.end());
     auto pct = [&](double q) {
-      return lat.empty() ? 0.0
-                         : static_cast<double>(lat[std::min(lat.size() - 1, static_cast<std::size_t>(q * static_cast<double>(lat.size())))]) * 1e-3;
+      return lat.empty()
+                 ? 0.0
+                 : static_cast<double>(
+                       lat[std::min(lat.size() - 1, static_cast<std::size_t>(q * static_cast<double>(lat.size())))]) *
+                       1e-3;
     };
     nlohmann::json j = {{"latency_us",
-                         {{"samples", lat.size()}, {"p50", pct(0.5)}, {"p90", pct(0.9)}, {"p99", pct(0.99)},
+                         {{"samples", lat.size()},
+                          {"p50", pct(0.5)},
+                          {"p90", pct(0.9)},
+                          {"p99", pct(0.99)},
                           {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}}};
     std::ofstream(out) << j.dump(2) << "\n";
     rc = lat.empty() ? 1 : 0;
@@ -135,15 +141,15 @@ int RunSecurity(int domain, double duration_s, const std::string& out_path) {
     std::fprintf(stderr, "make_pki.sh failed\n");
     return 1;
   }
-  const std::string mission = test::MissionVariant("missions/paper_mission1.json", dir, "mission.json",
-                                                   {{"duration_s", std::to_string(duration_s)},
-                                                    {"steady_from_s", std::to_string(duration_s / 2)}});
+  const std::string mission = test::MissionVariant(
+      "missions/paper_mission1.json", dir, "mission.json",
+      {{"duration_s", std::to_string(duration_s)}, {"steady_from_s", std::to_string(duration_s / 2)}});
   const std::vector<std::string> sec = {"--security-dir", pki};
   fs::create_directories(dir + "/plain");
   fs::create_directories(dir + "/secure");
   int rc = 0;
-  nlohmann::json result = {{"duration_s", duration_s}, {"plain", nlohmann::json::object()},
-                           {"secure", nlohmann::json::object()}};
+  nlohmann::json result = {
+      {"duration_s", duration_s}, {"plain", nlohmann::json::object()}, {"secure", nlohmann::json::object()}};
   {
     test::Swarm plain(domain, dir + "/plain");
     test::Swarm secure(domain + 1, dir + "/secure");
@@ -169,8 +175,9 @@ int RunSecurity(int domain, double duration_s, const std::string& out_path) {
     }
     plain.StopAll(5.0);
     secure.StopAll(5.0);
-    std::printf("| agent 0 -> agent N | DDS Security | samples | p50 [us] | p90 [us] | p99 [us] | max [us] |\n"
-                "|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| agent 0 -> agent N | DDS Security | samples | p50 [us] | p90 [us] | p99 [us] | max [us] |\n"
+        "|---|---|---|---|---|---|---|\n");
     std::map<std::string, std::pair<double, double>> worst;  // p50, p99 of the worst follower
     for (const auto& [name, sw] : {std::pair<std::string, test::Swarm*>{"plain", &plain}, {"secure", &secure}}) {
       for (int id : {1, 2}) {
@@ -179,8 +186,9 @@ int RunSecurity(int domain, double duration_s, const std::string& out_path) {
         worst[name].first = std::max(worst[name].first, l["p50"].get<double>());
         worst[name].second = std::max(worst[name].second, l["p99"].get<double>());
         std::printf("| agent 0 -> agent %d | %s | %zu | %.0f | %.0f | %.0f | %.0f |\n", id,
-                    name == "plain" ? "off" : "on (PKI-DH, Access-Permissions, AES-GCM)", l["samples"].get<std::size_t>(),
-                    l["p50"].get<double>(), l["p90"].get<double>(), l["p99"].get<double>(), l["max"].get<double>());
+                    name == "plain" ? "off" : "on (PKI-DH, Access-Permissions, AES-GCM)",
+                    l["samples"].get<std::size_t>(), l["p50"].get<double>(), l["p90"].get<double>(),
+                    l["p99"].get<double>(), l["max"].get<double>());
         if (l["samples"].get<std::size_t>() == 0) rc = 1;
       }
     }
@@ -197,9 +205,9 @@ int RunSecurity(int domain, double duration_s, const std::string& out_path) {
 
 int Run(int domain, double duration_s, const std::string& out_path) {
   const std::string dir = test::TestDir("bench_dds_latency");
-  const std::string mission = test::MissionVariant("missions/paper_mission1.json", dir, "mission.json",
-                                                   {{"duration_s", std::to_string(duration_s)},
-                                                    {"steady_from_s", std::to_string(duration_s / 2)}});
+  const std::string mission = test::MissionVariant(
+      "missions/paper_mission1.json", dir, "mission.json",
+      {{"duration_s", std::to_string(duration_s)}, {"steady_from_s", std::to_string(duration_s / 2)}});
   test::Swarm swarm(domain, dir);
   test::Watcher watch(domain);
   for (int id : {0, 1, 2}) swarm.StartAgent(id);
@@ -227,8 +235,8 @@ int Run(int domain, double duration_s, const std::string& out_path) {
   sub1.Wait(5);
   sub2.Wait(5);
   swarm.StopAll(5.0);
-  nlohmann::json result = {{"duration_s", duration_s}, {"probe", nlohmann::json::object()},
-                           {"agents", nlohmann::json::object()}};
+  nlohmann::json result = {
+      {"duration_s", duration_s}, {"probe", nlohmann::json::object()}, {"agents", nlohmann::json::object()}};
   std::printf("| path | samples | p50 [us] | p90 [us] | p99 [us] | max [us] |\n|---|---|---|---|---|---|\n");
   double raw50 = 0, raw99 = 0;
   for (int i : {1, 2}) {
@@ -248,8 +256,8 @@ int Run(int domain, double duration_s, const std::string& out_path) {
     worst50 = std::max(worst50, l["p50"].get<double>());
     worst99 = std::max(worst99, l["p99"].get<double>());
     std::printf("| agent 0 -> agent %d (swarm_agent) | %zu | %.0f | %.0f | %.0f | %.0f |\n", id,
-                l["samples"].get<std::size_t>(), l["p50"].get<double>(), l["p90"].get<double>(),
-                l["p99"].get<double>(), l["max"].get<double>());
+                l["samples"].get<std::size_t>(), l["p50"].get<double>(), l["p90"].get<double>(), l["p99"].get<double>(),
+                l["max"].get<double>());
   }
   const double r50 = worst50 / raw50, r99 = worst99 / raw99;
   result["ratio_p50"] = r50;

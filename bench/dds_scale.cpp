@@ -7,15 +7,15 @@
 //                         [--agent-args "--announce-period-s 5"] [--idle]
 // --idle: no mission; the CPU the N agents take while they only hover and announce (the
 // part of the cost that does not come from flying in formation).
-#include <algorithm>
-#include <cstdio>
-#include <numeric>
-#include <sstream>
-#include <thread>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
 #include <nlohmann/json.hpp>
+#include <numeric>
+#include <sstream>
+#include <thread>
 
 #include "../tests/agent/agent_harness.hpp"
 
@@ -140,22 +140,23 @@ nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<st
   const double windows = followers * duration_s / 0.03;
   // Leader samples each follower stepped with: one per publish period.
   const double leader_samples = followers * duration_s * 100.0;
-  nlohmann::json r = {{"agents", n},
-                      {"completed", done},
-                      {"cpu_per_agent_mean_pct", 100.0 * cpu_sum / n},
-                      {"cpu_per_agent_max_pct", 100.0 * cpu_max},
-                      {"cpu_total_pct", 100.0 * cpu_sum},
-                      {"wakes", wakes},
-                      {"loop_overruns", overruns},
-                      {"loop_overrun_pct", wakes ? 100.0 * static_cast<double>(overruns) / static_cast<double>(wakes) : 0.0},
-                      {"deadline_misses", misses},
-                      {"deadline_miss_pct", 100.0 * static_cast<double>(misses) / leader_samples},
-                      {"dds_deadline_missed", dds_missed},
-                      {"dds_deadline_missed_pct", 100.0 * static_cast<double>(dds_missed) / windows},
-                      {"leader_losses", losses},
-                      {"latency_p50_us_median", p50.empty() ? 0.0 : p50[p50.size() / 2]},
-                      {"latency_p99_us_max", p99.empty() ? 0.0 : *std::max_element(p99.begin(), p99.end())},
-                      {"formation_rms_worst_mm", worst_rms * 1e3}};
+  nlohmann::json r = {
+      {"agents", n},
+      {"completed", done},
+      {"cpu_per_agent_mean_pct", 100.0 * cpu_sum / n},
+      {"cpu_per_agent_max_pct", 100.0 * cpu_max},
+      {"cpu_total_pct", 100.0 * cpu_sum},
+      {"wakes", wakes},
+      {"loop_overruns", overruns},
+      {"loop_overrun_pct", wakes ? 100.0 * static_cast<double>(overruns) / static_cast<double>(wakes) : 0.0},
+      {"deadline_misses", misses},
+      {"deadline_miss_pct", 100.0 * static_cast<double>(misses) / leader_samples},
+      {"dds_deadline_missed", dds_missed},
+      {"dds_deadline_missed_pct", 100.0 * static_cast<double>(dds_missed) / windows},
+      {"leader_losses", losses},
+      {"latency_p50_us_median", p50.empty() ? 0.0 : p50[p50.size() / 2]},
+      {"latency_p99_us_max", p99.empty() ? 0.0 : *std::max_element(p99.begin(), p99.end())},
+      {"formation_rms_worst_mm", worst_rms * 1e3}};
   return r;
 }
 
@@ -195,21 +196,23 @@ int main(int argc, char** argv) {
     if (!out.empty()) std::ofstream(out) << all.dump(2) << "\n";
     return 0;
   }
-  std::printf("| agents | CPU/agent mean [%% core] | CPU/agent max | deadline misses | DDS deadline missed | "
-              "loop overruns | leader losses | latency p50 / p99 [us] | worst formation RMS [mm] |\n"
-              "|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| agents | CPU/agent mean [%% core] | CPU/agent max | deadline misses | DDS deadline missed | "
+      "loop overruns | leader losses | latency p50 / p99 [us] | worst formation RMS [mm] |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   for (int n : agents) {
     const auto r = swarm::bench::RunOne(n, duration_s, domain, args);
     all.push_back(r);
-    std::printf("| %d%s | %.1f | %.1f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %llu | %.0f / %.0f | %.2f |\n",
-                n, r["completed"].get<bool>() ? "" : " (incomplete)", r["cpu_per_agent_mean_pct"].get<double>(),
-                r["cpu_per_agent_max_pct"].get<double>(), r["deadline_misses"].get<unsigned long long>(),
-                r["deadline_miss_pct"].get<double>(), r["dds_deadline_missed"].get<unsigned long long>(),
-                r["dds_deadline_missed_pct"].get<double>(), r["loop_overruns"].get<unsigned long long>(),
-                r["loop_overrun_pct"].get<double>(), r["leader_losses"].get<unsigned long long>(),
-                r["latency_p50_us_median"].get<double>(), r["latency_p99_us_max"].get<double>(),
-                r["formation_rms_worst_mm"].get<double>());
+    std::printf(
+        "| %d%s | %.1f | %.1f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %llu | %.0f / %.0f | %.2f |\n", n,
+        r["completed"].get<bool>() ? "" : " (incomplete)", r["cpu_per_agent_mean_pct"].get<double>(),
+        r["cpu_per_agent_max_pct"].get<double>(), r["deadline_misses"].get<unsigned long long>(),
+        r["deadline_miss_pct"].get<double>(), r["dds_deadline_missed"].get<unsigned long long>(),
+        r["dds_deadline_missed_pct"].get<double>(), r["loop_overruns"].get<unsigned long long>(),
+        r["loop_overrun_pct"].get<double>(), r["leader_losses"].get<unsigned long long>(),
+        r["latency_p50_us_median"].get<double>(), r["latency_p99_us_max"].get<double>(),
+        r["formation_rms_worst_mm"].get<double>());
     std::fflush(stdout);
   }
   if (!out.empty()) std::ofstream(out) << all.dump(2) << "\n";

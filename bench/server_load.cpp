@@ -16,11 +16,10 @@
 //
 //   swarm_bench_server_load [--sse-clients 100] [--rate 20] [--duration-s 60] [--agents 10]
 //                           [--mission-s 1] [--abort-queued] [--prime-s 0] [--domain D] [--out FILE.json]
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "server_harness.hpp"
@@ -55,8 +54,11 @@ std::string LoadMission(int agents, double duration_s) {
 }
 
 json Pct(const std::vector<double>& v) {
-  return {{"p50", Percentile(v, 0.5)}, {"p90", Percentile(v, 0.9)}, {"p99", Percentile(v, 0.99)},
-          {"max", Percentile(v, 1.0)}, {"n", v.size()}};
+  return {{"p50", Percentile(v, 0.5)},
+          {"p90", Percentile(v, 0.9)},
+          {"p99", Percentile(v, 0.99)},
+          {"max", Percentile(v, 1.0)},
+          {"n", v.size()}};
 }
 
 /// Least-squares slope of y over x.
@@ -77,8 +79,9 @@ double Slope(const std::vector<double>& x, const std::vector<double>& y) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Load benchmark of swarm_server: SSE clients + mission submissions + live agents "
-               "(docs/benchmarks.md \"Mission server: load\")"};
+  CLI::App app{
+      "Load benchmark of swarm_server: SSE clients + mission submissions + live agents "
+      "(docs/benchmarks.md \"Mission server: load\")"};
   int sse_clients = 100, agents = 10, domain = -1, submitters = 4;
   double rate = 20.0, duration_s = 60.0, mission_s = 1.0, warmup_s = 65.0, prime_s = 0.0;
   bool abort_queued = false;
@@ -86,8 +89,11 @@ int main(int argc, char** argv) {
   app.add_option("--sse-clients", sse_clients, "concurrent clients of /api/v1/telemetry")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
-  app.add_option("--rate", rate, "mission submissions per second")->check(CLI::Range(0.0, 1000.0))->capture_default_str();
-  app.add_option("--duration-s", duration_s, "how long the load lasts")->check(CLI::Range(1.0, 3600.0))
+  app.add_option("--rate", rate, "mission submissions per second")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  app.add_option("--duration-s", duration_s, "how long the load lasts")
+      ->check(CLI::Range(1.0, 3600.0))
       ->capture_default_str();
   app.add_option("--agents", agents, "swarm_agent processes, ids 0..N-1 (normal scheduling)")
       ->check(CLI::Range(2, 64))
@@ -101,7 +107,8 @@ int main(int argc, char** argv) {
                  "every HTTP connection thread has served requests before the measured window")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--mission-s", mission_s, "duration of each submitted mission")->check(CLI::Range(0.1, 60.0))
+  app.add_option("--mission-s", mission_s, "duration of each submitted mission")
+      ->check(CLI::Range(0.1, 60.0))
       ->capture_default_str();
   app.add_option("--submitters", submitters, "client threads sharing the submission schedule")
       ->check(CLI::Range(1, 64))
@@ -154,8 +161,9 @@ int main(int argc, char** argv) {
   std::atomic<bool> sampling{true};
   std::vector<double> rss_t, rss_kb;
   long hwm_kb = 0;
-  const auto load_start = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                                std::chrono::duration<double>(lead_s));
+  const auto load_start =
+      std::chrono::steady_clock::now() +
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(lead_s));
   std::thread sampler([&] {
     const auto t0 = load_start;
     while (sampling.load()) {
@@ -269,7 +277,8 @@ int main(int argc, char** argv) {
       {"mission_s", mission_s},
       {"abort_queued", abort_queued},
       {"prime_s", prime_s},
-      {"prime_codes", [&] {
+      {"prime_codes",
+       [&] {
          json pj = json::object();
          for (const auto& [code, n] : prime_codes) pj[std::to_string(code)] = n;
          return pj;
@@ -303,6 +312,7 @@ int main(int argc, char** argv) {
         {"health", health.is_object() ? health["status"] : json(nullptr)}}}};
   std::printf("%s\n", j.dump(2).c_str());
   if (!out.empty()) std::ofstream(out) << j.dump(2) << "\n";
-  const bool sse_ok = sse_clients == 0 || (sse.clients_in_order == sse_clients && sse.gaps == 0 && sse.http_errors == 0);
+  const bool sse_ok =
+      sse_clients == 0 || (sse.clients_in_order == sse_clients && sse.gaps == 0 && sse.http_errors == 0);
   return errors == 0 && sse_ok ? 0 : 1;
 }

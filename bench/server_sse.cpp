@@ -7,10 +7,9 @@
 //
 //   swarm_bench_server_sse [--clients 50] [--duration-s 60] [--agents 5] [--domain D]
 //                          [--mission FILE.json] [--out FILE.json]
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
-
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "server_harness.hpp"
@@ -22,9 +21,12 @@ int main(int argc, char** argv) {
   double duration_s = 60.0;
   std::string mission, out;
   app.add_option("--clients", clients, "concurrent SSE clients")->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--duration-s", duration_s, "how long each client reads")->check(CLI::Range(1.0, 3600.0))
+  app.add_option("--duration-s", duration_s, "how long each client reads")
+      ->check(CLI::Range(1.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--agents", agents, "swarm_agent processes, ids 0..N-1")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--agents", agents, "swarm_agent processes, ids 0..N-1")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   app.add_option("--domain", domain, "DDS domain id (default: a free one in 100-229)")->check(CLI::Range(0, 232));
   app.add_option("--mission", mission, "fly this mission and read its stream instead of /api/v1/telemetry")
       ->check(CLI::ExistingFile);
@@ -33,8 +35,8 @@ int main(int argc, char** argv) {
 
   if (domain < 0) domain = TestDomain(4);
   const std::string dir = TestDir("bench_sse");
-  Server server(dir, domain, {"--max-sse-clients", std::to_string(clients + 10), "--threads",
-                              std::to_string(clients + 64)});
+  Server server(dir, domain,
+                {"--max-sse-clients", std::to_string(clients + 10), "--threads", std::to_string(clients + 64)});
   Agents procs(dir, domain);
   std::vector<int> ids;
   for (int id = 0; id < agents; ++id) {
@@ -59,8 +61,11 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   const SseLoadResult r = RunSseLoad(server, path, clients, duration_s);
   auto pct = [](const std::vector<double>& v) {
-    return json{{"p50", Percentile(v, 0.5)}, {"p90", Percentile(v, 0.9)}, {"p99", Percentile(v, 0.99)},
-                {"max", Percentile(v, 1.0)}, {"n", v.size()}};
+    return json{{"p50", Percentile(v, 0.5)},
+                {"p90", Percentile(v, 0.9)},
+                {"p99", Percentile(v, 0.99)},
+                {"max", Percentile(v, 1.0)},
+                {"n", v.size()}};
   };
   const json j = {{"clients", clients},
                   {"duration_s", duration_s},

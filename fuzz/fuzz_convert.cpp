@@ -11,14 +11,14 @@
 //  * core -> wire -> core is the identity for every core value the wire can carry;
 //  * a mission message is rejected only with a MissionError naming a rule (mission_id 0:
 //    "missing"), and an accepted one survives ToIdl/FromIdl unchanged.
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
-
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/participant.hpp"
@@ -100,8 +100,8 @@ void Announce(const std::uint8_t* d, std::size_t n) {
   idl::AgentAnnounce in;
   if (!FromWire(d, n, in)) return;
   const auto h = sd::FromIdl(in);
-  const bool valid = in.mode() <= idl::MODE_LOCKSTEP && in.role() <= idl::ROLE_FOLLOWER &&
-                     in.status() <= idl::STATUS_DONE;
+  const bool valid =
+      in.mode() <= idl::MODE_LOCKSTEP && in.role() <= idl::ROLE_FOLLOWER && in.status() <= idl::STATUS_DONE;
   Check(h.has_value() == valid);
   if (!h) return;
   Check(Wire(sd::ToIdl(*h)) == Wire(in));
@@ -129,8 +129,7 @@ void Mission(const std::uint8_t* d, std::size_t n) {
   }
   Check(in.mission_id() != 0);
   const sd::MissionMessage back = sd::FromIdl(sd::ToIdl(m));
-  Check(back.mission_id == m.mission_id && back.start_time_ns == m.start_time_ns &&
-        back.mission == m.mission);
+  Check(back.mission_id == m.mission_id && back.start_time_ns == m.start_time_ns && back.mission == m.mission);
 }
 
 // The clock types have no conversion, but agents deserialize them too.
@@ -251,18 +250,42 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::size_t n = size - 1;
   Bytes b(d, n);
   switch (data[0] % 12) {
-    case 0: State(d, n); break;
-    case 1: Announce(d, n); break;
-    case 2: Command(d, n); break;
-    case 3: Mission(d, n); break;
-    case 4: Plain<idl::ClockFrame>(d, n); break;
-    case 5: Plain<idl::ClockAck>(d, n); break;
-    case 6: Sample(b); break;
-    case 7: Health(b); break;
-    case 8: CommandMsg(b); break;
-    case 9: CommandName(d, n); break;
-    case 10: Enums(b); break;
-    default: State(d, n); break;  // the hot path of every follower gets the extra share
+    case 0:
+      State(d, n);
+      break;
+    case 1:
+      Announce(d, n);
+      break;
+    case 2:
+      Command(d, n);
+      break;
+    case 3:
+      Mission(d, n);
+      break;
+    case 4:
+      Plain<idl::ClockFrame>(d, n);
+      break;
+    case 5:
+      Plain<idl::ClockAck>(d, n);
+      break;
+    case 6:
+      Sample(b);
+      break;
+    case 7:
+      Health(b);
+      break;
+    case 8:
+      CommandMsg(b);
+      break;
+    case 9:
+      CommandName(d, n);
+      break;
+    case 10:
+      Enums(b);
+      break;
+    default:
+      State(d, n);
+      break;  // the hot path of every follower gets the extra share
   }
   return 0;
 }

@@ -120,9 +120,9 @@ class ServerProc {
     std::ofstream(o.work + "/web/index.html") << "<html>fuzz</html>\n";
     std::ofstream(o.work + "/web/assets/app.js") << "// fuzz\n";
     std::ofstream(o.work + "/secret.txt") << kSecret << "\n";
-    std::vector<std::string> argv = {o.server,     "--port",          "0",       "--port-file", port_file,
-                                     "--data-dir", o.work + "/data", "--token", o.token,
-                                     "--web-dir",  o.work + "/web",  "--log-level", "warn"};
+    std::vector<std::string> argv = {o.server,        "--port",         "0",       "--port-file", port_file,
+                                     "--data-dir",    o.work + "/data", "--token", o.token,       "--web-dir",
+                                     o.work + "/web", "--log-level",    "warn"};
     if (o.domain >= 0) {
       argv.insert(argv.end(), {"--domain", std::to_string(o.domain)});
     } else {
@@ -268,7 +268,9 @@ class Gen {
   std::size_t Below(std::size_t n) { return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
   bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
   template <typename T>
-  const T& Pick(const std::vector<T>& v) { return v[Below(v.size())]; }
+  const T& Pick(const std::vector<T>& v) {
+    return v[Below(v.size())];
+  }
 
   std::string RandomBytes(std::size_t max) {
     std::string s(Below(max + 1), '\0');
@@ -277,31 +279,66 @@ class Gen {
   }
 
   std::string Method() {
-    static const std::vector<std::string> m = {"GET",   "POST",    "PUT",     "PATCH", "DELETE", "HEAD",
-                                               "OPTIONS", "TRACE", "CONNECT", "get",   "FOO",    "",
-                                               "GET GET", "P\x01ST", std::string(300, 'G')};
+    static const std::vector<std::string> m = {"GET",  "POST",    "PUT",     "PATCH",   "DELETE",
+                                               "HEAD", "OPTIONS", "TRACE",   "CONNECT", "get",
+                                               "FOO",  "",        "GET GET", "P\x01ST", std::string(300, 'G')};
     return Chance(0.85) ? Pick(std::vector<std::string>(m.begin(), m.begin() + 9)) : Pick(m);
   }
 
   std::string Path() {
-    static const std::vector<std::string> p = {
-        "/", "/api", "/api/", "/api/v1", "/api/v1/", "/api/v1/missions", "/api/v1/missions/",
-        "/api/v1/missions/m-000001", "/api/v1/missions/m-000001/abort", "/api/v1/missions/m-000001/log",
-        "/api/v1/missions/m-000001/log?format=csv", "/api/v1/missions/m-000001/telemetry",
-        "/api/v1/missions/m-999999999999999999999", "/api/v1/missions/m-", "/api/v1/missions/%00",
-        "/api/v1/agents", "/api/v1/telemetry", "/api/v1/health", "/api/v1/schema/mission", "/metrics",
-        "/api/v1/metrics", "/index.html", "/favicon.ico", "/../../../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd",
-        "/..%2f..%2f..%2fetc%2fpasswd", "/api/v1/missions/../../../etc/passwd", "/static/..%5c..%5cetc",
-        "//etc/passwd", "/./././", "/api/v1/missions/%F0%9F%9A%80", "/api/v1/missions/\xF0\x9F\x9A\x80",
-        "/%ff%fe%fd", "/%", "/%zz", "/%0d%0aSet-Cookie:x=1", "/api/v1/missions?limit=-1",
-        "/api/v1/missions?limit=99999999999999999999", "/api/v1/missions?offset=abc",
-        "/api/v1/missions?status=%00", "/api/v1/missions?status=running&status=pending",
-        "/api/v1/missions?limit=1e309", "/api/v1/missions/m-000001/telemetry?speed=nan",
-        "/api/v1/missions/m-000001/telemetry?speed=1e309", "/api/v1/missions/m-000001/telemetry?speed=-1",
-        "/api/v1/missions/m-000001/log?format=" + std::string(2000, 'x'), "*", "http://127.0.0.1/api/v1/health",
-        "api/v1/health", ""};
+    static const std::vector<std::string> p = {"/",
+                                               "/api",
+                                               "/api/",
+                                               "/api/v1",
+                                               "/api/v1/",
+                                               "/api/v1/missions",
+                                               "/api/v1/missions/",
+                                               "/api/v1/missions/m-000001",
+                                               "/api/v1/missions/m-000001/abort",
+                                               "/api/v1/missions/m-000001/log",
+                                               "/api/v1/missions/m-000001/log?format=csv",
+                                               "/api/v1/missions/m-000001/telemetry",
+                                               "/api/v1/missions/m-999999999999999999999",
+                                               "/api/v1/missions/m-",
+                                               "/api/v1/missions/%00",
+                                               "/api/v1/agents",
+                                               "/api/v1/telemetry",
+                                               "/api/v1/health",
+                                               "/api/v1/schema/mission",
+                                               "/metrics",
+                                               "/api/v1/metrics",
+                                               "/index.html",
+                                               "/favicon.ico",
+                                               "/../../../../etc/passwd",
+                                               "/%2e%2e/%2e%2e/etc/passwd",
+                                               "/..%2f..%2f..%2fetc%2fpasswd",
+                                               "/api/v1/missions/../../../etc/passwd",
+                                               "/static/..%5c..%5cetc",
+                                               "//etc/passwd",
+                                               "/./././",
+                                               "/api/v1/missions/%F0%9F%9A%80",
+                                               "/api/v1/missions/\xF0\x9F\x9A\x80",
+                                               "/%ff%fe%fd",
+                                               "/%",
+                                               "/%zz",
+                                               "/%0d%0aSet-Cookie:x=1",
+                                               "/api/v1/missions?limit=-1",
+                                               "/api/v1/missions?limit=99999999999999999999",
+                                               "/api/v1/missions?offset=abc",
+                                               "/api/v1/missions?status=%00",
+                                               "/api/v1/missions?status=running&status=pending",
+                                               "/api/v1/missions?limit=1e309",
+                                               "/api/v1/missions/m-000001/telemetry?speed=nan",
+                                               "/api/v1/missions/m-000001/telemetry?speed=1e309",
+                                               "/api/v1/missions/m-000001/telemetry?speed=-1",
+                                               "/api/v1/missions/m-000001/log?format=" + std::string(2000, 'x'),
+                                               "*",
+                                               "http://127.0.0.1/api/v1/health",
+                                               "api/v1/health",
+                                               ""};
     std::string s = Pick(p);
-    if (Chance(0.05)) s = "/api/v1/missions/" + std::string(Pick(std::vector<std::size_t>{100, 5000, 9000, 70000}), 'a');
+    if (Chance(0.05))
+      s = "/api/v1/missions/" + std::string(Pick(std::vector<std::size_t>{100, 5000, 9000, 70000}), 'a');
     if (Chance(0.05)) {
       s += "?";
       const std::size_t n = Pick(std::vector<std::size_t>{10, 1000, 3000});
@@ -313,18 +350,31 @@ class Gen {
 
   // A path that tries to leave the web dir for ../secret.txt.
   std::string Traversal() {
-    static const std::vector<std::string> p = {
-        "/../secret.txt", "/../../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt", "/..%2fsecret.txt",
-        "/assets/../../secret.txt", "/assets/%2e%2e/%2e%2e/secret.txt", "/..\\secret.txt", "/..%5csecret.txt",
-        "/%252e%252e/secret.txt", "//../secret.txt", "/./../secret.txt", "/assets/..%00/../secret.txt",
-        "/....//secret.txt", "/%c0%ae%c0%ae/secret.txt", "/assets/../../../" + std::string("secret.txt"),
-        "/web/../secret.txt", "/index.html/../../secret.txt", "/..;/secret.txt"};
+    static const std::vector<std::string> p = {"/../secret.txt",
+                                               "/../../secret.txt",
+                                               "/%2e%2e/secret.txt",
+                                               "/%2E%2E%2Fsecret.txt",
+                                               "/..%2fsecret.txt",
+                                               "/assets/../../secret.txt",
+                                               "/assets/%2e%2e/%2e%2e/secret.txt",
+                                               "/..\\secret.txt",
+                                               "/..%5csecret.txt",
+                                               "/%252e%252e/secret.txt",
+                                               "//../secret.txt",
+                                               "/./../secret.txt",
+                                               "/assets/..%00/../secret.txt",
+                                               "/....//secret.txt",
+                                               "/%c0%ae%c0%ae/secret.txt",
+                                               "/assets/../../../" + std::string("secret.txt"),
+                                               "/web/../secret.txt",
+                                               "/index.html/../../secret.txt",
+                                               "/..;/secret.txt"};
     return Pick(p);
   }
 
   std::string Version() {
-    static const std::vector<std::string> v = {"HTTP/1.1", "HTTP/1.0", "HTTP/2.0", "HTTP/9.9", "HTTP/1.1x",
-                                               "", "http/1.1", "HTTP/"};
+    static const std::vector<std::string> v = {"HTTP/1.1",  "HTTP/1.0", "HTTP/2.0", "HTTP/9.9",
+                                               "HTTP/1.1x", "",         "http/1.1", "HTTP/"};
     return Chance(0.9) ? "HTTP/1.1" : Pick(v);
   }
 
@@ -333,12 +383,18 @@ class Gen {
     switch (k) {
       case 0:
       case 1:
-      case 2: return "Authorization: Bearer " + token_ + "\r\n";
-      case 3: return "";
-      case 4: return "Authorization: Bearer wrong\r\n";
-      case 5: return "Authorization: Bearer\r\n";
-      case 6: return "Authorization: Basic Zm9vOmJhcg==\r\n";
-      default: return "Authorization: Bearer " + std::string(Pick(std::vector<std::size_t>{1, 100, 8000}), 'x') + "\r\n";
+      case 2:
+        return "Authorization: Bearer " + token_ + "\r\n";
+      case 3:
+        return "";
+      case 4:
+        return "Authorization: Bearer wrong\r\n";
+      case 5:
+        return "Authorization: Bearer\r\n";
+      case 6:
+        return "Authorization: Basic Zm9vOmJhcg==\r\n";
+      default:
+        return "Authorization: Bearer " + std::string(Pick(std::vector<std::size_t>{1, 100, 8000}), 'x') + "\r\n";
     }
   }
 
@@ -351,21 +407,53 @@ class Gen {
   }
 
   void Mutate(std::string& m) {
-    static const std::vector<std::string> tokens = {
-        "1e999", "-1e999", "NaN", "null", "true", "[]", "{}", "\"\"", "0", "-0", "1e-400", "18446744073709551616",
-        "\"\\ud800\"", "\"\\u0000\"", "\"\xff\xfe\"", "\"\xf0\x9f\x9a\x80\"", "[[[[[[[[[[[[[[[[[[[[", "}}}}", ",",
-        ":", "\"version\"", "\"slots\"", "\"waypoints\"", "1000000", "-1", "4294967296", "\"paper\"", "\"hover\""};
+    static const std::vector<std::string> tokens = {"1e999",
+                                                    "-1e999",
+                                                    "NaN",
+                                                    "null",
+                                                    "true",
+                                                    "[]",
+                                                    "{}",
+                                                    "\"\"",
+                                                    "0",
+                                                    "-0",
+                                                    "1e-400",
+                                                    "18446744073709551616",
+                                                    "\"\\ud800\"",
+                                                    "\"\\u0000\"",
+                                                    "\"\xff\xfe\"",
+                                                    "\"\xf0\x9f\x9a\x80\"",
+                                                    "[[[[[[[[[[[[[[[[[[[[",
+                                                    "}}}}",
+                                                    ",",
+                                                    ":",
+                                                    "\"version\"",
+                                                    "\"slots\"",
+                                                    "\"waypoints\"",
+                                                    "1000000",
+                                                    "-1",
+                                                    "4294967296",
+                                                    "\"paper\"",
+                                                    "\"hover\""};
     if (m.empty()) {
       m = Pick(tokens);
       return;
     }
     const std::size_t at = Below(m.size());
     switch (Below(9)) {
-      case 0: m[at] = static_cast<char>(Below(256)); break;                          // flip a byte
-      case 1: m.erase(at, 1 + Below(std::min<std::size_t>(20, m.size() - at))); break;  // delete
-      case 2: m.insert(at, Pick(tokens)); break;                                     // insert a token
-      case 3: m.resize(at); break;                                                   // truncate
-      case 4: {                                                                      // replace a number
+      case 0:
+        m[at] = static_cast<char>(Below(256));
+        break;  // flip a byte
+      case 1:
+        m.erase(at, 1 + Below(std::min<std::size_t>(20, m.size() - at)));
+        break;  // delete
+      case 2:
+        m.insert(at, Pick(tokens));
+        break;  // insert a token
+      case 3:
+        m.resize(at);
+        break;   // truncate
+      case 4: {  // replace a number
         const auto pos = m.find_first_of("0123456789", at);
         if (pos != std::string::npos) m.replace(pos, 1, Pick(tokens));
         break;
@@ -375,8 +463,12 @@ class Gen {
         m.insert(at, m.substr(at, len));
         break;
       }
-      case 6: m.insert(at, std::string(Below(3000), Pick(std::vector<char>{'[', '{', ' ', '"', '\\'}))); break;
-      case 7: m = Pick(missions_.empty() ? tokens : missions_); break;
+      case 6:
+        m.insert(at, std::string(Below(3000), Pick(std::vector<char>{'[', '{', ' ', '"', '\\'})));
+        break;
+      case 7:
+        m = Pick(missions_.empty() ? tokens : missions_);
+        break;
       default: {  // splice two missions
         const std::string& o = missions_.empty() ? m : Pick(missions_);
         m = m.substr(0, at) + o.substr(Below(o.size()));
@@ -389,10 +481,14 @@ class Gen {
     switch (Below(6)) {
       case 0:
       case 1:
-      case 2: return Mission();
-      case 3: return RandomBytes(2000);
-      case 4: return std::string(Pick(std::vector<std::size_t>{0, 1, 70000, 1100000}), Chance(0.5) ? ' ' : '[');
-      default: return "{\"version\":1}";
+      case 2:
+        return Mission();
+      case 3:
+        return RandomBytes(2000);
+      case 4:
+        return std::string(Pick(std::vector<std::size_t>{0, 1, 70000, 1100000}), Chance(0.5) ? ' ' : '[');
+      default:
+        return "{\"version\":1}";
     }
   }
 
@@ -422,25 +518,51 @@ class Gen {
     head += Auth();
     // Odd headers.
     switch (Below(14)) {
-      case 0: head += "X-Big: " + std::string(Pick(std::vector<std::size_t>{8000, 9000, 70000}), 'b') + "\r\n"; break;
+      case 0:
+        head += "X-Big: " + std::string(Pick(std::vector<std::size_t>{8000, 9000, 70000}), 'b') + "\r\n";
+        break;
       case 1:
         for (std::size_t i = 0, n = Pick(std::vector<std::size_t>{100, 1000, 5000}); i < n; ++i) {
           head += "X-H" + std::to_string(i) + ": v\r\n";
         }
         break;
-      case 2: head += "NoColonHere\r\n"; break;
-      case 3: head += ": empty-name\r\n"; break;
-      case 4: head += "X-Ctl: a\x01\x7f\xff b\r\n"; break;
-      case 5: head += "Range: bytes=" + Pick(std::vector<std::string>{"0-", "999999999-", "-1", "5-2", "a-b", "0-1,2-3,4-5"}) + "\r\n"; break;
-      case 6: head += "Expect: 100-continue\r\n"; break;
-      case 7: head += "Accept-Encoding: gzip, br, deflate\r\n"; break;
-      case 8: head += "Connection: keep-alive\r\n"; break;
-      case 9: head += "Content-Type: " + Pick(std::vector<std::string>{"text/plain", "application/json; charset=utf-16", "multipart/form-data; boundary=x", "application/x-www-form-urlencoded", ""}) + "\r\n"; break;
-      default: break;
+      case 2:
+        head += "NoColonHere\r\n";
+        break;
+      case 3:
+        head += ": empty-name\r\n";
+        break;
+      case 4:
+        head += "X-Ctl: a\x01\x7f\xff b\r\n";
+        break;
+      case 5:
+        head +=
+            "Range: bytes=" + Pick(std::vector<std::string>{"0-", "999999999-", "-1", "5-2", "a-b", "0-1,2-3,4-5"}) +
+            "\r\n";
+        break;
+      case 6:
+        head += "Expect: 100-continue\r\n";
+        break;
+      case 7:
+        head += "Accept-Encoding: gzip, br, deflate\r\n";
+        break;
+      case 8:
+        head += "Connection: keep-alive\r\n";
+        break;
+      case 9:
+        head +=
+            "Content-Type: " +
+            Pick(std::vector<std::string>{"text/plain", "application/json; charset=utf-16",
+                                          "multipart/form-data; boundary=x", "application/x-www-form-urlencoded", ""}) +
+            "\r\n";
+        break;
+      default:
+        break;
     }
     const bool wants_body = method == "POST" || method == "PUT" || method == "PATCH" || Chance(0.1);
     if (!wants_body) {
-      if (Chance(0.05)) head += "Content-Length: " + Pick(std::vector<std::string>{"-1", "abc", "10", "99999999999999999999"}) + "\r\n";
+      if (Chance(0.05))
+        head += "Content-Length: " + Pick(std::vector<std::string>{"-1", "abc", "10", "99999999999999999999"}) + "\r\n";
       return head + "\r\n";
     }
     const std::string body = Body();
@@ -449,24 +571,31 @@ class Gen {
         return head + "Transfer-Encoding: chunked\r\n\r\n" + Chunked(body, 1 + Below(5000));
       case 1: {  // chunked, broken
         incomplete = true;
-        static const std::vector<std::string> bad = {"zz\r\nabc\r\n0\r\n\r\n", "ffffffffffffffff\r\nabc\r\n",
-                                                     "5\r\nabc\r\n0\r\n\r\n", "3\r\nabc", "-1\r\n\r\n",
+        static const std::vector<std::string> bad = {"zz\r\nabc\r\n0\r\n\r\n",
+                                                     "ffffffffffffffff\r\nabc\r\n",
+                                                     "5\r\nabc\r\n0\r\n\r\n",
+                                                     "3\r\nabc",
+                                                     "-1\r\n\r\n",
                                                      "0\r\nX-Trailer: " + std::string(9000, 't') + "\r\n\r\n"};
         return head + "Transfer-Encoding: chunked\r\n\r\n" + Pick(bad);
       }
       case 2:  // both
-        return head + "Content-Length: " + std::to_string(body.size()) + "\r\nTransfer-Encoding: chunked\r\n\r\n" + body;
+        return head + "Content-Length: " + std::to_string(body.size()) + "\r\nTransfer-Encoding: chunked\r\n\r\n" +
+               body;
       case 3:  // Content-Length too small (the rest looks like a second request)
         return head + "Content-Length: " + std::to_string(body.size() / 2) + "\r\n\r\n" + body;
       case 4:  // Content-Length larger than the body: the server would wait for its read timeout
         incomplete = true;
         return head + "Content-Length: " + std::to_string(body.size() + 10) + "\r\n\r\n" + body;
       case 5:  // nonsense Content-Length
-        return head + "Content-Length: " + Pick(std::vector<std::string>{"-5", "abc", "1e3", "18446744073709551617", " 12", "12, 12"}) + "\r\n\r\n" + body;
+        return head + "Content-Length: " +
+               Pick(std::vector<std::string>{"-5", "abc", "1e3", "18446744073709551617", " 12", "12, 12"}) +
+               "\r\n\r\n" + body;
       case 6:  // duplicated
         return head + "Content-Length: " + std::to_string(body.size()) + "\r\nContent-Length: 0\r\n\r\n" + body;
       default:
-        return head + "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+        return head + "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" +
+               body;
     }
   }
 
@@ -508,9 +637,9 @@ int main(int argc, char** argv) {
   }
   std::sort(missions.begin(), missions.end());  // directory order must not change the run
   ServerProc server(o);
-  std::printf("http_fuzz: swarm_server on 127.0.0.1:%d (%s), %zu seed missions, seed %llu, %.0f s\n",
-              server.port(), o.domain >= 0 ? ("DDS domain " + std::to_string(o.domain)).c_str() : "--no-dds",
-              missions.size(), static_cast<unsigned long long>(o.seed), o.seconds);
+  std::printf("http_fuzz: swarm_server on 127.0.0.1:%d (%s), %zu seed missions, seed %llu, %.0f s\n", server.port(),
+              o.domain >= 0 ? ("DDS domain " + std::to_string(o.domain)).c_str() : "--no-dds", missions.size(),
+              static_cast<unsigned long long>(o.seed), o.seconds);
   Gen gen(o.seed, missions, o.token);
   const std::string health = "GET /api/v1/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
   std::map<int, long> by_status;
@@ -544,19 +673,23 @@ int main(int argc, char** argv) {
     waypoints += "]}}";
     const std::vector<std::pair<std::string, std::string>> hostile = {
         {"1.1 MB of '['", std::string(1100000, '[')},
-        {"1.1 MB of '{\"a\":'", [] {
+        {"1.1 MB of '{\"a\":'",
+         [] {
            std::string t;
            while (t.size() < 1100000) t += "{\"a\":";
            return t;
          }()},
         {"100000 slots", slots},
         {"10001 waypoints", waypoints},
-        {"2 M zeros", "[" + [] {
-           std::string t;
-           for (int i = 0; i < 1000000; ++i) t += "0,";
-           return t;
-         }() + "0]"},
-        {"a 3 MB name", R"({"version":1,"name":")" + std::string(3000000, 'n') + R"(","duration_s":1,"trajectory":{"type":"hover"}})"},
+        {"2 M zeros", "[" +
+                          [] {
+                            std::string t;
+                            for (int i = 0; i < 1000000; ++i) t += "0,";
+                            return t;
+                          }() +
+                          "0]"},
+        {"a 3 MB name",
+         R"({"version":1,"name":")" + std::string(3000000, 'n') + R"(","duration_s":1,"trajectory":{"type":"hover"}})"},
         {"4 MiB + 1 bytes", std::string((std::size_t{4} << 20) + 1, ' ')},
     };
     for (const auto& [what, body] : hostile) {
@@ -567,7 +700,8 @@ int main(int argc, char** argv) {
       ++by_status[r.status < 0 ? r.status : r.status / 100 * 100];
       std::printf("http_fuzz: hostile mission, %s: %d in %.2f s, VmRSS %ld kB\n", what.c_str(), r.status, dt,
                   server.RssKb());
-      if (r.status < 400 || r.status >= 500) fail("hostile mission (" + what + ") answered " + std::to_string(r.status), "");
+      if (r.status < 400 || r.status >= 500)
+        fail("hostile mission (" + what + ") answered " + std::to_string(r.status), "");
       const Outcome h = Exchange(server.port(), health, 5000, false);
       if (h.status != 200) fail("GET /api/v1/health answered " + std::to_string(h.status) + " after " + what, "");
       if (!server.Alive()) break;
@@ -626,8 +760,10 @@ int main(int argc, char** argv) {
       std::printf(" %dxx %ld;", k / 100, n);
     }
   }
-  std::printf("\nhttp_fuzz: VmRSS after warm-up %ld kB, at the end %ld kB (growth %.1f MB, bound %.0f MB), peak sampled %ld kB\n",
-              rss_start, rss_end, growth_mb, o.rss_growth_mb, rss_peak);
+  std::printf(
+      "\nhttp_fuzz: VmRSS after warm-up %ld kB, at the end %ld kB (growth %.1f MB, bound %.0f MB), peak sampled %ld "
+      "kB\n",
+      rss_start, rss_end, growth_mb, o.rss_growth_mb, rss_peak);
   std::printf("http_fuzz: VmRSS MB at the health checks:");
   const std::size_t step = std::max<std::size_t>(1, rss_series.size() / 12);
   for (std::size_t i = 0; i < rss_series.size(); i += step) std::printf(" %ld", rss_series[i]);

@@ -1,5 +1,6 @@
 #include "swarm/dds/agent_runner.hpp"
 
+#include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
@@ -12,14 +13,12 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <stdexcept>
 #include <thread>
 #include <vector>
-
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "swarm/core/agent_core.hpp"
 #include "swarm/dds/clock.hpp"
@@ -127,8 +126,12 @@ struct AgentRunner::Impl {
   void IoLoop();
   void CreateLeaderReader(int agent_id);  // io thread
   void ReportLeaderLoss();
-  [[nodiscard]] double MissionTime(std::int64_t mono_ns) const { return static_cast<double>(mono_ns - mono0_ns_) * 1e-9; }
-  [[nodiscard]] std::uint64_t DeadlineMisses() const { return deadline_misses_before_ + core_->leader_stale_episodes(); }
+  [[nodiscard]] double MissionTime(std::int64_t mono_ns) const {
+    return static_cast<double>(mono_ns - mono0_ns_) * 1e-9;
+  }
+  [[nodiscard]] std::uint64_t DeadlineMisses() const {
+    return deadline_misses_before_ + core_->leader_stale_episodes();
+  }
   // Real-time stepping.
   void StepTo(double t_target_s);
   const AgentSample* NextLeaderSample(double t_s, double t_target_s);
@@ -190,16 +193,16 @@ struct AgentRunner::Impl {
   std::optional<core::AgentCore> core_;
   std::optional<MissionMessage> mission_;
   std::uint64_t mission_id_ = 0;
-  std::int64_t mono0_ns_ = 0;     ///< monotonic time of mission time 0 (idle: boot)
-  std::int64_t phase_ns_ = 0;     ///< wake offset (followers wake half a period after the leader)
+  std::int64_t mono0_ns_ = 0;          ///< monotonic time of mission time 0 (idle: boot)
+  std::int64_t phase_ns_ = 0;          ///< wake offset (followers wake half a period after the leader)
   std::uint32_t losses_reported_ = 0;  ///< core's committed leader losses already reported
-  int yield_reported_ = -1;           ///< core's yielded_to() already reported
-  std::deque<LeaderMsg> pending_;  // leader samples not offered yet, arrival order
+  int yield_reported_ = -1;            ///< core's yielded_to() already reported
+  std::deque<LeaderMsg> pending_;      // leader samples not offered yet, arrival order
   std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
   LeaderMsg offer_{};
   bool announce_now_ = true;
   bool ready_ = false;
-  std::uint64_t frame_ = 0;        // next lockstep frame
+  std::uint64_t frame_ = 0;  // next lockstep frame
   std::int64_t last_announce_ns_ = 0;
   std::optional<SampleRecorder> recorder_;
   idl::AgentState out_state_{};
@@ -271,12 +274,12 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
   EndpointEvents wev;
   wev.on_incompatible_qos = incompatible("own state writer");
   state_writer_ = std::make_unique<Writer<idl::AgentState>>(
-      *participant_, StateTopic(o.agent_id),
-      lockstep ? kProfileStateWriterLockstep : kProfileStateWriter, StateWriterQos(o.mode, timing_), wev);
+      *participant_, StateTopic(o.agent_id), lockstep ? kProfileStateWriterLockstep : kProfileStateWriter,
+      StateWriterQos(o.mode, timing_), wev);
   EndpointEvents aev;
   aev.on_incompatible_qos = incompatible("announce writer");
-  announce_writer_ = std::make_unique<Writer<idl::AgentAnnounce>>(
-      *participant_, std::string(kAnnounceTopic), kProfileAnnounceWriter, AnnounceWriterQos(), aev);
+  announce_writer_ = std::make_unique<Writer<idl::AgentAnnounce>>(*participant_, std::string(kAnnounceTopic),
+                                                                  kProfileAnnounceWriter, AnnounceWriterQos(), aev);
 
   EndpointEvents mev;
   mev.on_incompatible_qos = incompatible("mission reader");
@@ -325,7 +328,8 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         if (info.valid_data) {
           in_.announce_ids[info.instance_handle] = a.agent_id();
           if (a.agent_id() != opt_.agent_id) {
-            const Announced n{MonoNs(), a.mission_id(), a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING};
+            const Announced n{MonoNs(), a.mission_id(),
+                              a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING};
             in_.announced[a.agent_id()] = n;
             in_.announces.emplace_back(a.agent_id(), n);
           }
@@ -363,14 +367,14 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         kev);
     EndpointEvents xev;
     xev.on_incompatible_qos = incompatible("clock ack writer");
-    ack_writer_ = std::make_unique<Writer<idl::ClockAck>>(
-        *participant_, std::string(kClockAckTopic), kProfileClockAckWriter, ClockAckWriterQos(), xev);
+    ack_writer_ = std::make_unique<Writer<idl::ClockAck>>(*participant_, std::string(kClockAckTopic),
+                                                          kProfileClockAckWriter, ClockAckWriterQos(), xev);
   }
   io_thread_ = std::thread([this] { IoLoop(); });
   spdlog::info("agent {} up: participant {}{}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
                o.agent_id, PrefixText(participant_->raw()->guid().guidPrefix), ParticipantIdText(*participant_),
-               o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3,
-               timing_.lease_s() * 1e3, o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
+               o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3, timing_.lease_s() * 1e3,
+               o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
                o.dds.discovery_server.empty() ? "" : ", discovery server " + o.dds.discovery_server);
 }
 
@@ -455,8 +459,8 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
   ev.on_incompatible_qos = [this, want](std::string_view policy) {
     std::lock_guard<std::mutex> lock(in_.mu);
     ++in_.qos_incompatible;
-    in_.events.push_back(Warn("incompatible QoS with the state writer of agent " + std::to_string(want) +
-                              ": policy " + std::string(policy)));
+    in_.events.push_back(Warn("incompatible QoS with the state writer of agent " + std::to_string(want) + ": policy " +
+                              std::string(policy)));
   };
   ev.on_deadline_missed = [this, want](std::uint32_t) {
     if (current_leader_.load() != want || !count_dds_deadline_.load()) return;
@@ -530,7 +534,8 @@ void AgentRunner::Impl::Drain() {
         if (pending_.size() >= kMaxPendingLeaderSamples) pending_.pop_front();
         pending_.push_back(m);
         // Received: proves the leader alive, also before core's step reaches its time.
-        if (opt_.mode == Mode::kRealtime) core_->OnLeaderSampleReceived(current_leader_.load(), m.s.t_s, MissionTime(MonoNs()));
+        if (opt_.mode == Mode::kRealtime)
+          core_->OnLeaderSampleReceived(current_leader_.load(), m.s.t_s, MissionTime(MonoNs()));
       } else {
         ++leader_other_mission_;
       }
@@ -574,8 +579,8 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
     ++missions_rejected_;
     last_error_ = e.what();
     announce_now_ = true;
-    spdlog::error("agent {}: rejected mission {} (path '{}', rule {}): {}; keeping the current one",
-                  opt_.agent_id, spec.mission_id(), e.path(), e.rule(), e.what());
+    spdlog::error("agent {}: rejected mission {} (path '{}', rule {}): {}; keeping the current one", opt_.agent_id,
+                  spec.mission_id(), e.path(), e.rule(), e.what());
     return;
   }
   const auto ids = m.mission.AgentIds();
@@ -602,7 +607,8 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
   yield_reported_ = -1;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
-    for (const auto& [id, a] : in_.announced) core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+    for (const auto& [id, a] : in_.announced)
+      core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
   }
   mission_id_ = m.mission_id;
   phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
@@ -610,8 +616,8 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
   ready_ = false;
   mission_ = std::move(m);
   announce_now_ = true;
-  spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name,
-               mission_id_, core::ToString(core_->role()),
+  spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name, mission_id_,
+               core::ToString(core_->role()),
                core_->role() == AgentRole::kFollower ? " of agent " + std::to_string(core_->leader_id()) : "",
                opt_.mode == Mode::kLockstep ? std::string("on the lockstep clock")
                                             : (t_now < 0 ? "in " : "") + std::to_string(std::abs(t_now)) +
@@ -687,9 +693,10 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
     count_dds_deadline_.store(flying_follower && core_->leader_estimator().has_sample(), std::memory_order_relaxed);
     if (core_->leader_losses() != losses_reported_) ReportLeaderLoss();
     if (flying_follower && core_->supervisor().waiting_on_announced_leader() && log_waiting_()) {
-      spdlog::warn("agent {}: no sample of leader {} {:.1f} s into the mission, but it announces itself: waiting "
-                   "for its state topic to match",
-                   opt_.agent_id, core_->leader_id(), core_->time_s());
+      spdlog::warn(
+          "agent {}: no sample of leader {} {:.1f} s into the mission, but it announces itself: waiting "
+          "for its state topic to match",
+          opt_.agent_id, core_->leader_id(), core_->time_s());
     }
     if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
       UpdateLeaderReader();
@@ -742,9 +749,8 @@ AgentHealth AgentRunner::Impl::Health() const {
   h.status = core_->status();
   h.leader_id = core_->role() == AgentRole::kFollower ? core_->leader_id() : -1;
   h.mission_id = mission_id_;
-  h.mission_time_s = opt_.mode == Mode::kRealtime && mission_
-                         ? static_cast<double>(MonoNs() - mono0_ns_) * 1e-9
-                         : core_->time_s();
+  h.mission_time_s =
+      opt_.mode == Mode::kRealtime && mission_ ? static_cast<double>(MonoNs() - mono0_ns_) * 1e-9 : core_->time_s();
   h.stamp_ns = RealNs();
   h.ready = ready_;
   h.lockstep_frame = frame_;
@@ -790,8 +796,8 @@ void AgentRunner::Impl::WriteStats() {
   std::sort(lat.begin(), lat.end());
   auto pct = [&](double p) -> double {
     if (lat.empty()) return 0.0;
-    const auto i = static_cast<std::size_t>(std::min<double>(static_cast<double>(lat.size() - 1),
-                                                             std::floor(p * static_cast<double>(lat.size()))));
+    const auto i = static_cast<std::size_t>(
+        std::min<double>(static_cast<double>(lat.size() - 1), std::floor(p * static_cast<double>(lat.size()))));
     return static_cast<double>(lat[i]) * 1e-3;
   };
   const double wall = static_cast<double>(MonoNs() - boot_mono_ns_) * 1e-9;
@@ -813,8 +819,12 @@ void AgentRunner::Impl::WriteStats() {
       {"leader_samples_other_mission", leader_other_mission_},
       {"leader_loss_events", loss_events_},
       {"lockstep_frames", h.lockstep_frame},
-      {"latency_us", {{"samples", lat.size()}, {"p50", pct(0.5)}, {"p90", pct(0.9)}, {"p99", pct(0.99)},
-                      {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
+      {"latency_us",
+       {{"samples", lat.size()},
+        {"p50", pct(0.5)},
+        {"p90", pct(0.9)},
+        {"p99", pct(0.99)},
+        {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
   };
   AddHealthCounters(j, h);
   std::ofstream out(opt_.stats_path);
@@ -824,8 +834,8 @@ void AgentRunner::Impl::WriteStats() {
 
 int AgentRunner::Impl::Run(const std::atomic<bool>& stop) {
   const int rc = opt_.mode == Mode::kLockstep ? RunLockstep(stop) : RunRealtime(stop);
-  spdlog::info("agent {}: stopping after {} steps ({} overruns, {} deadline misses, {} leader losses)",
-               opt_.agent_id, steps_, overruns_, DeadlineMisses(), leader_losses_);
+  spdlog::info("agent {}: stopping after {} steps ({} overruns, {} deadline misses, {} leader losses)", opt_.agent_id,
+               steps_, overruns_, DeadlineMisses(), leader_losses_);
   // Tell watchers we are gone before the participant disappears.
   WriteStats();
   return rc;
@@ -862,11 +872,12 @@ int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
     work_sum_ns_ += work;
     write_sum_ns_ += write_ns_;
     if (work > period_ns_ / 2 && log_slow_()) {
-      spdlog::warn("agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state write {:.1f}, "
-                   "announce {:.1f})",
-                   opt_.agent_id, static_cast<double>(work) * 1e-6, static_cast<double>(t_drained - now) * 1e-6,
-                   static_cast<double>(t_stepped - t_drained) * 1e-6, static_cast<double>(write_ns_) * 1e-6,
-                   static_cast<double>(t_done - t_stepped) * 1e-6);
+      spdlog::warn(
+          "agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state write {:.1f}, "
+          "announce {:.1f})",
+          opt_.agent_id, static_cast<double>(work) * 1e-6, static_cast<double>(t_drained - now) * 1e-6,
+          static_cast<double>(t_stepped - t_drained) * 1e-6, static_cast<double>(write_ns_) * 1e-6,
+          static_cast<double>(t_done - t_stepped) * 1e-6);
     }
     // Next wake: on the mission's grid (mission time 0 + phase + k periods).
     const std::int64_t base = mono0_ns_ + phase_ns_;

@@ -24,42 +24,60 @@ std::string_view ToString(Mode m) { return m == Mode::kLockstep ? "lockstep" : "
 
 idl::AgentRole ToIdl(core::AgentRole r) {
   switch (r) {
-    case core::AgentRole::kIdle: return idl::ROLE_IDLE;
-    case core::AgentRole::kLeader: return idl::ROLE_LEADER;
-    case core::AgentRole::kFollower: return idl::ROLE_FOLLOWER;
+    case core::AgentRole::kIdle:
+      return idl::ROLE_IDLE;
+    case core::AgentRole::kLeader:
+      return idl::ROLE_LEADER;
+    case core::AgentRole::kFollower:
+      return idl::ROLE_FOLLOWER;
   }
   return idl::ROLE_IDLE;
 }
 
 std::optional<core::AgentRole> FromIdl(idl::AgentRole r) {
   switch (r) {
-    case idl::ROLE_IDLE: return core::AgentRole::kIdle;
-    case idl::ROLE_LEADER: return core::AgentRole::kLeader;
-    case idl::ROLE_FOLLOWER: return core::AgentRole::kFollower;
+    case idl::ROLE_IDLE:
+      return core::AgentRole::kIdle;
+    case idl::ROLE_LEADER:
+      return core::AgentRole::kLeader;
+    case idl::ROLE_FOLLOWER:
+      return core::AgentRole::kFollower;
   }
   return std::nullopt;
 }
 
 idl::AgentStatus ToIdl(core::AgentStatus s) {
   switch (s) {
-    case core::AgentStatus::kIdle: return idl::STATUS_IDLE;
-    case core::AgentStatus::kFlying: return idl::STATUS_FLYING;
-    case core::AgentStatus::kHovering: return idl::STATUS_HOVERING;
-    case core::AgentStatus::kLanding: return idl::STATUS_LANDING;
-    case core::AgentStatus::kLanded: return idl::STATUS_LANDED;
-    case core::AgentStatus::kDone: return idl::STATUS_DONE;
+    case core::AgentStatus::kIdle:
+      return idl::STATUS_IDLE;
+    case core::AgentStatus::kFlying:
+      return idl::STATUS_FLYING;
+    case core::AgentStatus::kHovering:
+      return idl::STATUS_HOVERING;
+    case core::AgentStatus::kLanding:
+      return idl::STATUS_LANDING;
+    case core::AgentStatus::kLanded:
+      return idl::STATUS_LANDED;
+    case core::AgentStatus::kDone:
+      return idl::STATUS_DONE;
   }
   return idl::STATUS_IDLE;
 }
 
 std::optional<core::AgentStatus> FromIdl(idl::AgentStatus s) {
   switch (s) {
-    case idl::STATUS_IDLE: return core::AgentStatus::kIdle;
-    case idl::STATUS_FLYING: return core::AgentStatus::kFlying;
-    case idl::STATUS_HOVERING: return core::AgentStatus::kHovering;
-    case idl::STATUS_LANDING: return core::AgentStatus::kLanding;
-    case idl::STATUS_LANDED: return core::AgentStatus::kLanded;
-    case idl::STATUS_DONE: return core::AgentStatus::kDone;
+    case idl::STATUS_IDLE:
+      return core::AgentStatus::kIdle;
+    case idl::STATUS_FLYING:
+      return core::AgentStatus::kFlying;
+    case idl::STATUS_HOVERING:
+      return core::AgentStatus::kHovering;
+    case idl::STATUS_LANDING:
+      return core::AgentStatus::kLanding;
+    case idl::STATUS_LANDED:
+      return core::AgentStatus::kLanded;
+    case idl::STATUS_DONE:
+      return core::AgentStatus::kDone;
   }
   return std::nullopt;
 }
@@ -68,14 +86,15 @@ idl::AgentMode ToIdl(Mode m) { return m == Mode::kLockstep ? idl::MODE_LOCKSTEP 
 
 std::optional<Mode> FromIdl(idl::AgentMode m) {
   switch (m) {
-    case idl::MODE_REALTIME: return Mode::kRealtime;
-    case idl::MODE_LOCKSTEP: return Mode::kLockstep;
+    case idl::MODE_REALTIME:
+      return Mode::kRealtime;
+    case idl::MODE_LOCKSTEP:
+      return Mode::kLockstep;
   }
   return std::nullopt;
 }
 
-void ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns,
-           idl::AgentState& out) {
+void ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns, idl::AgentState& out) {
   out.agent_id(s.agent_id);
   out.seq(s.seq);
   out.mission_id(mission_id);
@@ -160,10 +179,14 @@ MissionMessage FromIdl(const idl::MissionSpec& in) {
 
 std::string_view ToString(CommandKind k) {
   switch (k) {
-    case CommandKind::kAbort: return "abort";
-    case CommandKind::kLand: return "land";
-    case CommandKind::kHover: return "hover";
-    case CommandKind::kPromote: return "promote";
+    case CommandKind::kAbort:
+      return "abort";
+    case CommandKind::kLand:
+      return "land";
+    case CommandKind::kHover:
+      return "hover";
+    case CommandKind::kPromote:
+      return "promote";
   }
   return "?";
 }
@@ -179,10 +202,18 @@ idl::Command ToIdl(const CommandMessage& c) {
   idl::Command out;
   out.command_id(c.command_id);
   switch (c.kind) {
-    case CommandKind::kAbort: out.kind(idl::CMD_ABORT); break;
-    case CommandKind::kLand: out.kind(idl::CMD_LAND); break;
-    case CommandKind::kHover: out.kind(idl::CMD_HOVER); break;
-    case CommandKind::kPromote: out.kind(idl::CMD_PROMOTE); break;
+    case CommandKind::kAbort:
+      out.kind(idl::CMD_ABORT);
+      break;
+    case CommandKind::kLand:
+      out.kind(idl::CMD_LAND);
+      break;
+    case CommandKind::kHover:
+      out.kind(idl::CMD_HOVER);
+      break;
+    case CommandKind::kPromote:
+      out.kind(idl::CMD_PROMOTE);
+      break;
   }
   out.target_id(c.target_id);
   out.stamp_ns(c.stamp_ns);
@@ -192,11 +223,20 @@ idl::Command ToIdl(const CommandMessage& c) {
 std::optional<CommandMessage> FromIdl(const idl::Command& in) {
   CommandMessage c;
   switch (in.kind()) {
-    case idl::CMD_ABORT: c.kind = CommandKind::kAbort; break;
-    case idl::CMD_LAND: c.kind = CommandKind::kLand; break;
-    case idl::CMD_HOVER: c.kind = CommandKind::kHover; break;
-    case idl::CMD_PROMOTE: c.kind = CommandKind::kPromote; break;
-    default: return std::nullopt;
+    case idl::CMD_ABORT:
+      c.kind = CommandKind::kAbort;
+      break;
+    case idl::CMD_LAND:
+      c.kind = CommandKind::kLand;
+      break;
+    case idl::CMD_HOVER:
+      c.kind = CommandKind::kHover;
+      break;
+    case idl::CMD_PROMOTE:
+      c.kind = CommandKind::kPromote;
+      break;
+    default:
+      return std::nullopt;
   }
   c.command_id = in.command_id();
   c.target_id = in.target_id();
@@ -279,14 +319,12 @@ std::optional<AgentHealth> FromIdl(const idl::AgentAnnounce& a) {
 }
 
 bool SameSample(const core::AgentSample& a, const core::AgentSample& b) {
-  return a.agent_id == b.agent_id && a.seq == b.seq && a.t_s == b.t_s && a.role == b.role &&
-         a.status == b.status && a.leader_id == b.leader_id && a.p_W == b.p_W && a.v_W == b.v_W &&
-         a.a_ref_W == b.a_ref_W && a.euler_rad == b.euler_rad &&
-         a.yaw_rate_rad_s == b.yaw_rate_rad_s && a.omega_B_rad_s == b.omega_B_rad_s &&
-         a.rotor_rad_s == b.rotor_rad_s && a.u == b.u && a.euler_cmd_rad == b.euler_cmd_rad &&
-         a.surface == b.surface && a.p_ref_W == b.p_ref_W && a.error_m == b.error_m &&
-         a.rotor_saturated == b.rotor_saturated && a.u_saturated == b.u_saturated &&
-         a.leader_samples_rejected == b.leader_samples_rejected;
+  return a.agent_id == b.agent_id && a.seq == b.seq && a.t_s == b.t_s && a.role == b.role && a.status == b.status &&
+         a.leader_id == b.leader_id && a.p_W == b.p_W && a.v_W == b.v_W && a.a_ref_W == b.a_ref_W &&
+         a.euler_rad == b.euler_rad && a.yaw_rate_rad_s == b.yaw_rate_rad_s && a.omega_B_rad_s == b.omega_B_rad_s &&
+         a.rotor_rad_s == b.rotor_rad_s && a.u == b.u && a.euler_cmd_rad == b.euler_cmd_rad && a.surface == b.surface &&
+         a.p_ref_W == b.p_ref_W && a.error_m == b.error_m && a.rotor_saturated == b.rotor_saturated &&
+         a.u_saturated == b.u_saturated && a.leader_samples_rejected == b.leader_samples_rejected;
 }
 
 }  // namespace swarm::dds

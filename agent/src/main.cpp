@@ -2,28 +2,26 @@
 //   swarm_agent --id 1 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
 //               [--profile FILE.xml] [--discovery-server HOST:PORT] [--log-level info]
 //               [--security-dir PKI_DIR [--security-identity agent<id>]]
+#include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <sys/resource.h>
 
-#include <pthread.h>
-
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <exception>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <optional>
-#include <thread>
-#include <csignal>
-#include <cstring>
-#include <cstdio>
-#include <exception>
-#include <map>
 #include <string>
-
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
+#include <thread>
 
 #include "swarm/dds/agent_runner.hpp"
 #include "swarm/dds/cli.hpp"
@@ -87,9 +85,10 @@ class RtWatchdog {
         const int tid = std::atoi(e.path().filename().c_str());
         if (tid > 0 && sched_setscheduler(tid, SCHED_OTHER, &normal) == 0) ++n;
       }
-      spdlog::error("agent {}: used over 70 % of a core for 0.3 s under SCHED_FIFO; {} threads back to normal "
-                    "scheduling",
-                    id_, n);
+      spdlog::error(
+          "agent {}: used over 70 % of a core for 0.3 s under SCHED_FIFO; {} threads back to normal "
+          "scheduling",
+          id_, n);
       return;
     }
   }
@@ -126,10 +125,12 @@ int AgentMain(int argc, char** argv) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   app.add_option("--start-m", start, "where to hover without a mission: X,Y,Z [m]")->expected(3)->delimiter(',');
-  app.add_option("--deadline-periods", o.deadline_periods, "leader deadline [publish periods]: older, a follower holds where it is")
+  app.add_option("--deadline-periods", o.deadline_periods,
+                 "leader deadline [publish periods]: older, a follower holds where it is")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
-  app.add_option("--lease-periods", o.lease_periods, "state liveliness lease [publish periods]: the leader is lost after deadline + lease")
+  app.add_option("--lease-periods", o.lease_periods,
+                 "state liveliness lease [publish periods]: the leader is lost after deadline + lease")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   app.add_option("--announce-period-s", o.announce_period_s, "health announce period [s]")

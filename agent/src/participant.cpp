@@ -1,30 +1,28 @@
 #include "swarm/dds/participant.hpp"
 
-#include <netdb.h>
 #include <arpa/inet.h>
-#include <sys/socket.h>
-
-#include <algorithm>
-#include <charconv>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <memory>
-#include <regex>
-#include <sstream>
-
+#include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <netdb.h>
 #include <openssl/bio.h>
 #include <openssl/err.h>
 #include <openssl/pem.h>
 #include <openssl/pkcs7.h>
 #include <openssl/x509.h>
 #include <openssl/x509_vfy.h>
+#include <sys/socket.h>
 
+#include <algorithm>
+#include <charconv>
+#include <cstdio>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-#include <fastdds/rtps/attributes/ServerAttributes.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <regex>
+#include <sstream>
 
 namespace swarm::dds {
 
@@ -209,7 +207,8 @@ void CheckSecurityFiles(const SecurityFiles& f) {
     if (!key) SecurityFileError("private key", f.private_key, "is not an unencrypted PEM private key" + OpenSslError());
     if (X509_check_private_key(cert.get(), key.get()) != 1) {
       ERR_clear_error();
-      SecurityFileError("private key", f.private_key, "does not belong to the certificate '" + f.identity_certificate + "'");
+      SecurityFileError("private key", f.private_key,
+                        "does not belong to the certificate '" + f.identity_certificate + "'");
     }
   }
   {
@@ -237,8 +236,7 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
   // a killed agent's announce goes away quickly. Leader loss itself is detected on the state
   // topic (deadline, liveliness), much faster.
   qos.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(3, 0);
-  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
-      eprosima::fastrtps::Duration_t(1, 0);
+  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
   if (!o.profile_file.empty()) {
     std::ifstream in(o.profile_file);
     if (!in) throw DdsError("cannot read XML profiles file '" + o.profile_file + "'");
@@ -250,10 +248,8 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     }
     have_profiles_ = true;
     if (DefinesProfile(profile_text_, kProfileParticipant) &&
-        factory->get_participant_qos_from_profile(std::string(kProfileParticipant), qos) !=
-            ReturnCode_t::RETCODE_OK) {
-      throw DdsError("bad participant profile '" + std::string(kProfileParticipant) + "' in '" +
-                     o.profile_file + "'");
+        factory->get_participant_qos_from_profile(std::string(kProfileParticipant), qos) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("bad participant profile '" + std::string(kProfileParticipant) + "' in '" + o.profile_file + "'");
     }
   }
   qos.name(o.name);
@@ -355,7 +351,7 @@ void Participant::Teardown() {
 }
 
 void Participant::Listener::on_participant_discovery(fdds::DomainParticipant*,
-                                                    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+                                                     eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
   using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
   if (!f) return;
   const std::string name = info.info.m_participantName.to_string();
@@ -364,8 +360,8 @@ void Participant::Listener::on_participant_discovery(fdds::DomainParticipant*,
 }
 
 #if HAVE_SECURITY
-void Participant::Listener::onParticipantAuthentication(fdds::DomainParticipant*,
-                                                        eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+void Participant::Listener::onParticipantAuthentication(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
   using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
   if (!on_auth) return;
   std::ostringstream guid;

@@ -100,20 +100,34 @@ ReaderQos ClockAckReaderQos() {
 
 std::string_view QosPolicyName(std::uint32_t id) {
   switch (id) {
-    case dds::DURABILITY_QOS_POLICY_ID: return "durability";
-    case dds::PRESENTATION_QOS_POLICY_ID: return "presentation";
-    case dds::DEADLINE_QOS_POLICY_ID: return "deadline";
-    case dds::LATENCYBUDGET_QOS_POLICY_ID: return "latency_budget";
-    case dds::OWNERSHIP_QOS_POLICY_ID: return "ownership";
-    case dds::LIVELINESS_QOS_POLICY_ID: return "liveliness";
-    case dds::PARTITION_QOS_POLICY_ID: return "partition";
-    case dds::RELIABILITY_QOS_POLICY_ID: return "reliability";
-    case dds::DESTINATIONORDER_QOS_POLICY_ID: return "destination_order";
-    case dds::HISTORY_QOS_POLICY_ID: return "history";
-    case dds::DATAREPRESENTATION_QOS_POLICY_ID: return "data_representation";
-    case dds::TYPECONSISTENCYENFORCEMENT_QOS_POLICY_ID: return "type_consistency";
-    case dds::DISABLEPOSITIVEACKS_QOS_POLICY_ID: return "disable_positive_acks";
-    default: return "other";
+    case dds::DURABILITY_QOS_POLICY_ID:
+      return "durability";
+    case dds::PRESENTATION_QOS_POLICY_ID:
+      return "presentation";
+    case dds::DEADLINE_QOS_POLICY_ID:
+      return "deadline";
+    case dds::LATENCYBUDGET_QOS_POLICY_ID:
+      return "latency_budget";
+    case dds::OWNERSHIP_QOS_POLICY_ID:
+      return "ownership";
+    case dds::LIVELINESS_QOS_POLICY_ID:
+      return "liveliness";
+    case dds::PARTITION_QOS_POLICY_ID:
+      return "partition";
+    case dds::RELIABILITY_QOS_POLICY_ID:
+      return "reliability";
+    case dds::DESTINATIONORDER_QOS_POLICY_ID:
+      return "destination_order";
+    case dds::HISTORY_QOS_POLICY_ID:
+      return "history";
+    case dds::DATAREPRESENTATION_QOS_POLICY_ID:
+      return "data_representation";
+    case dds::TYPECONSISTENCYENFORCEMENT_QOS_POLICY_ID:
+      return "type_consistency";
+    case dds::DISABLEPOSITIVEACKS_QOS_POLICY_ID:
+      return "disable_positive_acks";
+    default:
+      return "other";
   }
 }
 

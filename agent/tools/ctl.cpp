@@ -6,8 +6,10 @@
 //   swarm_ctl ids FILE.json [--duration]                          (for scripts; no DDS)
 // Common: --domain D --profile FILE.xml --discovery-server HOST:PORT --log-level LEVEL
 //         --security-dir PKI_DIR [--security-identity ctl]  (DDS Security, docs/security.md)
+#include <spdlog/spdlog.h>
 #include <time.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -21,16 +23,13 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <set>
 #include <sstream>
 #include <string>
 #include <thread>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "swarm/core/mission.hpp"
 #include "swarm/dds/cli.hpp"
@@ -161,7 +160,8 @@ int RunMission(const Common& c, const MissionArgs& a) {
         std::printf("agent %d has the mission (%s)\n", id, std::string(core::ToString(h.role)).c_str());
         std::fflush(stdout);
       }
-      if (h.mission_id != mission_id && h.missions_rejected > 0 && !h.last_error.empty() && acked.insert(-1 - id).second) {
+      if (h.mission_id != mission_id && h.missions_rejected > 0 && !h.last_error.empty() &&
+          acked.insert(-1 - id).second) {
         std::printf("agent %d rejected a mission: %s\n", id, h.last_error.c_str());
         std::fflush(stdout);
       }
@@ -278,31 +278,31 @@ int RunClock(const Common& c, const ClockArgs& a) {
   std::optional<dds::MissionMessage> mission;
   std::string mission_error;
   std::map<int, std::uint64_t> acks;  // agent -> frames done (last acked frame + 1)
-  dds::Reader<idl::MissionSpec> mr(
-      p, std::string(dds::kMissionTopic), dds::kProfileMissionReader, dds::MissionReaderQos(),
-      [&](const idl::MissionSpec& s, const eprosima::fastdds::dds::SampleInfo& info) {
-        if (!info.valid_data) return;
-        std::lock_guard<std::mutex> lock(mu);
-        try {
-          mission = dds::FromIdl(s);
-        } catch (const core::MissionError& e) {
-          mission_error = e.what();
-        }
-        cv.notify_all();
-      });
+  dds::Reader<idl::MissionSpec> mr(p, std::string(dds::kMissionTopic), dds::kProfileMissionReader,
+                                   dds::MissionReaderQos(),
+                                   [&](const idl::MissionSpec& s, const eprosima::fastdds::dds::SampleInfo& info) {
+                                     if (!info.valid_data) return;
+                                     std::lock_guard<std::mutex> lock(mu);
+                                     try {
+                                       mission = dds::FromIdl(s);
+                                     } catch (const core::MissionError& e) {
+                                       mission_error = e.what();
+                                     }
+                                     cv.notify_all();
+                                   });
   AnnounceBoard board;
   auto announces = WatchAnnounces(p, board, [&](const dds::AgentHealth&) { cv.notify_all(); });
   std::uint64_t mission_id = 0;
-  dds::Reader<idl::ClockAck> ar(
-      p, std::string(dds::kClockAckTopic), dds::kProfileClockAckReader, dds::ClockAckReaderQos(),
-      [&](const idl::ClockAck& k, const eprosima::fastdds::dds::SampleInfo& info) {
-        if (!info.valid_data) return;
-        std::lock_guard<std::mutex> lock(mu);
-        if (k.mission_id() != mission_id) return;
-        auto& done = acks[k.agent_id()];
-        done = std::max<std::uint64_t>(done, k.frame() + 1);
-        cv.notify_all();
-      });
+  dds::Reader<idl::ClockAck> ar(p, std::string(dds::kClockAckTopic), dds::kProfileClockAckReader,
+                                dds::ClockAckReaderQos(),
+                                [&](const idl::ClockAck& k, const eprosima::fastdds::dds::SampleInfo& info) {
+                                  if (!info.valid_data) return;
+                                  std::lock_guard<std::mutex> lock(mu);
+                                  if (k.mission_id() != mission_id) return;
+                                  auto& done = acks[k.agent_id()];
+                                  done = std::max<std::uint64_t>(done, k.frame() + 1);
+                                  cv.notify_all();
+                                });
   dds::Writer<idl::ClockFrame> w(p, std::string(dds::kClockTopic), dds::kProfileClockWriter, dds::ClockWriterQos());
 
   const auto t0 = Clock::now();
@@ -435,8 +435,7 @@ int RunWatch(const Common& c, double duration_s, bool json) {
   };
   auto r = WatchAnnounces(p, board, print);
   const auto t0 = Clock::now();
-  while (!g_stop.load() &&
-         (duration_s <= 0 || std::chrono::duration<double>(Clock::now() - t0).count() < duration_s)) {
+  while (!g_stop.load() && (duration_s <= 0 || std::chrono::duration<double>(Clock::now() - t0).count() < duration_s)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return 0;
@@ -475,16 +474,18 @@ int CtlMain(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"abort", "land", "hover", "promote"}));
   command->add_option("--target", target, "agent id, or all (promote: the new leader)")->capture_default_str();
-  command->add_option("--wait-s", cmd_wait_s,
-                      "how long to wait for every announced agent's command reader to match, "
-                      "then for their acknowledgements")
+  command
+      ->add_option("--wait-s", cmd_wait_s,
+                   "how long to wait for every announced agent's command reader to match, "
+                   "then for their acknowledgements")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 60.0));
   AddCommon(command, common);
 
   ClockArgs ca;
   auto* clock = app.add_subcommand("clock", "drive lockstep agents frame by frame through the current mission");
-  clock->add_option("--frames", ca.frames, "frames to run (default: the whole mission)")->check(CLI::Range(0LL, 1LL << 40));
+  clock->add_option("--frames", ca.frames, "frames to run (default: the whole mission)")
+      ->check(CLI::Range(0LL, 1LL << 40));
   clock->add_option("--period-steps", ca.period_steps, "control steps per frame = publish period")
       ->check(CLI::Range(1U, 100000U))
       ->capture_default_str();

@@ -80,8 +80,7 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJ
   const bool is_leader = m.leader_id == id_;
   const SlotSpec* slot = m.SlotOf(id_);
   if (!is_leader && slot == nullptr) {
-    throw std::invalid_argument("agent " + std::to_string(id_) + " is not in mission '" + m.name +
-                                "'");
+    throw std::invalid_argument("agent " + std::to_string(id_) + " is not in mission '" + m.name + "'");
   }
   mission_ = m;
   true_prm_ = Perturbed(cfg_.nominal, m.uncertainty, id_);
@@ -99,8 +98,7 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJ
   loss_cause_ = LeaderLossCause::kNone;
   leader_id_ = m.leader_id;
   role_ = is_leader ? AgentRole::kLeader : AgentRole::kFollower;
-  if (slot != nullptr)
-    formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
+  if (slot != nullptr) formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
   status_ = AgentStatus::kFlying;
   t_ = 0.0;
   step_ = 0;
@@ -247,8 +245,7 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
     }
     return formation_.Update(L, dt);
   }
-  if (role_ == AgentRole::kLeader &&
-      (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
+  if (role_ == AgentRole::kLeader && (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
     const double T = mission_->duration_s;
     if (t_ >= T) status_ = AgentStatus::kDone;
     const TrajectoryPoint tp = traj_.Sample(std::min(t_, T));

@@ -20,11 +20,9 @@ double CommandFilter::Update(double raw, double dt_s) {
   // A).
   const double D = raw - y_;
   const double aD = std::abs(D);
-  const double vc =
-      Sign(D) * std::min({p_.omega_f_rad_s * aD / 2.0, std::sqrt(1.6 * p_.accel_limit_rad_s2 * aD),
-                          p_.rate_limit_rad_s});
-  yddot_ =
-      Clamp(2.0 * p_.omega_f_rad_s * (vc - ydot_), -p_.accel_limit_rad_s2, p_.accel_limit_rad_s2);
+  const double vc = Sign(D) * std::min({p_.omega_f_rad_s * aD / 2.0, std::sqrt(1.6 * p_.accel_limit_rad_s2 * aD),
+                                        p_.rate_limit_rad_s});
+  yddot_ = Clamp(2.0 * p_.omega_f_rad_s * (vc - ydot_), -p_.accel_limit_rad_s2, p_.accel_limit_rad_s2);
   // Semi-implicit Euler.
   ydot_ += yddot_ * dt_s;
   y_ += ydot_ * dt_s;

@@ -16,12 +16,8 @@ std::string_view ToString(GainSet g) { return NameOf(mission_detail::kGainSets, 
 
 namespace {
 
-bool IsSuperTwisting(ControllerType t) {
-  return t == ControllerType::kSt || t == ControllerType::kNtst;
-}
-bool IsTerminal(ControllerType t) {
-  return t == ControllerType::kNtsm || t == ControllerType::kNtst;
-}
+bool IsSuperTwisting(ControllerType t) { return t == ControllerType::kSt || t == ControllerType::kNtst; }
+bool IsTerminal(ControllerType t) { return t == ControllerType::kNtsm || t == ControllerType::kNtst; }
 
 }  // namespace
 
@@ -86,8 +82,7 @@ void ValidateGains(ControllerType type, const std::array<AxisGains, kNumAxes>& g
   for (int i = 0; i < kNumAxes; ++i) {
     const AxisGains& a = gains[static_cast<std::size_t>(i)];
     auto fail = [&](const char* what) {
-      throw std::invalid_argument(std::string("controller gains, axis ") + kAxisNames[i] + ": " +
-                                  what);
+      throw std::invalid_argument(std::string("controller gains, axis ") + kAxisNames[i] + ": " + what);
     };
     for (double v : {a.lambda, a.c, a.gamma, a.k, a.k1, a.k2, a.delta, a.w_max}) {
       if (!std::isfinite(v)) fail("non-finite gain");
@@ -172,8 +167,7 @@ double AxisController::Update(double e, double e_dot, double dt_s) {
         root = Sign(s) * std::sqrt(std::abs(s));
         break;
       case Switching::kSat:
-        root = std::abs(s) < g_.delta ? std::sqrt(g_.delta) * (s / g_.delta)
-                                      : Sign(s) * std::sqrt(std::abs(s));
+        root = std::abs(s) < g_.delta ? std::sqrt(g_.delta) * (s / g_.delta) : Sign(s) * std::sqrt(std::abs(s));
         break;
       case Switching::kTanh:
         root = std::sqrt(std::abs(s)) * std::tanh(s / g_.delta);
@@ -193,8 +187,7 @@ FlightController::FlightController(const QuadrotorParams& nominal, const Control
     : prm_(nominal), cfg_(cfg), lim_(limits) {
   const auto gains = MakeGains(cfg);
   ValidateGains(cfg.type, gains);
-  for (std::size_t i = 0; i < axis_.size(); ++i)
-    axis_[i] = AxisController(cfg.type, cfg.switching, gains[i]);
+  for (std::size_t i = 0; i < axis_.size(); ++i) axis_[i] = AxisController(cfg.type, cfg.switching, gains[i]);
 }
 
 void FlightController::Reset(const PlantVector& x) {
@@ -205,8 +198,7 @@ void FlightController::Reset(const PlantVector& x) {
   dbg_ = {};
 }
 
-const FlightCommand& FlightController::Update(const PlantVector& x, const FlightReference& ref,
-                                              double dt_s) {
+const FlightCommand& FlightController::Update(const PlantVector& x, const FlightReference& ref, double dt_s) {
   const Vec3 p = x.segment<3>(idx::kP);
   const Vec3 v = x.segment<3>(idx::kV);
   const Vec3 eul = x.segment<3>(idx::kEuler);
@@ -217,8 +209,7 @@ const FlightCommand& FlightController::Update(const PlantVector& x, const Flight
   // --- Position loop, MATH.md §4-5: a = p_ddot_d + nu per axis (f_x = f_y = 0, f_z = -g).
   Vec3 a;
   for (int i = 0; i < 3; ++i) {
-    const double nu =
-        axis_[static_cast<std::size_t>(i)].Update(p[i] - ref.p_W[i], v[i] - ref.v_W[i], dt_s);
+    const double nu = axis_[static_cast<std::size_t>(i)].Update(p[i] - ref.p_W[i], v[i] - ref.v_W[i], dt_s);
     a[i] = ref.a_W[i] + nu;
   }
   bool sat = false;
@@ -260,8 +251,7 @@ const FlightCommand& FlightController::Update(const PlantVector& x, const Flight
 
   // --- Attitude loop, MATH.md §5: u = b^-1 (q_ddot_d - f + nu), measured Euler rates.
   const double tt = st / ct;
-  const Vec3 ed(w.x() + sf * tt * w.y() + cf * tt * w.z(), cf * w.y() - sf * w.z(),
-                (sf * w.y() + cf * w.z()) / ct);
+  const Vec3 ed(w.x() + sf * tt * w.y() + cf * tt * w.z(), cf * w.y() - sf * w.z(), (sf * w.y() + cf * w.z()) / ct);
   const double Om = ResidualRotorSpeed(rotor);
   const double Ixx = prm_.Ixx_kg_m2, Iyy = prm_.Iyy_kg_m2, Izz = prm_.Izz_kg_m2;
   const double Jtp = prm_.Jtp_kg_m2, l = prm_.arm_m;
@@ -269,15 +259,11 @@ const FlightCommand& FlightController::Update(const PlantVector& x, const Flight
   const double f_theta = (Izz - Ixx) / Iyy * ed.x() * ed.z() + Jtp / Iyy * ed.x() * Om;
   const double f_psi = (Ixx - Iyy) / Izz * ed.x() * ed.y();
 
-  const double nu_phi =
-      axis_[kPhi].Update(eul.x() - phi_filter_.value(), ed.x() - phi_filter_.rate(), dt_s);
-  const double nu_theta =
-      axis_[kTheta].Update(eul.y() - theta_filter_.value(), ed.y() - theta_filter_.rate(), dt_s);
-  const double nu_psi =
-      axis_[kPsi].Update(WrapAngle(eul.z() - ref.yaw_rad), ed.z() - ref.yaw_rate_rad_s, dt_s);
+  const double nu_phi = axis_[kPhi].Update(eul.x() - phi_filter_.value(), ed.x() - phi_filter_.rate(), dt_s);
+  const double nu_theta = axis_[kTheta].Update(eul.y() - theta_filter_.value(), ed.y() - theta_filter_.rate(), dt_s);
+  const double nu_psi = axis_[kPsi].Update(WrapAngle(eul.z() - ref.yaw_rad), ed.z() - ref.yaw_rate_rad_s, dt_s);
 
-  Vec4 u(U1, Ixx / l * (phi_filter_.accel() - f_phi + nu_phi),
-         Iyy / l * (theta_filter_.accel() - f_theta + nu_theta),
+  Vec4 u(U1, Ixx / l * (phi_filter_.accel() - f_phi + nu_phi), Iyy / l * (theta_filter_.accel() - f_theta + nu_theta),
          Izz * (ref.yaw_accel_rad_s2 - f_psi + nu_psi));
   for (int i = 1; i < 4; ++i) {
     const double lim = i < 3 ? lim_.u23_max_N : lim_.u4_max_N_m;

@@ -28,8 +28,7 @@ SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
   return k;
 }
 
-FormationLaw::FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m,
-                           double dz_m)
+FormationLaw::FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m, double dz_m)
     : type_(type), g_(gains), offset_(offset_m), dz_(dz_m) {}
 
 void FormationLaw::SetSlot(const Vec2& offset_m, double dz_m) {

@@ -77,8 +77,7 @@ SampleVerdict LeaderEstimator::Offer(const AgentSample& s, int expected_leader_i
     return SampleVerdict::kDuplicate;
   } else if (has_sample_ && s.t_s < last_.t_s) {
     v = SampleVerdict::kOutOfOrder;
-  } else if (s.t_s > t_now + p_.max_future_s ||
-             s.p_W.cwiseAbs().maxCoeff() > p_.max_abs_position_m ||
+  } else if (s.t_s > t_now + p_.max_future_s || s.p_W.cwiseAbs().maxCoeff() > p_.max_abs_position_m ||
              s.v_W.norm() > p_.max_speed_m_s || s.a_ref_W.norm() > p_.max_accel_m_s2 ||
              std::abs(s.yaw_rate_rad_s) > 20.0) {
     v = SampleVerdict::kImplausible;

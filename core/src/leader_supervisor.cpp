@@ -100,7 +100,8 @@ LeaderSupervisor::Decision LeaderSupervisor::Evaluate(double t_s, bool has_sampl
   if (has_sample) {
     const double age = t_s - last_sample_t_s;
     const bool expired = age > p_.deadline_s + p_.lease_s + kEps_s;
-    const bool not_alive = liveliness_lost_ && t_s >= liveliness_lost_t_ - kEps_s && age > 1.5 * p_.publish_period_s + kEps_s;
+    const bool not_alive =
+        liveliness_lost_ && t_s >= liveliness_lost_t_ - kEps_s && age > 1.5 * p_.publish_period_s + kEps_s;
     // Catching up after the transport stalled: a sample later than this (replayed) instant is
     // already in hand, so the leader is alive. Not a loss.
     const bool alive_later = newest_received_t_ > t_s + kEps_s;

@@ -6,14 +6,12 @@
 
 namespace swarm::core {
 
-ErrorMetrics::ErrorMetrics(int id, AgentRole role, double steady_from_s)
-    : steady_from_(steady_from_s) {
+ErrorMetrics::ErrorMetrics(int id, AgentRole role, double steady_from_s) : steady_from_(steady_from_s) {
   m_.id = id;
   m_.role = role;
 }
 
-void ErrorMetrics::Add(double t, const Vec3& e, const Vec4& u, bool rotor_saturated,
-                       const Vec2& att_err) {
+void ErrorMetrics::Add(double t, const Vec3& e, const Vec4& u, bool rotor_saturated, const Vec2& att_err) {
   const double n = e.norm();
   if (first_) {
     e0_ = e;
@@ -54,11 +52,9 @@ AgentMetrics ErrorMetrics::Result() const {
     for (int i = 0; i < 4; ++i) r.control_tv_per_s[static_cast<std::size_t>(i)] = tv_[i] / window;
   }
   r.overshoot_pct = 100.0 * max_overshoot_;
-  if (m_.samples > 0)
-    r.rotor_saturation_fraction = static_cast<double>(sat_n_) / static_cast<double>(m_.samples);
+  if (m_.samples > 0) r.rotor_saturation_fraction = static_cast<double>(sat_n_) / static_cast<double>(m_.samples);
   if (after1_n_ > 0) {
-    r.rotor_saturation_after_1s_fraction =
-        static_cast<double>(sat_after1_n_) / static_cast<double>(after1_n_);
+    r.rotor_saturation_after_1s_fraction = static_cast<double>(sat_after1_n_) / static_cast<double>(after1_n_);
   }
   return r;
 }

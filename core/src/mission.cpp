@@ -25,8 +25,7 @@ MissionError::MissionError(std::string path, std::string rule, const std::string
 Vec3 Mission::FollowerStart(const SlotSpec& slot) const {
   if (slot.start_m) return *slot.start_m;
   // MATH.md §8: initial slot (leader start, psi_L = 0) + (-1, -1, 0) m.
-  return leader_start_m + Vec3(slot.offset_m.x(), slot.offset_m.y(), slot.dz_m) +
-         Vec3(-1.0, -1.0, 0.0);
+  return leader_start_m + Vec3(slot.offset_m.x(), slot.offset_m.y(), slot.dz_m) + Vec3(-1.0, -1.0, 0.0);
 }
 
 Vec3 Mission::StartOf(int agent_id) const {
@@ -55,8 +54,8 @@ namespace {
 bool Same(const TrajectorySpec& a, const TrajectorySpec& b) {
   if (a.type != b.type || a.center_m != b.center_m || a.radius_m != b.radius_m ||
       a.angular_rate_rad_s != b.angular_rate_rad_s || a.climb_rate_m_s != b.climb_rate_m_s ||
-      a.forward_rate_m_s != b.forward_rate_m_s || a.start_m != b.start_m ||
-      a.velocity_m_s != b.velocity_m_s || a.waypoints.size() != b.waypoints.size()) {
+      a.forward_rate_m_s != b.forward_rate_m_s || a.start_m != b.start_m || a.velocity_m_s != b.velocity_m_s ||
+      a.waypoints.size() != b.waypoints.size()) {
     return false;
   }
   for (std::size_t i = 0; i < a.waypoints.size(); ++i) {
@@ -70,18 +69,16 @@ bool Same(const TrajectorySpec& a, const TrajectorySpec& b) {
 }  // namespace
 
 bool operator==(const Mission& a, const Mission& b) {
-  if (a.version != b.version || a.name != b.name || a.description != b.description ||
-      a.duration_s != b.duration_s || a.steady_from_s != b.steady_from_s ||
-      a.leader_id != b.leader_id || a.leader_start_m != b.leader_start_m ||
-      !Same(a.trajectory, b.trajectory) || a.slots.size() != b.slots.size() ||
-      a.formation_law != b.formation_law || a.on_leader_loss != b.on_leader_loss) {
+  if (a.version != b.version || a.name != b.name || a.description != b.description || a.duration_s != b.duration_s ||
+      a.steady_from_s != b.steady_from_s || a.leader_id != b.leader_id || a.leader_start_m != b.leader_start_m ||
+      !Same(a.trajectory, b.trajectory) || a.slots.size() != b.slots.size() || a.formation_law != b.formation_law ||
+      a.on_leader_loss != b.on_leader_loss) {
     return false;
   }
   for (std::size_t i = 0; i < a.slots.size(); ++i) {
     const SlotSpec& x = a.slots[i];
     const SlotSpec& y = b.slots[i];
-    if (x.id != y.id || x.offset_m != y.offset_m || x.dz_m != y.dz_m ||
-        a.FollowerStart(x) != b.FollowerStart(y)) {
+    if (x.id != y.id || x.offset_m != y.offset_m || x.dz_m != y.dz_m || a.FollowerStart(x) != b.FollowerStart(y)) {
       return false;
     }
   }
@@ -94,14 +91,12 @@ bool operator==(const Mission& a, const Mission& b) {
   const UncertaintySpec& ua = a.uncertainty;
   const UncertaintySpec& ub = b.uncertainty;
   return fa.k_f_1_s == fb.k_f_1_s && fa.L_m_s == fb.L_m_s && fa.delta_f == fb.delta_f &&
-         fa.leader_filter_tau_s == fb.leader_filter_tau_s && ca.type == cb.type &&
-         ca.switching == cb.switching && ca.gains == cb.gains && ca.gain_scale == cb.gain_scale &&
-         wa.mode == wb.mode && wa.amplitude_m_s == wb.amplitude_m_s &&
-         wa.frequency_rad_s == wb.frequency_rad_s && wa.phase_rad == wb.phase_rad &&
-         wa.rho_cd_a_kg_m == wb.rho_cd_a_kg_m && wa.gust_stddev_m_s == wb.gust_stddev_m_s &&
-         wa.gust_tau_s == wb.gust_tau_s && wa.gust_seed == wb.gust_seed &&
-         ua.mass_fraction == ub.mass_fraction && ua.inertia_fraction == ub.inertia_fraction &&
-         ua.seed == ub.seed;
+         fa.leader_filter_tau_s == fb.leader_filter_tau_s && ca.type == cb.type && ca.switching == cb.switching &&
+         ca.gains == cb.gains && ca.gain_scale == cb.gain_scale && wa.mode == wb.mode &&
+         wa.amplitude_m_s == wb.amplitude_m_s && wa.frequency_rad_s == wb.frequency_rad_s &&
+         wa.phase_rad == wb.phase_rad && wa.rho_cd_a_kg_m == wb.rho_cd_a_kg_m &&
+         wa.gust_stddev_m_s == wb.gust_stddev_m_s && wa.gust_tau_s == wb.gust_tau_s && wa.gust_seed == wb.gust_seed &&
+         ua.mass_fraction == ub.mass_fraction && ua.inertia_fraction == ub.inertia_fraction && ua.seed == ub.seed;
 }
 
 }  // namespace swarm::core

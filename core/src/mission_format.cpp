@@ -1,11 +1,12 @@
 // The key tables of mission format version 1 by object name (MissionKeys, MissionObjectNames),
 // and the keys of each trajectory type.
+#include "mission_format.hpp"
+
 #include <array>
 #include <cstddef>
 #include <span>
 #include <string_view>
 
-#include "mission_format.hpp"
 #include "swarm/core/mission.hpp"
 
 namespace swarm::core {

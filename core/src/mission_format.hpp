@@ -26,31 +26,27 @@ inline constexpr double kTwoPi = 2.0 * kPi;
 // ---- key tables (names match the $defs of docs/mission.schema.json) -------------------------
 
 inline constexpr std::string_view kMissionKeys[] = {
-    "$schema",       "version",     "name",          "description", "duration_s",
-    "steady_from_s", "leader",      "trajectory",    "formation",   "controller",
-    "wind",          "uncertainty", "on_leader_loss"};
+    "$schema",    "version",   "name",       "description", "duration_s",  "steady_from_s", "leader",
+    "trajectory", "formation", "controller", "wind",        "uncertainty", "on_leader_loss"};
 inline constexpr std::string_view kLeaderKeys[] = {"id", "start_m"};
 inline constexpr std::string_view kSpiralKeys[] = {"type", "center_m", "radius_m", "angular_rate_rad_s",
-                                            "climb_rate_m_s"};
-inline constexpr std::string_view kSPathKeys[] = {
-    "type", "center_m", "radius_m", "angular_rate_rad_s", "climb_rate_m_s", "forward_rate_m_s"};
+                                                   "climb_rate_m_s"};
+inline constexpr std::string_view kSPathKeys[] = {"type",           "center_m",        "radius_m", "angular_rate_rad_s",
+                                                  "climb_rate_m_s", "forward_rate_m_s"};
 inline constexpr std::string_view kLineKeys[] = {"type", "start_m", "velocity_m_s"};
 inline constexpr std::string_view kCircleKeys[] = {"type", "center_m", "radius_m", "angular_rate_rad_s"};
 inline constexpr std::string_view kHoverKeys[] = {"type", "center_m"};
 inline constexpr std::string_view kWaypointsKeys[] = {"type", "waypoints"};
 inline constexpr std::string_view kWaypointKeys[] = {"t_s", "p_m"};
 inline constexpr std::string_view kFormationSlotsKeys[] = {"law", "gains", "slots"};
-inline constexpr std::string_view kPresetKeys[] = {"law",       "gains",        "preset",
-                                            "spacing_m", "follower_ids", "count"};
+inline constexpr std::string_view kPresetKeys[] = {"law", "gains", "preset", "spacing_m", "follower_ids", "count"};
 inline constexpr std::string_view kPresetAngleKeys[] = {"law",          "gains", "preset",   "spacing_m",
-                                                 "follower_ids", "count", "angle_rad"};
-inline constexpr std::string_view kSlotKeys[] = {"id",       "distance_m", "angle_rad",
-                                          "offset_m", "dz_m",       "start_m"};
-inline constexpr std::string_view kFormationGainsKeys[] = {"k_f_1_s", "L_m_s", "delta_f",
-                                                    "leader_filter_tau_s"};
+                                                        "follower_ids", "count", "angle_rad"};
+inline constexpr std::string_view kSlotKeys[] = {"id", "distance_m", "angle_rad", "offset_m", "dz_m", "start_m"};
+inline constexpr std::string_view kFormationGainsKeys[] = {"k_f_1_s", "L_m_s", "delta_f", "leader_filter_tau_s"};
 inline constexpr std::string_view kControllerKeys[] = {"type", "switching", "gains", "gain_scale"};
 inline constexpr std::string_view kWindKeys[] = {"model",     "amplitude_m_s", "frequency_rad_s",
-                                          "phase_rad", "rho_cd_a_kg_m", "gusts"};
+                                                 "phase_rad", "rho_cd_a_kg_m", "gusts"};
 inline constexpr std::string_view kGustsKeys[] = {"stddev_m_s", "tau_s", "seed"};
 inline constexpr std::string_view kUncertaintyKeys[] = {"mass_fraction", "inertia_fraction", "seed"};
 
@@ -64,34 +60,30 @@ struct EnumName {
 
 enum class Preset : std::uint8_t { kTriangle, kLine, kV, kRing };
 
-inline constexpr EnumName<TrajectoryType> kTrajectoryTypes[] = {
-    {"spiral", TrajectoryType::kSpiral},
-    {"s_path", TrajectoryType::kSPath},
-    {"line", TrajectoryType::kLine},
-    {"circle", TrajectoryType::kCircle},
-    {"figure_eight", TrajectoryType::kFigureEight},
-    {"hover", TrajectoryType::kHover},
-    {"waypoints", TrajectoryType::kWaypoints}};
+inline constexpr EnumName<TrajectoryType> kTrajectoryTypes[] = {{"spiral", TrajectoryType::kSpiral},
+                                                                {"s_path", TrajectoryType::kSPath},
+                                                                {"line", TrajectoryType::kLine},
+                                                                {"circle", TrajectoryType::kCircle},
+                                                                {"figure_eight", TrajectoryType::kFigureEight},
+                                                                {"hover", TrajectoryType::kHover},
+                                                                {"waypoints", TrajectoryType::kWaypoints}};
 inline constexpr EnumName<ControllerType> kControllerTypes[] = {{"ntstsmc", ControllerType::kNtst},
-                                                         {"stsmc", ControllerType::kSt},
-                                                         {"ntsmc", ControllerType::kNtsm},
-                                                         {"smc", ControllerType::kSmc}};
+                                                                {"stsmc", ControllerType::kSt},
+                                                                {"ntsmc", ControllerType::kNtsm},
+                                                                {"smc", ControllerType::kSmc}};
 inline constexpr EnumName<Switching> kSwitchings[] = {
     {"sign", Switching::kSign}, {"sat", Switching::kSat}, {"tanh", Switching::kTanh}};
 inline constexpr EnumName<GainSet> kGainSets[] = {{"paper", GainSet::kPaper}, {"tuned", GainSet::kTuned}};
 inline constexpr EnumName<WindMode> kWindModes[] = {{"drag", WindMode::kDrag},
-                                             {"velocity", WindMode::kVelocity},
-                                             {"accel", WindMode::kAccel},
-                                             {"none", WindMode::kNone}};
-inline constexpr EnumName<LeaderLossPolicy> kPolicies[] = {{"hover", LeaderLossPolicy::kHover},
-                                                    {"land", LeaderLossPolicy::kLand},
-                                                    {"promote", LeaderLossPolicy::kPromote}};
+                                                    {"velocity", WindMode::kVelocity},
+                                                    {"accel", WindMode::kAccel},
+                                                    {"none", WindMode::kNone}};
+inline constexpr EnumName<LeaderLossPolicy> kPolicies[] = {
+    {"hover", LeaderLossPolicy::kHover}, {"land", LeaderLossPolicy::kLand}, {"promote", LeaderLossPolicy::kPromote}};
 inline constexpr EnumName<FormationLawType> kLaws[] = {{"ismc", FormationLawType::kIsmc},
-                                                {"slot", FormationLawType::kSlot}};
-inline constexpr EnumName<Preset> kPresets[] = {{"triangle", Preset::kTriangle},
-                                         {"line", Preset::kLine},
-                                         {"v", Preset::kV},
-                                         {"ring", Preset::kRing}};
+                                                       {"slot", FormationLawType::kSlot}};
+inline constexpr EnumName<Preset> kPresets[] = {
+    {"triangle", Preset::kTriangle}, {"line", Preset::kLine}, {"v", Preset::kV}, {"ring", Preset::kRing}};
 
 template <typename E, std::size_t N>
 std::string_view NameOf(const EnumName<E> (&table)[N], E value) {

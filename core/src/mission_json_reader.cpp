@@ -49,9 +49,7 @@ std::string Child(const std::string& path, std::string_view key) {
   }
   return out;
 }
-std::string Child(const std::string& path, std::size_t index) {
-  return path + "/" + std::to_string(index);
-}
+std::string Child(const std::string& path, std::size_t index) { return path + "/" + std::to_string(index); }
 
 std::string Short(const json& v) {
   std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
@@ -153,15 +151,12 @@ std::uint64_t ReadSeed(const json& v, const std::string& path) {
   // Floats are exact integers only up to 2^53.
   if (x < 0.0 || x > 9007199254740992.0) {
     Fail(path, "out_of_range",
-         "expected " + want + " (above 2^53 write it as an integer, not a float), found " +
-             Short(v));
+         "expected " + want + " (above 2^53 write it as an integer, not a float), found " + Short(v));
   }
   return static_cast<std::uint64_t>(x);
 }
 
-int ReadId(const json& v, const std::string& path) {
-  return static_cast<int>(ReadInteger(v, path, 0, kMaxId));
-}
+int ReadId(const json& v, const std::string& path) { return static_cast<int>(ReadInteger(v, path, 0, kMaxId)); }
 
 const std::string& ReadString(const json& v, const std::string& path) {
   if (!v.is_string()) Fail(path, "wrong_type", "expected a string, found " + Describe(v));

@@ -49,9 +49,7 @@ struct Range {
   double hi;
   bool lo_open = false;
   bool hi_open = false;
-  [[nodiscard]] bool Contains(double x) const {
-    return (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
-  }
+  [[nodiscard]] bool Contains(double x) const { return (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi); }
   [[nodiscard]] std::string Text() const {
     return std::string(lo_open ? "(" : "[") + Num(lo) + ", " + Num(hi) + (hi_open ? ")" : "]");
   }
@@ -90,17 +88,14 @@ E ReadEnum(const json& v, const std::string& path, const EnumName<E> (&table)[N]
 // An object whose keys are checked against `allowed` on construction.
 class Obj {
  public:
-  Obj(const json& j, std::string path, Keys allowed, std::string_view what)
-      : j_(j), path_(std::move(path)) {
+  Obj(const json& j, std::string path, Keys allowed, std::string_view what) : j_(j), path_(std::move(path)) {
     if (!j.is_object()) {
-      Fail(path_, "wrong_type",
-           "expected " + std::string(what) + " (an object), found " + Describe(j));
+      Fail(path_, "wrong_type", "expected " + std::string(what) + " (an object), found " + Describe(j));
     }
     for (auto it = j.begin(); it != j.end(); ++it) {
       if (std::find(allowed.begin(), allowed.end(), it.key()) == allowed.end()) {
         Fail(Child(path_, it.key()), "unknown_key",
-             "unknown key " + Quote(it.key()) + " in " + std::string(what) +
-                 "; allowed keys: " + Join(allowed));
+             "unknown key " + Quote(it.key()) + " in " + std::string(what) + "; allowed keys: " + Join(allowed));
       }
     }
   }

@@ -44,12 +44,11 @@ Mission ParseMission(const json& doc) {
     const std::string& name = ReadString(*s, "/name");
     if (name.empty() || name.size() > kMaxNameBytes) {
       Fail("/name", "out_of_range",
-           "expected 1 to " + std::to_string(kMaxNameBytes) + " characters, found " +
-               std::to_string(name.size()));
+           "expected 1 to " + std::to_string(kMaxNameBytes) + " characters, found " + std::to_string(name.size()));
     }
     const bool ok = std::all_of(name.begin(), name.end(), [](char c) {
-      return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-             c == '-' || c == '_' || c == '.';
+      return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_' ||
+             c == '.';
     });
     if (!ok || name.front() == '.') {
       Fail("/name", "invalid_characters",
@@ -62,14 +61,13 @@ Mission ParseMission(const json& doc) {
     const std::string& d = ReadString(*s, "/description");
     if (d.size() > kMaxDescriptionBytes) {
       Fail("/description", "out_of_range",
-           "expected at most " + std::to_string(kMaxDescriptionBytes) + " bytes, found " +
-               std::to_string(d.size()));
+           "expected at most " + std::to_string(kMaxDescriptionBytes) + " bytes, found " + std::to_string(d.size()));
     }
     if (!IsUtf8(d)) Fail("/description", "invalid_characters", "expected valid UTF-8 text");
     m.description = d;
   }
-  m.duration_s = ReadNumber(top.Require("duration_s", "mission length in s"), "/duration_s",
-                            {0.0, kMaxDuration_s, true, false});
+  m.duration_s =
+      ReadNumber(top.Require("duration_s", "mission length in s"), "/duration_s", {0.0, kMaxDuration_s, true, false});
   m.steady_from_s = m.duration_s / 2.0;
   top.Number("steady_from_s", m.steady_from_s, {0.0, m.duration_s, false, true});
 
@@ -79,8 +77,7 @@ Mission ParseMission(const json& doc) {
     lo.Vector3("start_m", m.leader_start_m);
   }
 
-  m.trajectory =
-      ParseTrajectory(top.Require("trajectory", "the leader's path"), "/trajectory", m.duration_s);
+  m.trajectory = ParseTrajectory(top.Require("trajectory", "the leader's path"), "/trajectory", m.duration_s);
 
   std::vector<std::string> slot_paths;
   if (const json* f = top.Get("formation")) {

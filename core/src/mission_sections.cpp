@@ -34,8 +34,7 @@ void ParseWaypoints(const Obj& o, TrajectorySpec& spec) {
   // Sizes first, before any element is looked at.
   if (arr.size() < 2 || arr.size() > static_cast<std::size_t>(kMaxWaypoints)) {
     Fail(path, "out_of_range",
-         "expected 2 to " + std::to_string(kMaxWaypoints) + " waypoints, found " +
-             std::to_string(arr.size()));
+         "expected 2 to " + std::to_string(kMaxWaypoints) + " waypoints, found " + std::to_string(arr.size()));
   }
   spec.waypoints.reserve(arr.size());
   for (std::size_t i = 0; i < arr.size(); ++i) {
@@ -45,8 +44,8 @@ void ParseWaypoints(const Obj& o, TrajectorySpec& spec) {
     wp.p_m = ReadVec3(w.Require("p_m", "position [x, y, z] in m"), w.PathOf("p_m"), kCoordRange);
     if (i > 0 && !(wp.t_s >= spec.waypoints.back().t_s + kMinWaypointGap_s)) {
       Fail(w.PathOf("t_s"), "out_of_range",
-           "waypoint times must increase strictly, by at least " + Num(kMinWaypointGap_s) +
-               " s; found " + Num(wp.t_s) + " after " + Num(spec.waypoints.back().t_s));
+           "waypoint times must increase strictly, by at least " + Num(kMinWaypointGap_s) + " s; found " + Num(wp.t_s) +
+               " after " + Num(spec.waypoints.back().t_s));
     }
     spec.waypoints.push_back(wp);
   }
@@ -59,15 +58,13 @@ double TrajectoryExtent(const TrajectorySpec& s, double T) {
   const double r = s.radius_m;
   switch (s.type) {
     case TrajectoryType::kSpiral:
-      return std::max({std::abs(c.x()) + r, std::abs(c.y()) + r, std::abs(c.z()),
-                       std::abs(c.z() + s.climb_rate_m_s * T)});
+      return std::max(
+          {std::abs(c.x()) + r, std::abs(c.y()) + r, std::abs(c.z()), std::abs(c.z() + s.climb_rate_m_s * T)});
     case TrajectoryType::kSPath:
-      return std::max({std::abs(c.x()), std::abs(c.x() + s.forward_rate_m_s * T),
-                       std::abs(c.y()) + r, std::abs(c.z()),
+      return std::max({std::abs(c.x()), std::abs(c.x() + s.forward_rate_m_s * T), std::abs(c.y()) + r, std::abs(c.z()),
                        std::abs(c.z() + s.climb_rate_m_s * T)});
     case TrajectoryType::kLine:
-      return std::max(s.start_m.cwiseAbs().maxCoeff(),
-                      (s.start_m + s.velocity_m_s * T).cwiseAbs().maxCoeff());
+      return std::max(s.start_m.cwiseAbs().maxCoeff(), (s.start_m + s.velocity_m_s * T).cwiseAbs().maxCoeff());
     case TrajectoryType::kCircle:
     case TrajectoryType::kFigureEight:
       return std::max({std::abs(c.x()) + r, std::abs(c.y()) + r, std::abs(c.z())});
@@ -89,12 +86,10 @@ TrajectorySpec ParseTrajectory(const json& j, const std::string& path, double du
   if (type_it == j.end()) {
     std::string allowed;
     for (const auto& e : kTrajectoryTypes) allowed += (allowed.empty() ? "" : ", ") + Quote(e.name);
-    Fail(Child(path, "type"), "missing",
-         "required key \"type\" (the trajectory type) is missing; allowed: " + allowed);
+    Fail(Child(path, "type"), "missing", "required key \"type\" (the trajectory type) is missing; allowed: " + allowed);
   }
   spec.type = ReadEnum(*type_it, Child(path, "type"), kTrajectoryTypes);
-  const Obj o(j, path, TrajectoryKeys(spec.type),
-              "a \"" + std::string(ToString(spec.type)) + "\" trajectory");
+  const Obj o(j, path, TrajectoryKeys(spec.type), "a \"" + std::string(ToString(spec.type)) + "\" trajectory");
   const Range radius{0.0, kMaxCoordinate_m};
   const Range speed{-kMaxSpeed_m_s, kMaxSpeed_m_s};
   const Range rate{-kMaxAngularRate_rad_s, kMaxAngularRate_rad_s};
@@ -109,8 +104,8 @@ TrajectorySpec ParseTrajectory(const json& j, const std::string& path, double du
   const double extent = TrajectoryExtent(spec, duration_s);
   if (extent > kMaxCoordinate_m) {
     Fail(path, "out_of_range",
-         "the path reaches |coordinate| = " + Approx(extent) + " m within duration_s = " +
-             Num(duration_s) + " s; allowed: at most " + Num(kMaxCoordinate_m) + " m");
+         "the path reaches |coordinate| = " + Approx(extent) + " m within duration_s = " + Num(duration_s) +
+             " s; allowed: at most " + Num(kMaxCoordinate_m) + " m");
   }
   return spec;
 }
@@ -123,8 +118,7 @@ class IdSet {
   explicit IdSet(int leader_id) : leader_id_(leader_id) {}
   void Add(int id, const std::string& path) {
     if (id == leader_id_) {
-      Fail(path, "duplicate_id",
-           "follower id " + std::to_string(id) + " is the leader's id (/leader/id)");
+      Fail(path, "duplicate_id", "follower id " + std::to_string(id) + " is the leader's id (/leader/id)");
     }
     const auto [it, inserted] = ids_.emplace(id, path);
     if (!inserted) {
@@ -140,8 +134,7 @@ class IdSet {
 void CheckAgentCount(std::size_t followers, const std::string& path) {
   if (followers + 1 > static_cast<std::size_t>(kMaxAgents)) {
     Fail(path, "too_many_agents",
-         "the leader and " + std::to_string(followers) + " followers exceed " +
-             std::to_string(kMaxAgents) + " agents");
+         "the leader and " + std::to_string(followers) + " followers exceed " + std::to_string(kMaxAgents) + " agents");
   }
 }
 
@@ -152,37 +145,30 @@ SlotSpec ParseSlot(const json& j, const std::string& path, IdSet& ids) {
   ids.Add(s.id, o.PathOf("id"));
   const bool polar = o.Has("distance_m") || o.Has("angle_rad");
   if (polar && o.Has("offset_m")) {
-    Fail(path, "conflicting_keys",
-         "give either \"distance_m\" + \"angle_rad\" or \"offset_m\", not both");
+    Fail(path, "conflicting_keys", "give either \"distance_m\" + \"angle_rad\" or \"offset_m\", not both");
   }
   if (polar) {
     const double d = ReadNumber(o.Require("distance_m", "lambda in m"), o.PathOf("distance_m"),
                                 {0.0, kMaxCoordinate_m, true, false});
-    const double a =
-        ReadNumber(o.Require("angle_rad", "phi in rad"), o.PathOf("angle_rad"), {-kTwoPi, kTwoPi});
+    const double a = ReadNumber(o.Require("angle_rad", "phi in rad"), o.PathOf("angle_rad"), {-kTwoPi, kTwoPi});
     s.offset_m = Vec2(d * std::cos(a), d * std::sin(a));  // (7.2)
   } else if (const json* off = o.Get("offset_m")) {
     const std::string p = o.PathOf("offset_m");
     if (!off->is_array() || (off->size() != 2 && off->size() != 3)) {
-      Fail(p, "wrong_type",
-           "expected an array of 2 or 3 numbers ([x, y] or [x, y, dz]), found " + Describe(*off));
+      Fail(p, "wrong_type", "expected an array of 2 or 3 numbers ([x, y] or [x, y, dz]), found " + Describe(*off));
     }
-    s.offset_m = Vec2(ReadNumber((*off)[0], Child(p, 0), kCoordRange),
-                      ReadNumber((*off)[1], Child(p, 1), kCoordRange));
+    s.offset_m = Vec2(ReadNumber((*off)[0], Child(p, 0), kCoordRange), ReadNumber((*off)[1], Child(p, 1), kCoordRange));
     if (off->size() == 3) {
       if (o.Has("dz_m")) {
-        Fail(path, "conflicting_keys",
-             "the height offset is given twice: as offset_m[2] and as \"dz_m\"");
+        Fail(path, "conflicting_keys", "the height offset is given twice: as offset_m[2] and as \"dz_m\"");
       }
       s.dz_m = ReadNumber((*off)[2], Child(p, 2), kCoordRange);
     }
   } else {
-    Fail(o.PathOf("offset_m"), "missing",
-         "a slot needs \"offset_m\" or \"distance_m\" + \"angle_rad\"");
+    Fail(o.PathOf("offset_m"), "missing", "a slot needs \"offset_m\" or \"distance_m\" + \"angle_rad\"");
   }
   o.Number("dz_m", s.dz_m, kCoordRange);
-  if (const json* st = o.Get("start_m"))
-    s.start_m = ReadVec3(*st, o.PathOf("start_m"), kCoordRange);
+  if (const json* st = o.Get("start_m")) s.start_m = ReadVec3(*st, o.PathOf("start_m"), kCoordRange);
   return s;
 }
 
@@ -237,8 +223,8 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
     CheckAgentCount(static_cast<std::size_t>(n), p);
     if (leader_id + n > kMaxId) {
       Fail(p, "out_of_range",
-           "ids leader_id+1 .. leader_id+count reach " + std::to_string(leader_id + n) +
-               ", above " + std::to_string(kMaxId) + "; give \"follower_ids\" instead");
+           "ids leader_id+1 .. leader_id+count reach " + std::to_string(leader_id + n) + ", above " +
+               std::to_string(kMaxId) + "; give \"follower_ids\" instead");
     }
     for (int k = 1; k <= n; ++k) ids.push_back(leader_id + k);
   } else {
@@ -253,9 +239,8 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
     s.offset_m = PresetOffset(preset, k, n, spacing, angle);
     if (s.offset_m.cwiseAbs().maxCoeff() > kMaxCoordinate_m) {
       Fail(o.PathOf("spacing_m"), "out_of_range",
-           "follower " + std::to_string(k) + " of the preset would sit " +
-               Approx(s.offset_m.norm()) + " m from the leader; offsets must stay within " +
-               Num(kMaxCoordinate_m) + " m");
+           "follower " + std::to_string(k) + " of the preset would sit " + Approx(s.offset_m.norm()) +
+               " m from the leader; offsets must stay within " + Num(kMaxCoordinate_m) + " m");
     }
     out.slots.push_back(s);
     out.slot_paths.push_back(o.path());
@@ -264,7 +249,6 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
 }
 
 }  // namespace
-
 
 FormationResult ParseFormation(const json& j, const std::string& path, int leader_id, Mission& m) {
   if (!j.is_object()) {
@@ -285,8 +269,7 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
     o.emplace(j, path, kFormationSlotsKeys, "the formation");
     const json& arr = o->Require("slots", "an array of slots, or give \"preset\" instead");
     const std::string p = o->PathOf("slots");
-    if (!arr.is_array())
-      Fail(p, "wrong_type", "expected an array of slots, found " + Describe(arr));
+    if (!arr.is_array()) Fail(p, "wrong_type", "expected an array of slots, found " + Describe(arr));
     CheckAgentCount(arr.size(), p);  // before any element is parsed
     IdSet ids(leader_id);
     for (std::size_t i = 0; i < arr.size(); ++i) {
@@ -320,9 +303,8 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
       const double d = (oi - off3(m.slots[k])).norm();
       if (d < kMinSeparation_m) {
         Fail(slot_paths[i], "slots_too_close",
-             "the slots of agents " + std::to_string(m.slots[k].id) + " and " +
-                 std::to_string(m.slots[i].id) + " are " + Approx(d) +
-                 " m apart; slots must be at least " + Num(kMinSeparation_m) + " m apart");
+             "the slots of agents " + std::to_string(m.slots[k].id) + " and " + std::to_string(m.slots[i].id) +
+                 " are " + Approx(d) + " m apart; slots must be at least " + Num(kMinSeparation_m) + " m apart");
       }
     }
   }
@@ -347,9 +329,8 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
     }
     if (d < kMinSeparation_m) {
       Fail(p, "starts_too_close",
-           "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) +
-               " would start " + Approx(d) + " m apart; start points must be at least " +
-               Num(kMinSeparation_m) + " m apart (set \"start_m\")");
+           "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) + " would start " + Approx(d) +
+               " m apart; start points must be at least " + Num(kMinSeparation_m) + " m apart (set \"start_m\")");
     }
   }
 }

@@ -59,10 +59,10 @@ class TextParser {
 
  private:
   struct Frame {
-    json* value = nullptr;               // the open object or array
-    json* member = nullptr;              // object: where the value of the current key goes
-    const std::string* key = nullptr;    // object: the current key
-    std::size_t index = 0;               // array: index of the next element
+    json* value = nullptr;             // the open object or array
+    json* member = nullptr;            // object: where the value of the current key goes
+    const std::string* key = nullptr;  // object: the current key
+    std::size_t index = 0;             // array: index of the next element
   };
 
   // Stores the next value where it belongs and returns where it is.
@@ -72,8 +72,7 @@ class TextParser {
     }
     if (++values_ > kMaxMissionValues) {
       Fail("", "too_large",
-           "more than " + std::to_string(kMaxMissionValues) +
-               " JSON values; no valid mission has that many");
+           "more than " + std::to_string(kMaxMissionValues) + " JSON values; no valid mission has that many");
     }
     if (stack_.empty()) {
       root_ = std::move(v);

@@ -67,14 +67,12 @@ json ToJson(const Mission& m) {
                      {"gains", NameOf(kGainSets, m.controller.gains)},
                      {"gain_scale", m.controller.gain_scale}};
   const WindParams& w = m.wind;
-  j["wind"] = {
-      {"model", NameOf(kWindModes, w.mode)},
-      {"amplitude_m_s", w.amplitude_m_s},
-      {"frequency_rad_s", w.frequency_rad_s},
-      {"phase_rad", w.phase_rad},
-      {"rho_cd_a_kg_m", w.rho_cd_a_kg_m},
-      {"gusts",
-       {{"stddev_m_s", w.gust_stddev_m_s}, {"tau_s", w.gust_tau_s}, {"seed", w.gust_seed}}}};
+  j["wind"] = {{"model", NameOf(kWindModes, w.mode)},
+               {"amplitude_m_s", w.amplitude_m_s},
+               {"frequency_rad_s", w.frequency_rad_s},
+               {"phase_rad", w.phase_rad},
+               {"rho_cd_a_kg_m", w.rho_cd_a_kg_m},
+               {"gusts", {{"stddev_m_s", w.gust_stddev_m_s}, {"tau_s", w.gust_tau_s}, {"seed", w.gust_seed}}}};
   j["uncertainty"] = {{"mass_fraction", m.uncertainty.mass_fraction},
                       {"inertia_fraction", m.uncertainty.inertia_fraction},
                       {"seed", m.uncertainty.seed}};

@@ -19,7 +19,7 @@ MixerOutput Mix(const QuadrotorParams& prm, const Vec4& u) {
   out.saturated = (a + d.minCoeff() < 0.0) || (a + d.maxCoeff() > w2max);
 
   const double spread = d.maxCoeff() - d.minCoeff();
-  if (spread > w2max) d *= w2max / spread;  // torques scaled down only if infeasible at any thrust
+  if (spread > w2max) d *= w2max / spread;            // torques scaled down only if infeasible at any thrust
   a = Clamp(a, -d.minCoeff(), w2max - d.maxCoeff());  // thrust is given up first
   for (int i = 0; i < 4; ++i) {
     out.omega_ref_rad_s[i] = std::sqrt(Clamp(a + d[i], 0.0, w2max));

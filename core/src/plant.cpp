@@ -9,8 +9,7 @@ WindField::WindField(const WindParams& params) : params_(params), rng_(params.gu
 Vec3 WindField::Velocity(double t_s) const {
   if (params_.mode == WindMode::kNone) return Vec3::Zero();
   // (3.3)-(3.4), (7.19)-(7.20): V_w = A [sin(w t + phase), sin(w t + phase), 0].
-  const double s =
-      params_.amplitude_m_s * std::sin(params_.frequency_rad_s * t_s + params_.phase_rad);
+  const double s = params_.amplitude_m_s * std::sin(params_.frequency_rad_s * t_s + params_.phase_rad);
   return Vec3(s, s, 0.0) + gust_W_;
 }
 
@@ -46,8 +45,8 @@ Vec4 RotorWrench(const QuadrotorParams& prm, const Vec4& w) {
 
 double ResidualRotorSpeed(const Vec4& w) { return -w[0] + w[1] - w[2] + w[3]; }  // (2.27)
 
-PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x, const Vec4& omega_ref,
-                            const Vec3& wind_W, const WindParams& wind) {
+PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x, const Vec4& omega_ref, const Vec3& wind_W,
+                            const WindParams& wind) {
   const Vec3 v = x.segment<3>(idx::kV);
   const Vec3 e = x.segment<3>(idx::kEuler);
   const Vec3 w = x.segment<3>(idx::kOmega);
@@ -89,10 +88,8 @@ PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x, co
 
   // Body rates, (2.20)-(2.22) kept: I w_dot = -w x I w - J_tp Om (w x e3) + tau.
   const double p = w.x(), q = w.y(), r = w.z();
-  const Vec3 w_dot(((prm.Iyy_kg_m2 - prm.Izz_kg_m2) * q * r - prm.Jtp_kg_m2 * q * Om + wrench[1]) /
-                       prm.Ixx_kg_m2,
-                   ((prm.Izz_kg_m2 - prm.Ixx_kg_m2) * r * p + prm.Jtp_kg_m2 * p * Om + wrench[2]) /
-                       prm.Iyy_kg_m2,
+  const Vec3 w_dot(((prm.Iyy_kg_m2 - prm.Izz_kg_m2) * q * r - prm.Jtp_kg_m2 * q * Om + wrench[1]) / prm.Ixx_kg_m2,
+                   ((prm.Izz_kg_m2 - prm.Ixx_kg_m2) * r * p + prm.Jtp_kg_m2 * p * Om + wrench[2]) / prm.Iyy_kg_m2,
                    ((prm.Ixx_kg_m2 - prm.Iyy_kg_m2) * p * q + wrench[3]) / prm.Izz_kg_m2);
 
   PlantVector dx;
@@ -105,8 +102,8 @@ PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x, co
   return dx;
 }
 
-PlantVector Rk4Step(const QuadrotorParams& prm, const PlantVector& x, const Vec4& omega_ref,
-                    const WindField& wind, double t_s, double h_s) {
+PlantVector Rk4Step(const QuadrotorParams& prm, const PlantVector& x, const Vec4& omega_ref, const WindField& wind,
+                    double t_s, double h_s) {
   const WindParams& wp = wind.params();
   const Vec3 w0 = wind.Velocity(t_s);
   const Vec3 wm = wind.Velocity(t_s + 0.5 * h_s);

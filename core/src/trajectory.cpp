@@ -68,16 +68,14 @@ Trajectory::Trajectory(const TrajectorySpec& spec) : spec_(spec) {
   if (spec_.type != TrajectoryType::kWaypoints) return;
   const auto& w = spec_.waypoints;
   if (w.size() < 2) {
-    throw std::invalid_argument("waypoints trajectory needs at least 2 waypoints, got " +
-                                std::to_string(w.size()));
+    throw std::invalid_argument("waypoints trajectory needs at least 2 waypoints, got " + std::to_string(w.size()));
   }
   for (std::size_t i = 0; i < w.size(); ++i) {
     if (!std::isfinite(w[i].t_s) || !w[i].p_m.allFinite()) {
       throw std::invalid_argument("waypoint " + std::to_string(i) + " is not finite");
     }
     if (i > 0 && !(w[i].t_s > w[i - 1].t_s)) {
-      throw std::invalid_argument("waypoint times must be strictly increasing (waypoint " +
-                                  std::to_string(i) + ")");
+      throw std::invalid_argument("waypoint times must be strictly increasing (waypoint " + std::to_string(i) + ")");
     }
   }
   segments_ = BuildClampedSpline<Segment>(w);

@@ -10,14 +10,14 @@ namespace swarm::server {
 
 namespace {
 
-constexpr double kHistory_s = 2.0;        // leader history kept for interpolation
-constexpr double kMaxBracket_s = 0.25;    // interpolate across at most this gap (lost samples)
-constexpr double kMaxExtrapolate_s = 0.1; // extrapolate a leader state at most this far
+constexpr double kHistory_s = 2.0;         // leader history kept for interpolation
+constexpr double kMaxBracket_s = 0.25;     // interpolate across at most this gap (lost samples)
+constexpr double kMaxExtrapolate_s = 0.1;  // extrapolate a leader state at most this far
 
 bool Finite(const core::AgentSample& s) {
-  return std::isfinite(s.t_s) && s.p_W.allFinite() && s.v_W.allFinite() && s.euler_rad.allFinite() &&
-         s.u.allFinite() && s.p_ref_W.allFinite() && s.error_m.allFinite() && s.a_ref_W.allFinite() &&
-         std::isfinite(s.yaw_rate_rad_s) && s.euler_cmd_rad.allFinite();
+  return std::isfinite(s.t_s) && s.p_W.allFinite() && s.v_W.allFinite() && s.euler_rad.allFinite() && s.u.allFinite() &&
+         s.p_ref_W.allFinite() && s.error_m.allFinite() && s.a_ref_W.allFinite() && std::isfinite(s.yaw_rate_rad_s) &&
+         s.euler_cmd_rad.allFinite();
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
 #include "swarm/server/http_api.hpp"
 
 #include <arpa/inet.h>
-#include <sys/socket.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <stdexcept>
@@ -129,14 +129,15 @@ void HttpApi::Impl::Setup() {
   server.Put(".*", with_body);
   server.Patch(".*", with_body);
   server.Delete(".*", with_body);
-  server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    const std::string msg = res.status == 413   ? "the request body is too large"
-                            : res.status == 404 ? "no such path: " + req.path
-                                                : "bad request (" + std::to_string(res.status) + ")";
-    SendError(res, ApiError(res.status, CodeForStatus(res.status), msg, res.status == 413 ? "" : "url"));
-    return httplib::Server::HandlerResponse::Handled;
-  }));
+  server.set_error_handler(
+      httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        const std::string msg = res.status == 413   ? "the request body is too large"
+                                : res.status == 404 ? "no such path: " + req.path
+                                                    : "bad request (" + std::to_string(res.status) + ")";
+        SendError(res, ApiError(res.status, CodeForStatus(res.status), msg, res.status == 413 ? "" : "url"));
+        return httplib::Server::HandlerResponse::Handled;
+      }));
   server.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
     std::string what = "unknown";
     try {

@@ -1,6 +1,4 @@
 // The HTTP layer: flight log downloads (protobuf or CSV) and the web UI's static files.
-#include "swarm/server/http_api.hpp"
-
 #include <algorithm>
 #include <array>
 #include <fstream>
@@ -9,6 +7,7 @@
 #include "http_internal.hpp"
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
+#include "swarm/server/http_api.hpp"
 #include "swarm/server/static_files.hpp"
 
 namespace swarm::server {
@@ -24,7 +23,8 @@ void HttpApi::Impl::ServeLog(Ctx& c) {
   const std::string format = c.req.has_param("format") ? c.req.get_param_value("format") : "protobuf";
   if (format != "protobuf" && format != "csv") {
     throw ApiError(400, "invalid_parameter",
-                   "query parameter format: expected \"protobuf\" or \"csv\", found \"" + format + "\"", "query.format");
+                   "query parameter format: expected \"protobuf\" or \"csv\", found \"" + format + "\"",
+                   "query.format");
   }
   const fs::path log = svc.LogFile(id);
   if (format == "csv") {

@@ -41,7 +41,7 @@ using nlohmann::json;
 std::unique_ptr<httplib::Server> MakeServer(const HttpOptions& opt);
 
 inline constexpr std::array<double, 12> kLatencyBuckets_s{0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
-                                                   0.05,   0.1,   0.25,   0.5,   1.0,  2.5};
+                                                          0.05,   0.1,   0.25,   0.5,   1.0,  2.5};
 
 struct RouteStats {
   std::array<std::uint64_t, kLatencyBuckets_s.size()> buckets{};

@@ -1,10 +1,9 @@
 // The HTTP layer: request statistics and GET /metrics (the service's metrics, then its own).
-#include "swarm/server/http_api.hpp"
-
 #include <sstream>
 
 #include "http_internal.hpp"
 #include "prometheus_writer.hpp"
+#include "swarm/server/http_api.hpp"
 
 namespace swarm::server {
 
@@ -26,8 +25,7 @@ std::string HttpApi::Impl::MetricsText() {
   o << svc.PrometheusText();
   prometheus::Writer w(o);
   w.Metric("swarm_sse_clients", "gauge", "Connected Server-Sent-Events clients.", sse_clients.load());
-  w.Metric("swarm_sse_sessions_total", "counter", "SSE sessions opened since the server started.",
-           sse_sessions.load());
+  w.Metric("swarm_sse_sessions_total", "counter", "SSE sessions opened since the server started.", sse_sessions.load());
   std::lock_guard<std::mutex> lock(stats_mu);
   w.Family("swarm_http_requests_total", "counter", "HTTP requests by route, method and status code.");
   for (const auto& [route, s] : stats) {

@@ -1,12 +1,11 @@
 // The HTTP layer: checking requests: query parameters, Last-Event-ID, the bearer token.
-#include "swarm/server/http_api.hpp"
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
 
 #include "http_internal.hpp"
+#include "swarm/server/http_api.hpp"
 
 namespace swarm::server {
 

@@ -1,10 +1,9 @@
 // The HTTP layer: the route table (docs/api.md).
-#include "swarm/server/http_api.hpp"
-
 #include <algorithm>
 #include <cctype>
 
 #include "http_internal.hpp"
+#include "swarm/server/http_api.hpp"
 #include "swarm/server/schema.hpp"
 
 namespace swarm::server {
@@ -21,20 +20,23 @@ void HttpApi::Impl::AddRoutes() {
   const std::string id = "(m-[0-9]{6,18})";
   add("GET", "/api/v1/?", "/api/v1", false, [this](Ctx& c) {
     AllowParams(c.req, {});
-    SendJson(c.res, 200,
-             {{"name", "swarm_server"},
-              {"version", SWARM_VERSION},
-              {"endpoints",
-               {"POST /api/v1/missions", "GET /api/v1/missions?status=&limit=&offset=", "GET /api/v1/missions/{id}",
-                "POST /api/v1/missions/{id}/abort", "GET /api/v1/missions/{id}/telemetry?speed=",
-                "GET /api/v1/missions/{id}/log?format=protobuf|csv", "GET /api/v1/agents", "GET /api/v1/telemetry",
-                "GET /api/v1/health", "GET /api/v1/schema/mission", "GET /metrics"}},
-              {"auth", opt.token.empty() ? "none" : (opt.auth_reads ? "bearer (all endpoints)" : "bearer (mutating)")}});
+    SendJson(
+        c.res, 200,
+        {{"name", "swarm_server"},
+         {"version", SWARM_VERSION},
+         {"endpoints",
+          {"POST /api/v1/missions", "GET /api/v1/missions?status=&limit=&offset=", "GET /api/v1/missions/{id}",
+           "POST /api/v1/missions/{id}/abort", "GET /api/v1/missions/{id}/telemetry?speed=",
+           "GET /api/v1/missions/{id}/log?format=protobuf|csv", "GET /api/v1/agents", "GET /api/v1/telemetry",
+           "GET /api/v1/health", "GET /api/v1/schema/mission", "GET /metrics"}},
+         {"auth", opt.token.empty() ? "none" : (opt.auth_reads ? "bearer (all endpoints)" : "bearer (mutating)")}});
   });
   add("GET", "/api/v1/health", "/api/v1/health", false, [this](Ctx& c) {
     AllowParams(c.req, {});
     json h = svc.Health();
-    h["http"] = {{"port", port}, {"sse_clients", sse_clients.load()}, {"auth", !opt.token.empty()},
+    h["http"] = {{"port", port},
+                 {"sse_clients", sse_clients.load()},
+                 {"auth", !opt.token.empty()},
                  {"tls", !opt.tls_cert.empty()}};
     SendJson(c.res, 200, h);
   });
@@ -73,7 +75,8 @@ void HttpApi::Impl::AddRoutes() {
       if (!st) {
         throw ApiError(400, "invalid_parameter",
                        "query parameter status: expected one of pending, running, completed, aborted, failed, "
-                       "interrupted, found \"" + v + "\"",
+                       "interrupted, found \"" +
+                           v + "\"",
                        "query.status");
       }
     }
@@ -96,8 +99,8 @@ void HttpApi::Impl::AddRoutes() {
   for (const std::string suffix : {"", "/abort", "/telemetry", "/log"}) {
     add(suffix == "/abort" ? "POST" : "GET", "/api/v1/missions/([^/]+)" + suffix, "/api/v1/missions/{id}" + suffix,
         suffix == "/abort", [](Ctx& c) {
-          throw ApiError(404, "not_found",
-                         "no mission with id '" + c.m[1].str() + "' (ids look like m-000001)", "url.id");
+          throw ApiError(404, "not_found", "no mission with id '" + c.m[1].str() + "' (ids look like m-000001)",
+                         "url.id");
         });
   }
   add("GET", "/api/v1/agents", "/api/v1/agents", false, [this](Ctx& c) {

@@ -1,6 +1,4 @@
 // The HTTP layer: SSE telemetry streams (live, or a finished mission's flight log replayed).
-#include "swarm/server/http_api.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -9,6 +7,7 @@
 #include <thread>
 
 #include "http_internal.hpp"
+#include "swarm/server/http_api.hpp"
 #include "swarm/server/replay.hpp"
 #include "swarm/server/time_util.hpp"
 

@@ -1,6 +1,4 @@
 // The HTTP layer: the TLS certificate checks (CheckTlsFiles) and the HTTPS server.
-#include "swarm/server/http_api.hpp"
-
 #include <openssl/err.h>
 #include <openssl/pem.h>
 #include <openssl/ssl.h>
@@ -12,6 +10,7 @@
 #include <cstring>
 
 #include "http_internal.hpp"
+#include "swarm/server/http_api.hpp"
 
 namespace swarm::server {
 
@@ -75,8 +74,8 @@ std::unique_ptr<httplib::Server> MakeServer(const HttpOptions& opt) {
   if (const std::string err = CheckTlsFiles(opt.tls_cert, opt.tls_key); !err.empty()) throw std::runtime_error(err);
   auto s = std::make_unique<httplib::SSLServer>(opt.tls_cert.c_str(), opt.tls_key.c_str());
   if (!s->is_valid()) {
-    throw std::runtime_error("TLS: cannot use the certificate " + opt.tls_cert + " with the key " + opt.tls_key +
-                             " (" + OpenSslError() + ")");
+    throw std::runtime_error("TLS: cannot use the certificate " + opt.tls_cert + " with the key " + opt.tls_key + " (" +
+                             OpenSslError() + ")");
   }
   // TLS 1.2 at least (cpp-httplib 0.11 allows 1.1).
   SSL_CTX_set_min_proto_version(s->ssl_context(), TLS1_2_VERSION);

@@ -1,12 +1,11 @@
 // MissionService: the API's JSON views: missions (list, one), agents, health.
-#include "swarm/server/service.hpp"
-
 #include <algorithm>
 #include <cmath>
 
 #include "service_internal.hpp"
 #include "swarm/core/metrics.hpp"
 #include "swarm/dds/health_json.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 
@@ -84,7 +83,8 @@ json MissionService::GetMission(const std::string& id) {
               {"bytes", have_log ? json(fs::file_size(log, ec)) : json(0)},
               {"href", "/api/v1/missions/" + id + "/log"},
               {"csv_href", "/api/v1/missions/" + id + "/log?format=csv"}};
-  if (active && active_->recorder && !active_->recorder->error().empty()) j["log"]["error"] = active_->recorder->error();
+  if (active && active_->recorder && !active_->recorder->error().empty())
+    j["log"]["error"] = active_->recorder->error();
   j["telemetry_href"] = "/api/v1/missions/" + id + "/telemetry";
   return j;
 }
@@ -119,16 +119,17 @@ json MissionService::Agents() {
     }
     if (a->latest) {
       const core::AgentSample& s = *a->latest;
-      j["state"] = {{"t_s", s.t_s},
-                    {"agent_status", core::ToString(s.status)},
-                    {"role", core::ToString(s.role)},
-                    {"leader_id", s.leader_id},
-                    {"p_m", {s.p_W.x(), s.p_W.y(), s.p_W.z()}},
-                    {"v_m_s", {s.v_W.x(), s.v_W.y(), s.v_W.z()}},
-                    {"euler_rad", {s.euler_rad.x(), s.euler_rad.y(), s.euler_rad.z()}},
-                    {"error_m", std::isfinite(a->latest_error_m) ? json(a->latest_error_m) : json(nullptr)},
-                    {"rotor_saturated", s.rotor_saturated},
-                    {"mission_id", a->latest_dds_mission != 0 ? json(std::to_string(a->latest_dds_mission)) : json(nullptr)}};
+      j["state"] = {
+          {"t_s", s.t_s},
+          {"agent_status", core::ToString(s.status)},
+          {"role", core::ToString(s.role)},
+          {"leader_id", s.leader_id},
+          {"p_m", {s.p_W.x(), s.p_W.y(), s.p_W.z()}},
+          {"v_m_s", {s.v_W.x(), s.v_W.y(), s.v_W.z()}},
+          {"euler_rad", {s.euler_rad.x(), s.euler_rad.y(), s.euler_rad.z()}},
+          {"error_m", std::isfinite(a->latest_error_m) ? json(a->latest_error_m) : json(nullptr)},
+          {"rotor_saturated", s.rotor_saturated},
+          {"mission_id", a->latest_dds_mission != 0 ? json(std::to_string(a->latest_dds_mission)) : json(nullptr)}};
       std::string server_mission;
       if (active_ && a->latest_dds_mission == active_->rec.dds_mission_id) server_mission = active_->rec.id;
       j["mission"] = server_mission.empty() ? json(nullptr) : json(server_mission);
@@ -167,7 +168,7 @@ json MissionService::Health() {
                            {"name", active_->rec.name},
                            {"phase", active_->phase == Tracker::Phase::kDispatched   ? "dispatched"
                                      : active_->phase == Tracker::Phase::kRecovering ? "recovering"
-                                                                                      : "running"},
+                                                                                     : "running"},
                            {"mission_time_s", active_->MissionTime(RealNs())}};
     if (active_->recorder && !active_->recorder->error().empty()) {
       status = "degraded";

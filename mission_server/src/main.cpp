@@ -2,7 +2,9 @@
 //   swarm_server [--port 8080] [--bind 127.0.0.1] [--data-dir ./data] [--token T] [--domain 0] ...
 #include <pthread.h>
 #include <signal.h>
+#include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,9 +13,6 @@
 #include <memory>
 #include <string>
 #include <thread>
-
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
 #include "swarm/dds/cli.hpp"
 #include "swarm/server/dds_bridge.hpp"
@@ -117,7 +116,8 @@ int ServerMain(int argc, char** argv) {
                  "interrupted")
       ->check(CLI::Range(0.5, 600.0))
       ->capture_default_str();
-  app.add_option("--complete-grace-s", svc.complete_grace_s, "after a mission's duration, wait this long for its last samples")
+  app.add_option("--complete-grace-s", svc.complete_grace_s,
+                 "after a mission's duration, wait this long for its last samples")
       ->check(CLI::Range(0.1, 600.0))
       ->capture_default_str();
   app.add_option("--storage-probe-s", svc.storage_probe_s,
@@ -205,15 +205,16 @@ int ServerMain(int argc, char** argv) {
     if (!port_file.empty()) WriteFileAtomically(port_file, std::to_string(port) + "\n");
     const std::string host = http.bind == "0.0.0.0" ? "127.0.0.1" : http.bind;
     const char* scheme = http.tls_cert.empty() ? "http" : "https";
-    std::printf("swarm_server %s: listening on %s://%s:%d (API %s://%s:%d/api/v1), data dir %s, DDS %s, auth %s, "
-                "web %s\n",
-                SWARM_VERSION, scheme, http.bind.c_str(), port, scheme, host.c_str(), port, fs::absolute(data_dir).c_str(),
-                no_dds ? "off"
-                       : ("domain " + std::to_string(dds.domain_id) +
-                          (dds.security ? " (DDS Security, identity " + security.identity + ")" : std::string()))
-                             .c_str(),
-                http.token.empty() ? "none" : (http.auth_reads ? "bearer token (all)" : "bearer token (mutating)"),
-                http.web_dir.empty() ? "(none: index page)" : http.web_dir.c_str());
+    std::printf(
+        "swarm_server %s: listening on %s://%s:%d (API %s://%s:%d/api/v1), data dir %s, DDS %s, auth %s, "
+        "web %s\n",
+        SWARM_VERSION, scheme, http.bind.c_str(), port, scheme, host.c_str(), port, fs::absolute(data_dir).c_str(),
+        no_dds ? "off"
+               : ("domain " + std::to_string(dds.domain_id) +
+                  (dds.security ? " (DDS Security, identity " + security.identity + ")" : std::string()))
+                     .c_str(),
+        http.token.empty() ? "none" : (http.auth_reads ? "bearer token (all)" : "bearer token (mutating)"),
+        http.web_dir.empty() ? "(none: index page)" : http.web_dir.c_str());
     std::fflush(stdout);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "swarm_server: %s\n", e.what());

@@ -1,13 +1,12 @@
 // MissionService: the mission lifecycle on the worker thread: recovery after a restart,
 // dispatch, the state machine (Tick) and the end of a mission.
-#include "swarm/server/service.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 
 #include "service_internal.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 
@@ -37,7 +36,8 @@ void MissionService::Recover() {
   for (std::size_t i = 0; i + 1 < dispatched.size(); ++i) {
     const std::string id = dispatched[i].id;
     StoreOrDefer("status interrupted of " + id, [this, id, now] {
-      registry_->SetStatus(id, MissionStatus::kInterrupted, now, "server restarted; a later mission had been dispatched");
+      registry_->SetStatus(id, MissionStatus::kInterrupted, now,
+                           "server restarted; a later mission had been dispatched");
     });
   }
   if (dispatched.empty()) return;
@@ -174,15 +174,17 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
       mission = core::ParseMissionText(rec.mission_json);
     } catch (const core::MissionError& e) {
       const std::string why = std::string("stored mission unreadable: ") + e.what();
-      StoreOrDefer("status failed of " + rec.id,
-                   [this, id = rec.id, real_ns, why] { registry_->SetStatus(id, MissionStatus::kFailed, real_ns, why); });
+      StoreOrDefer("status failed of " + rec.id, [this, id = rec.id, real_ns, why] {
+        registry_->SetStatus(id, MissionStatus::kFailed, real_ns, why);
+      });
       continue;
     }
     const std::vector<int> missing = MissingAgentsLocked(rec.agent_ids, mono);
     if (!missing.empty()) {
       const std::string why = "agents not available when the mission's turn came: " + IdList(missing);
-      StoreOrDefer("status failed of " + rec.id,
-                   [this, id = rec.id, real_ns, why] { registry_->SetStatus(id, MissionStatus::kFailed, real_ns, why); });
+      StoreOrDefer("status failed of " + rec.id, [this, id = rec.id, real_ns, why] {
+        registry_->SetStatus(id, MissionStatus::kFailed, real_ns, why);
+      });
       if (auto it = streams_.find(rec.id); it != streams_.end()) {
         SseEvent e;
         e.text = std::make_shared<const std::string>(
@@ -233,8 +235,8 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
     PublishStatus(*t, MissionStatus::kPending, "dispatched to the agents; starts at " + Iso8601(start_ns), real_ns);
     if (transport_ != nullptr) transport_->PublishMission(t->msg);
     ++missions_started_;
-    spdlog::info("mission {} ({}) dispatched as DDS mission {}, {} agents, start in {:.1f} s", rec.id, rec.name,
-                 dds_id, rec.agent_ids.size(), opt_.start_delay_s);
+    spdlog::info("mission {} ({}) dispatched as DDS mission {}, {} agents, start in {:.1f} s", rec.id, rec.name, dds_id,
+                 rec.agent_ids.size(), opt_.start_delay_s);
     active_ = std::move(t);
     return;
   }
@@ -325,9 +327,10 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
             for (const auto& [why, n] : rejected_) rejected += n;
             std::string ids;
             for (const int id : flying) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
-            spdlog::warn("recovery: mission {}: agents {} announce that they fly it but no state sample was accepted "
-                         "yet ({} rejected, {} of other missions); waiting another {:.0f} s",
-                         t.rec.id, ids, rejected, samples_other_mission_, opt_.recover_timeout_s);
+            spdlog::warn(
+                "recovery: mission {}: agents {} announce that they fly it but no state sample was accepted "
+                "yet ({} rejected, {} of other missions); waiting another {:.0f} s",
+                t.rec.id, ids, rejected, samples_other_mission_, opt_.recover_timeout_s);
             break;
           }
           Finish(MissionStatus::kInterrupted,
@@ -367,9 +370,10 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
           // whose endpoint discovery is slow. Wait while they announce it, up to its end.
           if (const std::vector<int> flying = AnnouncingFlyingLocked(t, mono_ns); !flying.empty()) {
             t.last_sample_real_ns = real_ns;  // re-armed: checked again in no_telemetry_fail_s
-            spdlog::warn("mission {}: no state sample for {:.0f} s, but agents {} announce that they fly it; "
-                         "waiting for their samples",
-                         t.rec.id, opt_.no_telemetry_fail_s, IdList(flying));
+            spdlog::warn(
+                "mission {}: no state sample for {:.0f} s, but agents {} announce that they fly it; "
+                "waiting for their samples",
+                t.rec.id, opt_.no_telemetry_fail_s, IdList(flying));
             break;
           }
           Finish(MissionStatus::kFailed,

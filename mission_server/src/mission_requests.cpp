@@ -1,11 +1,10 @@
 // MissionService: the API's requests that change missions: submit and abort.
-#include "swarm/server/service.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 
 #include "service_internal.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 
@@ -30,8 +29,9 @@ json MissionService::Submit(std::string_view body) {
     if (!missing.empty()) {
       const bool leader = std::find(missing.begin(), missing.end(), m.leader_id) != missing.end();
       throw ApiError(409, "agents_unavailable",
-                     "not enough live agents for the mission: missing agent id" + std::string(missing.size() > 1 ? "s " : " ") +
-                         IdList(missing) + " (no announce on swarm/announce within " +
+                     "not enough live agents for the mission: missing agent id" +
+                         std::string(missing.size() > 1 ? "s " : " ") + IdList(missing) +
+                         " (no announce on swarm/announce within " +
                          std::to_string(static_cast<int>(opt_.agent_timeout_s)) + " s)",
                      leader ? "/leader/id" : "/formation", json{{"missing_ids", missing}});
     }
@@ -96,8 +96,8 @@ json MissionService::Abort(const std::string& id) {
   }
   if (auto it = streams_.find(id); it != streams_.end()) {
     SseEvent e;
-    e.text = std::make_shared<const std::string>(SseText(
-        0, "status", StatusDetail(id, MissionStatus::kAborted, "aborted before it started", now, 0.0).dump()));
+    e.text = std::make_shared<const std::string>(
+        SseText(0, "status", StatusDetail(id, MissionStatus::kAborted, "aborted before it started", now, 0.0).dump()));
     it->second->Publish(e);
     it->second->Close();
     streams_.erase(it);

@@ -1,11 +1,10 @@
 // MissionService: the service's metrics as Prometheus text (GET /metrics; the HTTP layer
 // appends its own).
-#include "swarm/server/service.hpp"
-
 #include <sstream>
 
 #include "prometheus_writer.hpp"
 #include "service_internal.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 
@@ -52,8 +51,8 @@ std::string MissionService::PrometheusText() {
            announces_rejected_.load());
   w.Metric("swarm_samples_other_mission_total", "counter",
            "Samples of a mission the server does not track (not recorded).", samples_other_mission_);
-  w.Metric("swarm_deadline_misses_total", "counter",
-           "Leader-deadline misses reported by the agents (announce/health).", deadline);
+  w.Metric("swarm_deadline_misses_total", "counter", "Leader-deadline misses reported by the agents (announce/health).",
+           deadline);
   w.Metric("swarm_dds_deadline_missed_total", "counter", "Requested-deadline-missed events reported by the agents.",
            dds_deadline);
   w.Metric("swarm_sample_gaps_total", "counter", "Gaps of more than 3 publish periods in a mission agent's samples.",
@@ -89,8 +88,8 @@ std::string MissionService::PrometheusText() {
     w.Metric("swarm_storage_free_bytes", "gauge", "Bytes available in the data directory's filesystem.",
              *st.free_bytes);
   }
-  w.Metric("swarm_storage_deferred_writes", "gauge",
-           "Registry writes waiting for the data directory to be writable.", deferred_.size());
+  w.Metric("swarm_storage_deferred_writes", "gauge", "Registry writes waiting for the data directory to be writable.",
+           deferred_.size());
   w.Metric("swarm_storage_failures_total", "counter", "Times the data directory stopped taking writes.", failures);
   (void)rej_total;
   return o.str();

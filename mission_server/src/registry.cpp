@@ -16,19 +16,27 @@ bool RegistryError::storage() const {
     case SQLITE_READONLY:
     case SQLITE_IOERR:
     case SQLITE_CANTOPEN:
-    case SQLITE_PERM: return true;
-    default: return sys_errno_ != 0;
+    case SQLITE_PERM:
+      return true;
+    default:
+      return sys_errno_ != 0;
   }
 }
 
 std::string_view ToString(MissionStatus s) {
   switch (s) {
-    case MissionStatus::kPending: return "pending";
-    case MissionStatus::kRunning: return "running";
-    case MissionStatus::kCompleted: return "completed";
-    case MissionStatus::kAborted: return "aborted";
-    case MissionStatus::kFailed: return "failed";
-    case MissionStatus::kInterrupted: return "interrupted";
+    case MissionStatus::kPending:
+      return "pending";
+    case MissionStatus::kRunning:
+      return "running";
+    case MissionStatus::kCompleted:
+      return "completed";
+    case MissionStatus::kAborted:
+      return "aborted";
+    case MissionStatus::kFailed:
+      return "failed";
+    case MissionStatus::kInterrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -331,8 +339,8 @@ Registry::Page Registry::List(std::optional<MissionStatus> status, std::int64_t 
       c.Bind(1, ToString(*status));
       if (c.Step()) page.total = c.Int(0);
     }
-    Impl::Stmt s(*impl_,
-                 std::string("SELECT ") + kColumns + " FROM missions WHERE status = ? ORDER BY seq DESC LIMIT ? OFFSET ?");
+    Impl::Stmt s(*impl_, std::string("SELECT ") + kColumns +
+                             " FROM missions WHERE status = ? ORDER BY seq DESC LIMIT ? OFFSET ?");
     s.Bind(1, ToString(*status)).Bind(2, limit).Bind(3, offset);
     while (s.Step()) page.items.push_back(Impl::Row(s));
   } else {

@@ -35,7 +35,8 @@ MissionService::MissionService(ServiceOptions options)
     registry_ = std::make_unique<Registry>(opt_.data_dir / "registry.sqlite3");
   } catch (const RegistryError& e) {
     // Say what is wrong with the directory, not only what SQLite saw.
-    if (!probe_.ok()) throw RegistryError(std::string(e.what()) + "; " + probe_.message, e.sqlite_code(), e.sys_errno());
+    if (!probe_.ok())
+      throw RegistryError(std::string(e.what()) + "; " + probe_.message, e.sqlite_code(), e.sys_errno());
     throw;
   }
   if (!probe_.ok()) {
@@ -150,7 +151,8 @@ void MissionService::Stop() {
   if (!deferred_.empty()) {
     next_deferred_try_mono_ns_ = 0;
     ApplyDeferredLocked();
-    for (const auto& [what, fn] : deferred_) spdlog::error("storage: stopping with a registry write not stored: {}", what);
+    for (const auto& [what, fn] : deferred_)
+      spdlog::error("storage: stopping with a registry write not stored: {}", what);
   }
   started_ = false;
 }
@@ -248,11 +250,10 @@ void MissionService::HandleSample(const SampleMsg& m, std::int64_t mono_ns) {
     const core::AgentSample& q = p.s;
     if (auto st = t.last_status.find(q.agent_id); st != t.last_status.end() && st->second != q.status) {
       if (t.recorder) {
-        t.recorder->Event(q.t_s, "status_change",
-                          json{{"agent_id", q.agent_id},
-                               {"from", core::ToString(st->second)},
-                               {"to", core::ToString(q.status)}}
-                              .dump());
+        t.recorder->Event(
+            q.t_s, "status_change",
+            json{{"agent_id", q.agent_id}, {"from", core::ToString(st->second)}, {"to", core::ToString(q.status)}}
+                .dump());
       }
     }
     t.last_status[q.agent_id] = q.status;

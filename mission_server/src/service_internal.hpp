@@ -43,9 +43,9 @@ inline std::string IdList(const std::vector<int>& ids) {
 }
 
 inline json StatusDetail(const std::string& mission_id, MissionStatus st, const std::string& reason, std::int64_t at_ns,
-                  double t_s) {
-  return {{"mission_id", mission_id}, {"status", ToString(st)}, {"reason", reason}, {"at", Iso8601(at_ns)},
-          {"t_s", t_s}};
+                         double t_s) {
+  return {
+      {"mission_id", mission_id}, {"status", ToString(st)}, {"reason", reason}, {"at", Iso8601(at_ns)}, {"t_s", t_s}};
 }
 
 }  // namespace service_detail
@@ -74,16 +74,18 @@ struct MissionService::Tracker {
   std::unique_ptr<FormationMetrics> metrics;
   std::unique_ptr<MissionRecorder> recorder;
   std::shared_ptr<TelemetryStream> stream;
-  std::map<int, BatchAgent> latest;             ///< per agent, newest processed sample
-  std::map<int, core::AgentStatus> last_status; ///< for status_change events
-  std::map<int, double> last_raw_t;             ///< newest received t_s (gap detection)
+  std::map<int, BatchAgent> latest;              ///< per agent, newest processed sample
+  std::map<int, core::AgentStatus> last_status;  ///< for status_change events
+  std::map<int, double> last_raw_t;              ///< newest received t_s (gap detection)
   std::uint64_t last_batch = 0;
   std::int64_t last_sample_real_ns = 0;
   std::int64_t recover_deadline_real_ns = 0;
   bool got_sample = false;
   std::vector<ProcessedSample> scratch;
 
-  [[nodiscard]] double MissionTime(std::int64_t real_ns) const { return service_detail::Seconds(real_ns - rec.start_ns); }
+  [[nodiscard]] double MissionTime(std::int64_t real_ns) const {
+    return service_detail::Seconds(real_ns - rec.start_ns);
+  }
 };
 
 }  // namespace swarm::server

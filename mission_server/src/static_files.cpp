@@ -54,7 +54,8 @@ std::string_view ContentTypeOf(const fs::path& file) {
       {".webmanifest", "application/manifest+json"},
   }};
   std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   for (const auto& [e, t] : kTypes) {
     if (e == ext) return t;
   }
@@ -67,7 +68,8 @@ std::string FallbackIndexHtml(std::string_view version) {
 <html lang="en"><head><meta charset="utf-8"><title>swarm_server</title>
 <style>body{font:15px/1.5 system-ui,sans-serif;max-width:46em;margin:3em auto;padding:0 1em}code{background:#eee;padding:0 .25em}</style>
 </head><body>
-<h1>swarm_server )" + v + R"(</h1>
+<h1>swarm_server )" +
+         v + R"(</h1>
 <p>The web UI is not installed (no <code>web/dist</code>; see <code>--web-dir</code>). The API is here:</p>
 <ul>
 <li><a href="/api/v1">/api/v1</a> &mdash; index of the endpoints</li>

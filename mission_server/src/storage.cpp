@@ -12,10 +12,14 @@ namespace swarm::server {
 
 std::string_view ToString(StorageStatus::State s) {
   switch (s) {
-    case StorageStatus::State::kOk: return "ok";
-    case StorageStatus::State::kFull: return "full";
-    case StorageStatus::State::kReadOnly: return "read_only";
-    case StorageStatus::State::kError: return "error";
+    case StorageStatus::State::kOk:
+      return "ok";
+    case StorageStatus::State::kFull:
+      return "full";
+    case StorageStatus::State::kReadOnly:
+      return "read_only";
+    case StorageStatus::State::kError:
+      return "error";
   }
   return "error";
 }
@@ -25,9 +29,12 @@ std::string StorageErrorCode(StorageStatus::State s) { return "storage_" + std::
 StorageStatus::State StateOfErrno(int err) {
   switch (err) {
     case ENOSPC:
-    case EDQUOT: return StorageStatus::State::kFull;
-    case EROFS: return StorageStatus::State::kReadOnly;
-    default: return StorageStatus::State::kError;
+    case EDQUOT:
+      return StorageStatus::State::kFull;
+    case EROFS:
+      return StorageStatus::State::kReadOnly;
+    default:
+      return StorageStatus::State::kError;
   }
 }
 
@@ -38,11 +45,14 @@ std::string Describe(StorageStatus::State st, const std::filesystem::path& dir, 
   const std::string d = "the data directory " + dir.string();
   const std::string why = err != 0 ? std::string(" (") + std::strerror(err) + ")" : "";
   switch (st) {
-    case StorageStatus::State::kOk: return "";
+    case StorageStatus::State::kOk:
+      return "";
     case StorageStatus::State::kFull:
       return d + " is full" + (free ? " (" + std::to_string(*free) + " bytes free)" : std::string()) + why;
-    case StorageStatus::State::kReadOnly: return d + " is read-only" + why;
-    case StorageStatus::State::kError: return d + " cannot be written" + why;
+    case StorageStatus::State::kReadOnly:
+      return d + " is read-only" + why;
+    case StorageStatus::State::kError:
+      return d + " cannot be written" + why;
   }
   return d + " cannot be written" + why;
 }

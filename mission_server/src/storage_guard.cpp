@@ -1,10 +1,9 @@
 // MissionService: the data directory's health (probes, failed registry writes), the
 // registry writes deferred while it fails, and the API's 503 for it.
-#include "swarm/server/service.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include "service_internal.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 

@@ -2,8 +2,8 @@
 
 #include <array>
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 
 namespace swarm::server {
 
@@ -32,7 +32,12 @@ void Arr(std::string& out, const Vec& v, int n) {
   out += '[';
   for (int i = 0; i < n; ++i) {
     if (i != 0) out += ',';
-    if constexpr (requires { v.size(); typename Vec::size_type; } && !requires { v.rows(); }) {
+    if constexpr (
+        requires {
+          v.size();
+          typename Vec::size_type;
+        } &&
+        !requires { v.rows(); }) {
       Num(out, v[static_cast<typename Vec::size_type>(i)]);
     } else {
       Num(out, v[i]);

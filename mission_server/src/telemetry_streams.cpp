@@ -1,10 +1,9 @@
 // MissionService: telemetry batches at the SSE rate (per mission and live), and opening a
 // mission's telemetry (live stream or flight log) for the HTTP layer.
-#include "swarm/server/service.hpp"
-
 #include <cmath>
 
 #include "service_internal.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 
@@ -68,7 +67,7 @@ void MissionService::EmitLiveBatch(std::int64_t real_ns, std::int64_t mono_ns) {
 // ---- telemetry --------------------------------------------------------------------------
 
 MissionService::MissionTelemetry MissionService::OpenMissionTelemetry(const std::string& id,
-                                                                     std::optional<std::uint64_t> last_event_id) {
+                                                                      std::optional<std::uint64_t> last_event_id) {
   const std::optional<MissionRecord> rec = registry_->Get(id);
   if (!rec) throw ApiError(404, "not_found", "no mission with id '" + id + "'", "url.id");
   MissionTelemetry out;
@@ -81,8 +80,8 @@ MissionService::MissionTelemetry MissionService::OpenMissionTelemetry(const std:
     MissionStatus st = rec->status;
     std::string reason = rec->reason;
     if (active_ && active_->rec.id == id) st = active_->rec.status;
-    out.status_event = SseText(0, "status",
-                               StatusDetail(id, st, reason, now, rec->start_ns != 0 ? Seconds(now - rec->start_ns) : 0.0).dump());
+    out.status_event = SseText(
+        0, "status", StatusDetail(id, st, reason, now, rec->start_ns != 0 ? Seconds(now - rec->start_ns) : 0.0).dump());
     return out;
   }
   // Finished (or about to be, with the stream already closed): replay the log.

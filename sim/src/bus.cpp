@@ -25,8 +25,7 @@ void Validate(const DeliveryModel& d, double dt_s) {
 
 InMemoryBus::InMemoryBus(const DeliveryModel& model, double dt_s, int max_agent_id)
     : period_ticks_(static_cast<std::uint64_t>(std::llround(model.publish_period_s / dt_s))),
-      latency_ticks_(std::max<std::uint64_t>(
-          1, static_cast<std::uint64_t>(std::ceil(model.latency_s / dt_s - 1e-9)))),
+      latency_ticks_(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(model.latency_s / dt_s - 1e-9)))),
       loss_(model.loss_probability),
       rng_(model.seed),
       latest_(static_cast<std::size_t>(max_agent_id + 1)),
@@ -59,8 +58,7 @@ void InMemoryBus::Deliver(std::uint64_t tick) {
 }
 
 const core::AgentSample* InMemoryBus::Latest(int id) const {
-  if (id < 0 || static_cast<std::size_t>(id) >= latest_.size() ||
-      !has_[static_cast<std::size_t>(id)]) {
+  if (id < 0 || static_cast<std::size_t>(id) >= latest_.size() || !has_[static_cast<std::size_t>(id)]) {
     return nullptr;
   }
   return &latest_[static_cast<std::size_t>(id)];

@@ -8,8 +8,7 @@
 
 namespace swarm::sim {
 
-core::Mission SingleQuadSpiral(const core::ControllerConfig& cfg, double duration_s,
-                               double steady_from_s) {
+core::Mission SingleQuadSpiral(const core::ControllerConfig& cfg, double duration_s, double steady_from_s) {
   core::Mission m;
   m.name = "single-quad-spiral";
   m.duration_s = duration_s;
@@ -30,8 +29,7 @@ ExperimentRow RunOne(const core::ControllerConfig& cfg) {
   return {cfg, r.metrics.agents.at(0)};
 }
 
-std::vector<ExperimentRow> RunAll(const std::vector<core::ControllerConfig>& cfgs,
-                                  const Progress& progress) {
+std::vector<ExperimentRow> RunAll(const std::vector<core::ControllerConfig>& cfgs, const Progress& progress) {
   std::vector<ExperimentRow> rows;
   for (std::size_t i = 0; i < cfgs.size(); ++i) {
     rows.push_back(RunOne(cfgs[i]));
@@ -55,8 +53,8 @@ std::vector<ExperimentRow> RunCompare(core::GainSet gains, const Progress& progr
   return RunAll(cfgs, progress);
 }
 
-std::vector<ExperimentRow> RunSweep(core::Switching switching, core::GainSet gains,
-                                    const std::vector<double>& scales, const Progress& progress) {
+std::vector<ExperimentRow> RunSweep(core::Switching switching, core::GainSet gains, const std::vector<double>& scales,
+                                    const Progress& progress) {
   std::vector<core::ControllerConfig> cfgs;
   for (auto t : kTypes) {
     for (double s : scales) cfgs.push_back({t, switching, gains, s});
@@ -73,8 +71,7 @@ std::string FormatTable(const std::vector<ExperimentRow>& rows, bool show_scale)
   char buf[512];
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    std::snprintf(buf, sizeof buf, "| %s | %s | %s |",
-                  std::string(core::ToString(r.controller.type)).c_str(),
+    std::snprintf(buf, sizeof buf, "| %s | %s | %s |", std::string(core::ToString(r.controller.type)).c_str(),
                   std::string(core::ToString(r.controller.switching)).c_str(),
                   std::string(core::ToString(r.controller.gains)).c_str());
     os << buf;
@@ -82,11 +79,9 @@ std::string FormatTable(const std::vector<ExperimentRow>& rows, bool show_scale)
       std::snprintf(buf, sizeof buf, " x%.1f |", r.controller.gain_scale);
       os << buf;
     }
-    std::snprintf(buf, sizeof buf,
-                  " %.2f | %.2f | %.2f | %.1f | %.3g | %.3g | %.3g | %.3g | %.2f |\n",
-                  m.rms_m * 1e3, m.max_m * 1e3, m.settling_time_s, m.overshoot_pct,
-                  m.control_tv_per_s[0], m.control_tv_per_s[1], m.control_tv_per_s[2],
-                  m.control_tv_per_s[3], m.rotor_saturation_fraction * 100.0);
+    std::snprintf(buf, sizeof buf, " %.2f | %.2f | %.2f | %.1f | %.3g | %.3g | %.3g | %.3g | %.2f |\n", m.rms_m * 1e3,
+                  m.max_m * 1e3, m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0], m.control_tv_per_s[1],
+                  m.control_tv_per_s[2], m.control_tv_per_s[3], m.rotor_saturation_fraction * 100.0);
     os << buf;
   }
   return os.str();
@@ -99,13 +94,12 @@ std::string FormatCsv(const std::vector<ExperimentRow>& rows) {
   char buf[512];
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    std::snprintf(
-        buf, sizeof buf, "%s,%s,%s,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-        std::string(core::ToString(r.controller.type)).c_str(),
-        std::string(core::ToString(r.controller.switching)).c_str(),
-        std::string(core::ToString(r.controller.gains)).c_str(), r.controller.gain_scale, m.rms_m,
-        m.max_m, m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0], m.control_tv_per_s[1],
-        m.control_tv_per_s[2], m.control_tv_per_s[3], m.rotor_saturation_fraction);
+    std::snprintf(buf, sizeof buf, "%s,%s,%s,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                  std::string(core::ToString(r.controller.type)).c_str(),
+                  std::string(core::ToString(r.controller.switching)).c_str(),
+                  std::string(core::ToString(r.controller.gains)).c_str(), r.controller.gain_scale, m.rms_m, m.max_m,
+                  m.settling_time_s, m.overshoot_pct, m.control_tv_per_s[0], m.control_tv_per_s[1],
+                  m.control_tv_per_s[2], m.control_tv_per_s[3], m.rotor_saturation_fraction);
     os << buf;
   }
   return os.str();

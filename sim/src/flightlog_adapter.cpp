@@ -15,8 +15,7 @@ namespace swarm::sim {
 
 using namespace detail;
 
-void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file,
-                        std::string_view producer) {
+void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file, std::string_view producer) {
   EnsureParent(file);
   const fs::path tmp = TempPath(file);
   try {
@@ -32,9 +31,8 @@ void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file,
     for (const TelemetryRecord& r : rec.records) {
       const auto it = last_status.find(r.s.agent_id);
       if (it != last_status.end() && it->second != r.s.status) {
-        const nlohmann::json detail = {{"agent_id", r.s.agent_id},
-                                       {"from", core::ToString(it->second)},
-                                       {"to", core::ToString(r.s.status)}};
+        const nlohmann::json detail = {
+            {"agent_id", r.s.agent_id}, {"from", core::ToString(it->second)}, {"to", core::ToString(r.s.status)}};
         w.WriteEvent(r.s.t_s, "status_change", detail.dump());
       }
       last_status[r.s.agent_id] = r.s.status;

@@ -9,8 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <initializer_list>
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -93,8 +93,8 @@ std::map<std::string, E> NamesOf(std::initializer_list<E> values) {
 
 const auto kGainSets = NamesOf({core::GainSet::kPaper, core::GainSet::kTuned});
 const auto kSwitching = NamesOf({core::Switching::kSign, core::Switching::kSat, core::Switching::kTanh});
-const auto kControllers = NamesOf({core::ControllerType::kSmc, core::ControllerType::kNtsm, core::ControllerType::kSt,
-                                   core::ControllerType::kNtst});
+const auto kControllers = NamesOf(
+    {core::ControllerType::kSmc, core::ControllerType::kNtsm, core::ControllerType::kSt, core::ControllerType::kNtst});
 
 struct RunArgs {
   std::string mission, out, controller, switching, gains;
@@ -120,10 +120,8 @@ sim::KillEvent ParseKill(const std::string& s) {
 
 int CmdRun(const RunArgs& a) {
   core::Mission m = LoadMission(a.mission);
-  if (!a.controller.empty())
-    m.controller.type = ParseEnum(kControllers, a.controller, "--controller");
-  if (!a.switching.empty())
-    m.controller.switching = ParseEnum(kSwitching, a.switching, "--switching");
+  if (!a.controller.empty()) m.controller.type = ParseEnum(kControllers, a.controller, "--controller");
+  if (!a.switching.empty()) m.controller.switching = ParseEnum(kSwitching, a.switching, "--switching");
   if (!a.gains.empty()) m.controller.gains = ParseEnum(kGainSets, a.gains, "--gains");
 
   sim::SimOptions opt;
@@ -162,8 +160,7 @@ int CmdRun(const RunArgs& a) {
       {"leader_timeout_s", opt.agent.supervision.deadline_s + opt.agent.supervision.lease_s},
       {"kills", nlohmann::json::array()},
   };
-  for (const auto& k : opt.kills)
-    config["kills"].push_back({{"agent_id", k.agent_id}, {"t_s", k.t_s}});
+  for (const auto& k : opt.kills) config["kills"].push_back({{"agent_id", k.agent_id}, {"t_s", k.t_s}});
 
   WriteText(out / "mission.json", core::ToJson(m).dump(2) + "\n");
   WriteText(out / "config.json", config.dump(2) + "\n");
@@ -177,15 +174,13 @@ int CmdRun(const RunArgs& a) {
   }
 
   if (!a.quiet) {
-    std::printf("mission '%s': %zu agents, %.1f s simulated in %.2f s (%.2g agent steps/s)\n",
-                m.name.c_str(), r.metrics.agents.size(), m.duration_s, r.metrics.wall_time_s,
-                r.metrics.agent_steps_per_s);
-    std::printf("  %-4s %-9s %10s %10s %11s %12s\n", "id", "role", "rms [mm]", "max [mm]",
-                "settle [s]", "rotor sat>1s");
+    std::printf("mission '%s': %zu agents, %.1f s simulated in %.2f s (%.2g agent steps/s)\n", m.name.c_str(),
+                r.metrics.agents.size(), m.duration_s, r.metrics.wall_time_s, r.metrics.agent_steps_per_s);
+    std::printf("  %-4s %-9s %10s %10s %11s %12s\n", "id", "role", "rms [mm]", "max [mm]", "settle [s]",
+                "rotor sat>1s");
     for (const auto& ag : r.metrics.agents) {
-      std::printf("  %-4d %-9s %10.2f %10.2f %11.2f %11.2f%%\n", ag.id,
-                  std::string(core::ToString(ag.role)).c_str(), ag.rms_m * 1e3, ag.max_m * 1e3,
-                  ag.settling_time_s, ag.rotor_saturation_after_1s_fraction * 100);
+      std::printf("  %-4d %-9s %10.2f %10.2f %11.2f %11.2f%%\n", ag.id, std::string(core::ToString(ag.role)).c_str(),
+                  ag.rms_m * 1e3, ag.max_m * 1e3, ag.settling_time_s, ag.rotor_saturation_after_1s_fraction * 100);
     }
     std::printf(
         "  (leader: tracking error; followers: formation error against the actual leader; "
@@ -202,8 +197,8 @@ int CmdRun(const RunArgs& a) {
   return 0;
 }
 
-void WriteExperiment(const std::string& out, const std::string& stem,
-                     const std::vector<sim::ExperimentRow>& rows, bool scale) {
+void WriteExperiment(const std::string& out, const std::string& stem, const std::vector<sim::ExperimentRow>& rows,
+                     bool scale) {
   const std::string table = sim::FormatTable(rows, scale);
   std::printf("%s", table.c_str());
   if (out.empty()) return;
@@ -217,21 +212,17 @@ void WriteExperiment(const std::string& out, const std::string& stem,
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "swarm_sim: in-process quadrotor swarm simulator (NTST-SMC leader-follower formation)"};
+  CLI::App app{"swarm_sim: in-process quadrotor swarm simulator (NTST-SMC leader-follower formation)"};
   app.set_version_flag("--version", kVersion);
   app.require_subcommand(1);
 
   RunArgs ra;
   auto* run = app.add_subcommand("run", "fly a mission in one process and write its results");
-  run->add_option("mission", ra.mission, "mission file (JSON, version 1)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  run->add_option("mission", ra.mission, "mission file (JSON, version 1)")->required()->check(CLI::ExistingFile);
   run->add_option("--out,-o", ra.out, "output directory")->required();
   run->add_option("--publish-period-s", ra.publish_period_s,
                   "state publish period of the bus [s] (default: every 1 ms step)");
-  run->add_option("--latency-s", ra.latency_s,
-                  "bus latency [s]; a sample is seen no earlier than the next step");
+  run->add_option("--latency-s", ra.latency_s, "bus latency [s]; a sample is seen no earlier than the next step");
   run->add_option("--loss", ra.loss, "bus sample loss probability [0, 1)");
   run->add_option("--bus-seed", ra.bus_seed, "seed of the loss process");
   run->add_option("--log-rate-hz", ra.log_rate_hz, "telemetry rate of the recording [Hz]");
@@ -243,24 +234,20 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet,-q", ra.quiet, "no summary, no progress bar");
 
   std::string cmp_out, cmp_gains = "tuned";
-  auto* compare = app.add_subcommand(
-      "compare", "the single-quadrotor spiral for each controller and switching function");
+  auto* compare =
+      app.add_subcommand("compare", "the single-quadrotor spiral for each controller and switching function");
   compare->add_option("--out,-o", cmp_out, "also write compare.{md,csv,json} here");
   compare->add_option("--gains", cmp_gains, "gain set: paper or tuned");
 
   std::string sw_out, sw_gains = "tuned", sw_switching = "sat";
-  auto* sweep =
-      app.add_subcommand("sweep", "gain sensitivity: k (or k1, k2) x 1, 1.5, 2, 2.5 (Tables 3-8)");
+  auto* sweep = app.add_subcommand("sweep", "gain sensitivity: k (or k1, k2) x 1, 1.5, 2, 2.5 (Tables 3-8)");
   sweep->add_option("--out,-o", sw_out, "also write sweep.{md,csv,json} here");
   sweep->add_option("--gains", sw_gains, "gain set: paper or tuned");
   sweep->add_option("--switching", sw_switching, "switching function: sign, sat or tanh");
 
   std::string val_mission;
-  auto* validate =
-      app.add_subcommand("validate", "check a mission file and print its effective form");
-  validate->add_option("mission", val_mission, "mission file")
-      ->required()
-      ->check(CLI::ExistingFile);
+  auto* validate = app.add_subcommand("validate", "check a mission file and print its effective form");
+  validate->add_option("mission", val_mission, "mission file")->required()->check(CLI::ExistingFile);
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -277,8 +264,7 @@ int main(int argc, char** argv) {
       const auto gains = ParseEnum(kGainSets, sw_gains, "--gains");
       const auto sw = ParseEnum(kSwitching, sw_switching, "--switching");
       sim::ProgressBar bar("sweep");
-      const auto rows =
-          sim::RunSweep(sw, gains, {1.0, 1.5, 2.0, 2.5}, [&](double f) { bar.Update(f); });
+      const auto rows = sim::RunSweep(sw, gains, {1.0, 1.5, 2.0, 2.5}, [&](double f) { bar.Update(f); });
       bar.Finish();
       WriteExperiment(sw_out, "sweep", rows, true);
       return 0;

@@ -25,8 +25,7 @@ using core::Vec3;
 /// so a flat path still reads), camera azimuth -60 deg, elevation 25 deg.
 class View3d {
  public:
-  View3d(const NiceAxis& x, const NiceAxis& y, const NiceAxis& z, double ox, double oy, double w,
-         double h)
+  View3d(const NiceAxis& x, const NiceAxis& y, const NiceAxis& z, double ox, double oy, double w, double h)
       : x_(x), y_(y), z_(z) {
     const double az = -60.0 * core::kPi / 180.0, el = 25.0 * core::kPi / 180.0;
     ru_ = {-std::sin(az), std::cos(az), 0.0};
@@ -50,9 +49,7 @@ class View3d {
   [[nodiscard]] std::pair<double, double> ScreenOfBox(const Vec3& b) const {
     return {cu_ + scale_ * b.dot(ru_), cv_ - scale_ * b.dot(rv_)};
   }
-  [[nodiscard]] std::pair<double, double> Screen(const Vec3& p) const {
-    return ScreenOfBox(Box(p));
-  }
+  [[nodiscard]] std::pair<double, double> Screen(const Vec3& p) const { return ScreenOfBox(Box(p)); }
   /// Screen-right direction in box coordinates; its sign tells which walls are far.
   [[nodiscard]] const Vec3& ru() const { return ru_; }
 
@@ -92,13 +89,11 @@ std::string Trajectories3dPlot(const FlightRecording& rec, const std::vector<Age
   if (leader != nullptr) {
     for (const TelemetryRecord* r : leader->r) grow(r->s.p_ref_W);
   }
-  const NiceAxis ax = MakeAxis(lo.x(), hi.x(), 5), ay = MakeAxis(lo.y(), hi.y(), 5),
-                 az = MakeAxis(lo.z(), hi.z(), 5);
+  const NiceAxis ax = MakeAxis(lo.x(), hi.x(), 5), ay = MakeAxis(lo.y(), hi.y(), 5), az = MakeAxis(lo.z(), hi.z(), 5);
 
   const double W = kPanelW + kLegendW + 80.0, H = 640.0;
   Svg svg(W, H);
-  svg.Text(W / 2.0, 22.0, FigureTitle(rec, "3-D trajectories with formation snapshots"), "middle",
-           15);
+  svg.Text(W / 2.0, 22.0, FigureTitle(rec, "3-D trajectories with formation snapshots"), "middle", 15);
   const View3d view(ax, ay, az, 70.0, 50.0, W - kLegendW - 140.0, H - 120.0);
 
   // The box: floor grid, two far walls, tick labels on the near edges.
@@ -184,8 +179,8 @@ std::string Trajectories3dPlot(const FlightRecording& rec, const std::vector<Age
   constexpr int kSnapshots = 5;
   std::size_t last_tick = ticks.size();
   for (int k = 0; k < kSnapshots && !ticks.empty(); ++k) {
-    const auto ti = static_cast<std::size_t>(std::llround(
-        static_cast<double>(k) * static_cast<double>(ticks.size() - 1) / (kSnapshots - 1)));
+    const auto ti = static_cast<std::size_t>(
+        std::llround(static_cast<double>(k) * static_cast<double>(ticks.size() - 1) / (kSnapshots - 1)));
     if (ti == last_tick) continue;
     last_tick = ti;
     std::vector<const TelemetryRecord*> at;
@@ -205,8 +200,8 @@ std::string Trajectories3dPlot(const FlightRecording& rec, const std::vector<Age
       svg.Circle(px, py, is_leader ? 4.5 : 3.2, ColorOf(color_index[r->s.agent_id]));
     }
     if (!pts.empty()) {
-      svg.Text(pts.front().first + 8.0, pts.front().second - 8.0,
-               "t = " + Fixed(at.front()->s.t_s, 1) + " s", "start", 10);
+      svg.Text(pts.front().first + 8.0, pts.front().second - 8.0, "t = " + Fixed(at.front()->s.t_s, 1) + " s", "start",
+               10);
     }
   }
 

@@ -98,8 +98,7 @@ void DrawPanel(Svg& svg, const Panel& p, double ox, double oy) {
   if (std::isfinite(xmin) && xmax > xmin) {  // time axes: the data range, ticks inside it
     ax.lo = xmin;
     ax.hi = xmax;
-    std::erase_if(ax.ticks,
-                  [&](double t) { return t < xmin - 1e-9 * ax.step || t > xmax + 1e-9 * ax.step; });
+    std::erase_if(ax.ticks, [&](double t) { return t < xmin - 1e-9 * ax.step || t > xmax + 1e-9 * ax.step; });
   }
   const NiceAxis ay = MakeAxis(ymin, ymax, 5);
   auto X = [&](double v) { return x0 + (v - ax.lo) / (ax.hi - ax.lo) * w; };

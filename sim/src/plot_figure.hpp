@@ -15,9 +15,8 @@ namespace swarm::sim::detail {
 // --- A small SVG plotting helper ----------------------------------------------------------
 
 inline constexpr std::size_t kMaxPoints = 2000;
-inline constexpr std::array<const char*, 10> kPalette{"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
-                                               "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-                                               "#bcbd22", "#17becf"};
+inline constexpr std::array<const char*, 10> kPalette{"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+                                                      "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
 inline constexpr std::size_t kMaxLegendAgents = 12;
 
 const char* ColorOf(std::size_t agent_index);

@@ -1,4 +1,6 @@
 // The plot files (WritePlots): the figures against time, and the 3-D view from plot_3d.cpp.
+#include "plots.hpp"
+
 #include <array>
 #include <cstddef>
 #include <filesystem>
@@ -10,7 +12,6 @@
 
 #include "atomic_write.hpp"
 #include "plot_figure.hpp"
-#include "plots.hpp"
 #include "svg.hpp"
 #include "swarm/sim/outputs.hpp"
 
@@ -26,15 +27,13 @@ std::string AgentLabel(const FlightRecording& rec, int id) {
 
 }  // namespace
 
-std::vector<LegendEntry> AgentLegend(const FlightRecording& rec,
-                                     const std::vector<AgentTrack>& tracks) {
+std::vector<LegendEntry> AgentLegend(const FlightRecording& rec, const std::vector<AgentTrack>& tracks) {
   std::vector<LegendEntry> l;
   for (std::size_t i = 0; i < tracks.size() && i < kMaxLegendAgents; ++i) {
     l.push_back({AgentLabel(rec, tracks[i].id), ColorOf(i), false, false});
   }
   if (tracks.size() > kMaxLegendAgents) {
-    l.push_back(
-        {"... " + std::to_string(tracks.size() - kMaxLegendAgents) + " more", "", false, false});
+    l.push_back({"... " + std::to_string(tracks.size() - kMaxLegendAgents) + " more", "", false, false});
   }
   return l;
 }
@@ -94,10 +93,8 @@ std::string PositionPlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = std::string(kAxis[static_cast<std::size_t>(k)]) + " [m]";
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(
-          TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.p_W[k]; }));
-      p.series.push_back(
-          TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) { return r.s.p_ref_W[k]; }));
+      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.p_W[k]; }));
+      p.series.push_back(TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) { return r.s.p_ref_W[k]; }));
     }
     panels.push_back(std::move(p));
   }
@@ -116,12 +113,10 @@ std::string AttitudePlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = name + " [deg]";
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) {
-        return r.s.euler_rad[k] * kRadToDeg;
-      }));
-      p.series.push_back(TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) {
-        return r.s.euler_cmd_rad[k] * kRadToDeg;
-      }));
+      p.series.push_back(
+          TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.euler_rad[k] * kRadToDeg; }));
+      p.series.push_back(
+          TimeSeries(tracks[i], i, true, [k](const TelemetryRecord& r) { return r.s.euler_cmd_rad[k] * kRadToDeg; }));
     }
     panels.push_back(std::move(p));
   }
@@ -136,16 +131,15 @@ std::string FormationErrorPlot(const FlightRecording& rec, const std::vector<Age
   p.x_label = "t [s]";
   p.y_label = "|e| [m]";
   for (std::size_t i = 0; i < tracks.size(); ++i) {
-    p.series.push_back(TimeSeries(tracks[i], i, false,
-                                  [](const TelemetryRecord& r) { return r.true_error_m.norm(); }));
+    p.series.push_back(TimeSeries(tracks[i], i, false, [](const TelemetryRecord& r) { return r.true_error_m.norm(); }));
   }
   return RenderFigure(FigureTitle(rec, "Formation error"), {p}, 1, AgentLegend(rec, tracks));
 }
 
 std::string ControlsPlot(const FlightRecording& rec, const std::vector<AgentTrack>& tracks) {
   static constexpr std::array<const char*, 4> kLabel{"U1 [N]", "u2 [N]", "u3 [N]", "u4 [N m]"};
-  static constexpr std::array<const char*, 4> kTitle{"total thrust U1", "roll input u2",
-                                                     "pitch input u3", "yaw input u4"};
+  static constexpr std::array<const char*, 4> kTitle{"total thrust U1", "roll input u2", "pitch input u3",
+                                                     "yaw input u4"};
   std::vector<Panel> panels;
   for (int k = 0; k < 4; ++k) {
     Panel p;
@@ -153,8 +147,7 @@ std::string ControlsPlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = kLabel[static_cast<std::size_t>(k)];
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(
-          TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.u[k]; }));
+      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.u[k]; }));
     }
     panels.push_back(std::move(p));
   }
@@ -164,8 +157,7 @@ std::string ControlsPlot(const FlightRecording& rec, const std::vector<AgentTrac
 std::string SurfacesPlot(const FlightRecording& rec, const std::vector<AgentTrack>& tracks) {
   // Row-major in a 2-column grid: translation on the left, rotation on the right.
   static constexpr std::array<std::size_t, 6> kOrder{0, 3, 1, 4, 2, 5};
-  static constexpr std::array<const char*, 6> kName{"s_x",   "s_y",     "s_z",
-                                                    "s_phi", "s_theta", "s_psi"};
+  static constexpr std::array<const char*, 6> kName{"s_x", "s_y", "s_z", "s_phi", "s_theta", "s_psi"};
   std::vector<Panel> panels;
   for (const std::size_t k : kOrder) {
     Panel p;
@@ -173,8 +165,7 @@ std::string SurfacesPlot(const FlightRecording& rec, const std::vector<AgentTrac
     p.x_label = "t [s]";
     p.y_label = std::string(kName[k]) + " (controller units)";
     for (std::size_t i = 0; i < tracks.size(); ++i) {
-      p.series.push_back(TimeSeries(tracks[i], i, false,
-                                    [k](const TelemetryRecord& r) { return r.s.surface[k]; }));
+      p.series.push_back(TimeSeries(tracks[i], i, false, [k](const TelemetryRecord& r) { return r.s.surface[k]; }));
     }
     panels.push_back(std::move(p));
   }
@@ -196,9 +187,8 @@ std::vector<std::string> WritePlots(const FlightRecording& rec, const fs::path& 
   };
   std::vector<std::string> names;
   for (const auto& [name, text] : files) {
-    WriteAtomically(dir / name, [&](std::ostream& out) {
-      out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    });
+    WriteAtomically(dir / name,
+                    [&](std::ostream& out) { out.write(text.data(), static_cast<std::streamsize>(text.size())); });
     names.push_back(name);
   }
   return names;

@@ -18,8 +18,7 @@ struct AgentTrack {
   std::vector<const TelemetryRecord*> r;
 };
 
-std::vector<LegendEntry> AgentLegend(const FlightRecording& rec,
-                                     const std::vector<AgentTrack>& tracks);
+std::vector<LegendEntry> AgentLegend(const FlightRecording& rec, const std::vector<AgentTrack>& tracks);
 
 std::string FigureTitle(const FlightRecording& rec, std::string_view what);
 

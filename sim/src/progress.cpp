@@ -15,8 +15,7 @@ ProgressBar::~ProgressBar() { Finish(); }
 
 void ProgressBar::Update(double fraction) {
   if (!enabled_) return;
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   if (!shown_ && elapsed < 1.0) return;
   const int permille = static_cast<int>(fraction * 1000.0);
   if (permille == last_permille_) return;
@@ -27,8 +26,8 @@ void ProgressBar::Update(double fraction) {
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.append(static_cast<std::size_t>(kWidth - filled), '.');
   const double eta = fraction > 0.0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-  std::fprintf(stderr, "\r%s [%s] %5.1f%%  %.1fs elapsed, ~%.1fs left ", label_.c_str(),
-               bar.c_str(), fraction * 100.0, elapsed, eta);
+  std::fprintf(stderr, "\r%s [%s] %5.1f%%  %.1fs elapsed, ~%.1fs left ", label_.c_str(), bar.c_str(), fraction * 100.0,
+               elapsed, eta);
   std::fflush(stderr);
 }
 

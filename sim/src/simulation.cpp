@@ -12,8 +12,7 @@ namespace swarm::sim {
 
 void Validate(const SimOptions& o, const core::Mission& m) {
   Validate(o.delivery, o.agent.dt_s);
-  if (!std::isfinite(o.log_period_s) || o.log_period_s < o.agent.dt_s * 0.999 ||
-      o.log_period_s > 10.0) {
+  if (!std::isfinite(o.log_period_s) || o.log_period_s < o.agent.dt_s * 0.999 || o.log_period_s > 10.0) {
     throw std::invalid_argument("log period must be between the control period and 10 s");
   }
   const auto ids = m.AgentIds();
@@ -38,7 +37,8 @@ namespace {
 class Signals {
  public:
   Signals(const SimOptions& o, double dt) : o_(o), dt_(dt) {
-    announce_ticks_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(o.delivery.announce_period_s / dt)));
+    announce_ticks_ =
+        std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(o.delivery.announce_period_s / dt)));
   }
   void Feed(std::uint64_t k, std::vector<core::AgentCore>& agents, const std::vector<bool>& alive,
             const std::vector<double>& kill_t, const InMemoryBus& bus) {
@@ -77,8 +77,7 @@ class Signals {
 
 }  // namespace
 
-Simulation::Simulation(const core::Mission& mission, const SimOptions& options)
-    : mission_(mission), opt_(options) {
+Simulation::Simulation(const core::Mission& mission, const SimOptions& options) : mission_(mission), opt_(options) {
   Validate(opt_, mission_);
 }
 
@@ -109,8 +108,7 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
 
   InMemoryBus bus(opt_.delivery, dt, max_id);
   const auto steps = static_cast<std::uint64_t>(std::llround(mission_.duration_s / dt));
-  const auto log_every =
-      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(opt_.log_period_s / dt)));
+  const auto log_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(opt_.log_period_s / dt)));
   const std::uint64_t progress_every = std::max<std::uint64_t>(1, steps / 100);
 
   SimResult result;
@@ -136,8 +134,7 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
     for (std::size_t i = 0; i < n; ++i) {
       if (!alive[i]) continue;
       core::AgentCore& a = agents[i];
-      const core::AgentSample* leader =
-          a.role() == core::AgentRole::kFollower ? bus.Latest(a.leader_id()) : nullptr;
+      const core::AgentSample* leader = a.role() == core::AgentRole::kFollower ? bus.Latest(a.leader_id()) : nullptr;
       const std::uint32_t losses = a.leader_losses();
       out[i] = &a.Step(leader);
       ++agent_steps;
@@ -157,29 +154,24 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
       const core::AgentSample& s = *out[i];
       Vec3 e = s.p_W - s.p_ref_W;
       if (a.role() == core::AgentRole::kFollower) {
-        const int li = a.leader_id() >= 0 && a.leader_id() <= max_id
-                           ? index_of[static_cast<std::size_t>(a.leader_id())]
-                           : -1;
+        const int li =
+            a.leader_id() >= 0 && a.leader_id() <= max_id ? index_of[static_cast<std::size_t>(a.leader_id())] : -1;
         if (li >= 0 && out[static_cast<std::size_t>(li)] != nullptr) {
           const core::AgentSample& L = *out[static_cast<std::size_t>(li)];
           core::LeaderEstimate truth{L.p_W, L.v_W, L.a_ref_W, L.euler_rad.z(), L.yaw_rate_rad_s};
-          const core::SlotKinematics slot =
-              core::SlotOf(truth, a.formation().offset_m(), a.formation().dz_m());
+          const core::SlotKinematics slot = core::SlotOf(truth, a.formation().offset_m(), a.formation().dz_m());
           e = s.p_W - slot.p_W;
         }
       }
       if (k < steps) {
         metrics[i].Add(t, e, s.u, s.rotor_saturated,
-                       core::Vec2(s.euler_rad.x() - s.euler_cmd_rad.x(),
-                                  s.euler_rad.y() - s.euler_cmd_rad.y()));
+                       core::Vec2(s.euler_rad.x() - s.euler_cmd_rad.x(), s.euler_rad.y() - s.euler_cmd_rad.y()));
       }
       if (log_now) result.recording.records.push_back({s, e});
     }
-    if (progress && k % progress_every == 0)
-      progress(static_cast<double>(k) / static_cast<double>(steps));
+    if (progress && k % progress_every == 0) progress(static_cast<double>(k) / static_cast<double>(steps));
   }
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   core::RunMetrics& rm = result.metrics;
   rm.mission = mission_.name;

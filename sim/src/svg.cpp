@@ -14,8 +14,7 @@ namespace swarm::sim::detail {
 /// Fixed-point text with `decimals` digits; "-0.00" becomes "0.00".
 std::string Fixed(double v, int decimals) {
   std::array<char, 64> buf{};
-  const auto r =
-      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
   if (r.ec != std::errc{}) return "0";
   std::string s(buf.data(), r.ptr);
   if (s.front() == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);

@@ -22,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -29,17 +30,13 @@
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "../common/child_process.hpp"
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/record.hpp"
-
-#include "../common/child_process.hpp"
-
 
 namespace swarm::test {
 
@@ -234,8 +231,9 @@ class Swarm {
   ~Swarm() { StopAll(1.0); }
 
   Proc& StartAgent(int id, const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {Bin("swarm_agent"), "--id", std::to_string(id), "--domain",
-                                     std::to_string(domain_), "--record", Record(id), "--stats", Stats(id)};
+    std::vector<std::string> argv = {
+        Bin("swarm_agent"), "--id",     std::to_string(id), "--domain", std::to_string(domain_),
+        "--record",         Record(id), "--stats",          Stats(id)};
     // Defaults the caller may override (CLI11 rejects a repeated option).
     const std::vector<std::pair<std::string, std::string>> defaults = {{"--announce-period-s", "0.2"},
                                                                        {"--rt-priority", "10"}};
@@ -263,8 +261,8 @@ class Swarm {
   /// so that announces of earlier runs can never satisfy a wait.
   std::uint64_t StartMission(const std::string& file, double start_in_s, std::vector<std::string> extra = {}) {
     mission_id_ = static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count()) | 1U;
-    std::vector<std::string> args = {"mission", file, "--start-in", std::to_string(start_in_s), "--mission-id",
-                                     std::to_string(mission_id_)};
+    std::vector<std::string> args = {
+        "mission", file, "--start-in", std::to_string(start_in_s), "--mission-id", std::to_string(mission_id_)};
     args.insert(args.end(), extra.begin(), extra.end());
     StartCtl("ctl_mission_" + std::to_string(ctls_.size()), args);
     return mission_id_;

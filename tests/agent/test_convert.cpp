@@ -1,18 +1,18 @@
 // IDL <-> core conversions (STYLE.md practice 9: free functions with round-trip tests), the
 // CDR wire format of the generated types, and the CSV record. Exact equality throughout:
 // conversions copy doubles, nothing may change a bit.
+#include <fastdds/rtps/common/SerializedPayload.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <vector>
-
-#include <fastdds/rtps/common/SerializedPayload.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/health_json.hpp"

@@ -1,11 +1,11 @@
 // Faults with real processes (ARCHITECTURE.md "Faults the design expects"): kill -9 of the
 // leader under each leader-loss policy, a follower joining 5 s late, and a rogue publisher on
 // the leader's state topic. Domains 60-64.
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <limits>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "../common/announces.hpp"
 #include "agent_harness.hpp"
@@ -98,8 +98,7 @@ TEST(AgentLeaderLoss, PromoteReformsOnTheNextFollower) {
   const core::SlotSpec* b = r.mission.SlotOf(2);
   const auto e = FormationErrors(F, L, b->offset_m - a->offset_m, b->dz_m - a->dz_m, t_loss + 10.0);
   ASSERT_GT(e.size(), 100U);
-  std::printf("after promotion: max error from t_loss + 10 s: %.1f mm (RMS %.1f mm)\n", MaxOf(e) * 1e3,
-              Rms(e) * 1e3);
+  std::printf("after promotion: max error from t_loss + 10 s: %.1f mm (RMS %.1f mm)\n", MaxOf(e) * 1e3, Rms(e) * 1e3);
   EXPECT_LT(MaxOf(e), 0.05) << "formation not re-formed within 10 s";
 }
 
@@ -144,8 +143,8 @@ TEST(AgentLeaderLoss, PromotionSkipsAFollowerThatIsGone) {
   const int domain = 65;
   Swarm swarm(domain, TestDir("promote_skips_lost"));
   CleanZombieShm(swarm.dir() + "/shm_clean_before.log");
-  const std::string file = MissionVariant("missions/paper_mission1.json", swarm.dir(), "mission.json",
-                                          {{"on_leader_loss", "\"promote\""}});
+  const std::string file =
+      MissionVariant("missions/paper_mission1.json", swarm.dir(), "mission.json", {{"on_leader_loss", "\"promote\""}});
   Watcher watch(domain);
   for (int id : {0, 1, 2}) swarm.StartAgent(id);
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
@@ -181,13 +180,12 @@ TEST(AgentLeaderLoss, AnnouncingLeaderWithoutStateIsAwaitedThenLostWhenSilent) {
   swarm.StartAgent(1);
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.count(1) > 0; }, 30));
   const auto mid = swarm.StartMission(file, 1);
-  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(watch.participant(), std::string(dds::kAnnounceTopic),
-                                                             "", dds::AnnounceWriterQos());
+  auto w = std::make_unique<dds::Writer<idl::AgentAnnounce>>(watch.participant(), std::string(dds::kAnnounceTopic), "",
+                                                             dds::AnnounceWriterQos());
   std::atomic<bool> stop{false};
   std::thread announcer([&] {
     while (!stop.load()) {
-      idl::AgentAnnounce msg =
-          dds::ToIdl(testannounce::Flying(0, core::AgentRole::kLeader, mid, "paper-mission-1"));
+      idl::AgentAnnounce msg = dds::ToIdl(testannounce::Flying(0, core::AgentRole::kLeader, mid, "paper-mission-1"));
       w->Write(msg);
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
@@ -266,25 +264,32 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
     std::mutex mu;
     std::atomic<int> written{0};
     int n = 0;
-    dds::Reader<idl::AgentState> spy(
-        p, dds::StateTopic(0), dds::kProfileStateReader, dds::StateReaderQos(dds::Mode::kRealtime, timing),
-        [&](const idl::AgentState& s, const eprosima::fastdds::dds::SampleInfo& info) {
-          if (!info.valid_data || s.stamp_ns() == 0) return;  // our own echoes carry stamp 0
-          std::lock_guard<std::mutex> lock(mu);
-          idl::AgentState bad = s;
-          bad.stamp_ns(0);
-          switch (n++ % 4) {
-            case 0: bad.position_m()[0] = std::numeric_limits<double>::quiet_NaN(); break;
-            case 1:  // a 3 m jump, just after the real sample
-              bad.mission_time_s(s.mission_time_s() + 0.0005);
-              bad.position_m()[1] += 3.0;
-              break;
-            case 2: bad.mission_time_s(s.mission_time_s() - 0.5); break;  // out of order
-            case 3: bad.velocity_m_s()[2] = std::numeric_limits<double>::infinity(); break;
-          }
-          rogue.Write(bad);
-          ++written;
-        });
+    dds::Reader<idl::AgentState> spy(p, dds::StateTopic(0), dds::kProfileStateReader,
+                                     dds::StateReaderQos(dds::Mode::kRealtime, timing),
+                                     [&](const idl::AgentState& s, const eprosima::fastdds::dds::SampleInfo& info) {
+                                       if (!info.valid_data || s.stamp_ns() == 0)
+                                         return;  // our own echoes carry stamp 0
+                                       std::lock_guard<std::mutex> lock(mu);
+                                       idl::AgentState bad = s;
+                                       bad.stamp_ns(0);
+                                       switch (n++ % 4) {
+                                         case 0:
+                                           bad.position_m()[0] = std::numeric_limits<double>::quiet_NaN();
+                                           break;
+                                         case 1:  // a 3 m jump, just after the real sample
+                                           bad.mission_time_s(s.mission_time_s() + 0.0005);
+                                           bad.position_m()[1] += 3.0;
+                                           break;
+                                         case 2:
+                                           bad.mission_time_s(s.mission_time_s() - 0.5);
+                                           break;  // out of order
+                                         case 3:
+                                           bad.velocity_m_s()[2] = std::numeric_limits<double>::infinity();
+                                           break;
+                                       }
+                                       rogue.Write(bad);
+                                       ++written;
+                                     });
     ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 14.0, 40, mid));
     std::printf("rogue wrote %d corrupted samples\n", written.load());
     EXPECT_GT(written.load(), 500);

@@ -19,7 +19,6 @@
 //     the lease. The slack is Fast DDS's timer thread: a late event delays the DDS commit, and
 //     deadline + lease (30 ms later) bounds it. Observed: a few ms (see the printed numbers).
 #include <gtest/gtest.h>
-
 #include <time.h>
 
 #include "agent_harness.hpp"
@@ -54,10 +53,9 @@ TEST(AgentLeaderLoss, SwarmSimPredictsTheKillWithinOnePublishPeriod) {
   const int domain = 67;
   Swarm swarm(domain, TestDir("leader_kill_prediction"));
   CleanZombieShm(swarm.dir() + "/shm_clean_before.log");
-  const std::string file = MissionVariant("missions/paper_mission1.json", swarm.dir(), "mission.json",
-                                          {{"on_leader_loss", "\"promote\""},
-                                           {"duration_s", std::to_string(kDuration_s)},
-                                           {"steady_from_s", "6"}});
+  const std::string file = MissionVariant(
+      "missions/paper_mission1.json", swarm.dir(), "mission.json",
+      {{"on_leader_loss", "\"promote\""}, {"duration_s", std::to_string(kDuration_s)}, {"steady_from_s", "6"}});
   const core::Mission mission = core::ParseMissionText(ReadText(file));
   ASSERT_EQ(mission.leader_id, 0);
   ASSERT_EQ(mission.slots.at(0).id, 1);
@@ -112,8 +110,8 @@ TEST(AgentLeaderLoss, SwarmSimPredictsTheKillWithinOnePublishPeriod) {
     std::printf("agent %d: hold    sim %.3f s (+%.1f ms)  dds %.3f s (+%.1f ms)\n", id, s.hold_t,
                 (s.hold_t - s.last_sample_t) * 1e3, d.hold_t, (d.hold_t - d.last_sample_t) * 1e3);
     std::printf("agent %d: commit  sim %.3f s (+%.1f ms, %s)  dds %.3f s (+%.1f ms, %s)\n", id, s.commit_t,
-                (s.commit_t - s.last_sample_t) * 1e3, s.cause.c_str(), d.commit_t,
-                (d.commit_t - d.last_sample_t) * 1e3, d.cause.c_str());
+                (s.commit_t - s.last_sample_t) * 1e3, s.cause.c_str(), d.commit_t, (d.commit_t - d.last_sample_t) * 1e3,
+                d.cause.c_str());
     std::printf("agent %d: new leader  sim %d  dds %d\n", id, s.new_leader, d.new_leader);
     const double slack = 1e-6;
     // The kill lands between the same two samples on both sides.

@@ -1,9 +1,8 @@
 // Real-time multi-process runs: paper mission 1 with three agent processes at 100 Hz, clean
 // shutdown, mission validation over DDS, CLI errors, Discovery Server and UDP-only profile,
 // the participant id choice. Domains 50-54.
-#include <gtest/gtest.h>
-
 #include <fastdds/rtps/common/PortParameters.h>
+#include <gtest/gtest.h>
 
 #include "agent_harness.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -56,11 +55,12 @@ TEST(AgentRealtime, PaperMission1ThreeProcessesHoldTheFormation) {
     ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
     const double rms = Rms(e), ideal = IdealRms(m, slot.id);
     const auto st = ReadJson(swarm.Stats(slot.id));
-    std::printf("agent %d: steady RMS %.2f mm (ideal in-process %.2f mm), max %.2f mm; overruns %llu, "
-                "deadline misses %llu, latency p50 %.0f us p99 %.0f us\n",
-                slot.id, rms * 1e3, ideal * 1e3, MaxOf(e) * 1e3, st["loop_overruns"].get<unsigned long long>(),
-                st["deadline_misses"].get<unsigned long long>(), st["latency_us"]["p50"].get<double>(),
-                st["latency_us"]["p99"].get<double>());
+    std::printf(
+        "agent %d: steady RMS %.2f mm (ideal in-process %.2f mm), max %.2f mm; overruns %llu, "
+        "deadline misses %llu, latency p50 %.0f us p99 %.0f us\n",
+        slot.id, rms * 1e3, ideal * 1e3, MaxOf(e) * 1e3, st["loop_overruns"].get<unsigned long long>(),
+        st["deadline_misses"].get<unsigned long long>(), st["latency_us"]["p50"].get<double>(),
+        st["latency_us"]["p99"].get<double>());
     // Tolerances from the issue: within 2x the in-process ideal, and <= 20 mm.
     EXPECT_LE(rms, 2.0 * ideal) << "agent " << slot.id;
     EXPECT_LE(rms, 0.020) << "agent " << slot.id;
@@ -68,9 +68,9 @@ TEST(AgentRealtime, PaperMission1ThreeProcessesHoldTheFormation) {
     for (const auto& ev : st["leader_loss_events"]) {
       EXPECT_GT(ev["t_s"].get<double>(), m.duration_s) << "agent " << slot.id << " lost its leader in flight";
     }
-    EXPECT_EQ(st["leader_non_finite"].get<int>() + st["leader_implausible"].get<int>() +
-                  st["leader_out_of_order"].get<int>(),
-              0);
+    EXPECT_EQ(
+        st["leader_non_finite"].get<int>() + st["leader_implausible"].get<int>() + st["leader_out_of_order"].get<int>(),
+        0);
   }
 }
 
@@ -140,10 +140,10 @@ TEST(AgentCommand, PromoteThenLandAll) {
 TEST(AgentCli, BadFlagsExitWithCode2) {
   const std::string dir = TestDir("cli");
   const std::vector<std::vector<std::string>> cases = {
-      {Bin("swarm_agent")},                                        // --id missing
-      {Bin("swarm_agent"), "--id", "1", "--rate-hz", "0"},         // out of range
-      {Bin("swarm_agent"), "--id", "1", "--mode", "warp"},         // not a mode
-      {Bin("swarm_agent"), "--id", "1", "--bogus"},                // unknown flag
+      {Bin("swarm_agent")},                                 // --id missing
+      {Bin("swarm_agent"), "--id", "1", "--rate-hz", "0"},  // out of range
+      {Bin("swarm_agent"), "--id", "1", "--mode", "warp"},  // not a mode
+      {Bin("swarm_agent"), "--id", "1", "--bogus"},         // unknown flag
       {Bin("swarm_agent"), "--id", "1", "--profile", "/nonexistent.xml"},
       {Bin("swarm_ctl"), "command", "explode"},
       {Bin("swarm_ctl"), "mission"},

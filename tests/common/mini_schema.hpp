@@ -71,8 +71,7 @@ class MiniSchema {
     if (t == "null") return x.is_null();
     if (t == "number") return x.is_number();
     if (t == "integer") {
-      return x.is_number_integer() ||
-             (x.is_number_float() && std::floor(x.get<double>()) == x.get<double>());
+      return x.is_number_integer() || (x.is_number_float() && std::floor(x.get<double>()) == x.get<double>());
     }
     return false;
   }
@@ -134,22 +133,17 @@ class MiniSchema {
             if (x[i] == x[j]) return fail("uniqueItems");
           }
         }
-      } else if (x.is_number() && (k == "minimum" || k == "maximum" || k == "exclusiveMinimum" ||
-                                   k == "exclusiveMaximum")) {
+      } else if (x.is_number() &&
+                 (k == "minimum" || k == "maximum" || k == "exclusiveMinimum" || k == "exclusiveMaximum")) {
         const double a = x.get<double>();
         const double b = v.get<double>();
-        const bool ok = k == "minimum"            ? a >= b
-                        : k == "maximum"          ? a <= b
-                        : k == "exclusiveMinimum" ? a > b
-                                                  : a < b;
+        const bool ok = k == "minimum" ? a >= b : k == "maximum" ? a <= b : k == "exclusiveMinimum" ? a > b : a < b;
         if (!ok) return fail(k);
       } else if ((k == "minLength" || k == "maxLength") && x.is_string()) {
         const auto& str = x.get_ref<const std::string&>();
-        const auto cps = static_cast<std::size_t>(std::count_if(str.begin(), str.end(), [](char c) {
-          return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
-        }));
-        if (k == "minLength" ? cps < v.get<std::size_t>() : cps > v.get<std::size_t>())
-          return fail(k);
+        const auto cps = static_cast<std::size_t>(std::count_if(
+            str.begin(), str.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
+        if (k == "minLength" ? cps < v.get<std::size_t>() : cps > v.get<std::size_t>()) return fail(k);
       } else if (k == "pattern" && x.is_string()) {
         if (!std::regex_search(x.get<std::string>(), std::regex(v.get<std::string>()))) {
           return fail("pattern");

@@ -4,8 +4,8 @@
 // the loss and applies the mission's policy.
 #include <gtest/gtest.h>
 
-#include "swarm/core/agent_core.hpp"
 #include "spiral_pair.hpp"
+#include "swarm/core/agent_core.hpp"
 
 namespace swarm::core {
 namespace {

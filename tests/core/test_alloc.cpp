@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <new>
 
-#include "swarm/core/agent_core.hpp"
 #include "spiral_pair.hpp"
+#include "swarm/core/agent_core.hpp"
 
 // The replaced operators pair malloc with free by design.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"

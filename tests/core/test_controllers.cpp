@@ -46,15 +46,14 @@ TEST_P(AxisConvergence, DoubleIntegratorWithBoundedDisturbance) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllControllers, AxisConvergence,
-    ::testing::Combine(::testing::Values(ControllerType::kSmc, ControllerType::kNtsm,
-                                         ControllerType::kSt, ControllerType::kNtst),
-                       ::testing::Values(Switching::kSign, Switching::kSat, Switching::kTanh)),
-    [](const auto& tp) {
-      return std::string(ToString(std::get<0>(tp.param))) + "_" +
-             std::string(ToString(std::get<1>(tp.param)));
-    });
+INSTANTIATE_TEST_SUITE_P(AllControllers, AxisConvergence,
+                         ::testing::Combine(::testing::Values(ControllerType::kSmc, ControllerType::kNtsm,
+                                                              ControllerType::kSt, ControllerType::kNtst),
+                                            ::testing::Values(Switching::kSign, Switching::kSat, Switching::kTanh)),
+                         [](const auto& tp) {
+                           return std::string(ToString(std::get<0>(tp.param))) + "_" +
+                                  std::string(ToString(std::get<1>(tp.param)));
+                         });
 
 class PlantConvergence : public ::testing::TestWithParam<ControllerType> {};
 
@@ -90,8 +89,8 @@ TEST_P(PlantConvergence, EachAxisOnTheFullPlant) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllControllers, PlantConvergence,
-                         ::testing::Values(ControllerType::kSmc, ControllerType::kNtsm,
-                                           ControllerType::kSt, ControllerType::kNtst),
+                         ::testing::Values(ControllerType::kSmc, ControllerType::kNtsm, ControllerType::kSt,
+                                           ControllerType::kNtst),
                          [](const auto& tp) { return std::string(ToString(tp.param)); });
 
 TEST(Controller, NtsmSurfaceAndNonsingularEquivalentControl) {

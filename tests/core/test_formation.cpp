@@ -28,12 +28,10 @@ TEST(Formation, ErrorDynamicsMatchEq76) {
   Rng rng(3);
   for (int trial = 0; trial < 50; ++trial) {
     const Vec2 lam_d(rng.Uniform(-4, 4), rng.Uniform(-4, 4));
-    const Vec2 pF(rng.Uniform(-5, 5), rng.Uniform(-5, 5)),
-        pL(rng.Uniform(-5, 5), rng.Uniform(-5, 5));
+    const Vec2 pF(rng.Uniform(-5, 5), rng.Uniform(-5, 5)), pL(rng.Uniform(-5, 5), rng.Uniform(-5, 5));
     const Vec2 vL(rng.Uniform(-3, 3), rng.Uniform(-3, 3));
     const double psiF = rng.Uniform(-3, 3), psiL = rng.Uniform(-3, 3), wL = rng.Uniform(-1, 1);
-    const Vec3 v(rng.Uniform(-2, 2), rng.Uniform(-2, 2),
-                 rng.Uniform(-1, 1));  // body velocity, omega_F
+    const Vec3 v(rng.Uniform(-2, 2), rng.Uniform(-2, 2), rng.Uniform(-1, 1));  // body velocity, omega_F
     auto err = [&](double h) {
       const double pl = psiL + wL * h, pf = psiF + v.z() * h;
       const Mat2 RF = Eigen::Rotation2Dd(psiF).toRotationMatrix();
@@ -47,8 +45,7 @@ TEST(Formation, ErrorDynamicsMatchEq76) {
     const Vec3 numeric = (err(h) - err(-h)) / (2 * h);
     const Vec3 x = err(0.0);
     const Vec2 vLb = Eigen::Rotation2Dd(psiL).toRotationMatrix().transpose() * vL;  // (7.5)
-    const Vec3 M(x.y() * wL + vLb.x() - wL * lam_d.y(), -x.x() * wL + vLb.y() + wL * lam_d.x(),
-                 -wL);
+    const Vec3 M(x.y() * wL + vLb.x() - wL * lam_d.y(), -x.x() * wL + vLb.y() + wL * lam_d.x(), -wL);
     const double c = std::cos(x.z()), s = std::sin(x.z());
     Eigen::Matrix3d N;
     N << -c, s, 0, -s, -c, 0, 0, 0, 1;

@@ -19,10 +19,10 @@
 #include <utility>
 #include <vector>
 
-#include "swarm/core/mission.hpp"
-#include "swarm/core/utf8.hpp"
 #include "mini_schema.hpp"
 #include "mission_text.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/core/utf8.hpp"
 
 namespace swarm::core {
 namespace {
@@ -39,9 +39,7 @@ std::string ReadFile(const std::string& relative) {
   return text.str();
 }
 
-Mission LoadMission(const std::string& file) {
-  return ParseMissionText(ReadFile("missions/" + file));
-}
+Mission LoadMission(const std::string& file) { return ParseMissionText(ReadFile("missions/" + file)); }
 
 json Schema() { return json::parse(ReadFile("docs/mission.schema.json")); }
 
@@ -61,9 +59,7 @@ void CollectKeywords(const json& s, std::set<std::string>& out) {
   }
 }
 
-std::set<std::string> KeySet(std::span<const std::string_view> keys) {
-  return {keys.begin(), keys.end()};
-}
+std::set<std::string> KeySet(std::span<const std::string_view> keys) { return {keys.begin(), keys.end()}; }
 std::set<std::string> KeySet(const json& properties) {
   std::set<std::string> out;
   for (auto it = properties.begin(); it != properties.end(); ++it) out.insert(it.key());
@@ -83,9 +79,7 @@ struct PaperMission {
 const std::vector<PaperMission> kPaper = {
     {"paper_mission1.json", TrajectoryType::kSpiral, {{2, kPi / 3}, {2, 2 * kPi / 3}}},
     {"paper_mission2.json", TrajectoryType::kSPath, {{2, kPi / 3}, {4, kPi / 3}}},
-    {"paper_mission3.json",
-     TrajectoryType::kSPath,
-     {{2, kPi / 3}, {4, kPi / 3}, {6, kPi / 3}, {8, kPi / 3}}},
+    {"paper_mission3.json", TrajectoryType::kSPath, {{2, kPi / 3}, {4, kPi / 3}, {6, kPi / 3}, {8, kPi / 3}}},
 };
 
 TEST(Mission, PaperMissionsMatchTable8) {
@@ -124,9 +118,8 @@ TEST(Mission, PaperMissionsMatchTable8) {
       const Vec3 start(want.x() - 1.0, want.y() - 1.0, 0.0);
       EXPECT_NEAR((m.FollowerStart(s) - start).norm(), 0.0, 1e-15);
       EXPECT_NEAR((m.StartOf(s.id) - start).norm(), 0.0, 1e-15);
-      EXPECT_NEAR(
-          (m.FollowerStart(s) - m.leader_start_m - Vec3(s.offset_m.x(), s.offset_m.y(), 0)).norm(),
-          std::sqrt(2.0), 1e-12);
+      EXPECT_NEAR((m.FollowerStart(s) - m.leader_start_m - Vec3(s.offset_m.x(), s.offset_m.y(), 0)).norm(),
+                  std::sqrt(2.0), 1e-12);
       ids.push_back(s.id);
     }
     EXPECT_EQ(m.AgentIds(), ids);
@@ -136,8 +129,7 @@ TEST(Mission, PaperMissionsMatchTable8) {
 TEST(Mission, EveryMissionFileParsesAndConformsToTheSchema) {
   const MiniSchema schema(Schema());
   int files = 0;
-  for (const auto& entry :
-       std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/missions")) {
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/missions")) {
     if (entry.path().extension() != ".json") continue;
     ++files;
     SCOPED_TRACE(entry.path().string());
@@ -153,8 +145,7 @@ TEST(Mission, ExamplesInTheDocumentationAreValid) {
   const std::string md = ReadFile("docs/missions.md");
   const std::regex block("```json\\n([\\s\\S]*?)```");
   int missions = 0;
-  for (auto it = std::sregex_iterator(md.begin(), md.end(), block); it != std::sregex_iterator();
-       ++it) {
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), block); it != std::sregex_iterator(); ++it) {
     const std::string text = (*it)[1].str();
     const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded() || !j.is_object() || !j.contains("version")) continue;  // a fragment
@@ -193,8 +184,8 @@ TEST(Mission, TrianglePresetWithTwoFollowersIsPaperMission1) {
 
 TEST(Mission, TrianglePresetGrowsByRows) {
   const Mission m = WithFormation({{"preset", "triangle"}, {"spacing_m", 1.5}, {"count", 5}});
-  ExpectOffsets(m, {Polar(1.5, kPi / 3), Polar(1.5, 2 * kPi / 3), Polar(3.0, kPi / 3),
-                    Polar(3.0, 2 * kPi / 3), Polar(4.5, kPi / 3)});
+  ExpectOffsets(m, {Polar(1.5, kPi / 3), Polar(1.5, 2 * kPi / 3), Polar(3.0, kPi / 3), Polar(3.0, 2 * kPi / 3),
+                    Polar(4.5, kPi / 3)});
 }
 
 TEST(Mission, LinePresetIsPaperMissions2And3) {
@@ -213,11 +204,9 @@ TEST(Mission, LinePresetIsPaperMissions2And3) {
 TEST(Mission, VPresetOpensBehindTheLeader) {
   const double a = kPi / 6;  // default half-angle
   const Mission m = WithFormation({{"preset", "v"}, {"spacing_m", 2}, {"count", 3}});
-  ExpectOffsets(m,
-                {Vec2(-2 * std::cos(a), 2 * std::sin(a)), Vec2(-2 * std::cos(a), -2 * std::sin(a)),
-                 Vec2(-4 * std::cos(a), 4 * std::sin(a))});
-  const Mission wide =
-      WithFormation({{"preset", "v"}, {"spacing_m", 1}, {"count", 2}, {"angle_rad", kPi / 4}});
+  ExpectOffsets(m, {Vec2(-2 * std::cos(a), 2 * std::sin(a)), Vec2(-2 * std::cos(a), -2 * std::sin(a)),
+                    Vec2(-4 * std::cos(a), 4 * std::sin(a))});
+  const Mission wide = WithFormation({{"preset", "v"}, {"spacing_m", 1}, {"count", 2}, {"angle_rad", kPi / 4}});
   ExpectOffsets(wide, {Polar(1, 3 * kPi / 4), Polar(1, -3 * kPi / 4)});
 }
 
@@ -229,8 +218,7 @@ TEST(Mission, RingPresetSpreadsFollowersEvenly) {
 }
 
 TEST(Mission, PresetIdsComeFromFollowerIdsOrCount) {
-  const Mission listed =
-      WithFormation({{"preset", "line"}, {"follower_ids", {7, 3, 9}}}, /*leader_id=*/5);
+  const Mission listed = WithFormation({{"preset", "line"}, {"follower_ids", {7, 3, 9}}}, /*leader_id=*/5);
   ASSERT_EQ(listed.slots.size(), 3u);
   EXPECT_EQ(listed.AgentIds(), (std::vector<int>{5, 7, 3, 9}));  // preset order = rank
   const Mission counted = WithFormation({{"preset", "ring"}, {"count", 2}}, /*leader_id=*/5);
@@ -273,11 +261,10 @@ TEST(Mission, MinimalDocumentGetsTheDefaults) {
 }
 
 TEST(Mission, SlotForms) {
-  const Mission m =
-      WithFormation({{"slots",
-                      {{{"id", 4}, {"offset_m", {-1, 1.7}}, {"dz_m", 0.5}},
-                       {{"id", 2}, {"offset_m", {1, -2, 1.5}}, {"start_m", {3, 3, 0}}},
-                       {{"id", 9}, {"distance_m", 2}, {"angle_rad", 0}}}}});
+  const Mission m = WithFormation({{"slots",
+                                    {{{"id", 4}, {"offset_m", {-1, 1.7}}, {"dz_m", 0.5}},
+                                     {{"id", 2}, {"offset_m", {1, -2, 1.5}}, {"start_m", {3, 3, 0}}},
+                                     {{"id", 9}, {"distance_m", 2}, {"angle_rad", 0}}}}});
   ASSERT_EQ(m.slots.size(), 3u);
   EXPECT_EQ(m.slots[0].offset_m, Vec2(-1, 1.7));
   EXPECT_EQ(m.slots[0].dz_m, 0.5);
@@ -454,8 +441,8 @@ TEST(MissionText, TheLargestMissionTheFormatAllowsParses) {
 std::uint64_t Bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 TEST(Mission, ToJsonRoundTripIsExactForEveryMissionFile) {
-  for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json",
-                        "example_waypoints.json", "example_ring_figure8.json"}) {
+  for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json", "example_waypoints.json",
+                        "example_ring_figure8.json"}) {
     SCOPED_TRACE(f);
     const Mission m = LoadMission(f);
     const json j = ToJson(m);
@@ -471,23 +458,22 @@ TEST(Mission, ToJsonRoundTripsAwkwardDoublesBitExactly) {
   const double third = 1.0 / 3.0;
   const double tiny = std::numeric_limits<double>::denorm_min();
   const double next = std::nextafter(2.0, 3.0);
-  json doc = {
-      {"version", 1},
-      {"name", "awkward"},
-      {"duration_s", 0.1 + 0.2},
-      {"steady_from_s", tiny},
-      {"trajectory",
-       {{"type", "s_path"},
-        {"center_m", {third, -third, 1e-300}},
-        {"radius_m", tiny},
-        {"angular_rate_rad_s", -next},
-        {"climb_rate_m_s", 0.1},
-        {"forward_rate_m_s", 2.0 / 3.0}}},
-      {"formation",
-       {{"gains", {{"L_m_s", 1e-300}}},
-        {"slots", {{{"id", 1}, {"distance_m", kPi}, {"angle_rad", -kPi / 7}, {"dz_m", -0.0}}}}}},
-      {"wind", {{"phase_rad", std::nextafter(-kPi, 0.0)}}},
-      {"controller", {{"gain_scale", 9.999999999999998}}}};
+  json doc = {{"version", 1},
+              {"name", "awkward"},
+              {"duration_s", 0.1 + 0.2},
+              {"steady_from_s", tiny},
+              {"trajectory",
+               {{"type", "s_path"},
+                {"center_m", {third, -third, 1e-300}},
+                {"radius_m", tiny},
+                {"angular_rate_rad_s", -next},
+                {"climb_rate_m_s", 0.1},
+                {"forward_rate_m_s", 2.0 / 3.0}}},
+              {"formation",
+               {{"gains", {{"L_m_s", 1e-300}}},
+                {"slots", {{{"id", 1}, {"distance_m", kPi}, {"angle_rad", -kPi / 7}, {"dz_m", -0.0}}}}}},
+              {"wind", {{"phase_rad", std::nextafter(-kPi, 0.0)}}},
+              {"controller", {{"gain_scale", 9.999999999999998}}}};
   const Mission m = ParseMission(doc);
   const Mission back = ParseMissionText(ToJson(m).dump());
   EXPECT_TRUE(back == m);
@@ -601,8 +587,7 @@ void PrintTo(const Invalid& c, std::ostream* os) { *os << c.name; }
 
 Invalid J(std::string name, std::function<void(json&)> f, std::string rule, std::string path,
           SchemaToo schema = SchemaToo::kRejects, bool as_text = true) {
-  return {std::move(name), std::move(f), nullptr, std::move(rule),
-          std::move(path), schema,       as_text};
+  return {std::move(name), std::move(f), nullptr, std::move(rule), std::move(path), schema, as_text};
 }
 Invalid T(std::string name, std::function<std::string()> f, std::string rule, std::string path,
           SchemaToo schema = SchemaToo::kCannotTell) {
@@ -618,11 +603,9 @@ const std::vector<Invalid> kInvalid = {
     J(
         "UnknownTopLevelKey", [](json& d) { d["colour"] = "red"; }, "unknown_key", "/colour"),
     J(
-        "UnknownNestedKey", [](json& d) { d["wind"]["gusts"]["speed"] = 1; }, "unknown_key",
-        "/wind/gusts/speed"),
+        "UnknownNestedKey", [](json& d) { d["wind"]["gusts"]["speed"] = 1; }, "unknown_key", "/wind/gusts/speed"),
     J(
-        "UnknownSlotKey", [](json& d) { Slots(d)[0]["yaw_rad"] = 0; }, "unknown_key",
-        "/formation/slots/0/yaw_rad"),
+        "UnknownSlotKey", [](json& d) { Slots(d)[0]["yaw_rad"] = 0; }, "unknown_key", "/formation/slots/0/yaw_rad"),
     J(
         "KeyOfAnotherTrajectoryType",
         [](json& d) {
@@ -636,8 +619,7 @@ const std::vector<Invalid> kInvalid = {
         },
         "unknown_key", "/formation/angle_rad"),
     J(
-        "KeyWithSlashIsEscaped", [](json& d) { d["leader"]["a/b"] = 1; }, "unknown_key",
-        "/leader/a~1b"),
+        "KeyWithSlashIsEscaped", [](json& d) { d["leader"]["a/b"] = 1; }, "unknown_key", "/leader/a~1b"),
     // types
     J(
         "StringForNumber", [](json& d) { d["duration_s"] = "30"; }, "wrong_type", "/duration_s"),
@@ -651,8 +633,7 @@ const std::vector<Invalid> kInvalid = {
     J(
         "DocumentIsAnArray", [](json& d) { d = json::array({1}); }, "wrong_type", ""),
     J(
-        "NonIntegerId", [](json& d) { Slots(d)[0]["id"] = 1.5; }, "wrong_type",
-        "/formation/slots/0/id"),
+        "NonIntegerId", [](json& d) { Slots(d)[0]["id"] = 1.5; }, "wrong_type", "/formation/slots/0/id"),
     J(
         "StringId", [](json& d) { d["leader"]["id"] = "0"; }, "wrong_type", "/leader/id"),
     J(
@@ -668,36 +649,32 @@ const std::vector<Invalid> kInvalid = {
         },
         "wrong_type", "/leader/start_m"),
     J(
-        "SeedNotInteger", [](json& d) { d["uncertainty"]["seed"] = 3.5; }, "wrong_type",
-        "/uncertainty/seed"),
+        "SeedNotInteger", [](json& d) { d["uncertainty"]["seed"] = 3.5; }, "wrong_type", "/uncertainty/seed"),
     // not finite: from text (1e999 overflows to inf) and from json values
     T(
-        "InfViaText1e999", [] { return BaseTextWith("\"radius_m\":3", "\"radius_m\":1e999"); },
-        "not_finite", "/trajectory/radius_m"),
+        "InfViaText1e999", [] { return BaseTextWith("\"radius_m\":3", "\"radius_m\":1e999"); }, "not_finite",
+        "/trajectory/radius_m"),
     T(
-        "NegativeInfInArrayViaText",
-        [] { return BaseTextWith("\"start_m\":[0,0,0]", "\"start_m\":[0,-1e999,0]"); },
+        "NegativeInfInArrayViaText", [] { return BaseTextWith("\"start_m\":[0,0,0]", "\"start_m\":[0,-1e999,0]"); },
         "not_finite", "/leader/start_m/1"),
     J(
-        "NaNValue", [](json& d) { d["wind"]["amplitude_m_s"] = kNaN; }, "not_finite",
-        "/wind/amplitude_m_s", kCannot, false),
+        "NaNValue", [](json& d) { d["wind"]["amplitude_m_s"] = kNaN; }, "not_finite", "/wind/amplitude_m_s", kCannot,
+        false),
     J(
-        "InfInArray", [](json& d) { d["trajectory"]["center_m"][2] = -kInf; }, "not_finite",
-        "/trajectory/center_m/2", kCannot, false),
+        "InfInArray", [](json& d) { d["trajectory"]["center_m"][2] = -kInf; }, "not_finite", "/trajectory/center_m/2",
+        kCannot, false),
     // ranges
     J(
         "NegativeDuration", [](json& d) { d["duration_s"] = -5; }, "out_of_range", "/duration_s"),
     J(
         "ZeroDuration", [](json& d) { d["duration_s"] = 0; }, "out_of_range", "/duration_s"),
     J(
-        "DurationOverAnHour", [](json& d) { d["duration_s"] = 3601; }, "out_of_range",
-        "/duration_s"),
+        "DurationOverAnHour", [](json& d) { d["duration_s"] = 3601; }, "out_of_range", "/duration_s"),
     J(
-        "SteadyWindowStartsAtTheEnd", [](json& d) { d["steady_from_s"] = 30; }, "out_of_range",
-        "/steady_from_s", kCannot),
+        "SteadyWindowStartsAtTheEnd", [](json& d) { d["steady_from_s"] = 30; }, "out_of_range", "/steady_from_s",
+        kCannot),
     J(
-        "GainScaleZero", [](json& d) { d["controller"]["gain_scale"] = 0; }, "out_of_range",
-        "/controller/gain_scale"),
+        "GainScaleZero", [](json& d) { d["controller"]["gain_scale"] = 0; }, "out_of_range", "/controller/gain_scale"),
     J(
         "GainScaleOverTen", [](json& d) { d["controller"]["gain_scale"] = 10.5; }, "out_of_range",
         "/controller/gain_scale"),
@@ -705,17 +682,15 @@ const std::vector<Invalid> kInvalid = {
         "MassFraction09", [](json& d) { d["uncertainty"]["mass_fraction"] = 0.9; }, "out_of_range",
         "/uncertainty/mass_fraction"),
     J(
-        "InertiaFractionNegative", [](json& d) { d["uncertainty"]["inertia_fraction"] = -0.1; },
-        "out_of_range", "/uncertainty/inertia_fraction"),
+        "InertiaFractionNegative", [](json& d) { d["uncertainty"]["inertia_fraction"] = -0.1; }, "out_of_range",
+        "/uncertainty/inertia_fraction"),
     J(
-        "NegativeRadius", [](json& d) { d["trajectory"]["radius_m"] = -1; }, "out_of_range",
-        "/trajectory/radius_m"),
+        "NegativeRadius", [](json& d) { d["trajectory"]["radius_m"] = -1; }, "out_of_range", "/trajectory/radius_m"),
     J(
-        "GustTauZero", [](json& d) { d["wind"]["gusts"]["tau_s"] = 0; }, "out_of_range",
-        "/wind/gusts/tau_s"),
+        "GustTauZero", [](json& d) { d["wind"]["gusts"]["tau_s"] = 0; }, "out_of_range", "/wind/gusts/tau_s"),
     J(
-        "FilterTauNegative", [](json& d) { d["formation"]["gains"]["leader_filter_tau_s"] = -1; },
-        "out_of_range", "/formation/gains/leader_filter_tau_s"),
+        "FilterTauNegative", [](json& d) { d["formation"]["gains"]["leader_filter_tau_s"] = -1; }, "out_of_range",
+        "/formation/gains/leader_filter_tau_s"),
     J(
         "DistanceZero", [](json& d) { Slots(d)[0]["distance_m"] = 0; }, "out_of_range",
         "/formation/slots/0/distance_m"),
@@ -736,11 +711,9 @@ const std::vector<Invalid> kInvalid = {
         },
         "out_of_range", "/trajectory", kCannot),
     J(
-        "LeaderIdTooLarge", [](json& d) { d["leader"]["id"] = 70000; }, "out_of_range",
-        "/leader/id"),
+        "LeaderIdTooLarge", [](json& d) { d["leader"]["id"] = 70000; }, "out_of_range", "/leader/id"),
     J(
-        "NegativeSeed", [](json& d) { d["wind"]["gusts"]["seed"] = -1; }, "out_of_range",
-        "/wind/gusts/seed"),
+        "NegativeSeed", [](json& d) { d["wind"]["gusts"]["seed"] = -1; }, "out_of_range", "/wind/gusts/seed"),
     J(
         "WaypointTimesNotIncreasing",
         [](json& d) {
@@ -754,32 +727,25 @@ const std::vector<Invalid> kInvalid = {
         },
         "out_of_range", "/trajectory/waypoints/2/t_s", kCannot),
     J(
-        "SingleWaypoint", [](json& d) { d["trajectory"] = Waypoints({0}); }, "out_of_range",
-        "/trajectory/waypoints"),
+        "SingleWaypoint", [](json& d) { d["trajectory"] = Waypoints({0}); }, "out_of_range", "/trajectory/waypoints"),
     J(
         "EmptyName", [](json& d) { d["name"] = ""; }, "out_of_range", "/name"),
     J(
-        "NameWithPathCharacters", [](json& d) { d["name"] = "../etc"; }, "invalid_characters",
-        "/name"),
+        "NameWithPathCharacters", [](json& d) { d["name"] = "../etc"; }, "invalid_characters", "/name"),
     // enums
     J(
-        "UnknownController", [](json& d) { d["controller"]["type"] = "pid"; }, "unknown_value",
-        "/controller/type"),
+        "UnknownController", [](json& d) { d["controller"]["type"] = "pid"; }, "unknown_value", "/controller/type"),
     J(
-        "UnknownSwitching", [](json& d) { d["controller"]["switching"] = "sigmoid"; },
-        "unknown_value", "/controller/switching"),
+        "UnknownSwitching", [](json& d) { d["controller"]["switching"] = "sigmoid"; }, "unknown_value",
+        "/controller/switching"),
     J(
-        "UnknownGainSet", [](json& d) { d["controller"]["gains"] = "best"; }, "unknown_value",
-        "/controller/gains"),
+        "UnknownGainSet", [](json& d) { d["controller"]["gains"] = "best"; }, "unknown_value", "/controller/gains"),
     J(
-        "UnknownTrajectory", [](json& d) { d["trajectory"]["type"] = "helix"; }, "unknown_value",
-        "/trajectory/type"),
+        "UnknownTrajectory", [](json& d) { d["trajectory"]["type"] = "helix"; }, "unknown_value", "/trajectory/type"),
     J(
-        "UnknownWindModel", [](json& d) { d["wind"]["model"] = "dryden"; }, "unknown_value",
-        "/wind/model"),
+        "UnknownWindModel", [](json& d) { d["wind"]["model"] = "dryden"; }, "unknown_value", "/wind/model"),
     J(
-        "UnknownPolicy", [](json& d) { d["on_leader_loss"] = "panic"; }, "unknown_value",
-        "/on_leader_loss"),
+        "UnknownPolicy", [](json& d) { d["on_leader_loss"] = "panic"; }, "unknown_value", "/on_leader_loss"),
     J(
         "UnknownPreset",
         [](json& d) {
@@ -787,8 +753,7 @@ const std::vector<Invalid> kInvalid = {
         },
         "unknown_value", "/formation/preset"),
     J(
-        "UnknownLaw", [](json& d) { d["formation"]["law"] = "consensus"; }, "unknown_value",
-        "/formation/law"),
+        "UnknownLaw", [](json& d) { d["formation"]["law"] = "consensus"; }, "unknown_value", "/formation/law"),
     // required keys, version
     J(
         "MissingVersion", [](json& d) { d.erase("version"); }, "missing", "/version"),
@@ -806,17 +771,14 @@ const std::vector<Invalid> kInvalid = {
     J(
         "MissingTrajectory", [](json& d) { d.erase("trajectory"); }, "missing", "/trajectory"),
     J(
-        "MissingTrajectoryType", [](json& d) { d["trajectory"].erase("type"); }, "missing",
-        "/trajectory/type"),
+        "MissingTrajectoryType", [](json& d) { d["trajectory"].erase("type"); }, "missing", "/trajectory/type"),
     J(
-        "MissingSlotId", [](json& d) { Slots(d)[1].erase("id"); }, "missing",
-        "/formation/slots/1/id"),
+        "MissingSlotId", [](json& d) { Slots(d)[1].erase("id"); }, "missing", "/formation/slots/1/id"),
     J(
         "DistanceWithoutAngle", [](json& d) { Slots(d)[0].erase("angle_rad"); }, "missing",
         "/formation/slots/0/angle_rad"),
     J(
-        "SlotWithoutOffset", [](json& d) { Slots(d)[1].erase("offset_m"); }, "missing",
-        "/formation/slots/1/offset_m"),
+        "SlotWithoutOffset", [](json& d) { Slots(d)[1].erase("offset_m"); }, "missing", "/formation/slots/1/offset_m"),
     J(
         "FormationWithoutSlotsOrPreset",
         [](json& d) {
@@ -844,8 +806,7 @@ const std::vector<Invalid> kInvalid = {
         },
         "conflicting_keys", "/formation/slots/1", kCannot),
     J(
-        "PresetAndSlots", [](json& d) { d["formation"]["preset"] = "line"; }, "conflicting_keys",
-        "/formation"),
+        "PresetAndSlots", [](json& d) { d["formation"]["preset"] = "line"; }, "conflicting_keys", "/formation"),
     J(
         "CountAndFollowerIds",
         [](json& d) {
@@ -854,11 +815,9 @@ const std::vector<Invalid> kInvalid = {
         "conflicting_keys", "/formation"),
     // ids and agent count
     J(
-        "DuplicateSlotIds", [](json& d) { Slots(d)[1]["id"] = 1; }, "duplicate_id",
-        "/formation/slots/1/id", kCannot),
+        "DuplicateSlotIds", [](json& d) { Slots(d)[1]["id"] = 1; }, "duplicate_id", "/formation/slots/1/id", kCannot),
     J(
-        "SlotIdIsTheLeaders", [](json& d) { d["leader"]["id"] = 2; }, "duplicate_id",
-        "/formation/slots/1/id", kCannot),
+        "SlotIdIsTheLeaders", [](json& d) { d["leader"]["id"] = 2; }, "duplicate_id", "/formation/slots/1/id", kCannot),
     J(
         "DuplicateFollowerIds",
         [](json& d) {
@@ -914,17 +873,15 @@ const std::vector<Invalid> kInvalid = {
         "starts_too_close", "/formation/slots/1", kCannot),
     // text-level problems
     T(
-        "MalformedJson", [] { return std::string(R"({"version": 1, "duration_s": 30,)"); },
-        "invalid_json", ""),
+        "MalformedJson", [] { return std::string(R"({"version": 1, "duration_s": 30,)"); }, "invalid_json", ""),
     T(
         "NotJsonAtAll", [] { return std::string("version = 1"); }, "invalid_json", ""),
     T(
-        "RepeatedKey",
-        [] { return BaseTextWith("\"duration_s\":30", "\"duration_s\":30,\"duration_s\":-1"); },
+        "RepeatedKey", [] { return BaseTextWith("\"duration_s\":30", "\"duration_s\":30,\"duration_s\":-1"); },
         "duplicate_key", "/duration_s"),
     T(
-        "RepeatedNestedKey", [] { return BaseTextWith("\"id\":2,", "\"id\":2,\"id\":3,"); },
-        "duplicate_key", "/formation/slots/1/id"),
+        "RepeatedNestedKey", [] { return BaseTextWith("\"id\":2,", "\"id\":2,\"id\":3,"); }, "duplicate_key",
+        "/formation/slots/1/id"),
     // The array that opens at depth 65 is reported (its pointer has 65 segments).
     T(
         "TooDeep", [] { return std::string(100, '[') + std::string(100, ']'); }, "invalid_json",
@@ -957,8 +914,7 @@ TEST_P(InvalidMission, IsRejectedWithRuleAndPath) {
       EXPECT_EQ(e.rule(), c.rule) << how << ": " << e.what();
       EXPECT_EQ(e.path(), c.path) << how << ": " << e.what();
       // The message names the path (or the root).
-      EXPECT_NE(std::string(e.what()).find(c.path.empty() ? "(root)" : c.path), std::string::npos)
-          << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.path.empty() ? "(root)" : c.path), std::string::npos) << e.what();
     }
   };
   if (c.mutate) {

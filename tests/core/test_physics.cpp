@@ -14,8 +14,7 @@ namespace {
 const QuadrotorParams kP{};
 const WindParams kNoWind{.mode = WindMode::kNone};
 
-PlantVector Integrate(PlantVector x, const Vec4& omega_ref, double T, double h,
-                      const WindParams& wp = kNoWind) {
+PlantVector Integrate(PlantVector x, const Vec4& omega_ref, double T, double h, const WindParams& wp = kNoWind) {
   WindField wind(wp);
   const int n = static_cast<int>(std::lround(T / h));
   for (int i = 0; i < n; ++i) x = Rk4Step(kP, x, omega_ref, wind, i * h, h);
@@ -54,8 +53,7 @@ TEST(Plant, PureYawTorqueGivesTauOverIzz) {
   const double h2 = kP.HoverRotorSpeed() * kP.HoverRotorSpeed();
   const double d = 2000.0;
   PlantVector x = HoverState(kP, Vec3::Zero());
-  x.segment<4>(idx::kRotor) =
-      Vec4(std::sqrt(h2 - d), std::sqrt(h2 + d), std::sqrt(h2 - d), std::sqrt(h2 + d));
+  x.segment<4>(idx::kRotor) = Vec4(std::sqrt(h2 - d), std::sqrt(h2 + d), std::sqrt(h2 - d), std::sqrt(h2 + d));
   const PlantVector dx = PlantDerivative(kP, x, x.segment<4>(idx::kRotor), Vec3::Zero(), kNoWind);
   const double tau = 4.0 * kP.c_d_N_m_s2 * d;
   EXPECT_NEAR(dx[idx::kOmega + 2], tau / kP.Izz_kg_m2, 1e-9);
@@ -127,8 +125,7 @@ TEST(Plant, InertialFormAgreesWithBodyFrameEquations) {
   for (int trial = 0; trial < 20; ++trial) {
     PlantVector x = HoverState(kP, Vec3::Zero());
     x.segment<3>(idx::kV) = Vec3(rng.Uniform(-3, 3), rng.Uniform(-3, 3), rng.Uniform(-3, 3));
-    x.segment<3>(idx::kEuler) =
-        Vec3(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5), rng.Uniform(-3, 3));
+    x.segment<3>(idx::kEuler) = Vec3(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5), rng.Uniform(-3, 3));
     x.segment<3>(idx::kOmega) = Vec3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
     for (int i = 0; i < 4; ++i) x[idx::kRotor + i] = rng.Uniform(400, 600);
     const Vec4 ref = x.segment<4>(idx::kRotor);
@@ -146,10 +143,9 @@ TEST(Plant, InertialFormAgreesWithBodyFrameEquations) {
     const double phi = x[idx::kEuler], th = x[idx::kEuler + 1];
     const double U1 = RotorWrench(kP, x.segment<4>(idx::kRotor))[0];
     const double g = kP.g_m_s2;
-    const Vec3 analytic(
-        r * uvw.y() - q * uvw.z() + g * std::sin(th),
-        p * uvw.z() - r * uvw.x() - g * std::cos(th) * std::sin(phi),
-        q * uvw.x() - p * uvw.y() - g * std::cos(th) * std::cos(phi) + U1 / kP.mass_kg);
+    const Vec3 analytic(r * uvw.y() - q * uvw.z() + g * std::sin(th),
+                        p * uvw.z() - r * uvw.x() - g * std::cos(th) * std::sin(phi),
+                        q * uvw.x() - p * uvw.y() - g * std::cos(th) * std::cos(phi) + U1 / kP.mass_kg);
     EXPECT_LT((numeric - analytic).norm(), 1e-6) << "trial " << trial;
   }
 }
@@ -182,8 +178,7 @@ TEST(Wind, ModesEnterWhereMathSaysTheyDo) {
   const PlantVector x = HoverState(kP, Vec3::Zero());
   const Vec4 w = x.segment<4>(idx::kRotor);
   const Vec3 Vw(0.4, -0.3, 0.0);
-  WindParams vel{.mode = WindMode::kVelocity}, acc{.mode = WindMode::kAccel},
-      none{.mode = WindMode::kNone};
+  WindParams vel{.mode = WindMode::kVelocity}, acc{.mode = WindMode::kAccel}, none{.mode = WindMode::kNone};
   WindParams drag{.mode = WindMode::kDrag};
   PlantVector d = PlantDerivative(kP, x, w, Vw, vel);
   EXPECT_NEAR(d[idx::kP], 0.4, 1e-12);

@@ -44,10 +44,8 @@ void ExpectDerivativesMatchFiniteDifferences(const Trajectory& traj, double t0, 
     const TrajectoryPoint sm = traj.Sample(t - kFdStep);
     const Vec3 v_fd = (sp.p_W - sm.p_W) / (2.0 * kFdStep);
     const Vec3 a_fd = (sp.v_W - sm.v_W) / (2.0 * kFdStep);
-    EXPECT_LT((s.v_W - v_fd).cwiseAbs().maxCoeff(), kFdTol)
-        << ToString(traj.spec().type) << " t=" << t;
-    EXPECT_LT((s.a_W - a_fd).cwiseAbs().maxCoeff(), kFdTol)
-        << ToString(traj.spec().type) << " t=" << t;
+    EXPECT_LT((s.v_W - v_fd).cwiseAbs().maxCoeff(), kFdTol) << ToString(traj.spec().type) << " t=" << t;
+    EXPECT_LT((s.a_W - a_fd).cwiseAbs().maxCoeff(), kFdTol) << ToString(traj.spec().type) << " t=" << t;
   }
 }
 
@@ -80,9 +78,8 @@ TEST(Trajectory, ToStringNamesEveryType) {
 }
 
 TEST(Trajectory, AnalyticDerivativesMatchFiniteDifferencesForEveryType) {
-  for (TrajectoryType type :
-       {TrajectoryType::kSpiral, TrajectoryType::kSPath, TrajectoryType::kLine,
-        TrajectoryType::kCircle, TrajectoryType::kFigureEight, TrajectoryType::kHover}) {
+  for (TrajectoryType type : {TrajectoryType::kSpiral, TrajectoryType::kSPath, TrajectoryType::kLine,
+                              TrajectoryType::kCircle, TrajectoryType::kFigureEight, TrajectoryType::kHover}) {
     ExpectDerivativesMatchFiniteDifferences(Trajectory(Spec(type)), -1.0, 20.0);
   }
   TrajectorySpec w;
@@ -213,8 +210,7 @@ TEST(Trajectory, WaypointsReproduceAClampedCubicExactly) {
   auto f = [](double t) { return 3.0 * t * t - 2.0 * t * t * t; };  // f'(0) = f'(1) = 0
   TrajectorySpec s;
   s.type = TrajectoryType::kWaypoints;
-  for (double t : {0.0, 0.2, 0.45, 0.6, 1.0})
-    s.waypoints.push_back({t, Vec3(f(t), -f(t), 2 * f(t))});
+  for (double t : {0.0, 0.2, 0.45, 0.6, 1.0}) s.waypoints.push_back({t, Vec3(f(t), -f(t), 2 * f(t))});
   const Trajectory traj(s);
   for (int i = 0; i <= 100; ++i) {  // both end points included: the spline covers [t0, tn]
     const double t = i / 100.0;
@@ -251,9 +247,8 @@ TEST(Trajectory, SampleDoesNotAllocate) {
   for (int i = 0; i < 200; ++i) w.waypoints.push_back({0.5 * i, Vec3(i % 3, i % 5, 1.0)});
   std::vector<Trajectory> trajs;
   trajs.reserve(7);
-  for (TrajectoryType type :
-       {TrajectoryType::kSpiral, TrajectoryType::kSPath, TrajectoryType::kLine,
-        TrajectoryType::kCircle, TrajectoryType::kFigureEight, TrajectoryType::kHover}) {
+  for (TrajectoryType type : {TrajectoryType::kSpiral, TrajectoryType::kSPath, TrajectoryType::kLine,
+                              TrajectoryType::kCircle, TrajectoryType::kFigureEight, TrajectoryType::kHover}) {
     trajs.emplace_back(Spec(type));
   }
   trajs.emplace_back(w);

@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
   namespace dds = swarm::dds;
   namespace test = swarm::test;
   if (argc != 5 && argc != 7) {
-    std::fprintf(stderr, "usage: swarm_formation_error MISSION.json LEADER.csv FOLLOWER.csv FOLLOWER_ID [FROM_S TO_S]\n");
+    std::fprintf(stderr,
+                 "usage: swarm_formation_error MISSION.json LEADER.csv FOLLOWER.csv FOLLOWER_ID [FROM_S TO_S]\n");
     return 2;
   }
   try {
@@ -41,7 +42,9 @@ int main(int argc, char** argv) {
     std::vector<double> v;
     for (const auto& x : e) v.push_back(x.error_m);
     std::sort(v.begin(), v.end());
-    const double p99 = v.empty() ? std::numeric_limits<double>::quiet_NaN() : v[std::min(v.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(v.size())))];
+    const double p99 = v.empty()
+                           ? std::numeric_limits<double>::quiet_NaN()
+                           : v[std::min(v.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(v.size())))];
     double settled = NAN;
     for (auto it = all.rbegin(); it != all.rend() && it->error_m <= 0.05; ++it) settled = it->t_s;
     double gap = 0.0;
@@ -51,10 +54,12 @@ int main(int argc, char** argv) {
       std::snprintf(b, sizeof b, "%.6f", x);
       return std::isfinite(x) ? std::string(b) : std::string("null");
     };
-    std::printf("{\"samples\": %zu, \"rms_m\": %s, \"max_m\": %s, \"p99_m\": %s, \"settled_t_s\": %s, "
-                "\"leader_gap_max_s\": %s}\n",
-                e.size(), num(test::Rms(e)).c_str(), num(e.empty() ? std::numeric_limits<double>::quiet_NaN() : test::MaxOf(e)).c_str(), num(p99).c_str(),
-                num(settled).c_str(), num(gap).c_str());
+    std::printf(
+        "{\"samples\": %zu, \"rms_m\": %s, \"max_m\": %s, \"p99_m\": %s, \"settled_t_s\": %s, "
+        "\"leader_gap_max_s\": %s}\n",
+        e.size(), num(test::Rms(e)).c_str(),
+        num(e.empty() ? std::numeric_limits<double>::quiet_NaN() : test::MaxOf(e)).c_str(), num(p99).c_str(),
+        num(settled).c_str(), num(gap).c_str());
     return e.empty() ? 1 : 0;
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "swarm_formation_error: %s\n", ex.what());

@@ -41,7 +41,7 @@ const char* Name(Phase p) {
 }
 
 constexpr double kDuration_s = 26.0;
-constexpr double kStartDelay_s = 5.0;   // server --start-delay-s: room for a kill before the start
+constexpr double kStartDelay_s = 5.0;    // server --start-delay-s: room for a kill before the start
 constexpr double kRestartAfter_s = 1.5;  // the victim is restarted this long after the kill
 constexpr double kSlotBound_m = 0.05;    // back within 5 cm of the slot ...
 constexpr double kEndFrom_s = 22.0;      // ... over mission time [22, 25.5] s
@@ -152,13 +152,18 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
 
   st::Server server(dir, c.domain, {"--start-delay-s", std::to_string(kStartDelay_s), "--recover-timeout-s", "10"});
   std::map<int, std::unique_ptr<at::Proc>> agents;
-  auto record = [&](int id, int run) { return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".csv"; };
-  auto stats = [&](int id, int run) { return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".json"; };
+  auto record = [&](int id, int run) {
+    return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".csv";
+  };
+  auto stats = [&](int id, int run) {
+    return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".json";
+  };
   auto start_agent = [&](int id, int run) {
     const std::string n = std::to_string(id) + "_" + std::to_string(run);
-    std::vector<std::string> argv{at::Bin("swarm_agent"), "--id", std::to_string(id), "--domain", std::to_string(c.domain),
-                                  "--announce-period-s", "0.2", "--rt-priority", "10", "--record", record(id, run),
-                                  "--stats", stats(id, run)};
+    std::vector<std::string> argv{
+        at::Bin("swarm_agent"), "--id",    std::to_string(id), "--domain", std::to_string(c.domain),
+        "--announce-period-s",  "0.2",     "--rt-priority",    "10",       "--record",
+        record(id, run),        "--stats", stats(id, run)};
     for (const auto& a : AgentArgs()) argv.push_back(a);
     agents[id] = std::make_unique<at::Proc>(argv, dir + "/agent" + n + ".log");
   };
@@ -238,7 +243,11 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
 
   // To the end of the mission; then the server's verdict.
   const json done = st::WaitMission(
-      server, mid, [](const json& m) { const std::string s = m["status"]; return s != "pending" && s != "running"; },
+      server, mid,
+      [](const json& m) {
+        const std::string s = m["status"];
+        return s != "pending" && s != "running";
+      },
       kDuration_s + kStartDelay_s + 30.0);
   for (auto& [id, p] : agents) p->Signal(SIGTERM);
   for (auto& [id, p] : agents) {
@@ -255,8 +264,8 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   }
   // The flight log: every agent's samples, up to the end.
   st::FlightLogSummary fin = st::SummarizeFlightLog(log_path);
-  std::printf("server log: %zu samples (agent 0: %zu, 1: %zu, 2: %zu) up to t = %.2f s\n", fin.states,
-              fin.per_agent[0], fin.per_agent[1], fin.per_agent[2], fin.t_max);
+  std::printf("server log: %zu samples (agent 0: %zu, 1: %zu, 2: %zu) up to t = %.2f s\n", fin.states, fin.per_agent[0],
+              fin.per_agent[1], fin.per_agent[2], fin.t_max);
   EXPECT_FALSE(fin.truncated);
   EXPECT_GE(fin.t_max, kDuration_s - 1.0);
   for (int id : {0, 1, 2}) EXPECT_GT(fin.per_agent[id], 500U) << "agent " << id;
@@ -276,9 +285,9 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
       std::printf("  loss event %s\n", ev.dump().c_str());
       if (ev["t_s"].get<double>() < kDuration_s - 0.05) ++in_flight;
     }
-    std::printf("agent %d: leader losses in flight %d (all %d), deadline misses %d, role %s, leader %d\n", id, in_flight,
-                s["leader_losses"].get<int>(), s["deadline_misses"].get<int>(), s["role"].get<std::string>().c_str(),
-                s["leader_id"].get<int>());
+    std::printf("agent %d: leader losses in flight %d (all %d), deadline misses %d, role %s, leader %d\n", id,
+                in_flight, s["leader_losses"].get<int>(), s["deadline_misses"].get<int>(),
+                s["role"].get<std::string>().c_str(), s["leader_id"].get<int>());
     if (promoted) {
       EXPECT_GE(in_flight, 1) << "agent " << id << " missed the leader's death";
     } else {
@@ -345,17 +354,14 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Faults, KillMatrix,
-                         testing::Values(Case{Victim::kFollower, Phase::kBeforeStart, 30},
-                                         Case{Victim::kFollower, Phase::kConverging, 31},
-                                         Case{Victim::kFollower, Phase::kSteady, 32},
-                                         Case{Victim::kLeader, Phase::kBeforeStart, 33},
-                                         Case{Victim::kLeader, Phase::kConverging, 34},
-                                         Case{Victim::kLeader, Phase::kSteady, 35},
-                                         Case{Victim::kServer, Phase::kBeforeStart, 36},
-                                         Case{Victim::kServer, Phase::kConverging, 37},
-                                         Case{Victim::kServer, Phase::kSteady, 38}),
-                         CaseName);
+INSTANTIATE_TEST_SUITE_P(
+    Faults, KillMatrix,
+    testing::Values(Case{Victim::kFollower, Phase::kBeforeStart, 30}, Case{Victim::kFollower, Phase::kConverging, 31},
+                    Case{Victim::kFollower, Phase::kSteady, 32}, Case{Victim::kLeader, Phase::kBeforeStart, 33},
+                    Case{Victim::kLeader, Phase::kConverging, 34}, Case{Victim::kLeader, Phase::kSteady, 35},
+                    Case{Victim::kServer, Phase::kBeforeStart, 36}, Case{Victim::kServer, Phase::kConverging, 37},
+                    Case{Victim::kServer, Phase::kSteady, 38}),
+    CaseName);
 
 }  // namespace
 }  // namespace swarm::faults

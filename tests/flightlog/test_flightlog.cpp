@@ -76,8 +76,7 @@ void ExpectSameSample(const AgentSample& a, const AgentSample& b) {
   EXPECT_TRUE(SameBits(a.rotor_rad_s, b.rotor_rad_s));
   EXPECT_TRUE(SameBits(a.u, b.u));
   EXPECT_TRUE(SameBits(a.euler_cmd_rad, b.euler_cmd_rad));
-  for (std::size_t i = 0; i < a.surface.size(); ++i)
-    EXPECT_TRUE(SameBits(a.surface[i], b.surface[i])) << i;
+  for (std::size_t i = 0; i < a.surface.size(); ++i) EXPECT_TRUE(SameBits(a.surface[i], b.surface[i])) << i;
   EXPECT_TRUE(SameBits(a.p_ref_W, b.p_ref_W));
   EXPECT_TRUE(SameBits(a.error_m, b.error_m));
   EXPECT_EQ(a.rotor_saturated, b.rotor_saturated);
@@ -191,8 +190,8 @@ TEST(FlightLogProto, SpecialValuesRoundTripBitForBit) {
   s.agent_id = 65535;
   s.seq = std::numeric_limits<std::uint32_t>::max();
   s.leader_samples_rejected = std::numeric_limits<std::uint32_t>::max();
-  for (const std::int32_t leader : {-1, std::numeric_limits<std::int32_t>::min(),
-                                    std::numeric_limits<std::int32_t>::max(), 0}) {
+  for (const std::int32_t leader :
+       {-1, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max(), 0}) {
     s.leader_id = leader;
     fl::pb::StateSample msg, parsed;
     fl::ToProto(s, nullptr, msg);
@@ -317,8 +316,7 @@ void CheckTruncationAtEveryByte(bool last_is_event) {
       const Vec3 te(0.1, 0.2, 0.3);
       w.Write(MakeSample(k), &te);
     }
-    if (last_is_event)
-      w.WriteEvent(2.5, "status_change", R"({"agent_id":3,"from":"flying","to":"hovering"})");
+    if (last_is_event) w.WriteEvent(2.5, "status_change", R"({"agent_id":3,"from":"flying","to":"hovering"})");
   }
   const std::string bytes = ReadAll(full);
   const std::vector<std::uint64_t> starts = MessageStarts(full);
@@ -387,9 +385,7 @@ TEST(FlightLog, GarbageThrowsWithTheByteOffset) {
       ADD_FAILURE() << what << ": no FlightLogError";
     } catch (const fl::FlightLogError& e) {
       EXPECT_EQ(e.offset(), offset) << what << ": " << e.what();
-      EXPECT_NE(std::string(e.what()).find("byte offset " + std::to_string(offset)),
-                std::string::npos)
-          << e.what();
+      EXPECT_NE(std::string(e.what()).find("byte offset " + std::to_string(offset)), std::string::npos) << e.what();
     }
   };
 

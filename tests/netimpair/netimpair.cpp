@@ -211,7 +211,7 @@ int main(int argc, char** argv) {
                    std::strerror(errno));
     }
   }
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGTERM, &sa, nullptr);
@@ -252,7 +252,8 @@ int main(int argc, char** argv) {
     std::int64_t now = MonoNs();
     send_due(now);
     timespec to{};
-    const std::int64_t wait_ns = queue.empty() ? 100'000'000 : std::max<std::int64_t>(0, queue.top().departure_ns - now);
+    const std::int64_t wait_ns =
+        queue.empty() ? 100'000'000 : std::max<std::int64_t>(0, queue.top().departure_ns - now);
     to.tv_sec = static_cast<time_t>(wait_ns / 1'000'000'000);
     to.tv_nsec = static_cast<long>(wait_ns % 1'000'000'000);
     const int n = ppoll(pfds.data(), pfds.size(), &to, nullptr);

@@ -7,7 +7,6 @@
 
 #include <atomic>
 #include <cstdlib>
-
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
@@ -123,10 +122,11 @@ TEST(SecureSwarm, PaperMission1FliesWithSecurityOn) {
     ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
     const double rms = Rms(e), ideal = IdealRms(s.m, slot.id);
     const auto st = ReadJson(s.swarm.Stats(slot.id));
-    std::printf("secured agent %d: steady RMS %.2f mm (ideal %.2f mm), leader samples %llu, latency p50 %.0f us "
-                "p99 %.0f us\n",
-                slot.id, rms * 1e3, ideal * 1e3, st["leader_samples_received"].get<unsigned long long>(),
-                st["latency_us"]["p50"].get<double>(), st["latency_us"]["p99"].get<double>());
+    std::printf(
+        "secured agent %d: steady RMS %.2f mm (ideal %.2f mm), leader samples %llu, latency p50 %.0f us "
+        "p99 %.0f us\n",
+        slot.id, rms * 1e3, ideal * 1e3, st["leader_samples_received"].get<unsigned long long>(),
+        st["latency_us"]["p50"].get<double>(), st["latency_us"]["p99"].get<double>());
     EXPECT_LE(rms, 2.0 * ideal) << "agent " << slot.id;
     EXPECT_LE(rms, 0.020) << "agent " << slot.id;
     for (const auto& ev : st["leader_loss_events"]) {
@@ -219,8 +219,8 @@ TEST(SecureSwarm, ParticipantWithoutCertificateSeesAndInjectsNothing) {
 // binary would) is checked by the others: its writer on agent 0's state matches no reader.
 TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
   const int domain = 82;
-  const std::string file = MissionVariant("missions/paper_mission1.json", TestDir("secure_permissions"),
-                                          "mission.json", {{"duration_s", "14"}, {"steady_from_s", "7"}});
+  const std::string file = MissionVariant("missions/paper_mission1.json", TestDir("secure_permissions"), "mission.json",
+                                          {{"duration_s", "14"}, {"steady_from_s", "7"}});
   SecureMission1 s(domain, fs::path(file).parent_path().string(), file);
   ASSERT_TRUE(s.watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 40)) << Seen(s.watch);
   const auto mid = s.swarm.StartMission(file, 1, SecureArgs());
@@ -232,8 +232,9 @@ TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
     o.domain_id = domain;
     o.name = "agent1_impostor";
     dds::Participant p(o);
-    EXPECT_THROW(dds::Writer<idl::AgentState>(p, dds::StateTopic(0), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)),
-                 dds::DdsError)
+    EXPECT_THROW(
+        dds::Writer<idl::AgentState>(p, dds::StateTopic(0), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)),
+        dds::DdsError)
         << "agent 1's identity may not write agent 0's state";
     EXPECT_THROW(dds::Writer<idl::MissionSpec>(p, std::string(dds::kMissionTopic), "", dds::MissionWriterQos()),
                  dds::DdsError)
@@ -242,7 +243,8 @@ TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
                  dds::DdsError)
         << "an agent may not write commands";
     // Positive controls: its own state topic, and reading the leader.
-    EXPECT_NO_THROW(dds::Writer<idl::AgentState>(p, dds::StateTopic(1), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)));
+    EXPECT_NO_THROW(
+        dds::Writer<idl::AgentState>(p, dds::StateTopic(1), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)));
     Counting<idl::AgentState> leader(p, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(15);
     while (leader.n.load() < 50 && std::chrono::steady_clock::now() < until) {
@@ -435,8 +437,8 @@ TEST(SecureServer, AnnouncesOfAnotherAgentAreNotBelieved) {
     if (r.count(2) != 0 && r[2].contains("health") && r.count(3) != 0) break;
     servertest::SleepS(0.1);
   }
-  ASSERT_TRUE(r.count(2) != 0 && r.count(3) != 0) << "the server did not list agents 2 and 3: "
-                                                   << servertest::Get(*c, "/api/v1/agents").text;
+  ASSERT_TRUE(r.count(2) != 0 && r.count(3) != 0)
+      << "the server did not list agents 2 and 3: " << servertest::Get(*c, "/api/v1/agents").text;
   EXPECT_EQ(r[3]["host"], "agent3-itself");
   for (int i = 0; i < 30; ++i) {  // 3 s of forged announces, 10 a second for each of 2 and 4
     check(roster());

@@ -17,9 +17,9 @@ struct FlightLogSummary {
   std::size_t states = 0;
   double t_min = 1e300, t_max = -1e300;
   bool truncated = false;
-  std::vector<double> times;                  ///< mission time of every state record, in file order
-  std::map<int, std::size_t> per_agent;       ///< state records per agent id
-  std::vector<std::string> events;            ///< event kinds, in file order
+  std::vector<double> times;             ///< mission time of every state record, in file order
+  std::map<int, std::size_t> per_agent;  ///< state records per agent id
+  std::vector<std::string> events;       ///< event kinds, in file order
 };
 
 inline FlightLogSummary SummarizeFlightLog(const std::string& path) {

@@ -7,15 +7,11 @@
 #pragma once
 
 #include <fcntl.h>
+#include <httplib.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
-
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
-#include <httplib.h>
 
 #include <algorithm>
 #include <atomic>
@@ -24,6 +20,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -40,7 +39,6 @@
 
 #include "../common/child_process.hpp"
 #include "swarm/dds/clock.hpp"
-
 
 namespace swarm::servertest {
 
@@ -144,9 +142,9 @@ class Server {
   void Start(const std::string& tag = "server") {
     const std::string port_file = dir_ + "/" + tag + ".port";
     fs::remove(port_file);
-    std::vector<std::string> argv = {ServerBin(), "--port", "0", "--port-file", port_file,
-                                     "--data-dir", dir_ + "/data", "--domain", std::to_string(domain_),
-                                     "--log-level", "info"};
+    std::vector<std::string> argv = {ServerBin(),  "--port",       "0",        "--port-file",           port_file,
+                                     "--data-dir", dir_ + "/data", "--domain", std::to_string(domain_), "--log-level",
+                                     "info"};
     argv.insert(argv.end(), extra_.begin(), extra_.end());
     proc_ = std::make_unique<Proc>(argv, dir_ + "/" + tag + ".log");
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
@@ -196,8 +194,8 @@ class Agents {
   Agents(std::string dir, int domain) : dir_(std::move(dir)), domain_(domain) {}
   ~Agents() { StopAll(); }
   Proc& Start(int id, const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {AgentBin(), "--id", std::to_string(id), "--domain",
-                                     std::to_string(domain_), "--announce-period-s", "0.5"};
+    std::vector<std::string> argv = {
+        AgentBin(), "--id", std::to_string(id), "--domain", std::to_string(domain_), "--announce-period-s", "0.5"};
     // Under SCHED_FIFO, as the agent tests run them (docs/agents.md: on a loaded machine this
     // is what keeps the 30 ms deadline); SWARM_TEST_AGENT_RT=0 turns it off.
     const char* rt = std::getenv("SWARM_TEST_AGENT_RT");
@@ -384,8 +382,8 @@ inline int ReadSse(const Server& s, const std::string& path, const std::function
 inline double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1),
-                                                           std::floor(p * static_cast<double>(v.size()))));
+  const auto i = static_cast<std::size_t>(
+      std::min<double>(static_cast<double>(v.size() - 1), std::floor(p * static_cast<double>(v.size()))));
   return v[i];
 }
 
@@ -396,12 +394,12 @@ namespace swarm::servertest {
 /// What N concurrent SSE clients of one endpoint saw.
 struct SseLoadResult {
   int clients = 0;
-  int clients_in_order = 0;            ///< every batch id was the previous + 1
-  std::uint64_t min_batches = 0;       ///< fewest batches any client received
+  int clients_in_order = 0;       ///< every batch id was the previous + 1
+  std::uint64_t min_batches = 0;  ///< fewest batches any client received
   std::uint64_t max_batches = 0;
-  double min_span_s = 0.0;             ///< shortest first-to-last batch time of any client
-  double min_rate_hz = 0.0;            ///< lowest batches per second of any client over its span
-  std::uint64_t gaps = 0;              ///< missing batch ids, all clients
+  double min_span_s = 0.0;                ///< shortest first-to-last batch time of any client
+  double min_rate_hz = 0.0;               ///< lowest batches per second of any client over its span
+  std::uint64_t gaps = 0;                 ///< missing batch ids, all clients
   std::vector<double> sample_latency_ms;  ///< client receive - agent publish, per agent per batch
   /// The same for entries whose sample was at most 100 ms old when the batch was built: agents
   /// that were publishing (an agent is silent before a mission's time 0, and its last sample

@@ -94,12 +94,15 @@ TEST_F(ServerApi, BadRequestsGetTheRight4xxAndErrorPath) {
   const std::string ten_mb(10u << 20, ' ');
   const std::vector<BadCase> cases = {
       // Body: JSON syntax and types.
-      {"malformed JSON", "POST", M, R"({"version": 1, "duration_s": )", "application/json", kToken, 400, "invalid_json", ""},
+      {"malformed JSON", "POST", M, R"({"version": 1, "duration_s": )", "application/json", kToken, 400, "invalid_json",
+       ""},
       {"empty body", "POST", M, "", "application/json", kToken, 400, "invalid_json", ""},
       {"not an object", "POST", M, "[1, 2, 3]", "application/json", kToken, 400, "wrong_type", ""},
       {"NaN literal", "POST", M, R"({"version":1,"duration_s":NaN,"trajectory":{"type":"hover"}})", "application/json",
        kToken, 400, "invalid_json", "*"},
-      {"huge number 1e999", "POST", M, Hover({{"duration_s", 1}}).replace(Hover({{"duration_s", 1}}).find("\"duration_s\":1"), 14, "\"duration_s\":1e999"),
+      {"huge number 1e999", "POST", M,
+       Hover({{"duration_s", 1}})
+           .replace(Hover({{"duration_s", 1}}).find("\"duration_s\":1"), 14, "\"duration_s\":1e999"),
        "application/json", kToken, 400, "not_finite", "/duration_s"},
       {"huge duration", "POST", M, Hover({{"duration_s", 1e12}}), "application/json", kToken, 400, "out_of_range",
        "/duration_s"},
@@ -156,7 +159,15 @@ TEST_F(ServerApi, BadRequestsGetTheRight4xxAndErrorPath) {
       {"missing token", "POST", M, Hover(), "application/json", "", 401, "missing_token", "header.Authorization"},
       {"wrong token", "POST", M, Hover(), "application/json", "not-the-token", 401, "invalid_token",
        "header.Authorization"},
-      {"Basic auth", "POST", M, Hover(), "application/json", "", 401, "invalid_token", "header.Authorization",
+      {"Basic auth",
+       "POST",
+       M,
+       Hover(),
+       "application/json",
+       "",
+       401,
+       "invalid_token",
+       "header.Authorization",
        {{"Authorization", "Basic dXNlcjpwdw=="}}},
       {"abort without token", "POST", M + "/m-000001/abort", "", "application/json", "", 401, "missing_token",
        "header.Authorization"},
@@ -188,7 +199,15 @@ TEST_F(ServerApi, BadRequestsGetTheRight4xxAndErrorPath) {
        "query.format"},
       {"replay speed -1", "GET", M + "/m-999999/telemetry?speed=-1", "", "", kToken, 400, "invalid_parameter",
        "query.speed"},
-      {"bad Last-Event-ID", "GET", "/api/v1/telemetry", "", "", kToken, 400, "invalid_header", "header.Last-Event-ID",
+      {"bad Last-Event-ID",
+       "GET",
+       "/api/v1/telemetry",
+       "",
+       "",
+       kToken,
+       400,
+       "invalid_header",
+       "header.Last-Event-ID",
        {{"Last-Event-ID", "yesterday"}}},
       {"unknown endpoint", "GET", "/api/v1/missionz", "", "", kToken, 404, "not_found", "url"},
       {"unknown API version", "GET", "/api/v2/missions", "", "", kToken, 404, "not_found", "url"},
@@ -208,10 +227,12 @@ TEST_F(ServerApi, BadRequestsGetTheRight4xxAndErrorPath) {
     const Reply r = Send(*c, k);
     ASSERT_NE(r.status, -1) << k.name << ": no response";
     EXPECT_EQ(r.status, k.status) << k.name << ": " << r.text.substr(0, 300);
-    ASSERT_TRUE(r.body.is_object() && r.body.contains("error")) << k.name << ": not the error shape: " << r.text.substr(0, 300);
+    ASSERT_TRUE(r.body.is_object() && r.body.contains("error"))
+        << k.name << ": not the error shape: " << r.text.substr(0, 300);
     const json& e = r.body["error"];
     EXPECT_TRUE(e.contains("code") && e["code"].is_string()) << k.name;
-    EXPECT_TRUE(e.contains("message") && e["message"].is_string() && !e["message"].get<std::string>().empty()) << k.name;
+    EXPECT_TRUE(e.contains("message") && e["message"].is_string() && !e["message"].get<std::string>().empty())
+        << k.name;
     EXPECT_TRUE(e.contains("path") && e["path"].is_string()) << k.name;
     if (k.code != "*") {
       EXPECT_EQ(e.value("code", ""), k.code) << k.name << ": " << e.dump();
@@ -265,7 +286,8 @@ TEST_F(ServerApi, SubmitGetListAbort) {
   EXPECT_EQ(list.body["items"].size(), 1u);
   EXPECT_GE(list.body["total"].get<int>(), 1);
   // It runs, then is aborted.
-  const json running = WaitMission(*server_, id, [](const json& m) { return m["status"] == "running"; }, 15.0);
+  const json running = WaitMission(
+      *server_, id, [](const json& m) { return m["status"] == "running"; }, 15.0);
   ASSERT_EQ(running["status"], "running") << running.dump();
   const Reply ab = PostJson(*c, "/api/v1/missions/" + id + "/abort", "", kToken);
   ASSERT_EQ(ab.status, 200) << ab.text;
@@ -288,9 +310,10 @@ TEST_F(ServerApi, SubmitGetListAbort) {
   EXPECT_EQ(schema.body["$schema"], "https://json-schema.org/draft/2020-12/schema");
   const Reply metrics = Get(*c, "/metrics");
   ASSERT_EQ(metrics.status, 200);
-  for (const char* name : {"swarm_missions{status=\"aborted\"}", "swarm_agents_alive", "swarm_agents_lost",
-                           "swarm_samples_received_total", "swarm_samples_rejected_total", "swarm_deadline_misses_total",
-                           "swarm_sse_clients", "swarm_http_request_duration_seconds_bucket"}) {
+  for (const char* name :
+       {"swarm_missions{status=\"aborted\"}", "swarm_agents_alive", "swarm_agents_lost", "swarm_samples_received_total",
+        "swarm_samples_rejected_total", "swarm_deadline_misses_total", "swarm_sse_clients",
+        "swarm_http_request_duration_seconds_bucket"}) {
     EXPECT_NE(metrics.text.find(name), std::string::npos) << name;
   }
   const Reply root = Get(*c, "/");
@@ -333,7 +356,8 @@ TEST_F(ServerApi, PendingMissionStreamsStatusAndHeartbeats) {
   EXPECT_TRUE(in_order);
   EXPECT_TRUE(end) << "the stream of a finished mission ends with event: end";
   // Now it is finished: the same endpoint replays its log, as fast as possible.
-  const json m = WaitMission(*server_, id, [](const json& j) { return j["status"] == "completed"; }, 15.0);
+  const json m = WaitMission(
+      *server_, id, [](const json& j) { return j["status"] == "completed"; }, 15.0);
   ASSERT_EQ(m["status"], "completed") << m.dump();
   std::uint64_t replayed = 0;
   bool replay_end = false;
@@ -356,24 +380,23 @@ TEST_F(ServerApi, PendingMissionStreamsStatusAndHeartbeats) {
   EXPECT_GE(replayed, 45u);  // 2 s at 25 Hz = 50 batches (plus the tail until completion)
   // Last-Event-ID resumes the replay after that batch.
   std::uint64_t first_after = 0;
-  ReadSse(
-      *server_, "/api/v1/missions/" + id + "/telemetry?speed=0",
-      [&](const SseEvent& e) {
-        if (e.event == "telemetry") {
-          first_after = std::stoull(e.id);
-          return false;
-        }
-        return true;
-      },
-      20.0, {{"Last-Event-ID", "30"}});
+  ReadSse(*server_, "/api/v1/missions/" + id + "/telemetry?speed=0",
+          [&](const SseEvent& e) {
+            if (e.event == "telemetry") {
+              first_after = std::stoull(e.id);
+              return false;
+            }
+            return true;
+          },
+          20.0, {{"Last-Event-ID", "30"}});
   EXPECT_EQ(first_after, 31u);
 }
 
 TEST(ServerStart, RefusesANonLoopbackBindWithoutAToken) {
   const std::string dir = TestDir("bind_refused");
-  Proc p({Bin("mission_server/swarm_server"), "--bind", "0.0.0.0", "--port", "0", "--data-dir", dir + "/data",
-          "--no-dds"},
-         dir + "/server.log");
+  Proc p(
+      {Bin("mission_server/swarm_server"), "--bind", "0.0.0.0", "--port", "0", "--data-dir", dir + "/data", "--no-dds"},
+      dir + "/server.log");
   EXPECT_EQ(p.Wait(20.0), 2);
   EXPECT_NE(ReadText(dir + "/server.log").find("refusing"), std::string::npos);
   // With a token it starts.

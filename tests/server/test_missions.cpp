@@ -12,17 +12,15 @@
 #include <map>
 #include <set>
 
+#include "server_harness.hpp"  // after Eigen (see there)
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
 
-#include "server_harness.hpp"  // after Eigen (see there)
-
 namespace swarm::servertest {
 namespace {
-
 
 double IdealRms(const core::Mission& m, int id) {
   const sim::SimResult r = sim::Simulation(m, sim::SimOptions{}).Run();
@@ -83,10 +81,10 @@ std::vector<std::string> CheckBounds(const json& m, const std::string& file, boo
     const int samples = a["samples"].get<int>();
     const auto mi = misses.find(slot.id);
     const std::uint64_t missed_deadlines = mi != misses.end() ? mi->second : 0;
-    std::printf("%s agent %d: steady formation RMS %.2f mm (in-process ideal %.2f mm), %d samples, "
-                "%llu leader-deadline misses\n",
-                file.c_str(), slot.id, rms * 1e3, ideal * 1e3, samples,
-                static_cast<unsigned long long>(missed_deadlines));
+    std::printf(
+        "%s agent %d: steady formation RMS %.2f mm (in-process ideal %.2f mm), %d samples, "
+        "%llu leader-deadline misses\n",
+        file.c_str(), slot.id, rms * 1e3, ideal * 1e3, samples, static_cast<unsigned long long>(missed_deadlines));
     std::fflush(stdout);
     const std::string who = file + " agent " + std::to_string(slot.id) + ": ";
     // Tolerances from the DDS agents issue: <= 20 mm and within 2x the in-process ideal.
@@ -130,8 +128,8 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
       const Reply r = PostJson(*c, "/api/v1/missions", ReadText(Src("missions/" + file)));
       ASSERT_EQ(r.status, 201) << r.text;
       id = r.body["id"];
-      m = WaitMission(server, id, [](const json& j) { return j["status"] != "pending" && j["status"] != "running"; },
-                      120.0);
+      m = WaitMission(
+          server, id, [](const json& j) { return j["status"] != "pending" && j["status"] != "running"; }, 120.0);
       bool delivery_loss = false, stalled = false;
       SleepS(0.6);  // the agents' next announce (0.5 s) carries their counters at the end
       std::map<int, std::uint64_t> misses = DeadlineMisses(server);
@@ -140,7 +138,8 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
       if (missed.empty()) break;
       const std::uint64_t losses = LeaderLosses(server) - losses_before;
       if ((losses == 0 && !delivery_loss && !stalled) || attempt == 3) {
-        for (const auto& x : missed) ADD_FAILURE() << x << " (attempt " << attempt << ", leader losses " << losses << ")";
+        for (const auto& x : missed)
+          ADD_FAILURE() << x << " (attempt " << attempt << ", leader losses " << losses << ")";
         break;
       }
       std::printf("%s: bounds missed on a stalled flight (%llu leader losses reported%s%s); flying it again\n",
@@ -156,9 +155,7 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
     const Reply log = Get(*lc, "/api/v1/missions/" + id + "/log");
     ASSERT_EQ(log.status, 200);
     const std::string log_path = dir + "/" + id + ".swarmlog";
-    {
-      std::ofstream(log_path, std::ios::binary) << log.text;
-    }
+    { std::ofstream(log_path, std::ios::binary) << log.text; }
     flightlog::Reader reader(log_path);
     const flightlog::Header& h = reader.ReadHeader();
     EXPECT_EQ(h.agent_ids, mission.AgentIds());

@@ -44,8 +44,7 @@ std::string FlyThree(Server& server, Agents& agents, const std::string& name, do
   const std::string id = a.body["id"];
   const json running = WaitMission(
       server, id,
-      [t_min_s](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= t_min_s; },
-      30.0);
+      [t_min_s](const json& m) { return m["status"] == "running" && m.value("mission_time_s", 0.0) >= t_min_s; }, 30.0);
   if (running["status"] != "running") {
     ADD_FAILURE() << "mission " << id << " is not running: " << running.dump().substr(0, 1500);
     return "";
@@ -71,8 +70,8 @@ bool HistoryHas(const json& m, const std::string& status, const std::string& rea
 /// until Stop() (which deletes the writer: its instances are disposed, the agents gone).
 class FakeAnnouncer {
  public:
-  FakeAnnouncer(int domain, const std::string& name, std::vector<int> ids,
-                std::function<void(dds::AgentHealth&)> fill, double period_s) {
+  FakeAnnouncer(int domain, const std::string& name, std::vector<int> ids, std::function<void(dds::AgentHealth&)> fill,
+                double period_s) {
     dds::ParticipantOptions po;
     po.domain_id = domain;
     po.name = name;
@@ -153,7 +152,8 @@ TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletio
   EXPECT_EQ(after["status"], "running");
   EXPECT_EQ(Get(*c2, "/api/v1/missions/" + id_b).body["status"], "pending");
   // Tracked to completion.
-  const json done = WaitMission(server, id_a, [](const json& m) { return m["status"] != "running"; }, 40.0);
+  const json done = WaitMission(
+      server, id_a, [](const json& m) { return m["status"] != "running"; }, 40.0);
   EXPECT_EQ(done["status"], "completed") << done.dump().substr(0, 1500);
   EXPECT_TRUE(HistoryHas(done, "running", "resumed")) << done["history"].dump();
   EXPECT_TRUE(done["metrics"].is_object());
@@ -171,10 +171,13 @@ TEST(ServerRecovery, KillNineMidMissionThenTheRestartedServerTracksItToCompletio
   EXPECT_GT(after_restart, 500u);
   EXPECT_NE(std::find(fin.events.begin(), fin.events.end(), "server_restart"), fin.events.end());
   // The queued mission flies next.
-  const json done_b = WaitMission(server, id_b, [](const json& m) {
-    const std::string s = m["status"];
-    return s != "pending" && s != "running";
-  }, 30.0);
+  const json done_b = WaitMission(
+      server, id_b,
+      [](const json& m) {
+        const std::string s = m["status"];
+        return s != "pending" && s != "running";
+      },
+      30.0);
   EXPECT_EQ(done_b["status"], "completed") << done_b.dump().substr(0, 1500);
 }
 
@@ -188,7 +191,8 @@ TEST(ServerRecovery, AMissionNobodyFliesAnyMoreIsMarkedInterrupted) {
   server.Kill9();
   KillAgents(*agents);
   server.Start("server2");
-  const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
+  const json m = WaitMission(
+      server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
   EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
   EXPECT_TRUE(m["metrics"].is_object());  // from the samples recorded before the crash
   auto lc = server.Client(30.0);
@@ -226,14 +230,17 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   KillAgents(*agents);
 
   // Announces of agents 0-2 flying the mission, from this process: no state topic at all.
-  FakeAnnouncer fake(kDomain, "fake_announcer", {0, 1, 2}, [dds_id](dds::AgentHealth& h) {
-    h.host = "test";
-    h.role = h.agent_id == 0 ? core::AgentRole::kLeader : core::AgentRole::kFollower;
-    h.leader_id = 0;
-    h.status = core::AgentStatus::kFlying;
-    h.mission_id = dds_id;
-    h.mission_name = "recovery-d";
-  }, 0.2);
+  FakeAnnouncer fake(
+      kDomain, "fake_announcer", {0, 1, 2},
+      [dds_id](dds::AgentHealth& h) {
+        h.host = "test";
+        h.role = h.agent_id == 0 ? core::AgentRole::kLeader : core::AgentRole::kFollower;
+        h.leader_id = 0;
+        h.status = core::AgentStatus::kFlying;
+        h.mission_id = dds_id;
+        h.mission_name = "recovery-d";
+      },
+      0.2);
   server.Start("server2");
   std::this_thread::sleep_for(std::chrono::seconds(6));  // three recovery windows
   auto c2 = server.Client();
@@ -242,7 +249,8 @@ TEST(ServerRecovery, AnnouncedButSilentAgentsKeepItRecoveringUntilTheyLeave) {
   EXPECT_NE(ReadText(server.log()).find("announce that they fly it"), std::string::npos);
 
   fake.Stop();  // disposes the three announce instances: the agents are gone
-  const json m = WaitMission(server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
+  const json m = WaitMission(
+      server, id, [](const json& j) { return j["status"] != "running"; }, 20.0);
   EXPECT_EQ(m["status"], "interrupted") << m.dump().substr(0, 1500);
   EXPECT_TRUE(HistoryHas(m, "interrupted", "no agent was flying")) << m["history"].dump();
 }
@@ -256,10 +264,13 @@ TEST(ServerAnnounceBinding, ForgedAnnouncesAreDroppedAndARestartedAgentIsBelieve
   Server server(dir, kDomain, {"--announce-binding", "on"});
   Agents agents(dir, kDomain);
   const int pid1 = agents.Start(1).pid();
-  FakeAnnouncer forger(kDomain, "forger", {1, 5}, [](dds::AgentHealth& h) {
-    h.host = "forged";
-    h.pid = 4242;
-  }, 0.1);
+  FakeAnnouncer forger(
+      kDomain, "forger", {1, 5},
+      [](dds::AgentHealth& h) {
+        h.host = "forged";
+        h.pid = 4242;
+      },
+      0.1);
   auto c = server.Client();
   int forged = 0, polls = 0;
   // Polls until agent 1 is listed with `pid`, counting forged entries; true if it was.

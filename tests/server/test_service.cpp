@@ -176,7 +176,7 @@ TEST(MissionService, SubmitDispatchRunComplete) {
       last = e.id;
     }
   }
-  EXPECT_EQ(last, 25u);  // 1 s at 25 Hz
+  EXPECT_EQ(last, 25u);    // 1 s at 25 Hz
   EXPECT_GE(statuses, 2);  // running, completed
   // The flight log.
   flightlog::Reader rd(s.LogFile(id));

@@ -11,7 +11,6 @@
 namespace swarm::servertest {
 namespace {
 
-
 class ServerSse : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -51,13 +50,14 @@ TEST_F(ServerSse, FiftyClientsForSixtySecondsGetEveryBatchInOrderFast) {
   probe.join();
   const double p50 = Percentile(r.sample_latency_ms, 0.50), p99 = Percentile(r.sample_latency_ms, 0.99);
   const double f99 = Percentile(r.fanout_latency_ms, 0.99);
-  std::printf("%d clients x %.0f s: batches per client %llu..%llu (shortest span %.1f s, lowest rate %.2f Hz), gaps %llu, in order %d; publish-to-client latency "
-              "p50 %.1f ms p99 %.1f ms max %.1f ms (%zu samples); batch-to-client p99 %.1f ms; sse_clients gauge %s\n",
-              kClients, kDuration_s, static_cast<unsigned long long>(r.min_batches),
-              static_cast<unsigned long long>(r.max_batches), r.min_span_s, r.min_rate_hz,
-              static_cast<unsigned long long>(r.gaps),
-              r.clients_in_order, p50, p99, Percentile(r.sample_latency_ms, 1.0), r.sample_latency_ms.size(), f99,
-              gauge.c_str());
+  std::printf(
+      "%d clients x %.0f s: batches per client %llu..%llu (shortest span %.1f s, lowest rate %.2f Hz), gaps %llu, in "
+      "order %d; publish-to-client latency "
+      "p50 %.1f ms p99 %.1f ms max %.1f ms (%zu samples); batch-to-client p99 %.1f ms; sse_clients gauge %s\n",
+      kClients, kDuration_s, static_cast<unsigned long long>(r.min_batches),
+      static_cast<unsigned long long>(r.max_batches), r.min_span_s, r.min_rate_hz,
+      static_cast<unsigned long long>(r.gaps), r.clients_in_order, p50, p99, Percentile(r.sample_latency_ms, 1.0),
+      r.sample_latency_ms.size(), f99, gauge.c_str());
   EXPECT_EQ(r.http_errors, 0);
   EXPECT_EQ(r.clients_in_order, kClients);
   EXPECT_EQ(r.gaps, 0u);
@@ -85,14 +85,13 @@ TEST_F(ServerSse, LastEventIdResumesTheLiveStream) {
   ASSERT_GT(last, 0u);
   SleepS(1.0);  // 25 batches go by
   std::uint64_t first = 0;
-  ReadSse(
-      *server_, "/api/v1/telemetry",
-      [&](const SseEvent& e) {
-        if (e.event != "telemetry") return true;
-        first = std::stoull(e.id);
-        return false;
-      },
-      10.0, {{"Last-Event-ID", std::to_string(last)}});
+  ReadSse(*server_, "/api/v1/telemetry",
+          [&](const SseEvent& e) {
+            if (e.event != "telemetry") return true;
+            first = std::stoull(e.id);
+            return false;
+          },
+          10.0, {{"Last-Event-ID", std::to_string(last)}});
   EXPECT_EQ(first, last + 1);
 }
 

@@ -12,12 +12,11 @@
 // test's own namespace: they are unmounted by the fixture, and vanish with the process even if
 // it is killed. Labels: faults, integration.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sched.h>
 #include <sqlite3.h>
 #include <sys/mount.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <cerrno>
 #include <cstring>
@@ -188,7 +187,8 @@ TEST_F(StorageFaults, AFullDataDirRefusesNewMissionsWith503KeepsServingAndLosesN
   const Reply a = Submit(ShortMission(8.0));
   ASSERT_EQ(a.status, 201) << a.text;
   const std::string a_id = a.body["id"];
-  ASSERT_EQ(WaitMission(*server_, a_id, [](const json& m) { return m["status"] == "running"; }, 30.0)["status"],
+  ASSERT_EQ(WaitMission(
+                *server_, a_id, [](const json& m) { return m["status"] == "running"; }, 30.0)["status"],
             "running");
 
   // Fill the filesystem to the last byte.
@@ -243,7 +243,8 @@ TEST_F(StorageFaults, AFullDataDirRefusesNewMissionsWith503KeepsServingAndLosesN
   EXPECT_NE(m.find("\nswarm_storage_failures_total 1\n"), std::string::npos);
   const Reply b = Submit(ShortMission(2.0));
   EXPECT_EQ(b.status, 201) << b.text;
-  ASSERT_EQ(WaitMission(*server_, b.body["id"], [](const json& x) { return x["status"] == "completed"; }, 40.0)["status"],
+  ASSERT_EQ(WaitMission(
+                *server_, b.body["id"], [](const json& x) { return x["status"] == "completed"; }, 40.0)["status"],
             "completed");
   EXPECT_NE(ReadText(server_->log()).find("is writable again"), std::string::npos);
 
@@ -280,7 +281,8 @@ TEST_F(StorageFaults, AReadOnlyDataDirRefusesNewMissionsWith503KeepsServingAndLo
   StartSwarm();
   const Reply a = Submit(ShortMission(2.0));
   ASSERT_EQ(a.status, 201) << a.text;
-  ASSERT_EQ(WaitMission(*server_, a.body["id"], [](const json& x) { return x["status"] == "completed"; }, 40.0)["status"],
+  ASSERT_EQ(WaitMission(
+                *server_, a.body["id"], [](const json& x) { return x["status"] == "completed"; }, 40.0)["status"],
             "completed");
 
   // Read-only on top of the data directory: a read-only bind mount of it. (The tmpfs itself
@@ -307,14 +309,16 @@ TEST_F(StorageFaults, AReadOnlyDataDirRefusesNewMissionsWith503KeepsServingAndLo
   ASSERT_EQ(h["storage"]["status"], "ok") << h.dump();
   const Reply b = Submit(ShortMission(2.0));
   EXPECT_EQ(b.status, 201) << b.text;
-  ASSERT_EQ(WaitMission(*server_, b.body["id"], [](const json& x) { return x["status"] == "completed"; }, 40.0)["status"],
+  ASSERT_EQ(WaitMission(
+                *server_, b.body["id"], [](const json& x) { return x["status"] == "completed"; }, 40.0)["status"],
             "completed");
 
   // A server started on a read-only data directory stops with a message that says so.
   ASSERT_EQ(server_->Stop(10.0), 0);
   ASSERT_EQ(::mount(nullptr, data_.c_str(), nullptr, MS_REMOUNT | MS_RDONLY, "size=2m"), 0) << std::strerror(errno);
   {
-    Proc p({Bin("mission_server/swarm_server"), "--port", "0", "--data-dir", data_, "--no-dds"}, dir_ + "/ro-start.log");
+    Proc p({Bin("mission_server/swarm_server"), "--port", "0", "--data-dir", data_, "--no-dds"},
+           dir_ + "/ro-start.log");
     EXPECT_EQ(p.Wait(20.0), 1);
     const std::string log = ReadText(dir_ + "/ro-start.log");
     EXPECT_NE(log.find(data_ + " is read-only"), std::string::npos) << log;

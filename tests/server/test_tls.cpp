@@ -20,10 +20,12 @@ struct TestCert {
 
 TestCert MakeCert(const std::string& dir, const std::string& name) {
   TestCert c{dir + "/" + name + ".crt", dir + "/" + name + ".key"};
-  const std::string cmd = "openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
-                          "-subj /CN=swarm-test -addext subjectAltName=IP:127.0.0.1,DNS:localhost -keyout '" +
-                          c.key + "' -out '" + c.cert + "' >'" + dir + "/openssl-" + name + ".log' 2>&1";
-  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("openssl failed: " + ReadText(dir + "/openssl-" + name + ".log"));
+  const std::string cmd =
+      "openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
+      "-subj /CN=swarm-test -addext subjectAltName=IP:127.0.0.1,DNS:localhost -keyout '" +
+      c.key + "' -out '" + c.cert + "' >'" + dir + "/openssl-" + name + ".log' 2>&1";
+  if (std::system(cmd.c_str()) != 0)
+    throw std::runtime_error("openssl failed: " + ReadText(dir + "/openssl-" + name + ".log"));
   return c;
 }
 
@@ -38,8 +40,8 @@ std::unique_ptr<httplib::SSLClient> TlsClient(int port, const std::string& ca_fi
 
 /// Runs swarm_server with these arguments until it exits; its exit code and output.
 std::pair<int, std::string> RunToExit(const std::string& dir, const std::string& tag, std::vector<std::string> args) {
-  std::vector<std::string> argv = {Bin("mission_server/swarm_server"), "--port", "0", "--no-dds", "--data-dir",
-                                   dir + "/data-" + tag};
+  std::vector<std::string> argv = {
+      Bin("mission_server/swarm_server"), "--port", "0", "--no-dds", "--data-dir", dir + "/data-" + tag};
   argv.insert(argv.end(), args.begin(), args.end());
   Proc p(argv, dir + "/" + tag + ".log");
   const int rc = p.Wait(20.0);
@@ -64,8 +66,8 @@ TEST(ServerTls, HealthSseAndAuthOverHttpsAndPlainHttpIsRefused) {
   r = ToReply(c->Post("/api/v1/missions", ReadText(Src("missions/paper_mission1.json")), "application/json"));
   EXPECT_EQ(r.status, 401);
   EXPECT_EQ(r.body["error"]["code"], "missing_token");
-  r = ToReply(c->Post("/api/v1/missions", Bearer("s3cret"), ReadText(Src("missions/paper_mission1.json")),
-                      "application/json"));
+  r = ToReply(
+      c->Post("/api/v1/missions", Bearer("s3cret"), ReadText(Src("missions/paper_mission1.json")), "application/json"));
   EXPECT_EQ(r.status, 409) << r.text;  // authorized; no agents (--no-dds)
   EXPECT_EQ(r.body["error"]["code"], "agents_unavailable");
 
@@ -141,16 +143,21 @@ TEST(ServerTls, BadCertificateOrKeyFilesStopTheStartWithExitCode2AndNameTheFile)
   };
   const std::vector<Case> cases = {
       {"missing_cert", {"--tls-cert", missing, "--tls-key", good.key}, "cannot read --tls-cert " + missing},
-      {"missing_key", {"--tls-cert", good.cert, "--tls-key", dir + "/no-such.key"},
+      {"missing_key",
+       {"--tls-cert", good.cert, "--tls-key", dir + "/no-such.key"},
        "cannot read --tls-key " + dir + "/no-such.key"},
-      {"garbage_cert", {"--tls-cert", garbage, "--tls-key", good.key}, "--tls-cert " + garbage + " is not a PEM certificate"},
+      {"garbage_cert",
+       {"--tls-cert", garbage, "--tls-key", good.key},
+       "--tls-cert " + garbage + " is not a PEM certificate"},
       {"garbage_key", {"--tls-cert", good.cert, "--tls-key", garbage}, "--tls-key " + garbage + " is not"},
-      {"key_of_another_cert", {"--tls-cert", good.cert, "--tls-key", other.key},
+      {"key_of_another_cert",
+       {"--tls-cert", good.cert, "--tls-key", other.key},
        "--tls-key " + other.key + " is not the private key of the certificate " + good.cert},
       {"cert_without_key", {"--tls-cert", good.cert}, "--tls-cert and --tls-key go together"},
       {"key_without_cert", {"--tls-key", good.key}, "--tls-cert and --tls-key go together"},
       // TLS does not replace the token: a non-loopback bind still needs one.
-      {"no_token_off_loopback", {"--tls-cert", good.cert, "--tls-key", good.key, "--bind", "0.0.0.0"},
+      {"no_token_off_loopback",
+       {"--tls-cert", good.cert, "--tls-key", good.key, "--bind", "0.0.0.0"},
        "refusing to listen on 0.0.0.0 without a token"},
   };
   for (const Case& k : cases) {

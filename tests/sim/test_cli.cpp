@@ -39,9 +39,8 @@ std::string Slurp(const fs::path& p) {
 class SimCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("swarm_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("swarm_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -51,13 +50,11 @@ class SimCli : public ::testing::Test {
 };
 
 TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
-  const Result r =
-      RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "m1").string());
+  const Result r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "m1").string());
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* f :
-       {"metrics.json", "telemetry.csv", "mission.json", "config.json", "flight.swarmlog",
-        "plots/trajectories_3d.svg", "plots/formation_error.svg", "plots/position.svg",
-        "plots/attitude.svg", "plots/controls.svg", "plots/surfaces.svg"}) {
+  for (const char* f : {"metrics.json", "telemetry.csv", "mission.json", "config.json", "flight.swarmlog",
+                        "plots/trajectories_3d.svg", "plots/formation_error.svg", "plots/position.svg",
+                        "plots/attitude.svg", "plots/controls.svg", "plots/surfaces.svg"}) {
     EXPECT_TRUE(fs::exists(dir_ / "m1" / f)) << f;
   }
   EXPECT_NE(r.out.find("results: "), std::string::npos);
@@ -71,12 +68,11 @@ TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
 
 TEST_F(SimCli, TwoRunsAreByteIdenticalApartFromWallClockFields) {
   for (const char* sub : {"a", "b"}) {
-    const Result r =
-        RunSim("run " + missions_ + "paper_mission2.json -q --out " + (dir_ / sub).string());
+    const Result r = RunSim("run " + missions_ + "paper_mission2.json -q --out " + (dir_ / sub).string());
     ASSERT_EQ(r.code, 0) << r.out;
   }
-  for (const char* f : {"telemetry.csv", "flight.swarmlog", "mission.json", "config.json",
-                        "plots/trajectories_3d.svg", "plots/controls.svg"}) {
+  for (const char* f : {"telemetry.csv", "flight.swarmlog", "mission.json", "config.json", "plots/trajectories_3d.svg",
+                        "plots/controls.svg"}) {
     EXPECT_TRUE(Slurp(dir_ / "a" / f) == Slurp(dir_ / "b" / f)) << f;
   }
   auto strip = [](nlohmann::json j) {
@@ -89,28 +85,23 @@ TEST_F(SimCli, TwoRunsAreByteIdenticalApartFromWallClockFields) {
 }
 
 TEST_F(SimCli, InvalidMissionNamesThePathAndWritesNothing) {
-  std::ofstream(dir_ / "bad.json")
-      << R"({"version":1,"duration_s":30,"trajectory":{"type":"spiral"},
+  std::ofstream(dir_ / "bad.json") << R"({"version":1,"duration_s":30,"trajectory":{"type":"spiral"},
     "formation":{"slots":[{"id":1,"distance_m":2,"angle_rad":1.0},{"id":1,"distance_m":4,"angle_rad":1.0}]}})";
-  const Result r =
-      RunSim("run " + (dir_ / "bad.json").string() + " --out " + (dir_ / "out").string());
+  const Result r = RunSim("run " + (dir_ / "bad.json").string() + " --out " + (dir_ / "out").string());
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("/formation/slots/1/id"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
 TEST_F(SimCli, BadFlagsAreRejectedClearly) {
-  Result r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() +
-                    " --loss 1.5");
+  Result r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --loss 1.5");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("loss"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "o"));
-  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() +
-             " --kill 7@3");
+  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --kill 7@3");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("agent 7"), std::string::npos) << r.out;
-  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() +
-             " --controller pid");
+  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --controller pid");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("pid"), std::string::npos) << r.out;
   r = RunSim("fly");

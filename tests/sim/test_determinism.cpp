@@ -39,8 +39,7 @@ core::Mission GustyMission() {
 
 bool SameBits(const core::AgentSample& a, const core::AgentSample& b) {
   auto eq = [](const auto& x, const auto& y) {
-    return std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) ==
-           0;
+    return std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
   };
   return a.t_s == b.t_s && eq(a.p_W, b.p_W) && eq(a.v_W, b.v_W) && eq(a.euler_rad, b.euler_rad) &&
          eq(a.rotor_rad_s, b.rotor_rad_s) && eq(a.u, b.u) && a.status == b.status;

@@ -132,8 +132,7 @@ TEST(LeaderLoss, PromoteReformsOnTheNextFollower) {
   double worst_after = 0.0;
   bool saw_promoted_leader = false;
   for (const auto& rec : r.recording.records) {
-    if (rec.s.agent_id == promoted && rec.s.role == core::AgentRole::kLeader)
-      saw_promoted_leader = true;
+    if (rec.s.agent_id == promoted && rec.s.role == core::AgentRole::kLeader) saw_promoted_leader = true;
     if (rec.s.agent_id == other && rec.s.t_s >= 22.0) {
       EXPECT_EQ(rec.s.leader_id, promoted);
       worst_after = std::max(worst_after, rec.true_error_m.norm());
@@ -164,9 +163,8 @@ TEST(LeaderLoss, HoverAndLandDoWhatTheySay) {
     for (auto it = r.recording.records.rbegin(); it != r.recording.records.rend(); ++it) {
       if (it->s.agent_id == m.slots[0].id) {
         p_end = it->s.p_W;
-        EXPECT_EQ(it->s.status, policy == core::LeaderLossPolicy::kHover
-                                    ? core::AgentStatus::kHovering
-                                    : core::AgentStatus::kLanded);
+        EXPECT_EQ(it->s.status,
+                  policy == core::LeaderLossPolicy::kHover ? core::AgentStatus::kHovering : core::AgentStatus::kLanded);
         break;
       }
     }
@@ -195,8 +193,7 @@ TEST(Compare, SignChattersAndTheBoundaryLayerRemovesIt) {
   EXPECT_LT(sat->metrics.rms_m, sign->metrics.rms_m);
   // The default controller tracks the spiral within 10 mm.
   for (const auto& r : rows) {
-    if (r.controller.type == core::ControllerType::kNtst &&
-        r.controller.switching == core::Switching::kSat) {
+    if (r.controller.type == core::ControllerType::kNtst && r.controller.switching == core::Switching::kSat) {
       EXPECT_LE(r.metrics.rms_m, 0.010);
     }
   }
@@ -207,8 +204,7 @@ TEST(Compare, PaperGainsFailForNtsmAndStPositionLoops) {
   const auto rows = RunCompare(core::GainSet::kPaper);
   for (const auto& r : rows) {
     if (r.controller.switching != core::Switching::kSat) continue;
-    if (r.controller.type == core::ControllerType::kNtsm ||
-        r.controller.type == core::ControllerType::kSt) {
+    if (r.controller.type == core::ControllerType::kNtsm || r.controller.type == core::ControllerType::kSt) {
       EXPECT_GT(r.metrics.rms_m, 0.5) << core::ToString(r.controller.type);
       EXPECT_GT(r.metrics.rotor_saturation_fraction, 0.5) << core::ToString(r.controller.type);
     }

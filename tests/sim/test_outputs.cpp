@@ -106,11 +106,9 @@ FlightRecording TestRecording() {
       s.yaw_rate_rad_s = 0.01;
       s.omega_B_rad_s = Vec3(0.2 * std::cos(2 * t), 0.2 * std::sin(2 * t), a);
       s.rotor_rad_s = Vec4(400.0 + a, 401.0, 402.0 + std::sin(t), 403.0);
-      s.u =
-          Vec4(31.4 + std::sin(10 * t), 0.1 * std::sin(50 * t), -0.1 * std::cos(50 * t), 0.01 * a);
+      s.u = Vec4(31.4 + std::sin(10 * t), 0.1 * std::sin(50 * t), -0.1 * std::cos(50 * t), 0.01 * a);
       s.euler_cmd_rad = s.euler_rad * 1.01;
-      for (std::size_t i = 0; i < 6; ++i)
-        s.surface[i] = std::exp(-t) * std::sin(t + static_cast<double>(i));
+      for (std::size_t i = 0; i < 6; ++i) s.surface[i] = std::exp(-t) * std::sin(t + static_cast<double>(i));
       s.p_ref_W = s.p_W + Vec3(0.01, -0.02, 0.03) * std::exp(-t);
       s.error_m = s.p_W - s.p_ref_W;
       s.rotor_saturated = k % 17 == 0;
@@ -187,8 +185,7 @@ bool NoTempFiles(const fs::path& dir) {
         if (stack.empty()) root_closed = true;
       } else {
         const std::string name = tag.substr(0, tag.find_first_of(" \n/"));
-        if (stack.empty() && name != "svg")
-          return ::testing::AssertionFailure() << "root is " << name;
+        if (stack.empty() && name != "svg") return ::testing::AssertionFailure() << "root is " << name;
         if (tag.back() != '/') stack.push_back(name);
       }
       i = j + 1;
@@ -217,8 +214,7 @@ std::size_t Count(const std::string& s, const std::string& what) {
 /// Number of points of every polyline.
 std::vector<std::size_t> PolylinePoints(const std::string& s) {
   std::vector<std::size_t> out;
-  for (std::size_t p = s.find("<polyline"); p != std::string::npos;
-       p = s.find("<polyline", p + 1)) {
+  for (std::size_t p = s.find("<polyline"); p != std::string::npos; p = s.find("<polyline", p + 1)) {
     const std::size_t a = s.find("points=\"", p) + 8;
     const std::size_t b = s.find('"', a);
     const std::string pts = s.substr(a, b - a);
@@ -242,10 +238,8 @@ TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
   const auto& cols = swarm::flightlog::CsvColumns();
   EXPECT_EQ(Split(lines[0], ','), cols);
   EXPECT_EQ(cols.size(), 53U);
-  for (const char* c :
-       {"t_s", "p_x_m", "v_z_m_s", "a_ref_y_m_s2", "psi_rad", "omega_b_x_rad_s", "rotor4_rad_s",
-        "u1_n", "u4_n_m", "theta_cmd_rad", "s_psi", "p_ref_z_m", "true_error_x_m", "mission_id",
-        "stamp_ns"}) {
+  for (const char* c : {"t_s", "p_x_m", "v_z_m_s", "a_ref_y_m_s2", "psi_rad", "omega_b_x_rad_s", "rotor4_rad_s", "u1_n",
+                        "u4_n_m", "theta_cmd_rad", "s_psi", "p_ref_z_m", "true_error_x_m", "mission_id", "stamp_ns"}) {
     EXPECT_NE(std::find(cols.begin(), cols.end(), c), cols.end()) << c;
   }
 
@@ -392,8 +386,7 @@ TEST(Outputs, SimulatedFlightEndToEnd) {
   swarm::sim::WriteFlightLogFile(rec, dir.path() / "flight.swarmlog");
   const auto names = swarm::sim::WritePlots(rec, dir.path() / "plots");
   EXPECT_EQ(Split(ReadAll(dir.path() / "telemetry.csv"), '\n').size(), rec.records.size() + 2);
-  EXPECT_EQ(swarm::sim::ReadRecording(dir.path() / "flight.swarmlog").records.size(),
-            rec.records.size());
+  EXPECT_EQ(swarm::sim::ReadRecording(dir.path() / "flight.swarmlog").records.size(), rec.records.size());
   for (const std::string& name : names) {
     SCOPED_TRACE(name);
     EXPECT_TRUE(WellFormedSvg(ReadAll(dir.path() / "plots" / name)));

@@ -25,15 +25,14 @@ std::vector<std::string> MakeColumns() {
   for (const char* a : {"phi_rad", "theta_rad", "psi_rad", "yaw_rate_rad_s"}) c.emplace_back(a);
   vec3("omega_b", "rad_s");
   for (int i = 1; i <= 4; ++i) c.push_back("rotor" + std::to_string(i) + "_rad_s");
-  for (const char* a : {"u1_n", "u2_n", "u3_n", "u4_n_m", "phi_cmd_rad", "theta_cmd_rad",
-                        "psi_cmd_rad", "s_x", "s_y", "s_z", "s_phi", "s_theta", "s_psi"}) {
+  for (const char* a : {"u1_n", "u2_n", "u3_n", "u4_n_m", "phi_cmd_rad", "theta_cmd_rad", "psi_cmd_rad", "s_x", "s_y",
+                        "s_z", "s_phi", "s_theta", "s_psi"}) {
     c.emplace_back(a);
   }
   vec3("p_ref", "m");
   vec3("error", "m");
   vec3("true_error", "m");
-  for (const char* a :
-       {"rotor_saturated", "u_saturated", "leader_samples_rejected", "mission_id", "stamp_ns"}) {
+  for (const char* a : {"rotor_saturated", "u_saturated", "leader_samples_rejected", "mission_id", "stamp_ns"}) {
     c.emplace_back(a);
   }
   return c;
@@ -157,8 +156,7 @@ class RowParser {
   [[noreturn]] void Fail(const std::string& what) const {
     const auto& cols = CsvColumns();
     const std::string col = column_ >= 1 && column_ <= cols.size() ? cols[column_ - 1] : "?";
-    throw std::runtime_error(std::string(name_) + ":" + std::to_string(lineno_) + ": column " +
-                             col + ": " + what);
+    throw std::runtime_error(std::string(name_) + ":" + std::to_string(lineno_) + ": column " + col + ": " + what);
   }
 
   std::string_view line_;

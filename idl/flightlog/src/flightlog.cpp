@@ -69,8 +69,7 @@ void HeaderToProto(const Header& h, pb::Header& out) {
   out.set_log_period_s(h.log_period_s);
   for (const int id : h.agent_ids) {
     if (id < 0 || id > kMaxAgentId) {
-      throw std::invalid_argument("flight log: agent id " + std::to_string(id) +
-                                  " outside 0..65535");
+      throw std::invalid_argument("flight log: agent id " + std::to_string(id) + " outside 0..65535");
     }
     out.add_agent_ids(static_cast<std::uint32_t>(id));
   }
@@ -81,9 +80,8 @@ Header HeaderFromProto(const pb::Header& in, std::uint64_t offset) {
   Header h;
   h.format_version = in.format_version();
   if (h.format_version != kFormatVersion) {
-    throw FlightLogError("unsupported flight log format_version " +
-                             std::to_string(h.format_version) + " (this reader knows " +
-                             std::to_string(kFormatVersion) + ")",
+    throw FlightLogError("unsupported flight log format_version " + std::to_string(h.format_version) +
+                             " (this reader knows " + std::to_string(kFormatVersion) + ")",
                          offset);
   }
   h.mission_json = in.mission_json();
@@ -149,8 +147,7 @@ Walk WalkMessage(const std::uint8_t* p, std::size_t n, const Descriptor* d, int 
     if (number == 0 || number > static_cast<std::uint64_t>(FieldDescriptor::kMaxNumber)) {
       return Walk::kBad;
     }
-    const FieldDescriptor* f =
-        d != nullptr ? d->FindFieldByNumber(static_cast<int>(number)) : nullptr;
+    const FieldDescriptor* f = d != nullptr ? d->FindFieldByNumber(static_cast<int>(number)) : nullptr;
     const int expected = f != nullptr ? WireTypeOf(*f) : wire;
     if (wire != expected && !(f != nullptr && f->is_packable() && wire == 2)) return Walk::kBad;
     std::uint64_t v = 0;
@@ -172,9 +169,7 @@ Walk WalkMessage(const std::uint8_t* p, std::size_t n, const Descriptor* d, int 
         const auto len = static_cast<std::size_t>(v);
         if (n - i < len) {
           if (!sub) return Walk::kPartial;
-          return WalkMessage(p + i, n - i, f->message_type(), depth + 1) == Walk::kBad
-                     ? Walk::kBad
-                     : Walk::kPartial;
+          return WalkMessage(p + i, n - i, f->message_type(), depth + 1) == Walk::kBad ? Walk::kBad : Walk::kPartial;
         }
         if (sub && WalkMessage(p + i, len, f->message_type(), depth + 1) != Walk::kComplete) {
           return Walk::kBad;
@@ -211,9 +206,7 @@ std::size_t PutVarint32(std::uint32_t v, std::array<char, 5>& out) {
 }  // namespace
 
 FlightLogError::FlightLogError(const std::string& message, std::uint64_t offset)
-    : std::runtime_error("flight log: " + message + " (byte offset " + std::to_string(offset) +
-                         ")"),
-      offset_(offset) {}
+    : std::runtime_error("flight log: " + message + " (byte offset " + std::to_string(offset) + ")"), offset_(offset) {}
 
 // --- Conversions ------------------------------------------------------------------------
 
@@ -249,8 +242,7 @@ void ToProto(const core::AgentSample& s, const core::Vec3* true_error_m, pb::Sta
 
 namespace {
 
-core::AgentSample SampleFromProto(const pb::StateSample& in,
-                                  std::optional<core::Vec3>* true_error_m) {
+core::AgentSample SampleFromProto(const pb::StateSample& in, std::optional<core::Vec3>* true_error_m) {
   core::AgentSample s;
   if (in.agent_id() > kMaxAgentId) {
     throw BadSample("state sample agent_id " + std::to_string(in.agent_id()) + " outside 0..65535");
@@ -277,8 +269,7 @@ core::AgentSample SampleFromProto(const pb::StateSample& in,
   s.u = core::Vec4(in.u1_n(), in.u2_n(), in.u3_n(), in.u4_n_m());
   s.euler_cmd_rad = GetVec<3>(in.euler_cmd_rad(), "euler_cmd_rad");
   const Eigen::Matrix<double, 6, 1> surf = GetVec<6>(in.surfaces(), "surfaces");
-  for (std::size_t i = 0; i < s.surface.size(); ++i)
-    s.surface[i] = surf[static_cast<Eigen::Index>(i)];
+  for (std::size_t i = 0; i < s.surface.size(); ++i) s.surface[i] = surf[static_cast<Eigen::Index>(i)];
   s.p_ref_W = GetVec<3>(in.p_ref_m(), "p_ref_m");
   s.error_m = GetVec<3>(in.error_m(), "error_m");
   std::optional<core::Vec3> te;
@@ -321,8 +312,7 @@ struct Writer::Impl {
   void Put(const google::protobuf::MessageLite& m) {
     const std::size_t size = m.ByteSizeLong();
     if (size > kMaxMessageBytes) {
-      throw std::invalid_argument("flight log: message of " + std::to_string(size) +
-                                  " bytes exceeds the limit");
+      throw std::invalid_argument("flight log: message of " + std::to_string(size) + " bytes exceeds the limit");
     }
     std::array<char, 5> prefix{};
     const std::size_t np = PutVarint32(static_cast<std::uint32_t>(size), prefix);
@@ -435,8 +425,7 @@ struct Reader::Impl {
         return Got::kTruncated;  // every prefix byte so far had its continuation bit set
       }
       const auto b = static_cast<std::uint32_t>(c);
-      if (np == 4 && b > 0x0Fu)
-        throw FlightLogError("message size prefix overflows 32 bits", start);
+      if (np == 4 && b > 0x0Fu) throw FlightLogError("message size prefix overflows 32 bits", start);
       size |= (b & 0x7Fu) << (7 * np);
       if ((b & 0x80u) == 0) {
         ++np;
@@ -452,9 +441,8 @@ struct Reader::Impl {
     if (got < size) {
       const auto* p = reinterpret_cast<const std::uint8_t*>(buf.data());
       if (WalkMessage(p, got, type, 0) == Walk::kBad) {
-        throw FlightLogError(
-            "corrupt message (not a " + type->name() + " prefix) at the end of " + path.string(),
-            start);
+        throw FlightLogError("corrupt message (not a " + type->name() + " prefix) at the end of " + path.string(),
+                             start);
       }
       return Got::kTruncated;
     }

@@ -17,7 +17,7 @@ namespace swarm::dds {
 struct AgentOptions {
   int agent_id = 0;
   Mode mode = Mode::kRealtime;
-  double rate_hz = 100.0;          ///< state publish rate = loop wake rate (real time)
+  double rate_hz = 100.0;  ///< state publish rate = loop wake rate (real time)
   /// Leader deadline, in publish periods: a follower whose leader estimate is older holds where
   /// it is (docs/agents.md "Leader loss").
   int deadline_periods = 3;

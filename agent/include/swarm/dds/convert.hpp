@@ -24,8 +24,7 @@ std::optional<Mode> FromIdl(idl::AgentMode m);
 
 /// A core sample on the wire. mission_id and stamp_ns belong to the transport, not to the
 /// sample. Writes into `out` so that the loop does not allocate.
-void ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns,
-           idl::AgentState& out);
+void ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns, idl::AgentState& out);
 idl::AgentState ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns);
 /// Wire -> core; nullopt if an enum field is out of range. Numbers are copied as they are:
 /// non-finite or implausible values are for core's LeaderEstimator to reject and count.

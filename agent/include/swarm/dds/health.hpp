@@ -26,14 +26,14 @@ struct AgentHealth {
   std::uint64_t mission_id = 0;  ///< 0: no mission
   std::string mission_name;
   double mission_time_s = 0.0;
-  std::int64_t stamp_ns = 0;  ///< CLOCK_REALTIME when written
-  bool ready = false;         ///< lockstep: holds the mission and waits for frames
+  std::int64_t stamp_ns = 0;         ///< CLOCK_REALTIME when written
+  bool ready = false;                ///< lockstep: holds the mission and waits for frames
   std::uint64_t lockstep_frame = 0;  ///< frames completed
 
   std::uint64_t steps = 0;
-  std::uint64_t loop_overruns = 0;       ///< wakes later than one publish period
-  std::uint64_t deadline_misses = 0;     ///< wakes whose leader sample was older than the deadline
-  std::uint64_t dds_deadline_missed = 0; ///< requested-deadline-missed total of the leader reader
+  std::uint64_t loop_overruns = 0;        ///< wakes later than one publish period
+  std::uint64_t deadline_misses = 0;      ///< wakes whose leader sample was older than the deadline
+  std::uint64_t dds_deadline_missed = 0;  ///< requested-deadline-missed total of the leader reader
   std::uint64_t leader_samples_received = 0;
   std::uint32_t leader_accepted = 0;
   std::uint32_t leader_non_finite = 0;

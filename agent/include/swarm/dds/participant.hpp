@@ -5,16 +5,6 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
-#include <map>
-#include <memory>
-#include <mutex>
-#include <optional>
-#include <stdexcept>
-#include <string>
-#include <string_view>
-#include <vector>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -26,6 +16,15 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "swarm/dds/qos.hpp"
 #include "swarm/idl/swarmPubSubTypes.h"
@@ -141,8 +140,8 @@ class Participant {
   int participant_id_ = -1;
   std::vector<int> skipped_ids_;
   bool have_profiles_ = false;
-  bool shm_ = true;  ///< the shared-memory transport is in use
-  bool secure_ = false;  ///< DDS Security plugins configured
+  bool shm_ = true;           ///< the shared-memory transport is in use
+  bool secure_ = false;       ///< DDS Security plugins configured
   std::string profile_text_;  ///< to know which profile names the file defines
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
@@ -186,13 +185,32 @@ class Checked : public Generated {
     }
   }
 };
-template <typename T> struct PubSubOf;
-template <> struct PubSubOf<idl::AgentState> { using type = Checked<idl::AgentStatePubSubType>; };
-template <> struct PubSubOf<idl::AgentAnnounce> { using type = Checked<idl::AgentAnnouncePubSubType>; };
-template <> struct PubSubOf<idl::MissionSpec> { using type = Checked<idl::MissionSpecPubSubType>; };
-template <> struct PubSubOf<idl::Command> { using type = Checked<idl::CommandPubSubType>; };
-template <> struct PubSubOf<idl::ClockFrame> { using type = Checked<idl::ClockFramePubSubType>; };
-template <> struct PubSubOf<idl::ClockAck> { using type = Checked<idl::ClockAckPubSubType>; };
+template <typename T>
+struct PubSubOf;
+template <>
+struct PubSubOf<idl::AgentState> {
+  using type = Checked<idl::AgentStatePubSubType>;
+};
+template <>
+struct PubSubOf<idl::AgentAnnounce> {
+  using type = Checked<idl::AgentAnnouncePubSubType>;
+};
+template <>
+struct PubSubOf<idl::MissionSpec> {
+  using type = Checked<idl::MissionSpecPubSubType>;
+};
+template <>
+struct PubSubOf<idl::Command> {
+  using type = Checked<idl::CommandPubSubType>;
+};
+template <>
+struct PubSubOf<idl::ClockFrame> {
+  using type = Checked<idl::ClockFramePubSubType>;
+};
+template <>
+struct PubSubOf<idl::ClockAck> {
+  using type = Checked<idl::ClockAckPubSubType>;
+};
 }  // namespace detail
 
 /// A data writer of T on one topic; deleted (before the participant) by the destructor.
@@ -241,8 +259,8 @@ template <typename T>
 class Reader {
  public:
   using OnSample = std::function<void(const T& data, const eprosima::fastdds::dds::SampleInfo& info)>;
-  Reader(Participant& p, const std::string& topic, std::string_view profile, const ReaderQos& qos,
-         OnSample on_sample, EndpointEvents events = {});
+  Reader(Participant& p, const std::string& topic, std::string_view profile, const ReaderQos& qos, OnSample on_sample,
+         EndpointEvents events = {});
   ~Reader();
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -296,8 +314,8 @@ class Reader {
 // ---- implementation ----
 
 template <typename T>
-Writer<T>::Writer(Participant& p, const std::string& topic, std::string_view profile,
-                  const WriterQos& qos, EndpointEvents events)
+Writer<T>::Writer(Participant& p, const std::string& topic, std::string_view profile, const WriterQos& qos,
+                  EndpointEvents events)
     : p_(p), listener_(std::move(events)) {
   auto* t = p.GetTopic<typename detail::PubSubOf<T>::type>(topic);
   writer_ = p.publisher()->create_datawriter(t, p.WriterQosFor(profile, qos), &listener_,
@@ -325,8 +343,8 @@ bool Writer<T>::WaitForAcks(double timeout_s) {
 }
 
 template <typename T>
-Reader<T>::Reader(Participant& p, const std::string& topic, std::string_view profile,
-                  const ReaderQos& qos, OnSample on_sample, EndpointEvents events)
+Reader<T>::Reader(Participant& p, const std::string& topic, std::string_view profile, const ReaderQos& qos,
+                  OnSample on_sample, EndpointEvents events)
     : p_(p), listener_(std::move(on_sample), std::move(events)) {
   auto* t = p.GetTopic<typename detail::PubSubOf<T>::type>(topic);
   reader_ = p.subscriber()->create_datareader(t, p.ReaderQosFor(profile, qos), &listener_,

@@ -3,11 +3,10 @@
 // defining a profile of the same name (kProfile* below).
 #pragma once
 
-#include <string>
-#include <string_view>
-
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <string>
+#include <string_view>
 
 #include "swarm/dds/health.hpp"
 

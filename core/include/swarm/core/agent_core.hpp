@@ -20,8 +20,8 @@
 namespace swarm::core {
 
 struct AgentConfig {
-  double dt_s = 0.001;            ///< control period (= RK4 step h, MATH.md §5 numerics)
-  int plant_substeps = 1;         ///< RK4 steps per control period
+  double dt_s = 0.001;     ///< control period (= RK4 step h, MATH.md §5 numerics)
+  int plant_substeps = 1;  ///< RK4 steps per control period
   /// Leader supervision (hold at the deadline, commit at deadline + lease or on lost
   /// liveliness, the first-sample grace; LeaderSupervisor). The defaults are the simulator's:
   /// no hold stage, the loss committed at 0.1 s; the DDS agent sets its deadline and lease.

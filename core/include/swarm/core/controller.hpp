@@ -108,8 +108,7 @@ struct FlightDebug {
 /// Position loop -> attitude references -> attitude loop -> mixer. MATH.md §4-5.
 class FlightController {
  public:
-  FlightController(const QuadrotorParams& nominal, const ControllerConfig& cfg,
-                   const CommandLimits& limits = {});
+  FlightController(const QuadrotorParams& nominal, const ControllerConfig& cfg, const CommandLimits& limits = {});
   /// Starts the command filters at the measured attitude and clears integrators.
   void Reset(const PlantVector& x);
   /// One control period (zero-order hold), x is the measured state.

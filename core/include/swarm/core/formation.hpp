@@ -33,8 +33,7 @@ SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& offset_m, double dz_m
 class FormationLaw {
  public:
   FormationLaw() = default;
-  FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m,
-               double dz_m);
+  FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m, double dz_m);
   /// Starts the virtual follower at the follower's own position and yaw, with s(0) = 0.
   void Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader);
   /// One control period: returns the follower's position/yaw reference.

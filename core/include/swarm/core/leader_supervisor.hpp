@@ -44,8 +44,8 @@ std::string_view ToString(LeaderLossCause c);
 
 /// A committed loss, for health and logs.
 struct LeaderLossEvent {
-  double t_s = 0.0;              ///< the control step that committed it
-  double hold_t_s = 0.0;         ///< the first step that no longer flew the estimate (the hold), or t_s
+  double t_s = 0.0;               ///< the control step that committed it
+  double hold_t_s = 0.0;          ///< the first step that no longer flew the estimate (the hold), or t_s
   double last_sample_t_s = -1.0;  ///< the newest accepted leader sample (-1: none)
   int lost_leader = -1;
   LeaderLossCause cause = LeaderLossCause::kNone;

@@ -23,7 +23,7 @@ struct AgentMetrics {
   double rotor_saturation_fraction = 0.0;           ///< over the whole flight
   double rotor_saturation_after_1s_fraction = 0.0;  ///< for t >= 1 s
   std::array<double, 4> control_tv_per_s{};         ///< U1, u2, u3 [N/s], u4 [N m/s], steady window
-  double attitude_rms_rad = 0.0;  ///< steady-window RMS of |(phi - phi_c, theta - theta_c)|
+  double attitude_rms_rad = 0.0;                    ///< steady-window RMS of |(phi - phi_c, theta - theta_c)|
   std::uint64_t samples = 0;
 };
 

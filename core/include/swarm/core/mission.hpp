@@ -21,8 +21,8 @@ namespace swarm::core {
 
 inline constexpr int kMaxAgents = 256;  ///< leader + followers
 inline constexpr int kMaxWaypoints = 10000;
-inline constexpr double kMaxCoordinate_m = 1e4;  ///< |every position coordinate| limit
-inline constexpr double kMinSeparation_m = 0.3;  ///< between slots, and between start points
+inline constexpr double kMaxCoordinate_m = 1e4;                            ///< |every position coordinate| limit
+inline constexpr double kMinSeparation_m = 0.3;                            ///< between slots, and between start points
 inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< ParseMissionText
 /// ParseMissionText: JSON values (scalars, arrays and objects) in one text. A mission with
 /// kMaxWaypoints waypoints and kMaxAgents agents has about 63000.

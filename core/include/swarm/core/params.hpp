@@ -19,9 +19,7 @@ struct QuadrotorParams {
   double t_act_s = 0.02;            ///< rotor first-order lag (2.28), MATH §2
   double omega_max_rad_s = 631.95;  ///< 4 c_T omega_max^2 = 50 N, MATH §2
 
-  [[nodiscard]] double HoverRotorSpeed() const {
-    return std::sqrt(mass_kg * g_m_s2 / (4.0 * c_t_N_s2));
-  }
+  [[nodiscard]] double HoverRotorSpeed() const { return std::sqrt(mass_kg * g_m_s2 / (4.0 * c_t_N_s2)); }
 };
 
 /// Command limits, MATH.md §3.

@@ -57,9 +57,8 @@ Mat3 RotationZYX(const Vec3& euler_rad);
 
 /// Time derivative of the plant. omega_ref are rotor speed commands (already in
 /// [0, omega_max]); wind_W is V_w at this time, applied as `wind.mode` says. MATH.md §2.
-PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x,
-                            const Vec4& omega_ref_rad_s, const Vec3& wind_W,
-                            const WindParams& wind);
+PlantVector PlantDerivative(const QuadrotorParams& prm, const PlantVector& x, const Vec4& omega_ref_rad_s,
+                            const Vec3& wind_W, const WindParams& wind);
 
 /// Rotor forces: [U1, tau_phi, tau_theta, tau_psi] and the residual speed Omega (2.23)-(2.27).
 Vec4 RotorWrench(const QuadrotorParams& prm, const Vec4& rotor_rad_s);

@@ -64,8 +64,9 @@ class FormationMetrics {
     std::size_t index = 0;  ///< into metrics_
     const core::SlotSpec* slot = nullptr;
     std::int64_t last_seq = -1;
-    std::deque<core::LeaderPoint> history;       ///< the last ~2 s, for followers of this agent
-    std::deque<std::pair<core::AgentSample, std::int64_t>> waiting;  ///< follower samples (and stamps) waiting for their leader
+    std::deque<core::LeaderPoint> history;  ///< the last ~2 s, for followers of this agent
+    std::deque<std::pair<core::AgentSample, std::int64_t>>
+        waiting;  ///< follower samples (and stamps) waiting for their leader
   };
 
   void Drain(Agent& follower, bool force, std::vector<ProcessedSample>& out);

@@ -14,17 +14,17 @@ namespace swarm::server {
 
 struct HttpOptions {
   std::string bind = "127.0.0.1";
-  int port = 8080;                  ///< 0: any free port (see HttpApi::port())
-  std::string token;                ///< bearer token; empty: no auth (loopback only)
-  bool auth_reads = false;          ///< also require the token for GET endpoints
+  int port = 8080;                                    ///< 0: any free port (see HttpApi::port())
+  std::string token;                                  ///< bearer token; empty: no auth (loopback only)
+  bool auth_reads = false;                            ///< also require the token for GET endpoints
   std::size_t max_body_bytes = std::size_t{4} << 20;  ///< larger bodies: 413
-  std::string web_dir;              ///< static files at "/"; empty or missing: a small index page
-  double heartbeat_s = 5.0;         ///< SSE comment when nothing else was sent for this long
-  int threads = 256;                ///< connection threads (each SSE client holds one)
-  int max_sse_clients = 200;        ///< more: 503
+  std::string web_dir;                                ///< static files at "/"; empty or missing: a small index page
+  double heartbeat_s = 5.0;                           ///< SSE comment when nothing else was sent for this long
+  int threads = 256;                                  ///< connection threads (each SSE client holds one)
+  int max_sse_clients = 200;                          ///< more: 503
   double read_timeout_s = 10.0;
-  std::string tls_cert;             ///< PEM certificate (chain); with tls_key: HTTPS (docs/server.md "TLS")
-  std::string tls_key;              ///< PEM private key of tls_cert
+  std::string tls_cert;  ///< PEM certificate (chain); with tls_key: HTTPS (docs/server.md "TLS")
+  std::string tls_key;   ///< PEM private key of tls_cert
 };
 
 /// true for 127.0.0.0/8, ::1 and "localhost".

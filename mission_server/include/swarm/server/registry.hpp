@@ -31,9 +31,9 @@ std::optional<MissionStatus> ParseMissionStatus(std::string_view s);
 bool IsFinal(MissionStatus s);
 
 struct MissionRecord {
-  std::string id;          ///< "m-000001": server-assigned, never reused
-  std::int64_t seq = 0;    ///< submission order
-  std::string name;        ///< the mission's name
+  std::string id;        ///< "m-000001": server-assigned, never reused
+  std::int64_t seq = 0;  ///< submission order
+  std::string name;      ///< the mission's name
   MissionStatus status = MissionStatus::kPending;
   std::string mission_json;    ///< the effective mission, core::ToJson(mission).dump()
   std::vector<int> agent_ids;  ///< leader first, then the slots in order

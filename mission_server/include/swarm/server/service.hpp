@@ -38,21 +38,21 @@ namespace swarm::server {
 
 struct ServiceOptions {
   std::filesystem::path data_dir = "data";  ///< registry.sqlite3 and logs/<id>.swarmlog
-  double start_delay_s = 2.0;       ///< mission time 0 is this long after dispatch
-  double batch_rate_hz = 25.0;      ///< SSE telemetry batches per second
-  double agent_timeout_s = 3.0;     ///< an agent silent this long (announce and state) is lost
-  double stale_s = 0.5;             ///< a sample this old is shown with status "lost" in batches
-  double recover_timeout_s = 5.0;   ///< after a restart: wait this long for the agents' samples
-  double complete_grace_s = 3.0;    ///< after the duration: wait this long for the last samples
-  double no_telemetry_fail_s = 5.0; ///< running with no sample from any agent this long: failed
-  double flush_period_s = 0.5;      ///< flight-log flush period (a crash loses at most this)
-  double log_period_s = 0.01;       ///< the agents' publish period, written into the log header
-  std::size_t sse_client_queue = 250;  ///< batches a client may lag before it is dropped (10 s)
-  std::size_t sse_ring = 1500;         ///< batches kept for Last-Event-ID resume (60 s)
-  int domain_id = 0;                   ///< reported by /health
-  bool announce_binding = false;       ///< reported by /health (the DdsBridge applies it)
+  double start_delay_s = 2.0;               ///< mission time 0 is this long after dispatch
+  double batch_rate_hz = 25.0;              ///< SSE telemetry batches per second
+  double agent_timeout_s = 3.0;             ///< an agent silent this long (announce and state) is lost
+  double stale_s = 0.5;                     ///< a sample this old is shown with status "lost" in batches
+  double recover_timeout_s = 5.0;           ///< after a restart: wait this long for the agents' samples
+  double complete_grace_s = 3.0;            ///< after the duration: wait this long for the last samples
+  double no_telemetry_fail_s = 5.0;         ///< running with no sample from any agent this long: failed
+  double flush_period_s = 0.5;              ///< flight-log flush period (a crash loses at most this)
+  double log_period_s = 0.01;               ///< the agents' publish period, written into the log header
+  std::size_t sse_client_queue = 250;       ///< batches a client may lag before it is dropped (10 s)
+  std::size_t sse_ring = 1500;              ///< batches kept for Last-Event-ID resume (60 s)
+  int domain_id = 0;                        ///< reported by /health
+  bool announce_binding = false;            ///< reported by /health (the DdsBridge applies it)
   std::string producer = "swarm_server";
-  double storage_probe_s = 1.0;        ///< how often the data directory is checked (storage.hpp)
+  double storage_probe_s = 1.0;                             ///< how often the data directory is checked (storage.hpp)
   std::uint64_t min_free_bytes = std::uint64_t{256} << 10;  ///< less free space: the storage is "full"
 };
 
@@ -111,9 +111,9 @@ class MissionService {
   /// Where a mission's telemetry comes from: a live stream, or (finished) its flight log.
   struct MissionTelemetry {
     std::string mission_id;
-    std::shared_ptr<Subscription> live;      ///< null: replay `log`
-    std::filesystem::path log;               ///< empty: nothing to replay
-    std::string status_event;                ///< SSE text of the current status, sent first
+    std::shared_ptr<Subscription> live;  ///< null: replay `log`
+    std::filesystem::path log;           ///< empty: nothing to replay
+    std::string status_event;            ///< SSE text of the current status, sent first
   };
   MissionTelemetry OpenMissionTelemetry(const std::string& id, std::optional<std::uint64_t> last_event_id);
   /// The live stream of every agent.
@@ -220,10 +220,10 @@ class MissionService {
 
   // Storage health (storage_mu_); deferred writes (mu_, the worker's).
   mutable std::mutex storage_mu_;
-  StorageStatus probe_;                      ///< the last probe
-  std::optional<StorageStatus> write_error_; ///< the last failed registry write, until writes work again
-  std::uint64_t storage_failures_ = 0;       ///< times the storage stopped taking writes
-  std::int64_t degraded_since_real_ns_ = 0;  ///< when it last did
+  StorageStatus probe_;                       ///< the last probe
+  std::optional<StorageStatus> write_error_;  ///< the last failed registry write, until writes work again
+  std::uint64_t storage_failures_ = 0;        ///< times the storage stopped taking writes
+  std::int64_t degraded_since_real_ns_ = 0;   ///< when it last did
   std::atomic<std::size_t> deferred_count_{0};
   std::deque<std::pair<std::string, std::function<void()>>> deferred_;
   std::int64_t next_deferred_try_mono_ns_ = 0;

@@ -17,9 +17,9 @@ namespace swarm::server {
 struct StorageStatus {
   enum class State : std::uint8_t { kOk, kFull, kReadOnly, kError };
   State state = State::kOk;
-  std::string message;                    ///< what is wrong, naming the directory; "" when ok
+  std::string message;                      ///< what is wrong, naming the directory; "" when ok
   std::optional<std::uint64_t> free_bytes;  ///< available to the server (statvfs f_bavail)
-  std::int64_t since_real_ns = 0;         ///< when it entered this state
+  std::int64_t since_real_ns = 0;           ///< when it entered this state
 
   [[nodiscard]] bool ok() const { return state == State::kOk; }
 };

@@ -23,9 +23,9 @@ namespace swarm::flightlog {
 /// One CSV row: the sample, and what only some producers know.
 struct CsvRow {
   core::AgentSample sample{};
-  std::optional<core::Vec3> true_error_m;    ///< error against the true leader (simulator)
-  std::optional<std::uint64_t> mission_id;   ///< the DDS mission id (agent record)
-  std::optional<std::int64_t> stamp_ns;      ///< CLOCK_REALTIME at publish (agent record)
+  std::optional<core::Vec3> true_error_m;   ///< error against the true leader (simulator)
+  std::optional<std::uint64_t> mission_id;  ///< the DDS mission id (agent record)
+  std::optional<std::int64_t> stamp_ns;     ///< CLOCK_REALTIME at publish (agent record)
 };
 
 /// The column names, in order (53 of them).

@@ -129,7 +129,6 @@ void ToProto(const core::AgentSample& s, const core::Vec3* true_error_m, pb::Sta
 /// Proto StateSample -> AgentSample; `true_error_m` (if not null) gets the truth error or
 /// nullopt. Throws FlightLogError (offset 0) for a vector of the wrong length, an unknown
 /// role/status or an agent id above 65535.
-core::AgentSample FromProto(const pb::StateSample& in,
-                            std::optional<core::Vec3>* true_error_m = nullptr);
+core::AgentSample FromProto(const pb::StateSample& in, std::optional<core::Vec3>* true_error_m = nullptr);
 
 }  // namespace swarm::flightlog
