@@ -33,6 +33,7 @@ BUILD_PACKAGES=(
 TEST_PACKAGES=(
   chromium chromium-driver
   clang libclang-rt-14-dev
+  clang-format  # scripts/format.sh --check
   sqlite3 iproute2 iputils-ping procps jq docker-compose openssl
   ethtool  # offloads off on the fault tests' namespace links (tests/faults)
 )

@@ -5,6 +5,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export SWARM_BUILD_DIR="${SWARM_BUILD_DIR:-$root/build}"
 bash "$root/scripts/setup.sh"
+# The C++ style first: it takes seconds, and a mis-formatted file fails before the long build.
+bash "$root/scripts/format.sh" --check
 bash "$root/scripts/build.sh" -DSWARM_WERROR=ON
 cd "$SWARM_BUILD_DIR"
 # Multi-process DDS tests fly in real time on a shared 2-core machine: a long stall of the
