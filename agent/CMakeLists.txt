@@ -11,6 +11,11 @@ add_library(swarm_dds STATIC
   src/participant.cpp
   src/record.cpp
   src/agent_runner.cpp
+  src/agent_endpoints.cpp
+  src/agent_inbox.cpp
+  src/agent_realtime.cpp
+  src/agent_lockstep.cpp
+  src/agent_publish.cpp
 )
 add_library(swarm::dds ALIAS swarm_dds)
 target_include_directories(swarm_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -15,7 +15,7 @@ function(swarm_add_gtest name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# swarm_test_support: the helpers under tests/common (header-only: child processes, announces,
+# swarm_test_support: the helpers under tests/common (header-only: child processes, announces, temp directories,
 # a JSON Schema validator), for the tests and benchmarks that include them by name.
 add_library(swarm_test_support INTERFACE)
 add_library(swarm::test_support ALIAS swarm_test_support)

@@ -152,14 +152,7 @@ int AgentMain(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--record", o.record_path, "write every published sample to this CSV file");
   app.add_option("--stats", o.stats_path, "write counters, latency and CPU as JSON at exit");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (auto rc = dds::ParseCommandLine(app, argc, argv)) return *rc;
   o.mode = mode == "lockstep" ? dds::Mode::kLockstep : dds::Mode::kRealtime;
   dds::ApplySecurityFlags(security, o.dds, dds::AgentIdentity(o.agent_id));
   o.start_m = core::Vec3(start[0], start[1], start[2]);

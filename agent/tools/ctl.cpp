@@ -507,14 +507,7 @@ int CtlMain(int argc, char** argv) {
   ids->add_option("file", ids_file, "mission JSON file")->required()->check(CLI::ExistingFile);
   ids->add_flag("--duration", ids_duration, "print the mission duration [s] instead");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (auto rc = dds::ParseCommandLine(app, argc, argv)) return *rc;
   spdlog::set_level(spdlog::level::from_str(common.log_level));
   dds::ApplySecurityFlags(common.security, common.dds);
   struct sigaction sa {};

@@ -320,7 +320,7 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
   }
   for (std::size_t i = 0; i < m.slots.size(); ++i) {
     const Vec3& si = *m.slots[i].start_m;
-    const std::string p = slot_paths[i];
+    const std::string& p = slot_paths[i];
     double d = (si - m.leader_start_m).norm();
     int other = m.leader_id;
     for (std::size_t k = 0; k < i && d >= kMinSeparation_m; ++k) {

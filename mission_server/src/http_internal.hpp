@@ -4,8 +4,6 @@
 // response helpers, and HttpApi::Impl.
 #pragma once
 
-#include <httplib.h>
-
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -26,6 +24,9 @@
 #include "swarm/server/api_error.hpp"
 #include "swarm/server/http_api.hpp"
 #include "swarm/server/service.hpp"
+// httplib.h after everything else: the <resolv.h> it includes defines a macro `_res`, a
+// parameter name in Eigen's headers (which the swarm headers include).
+#include <httplib.h>
 
 #ifndef SWARM_VERSION
 #define SWARM_VERSION "0.0.0"

@@ -141,16 +141,7 @@ int ServerMain(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-dds", no_dds, "run without DDS (registry, replay and API only; no mission can be flown)");
   app.set_version_flag("--version", SWARM_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (auto rc = dds::ParseCommandLine(app, argc, argv)) return *rc;
   if (!token_file.empty()) {
     std::ifstream in(token_file);
     std::getline(in, http.token);

@@ -15,6 +15,17 @@ using namespace service_detail;
 
 namespace {
 
+/// The flight-log header of a mission record: a new log and a resumed one alike.
+flightlog::Header LogHeaderOf(const MissionRecord& rec, const ServiceOptions& opt) {
+  flightlog::Header h;
+  h.mission_json = rec.mission_json;
+  h.dt_s = 0.001;
+  h.log_period_s = opt.log_period_s;
+  h.agent_ids = rec.agent_ids;
+  h.producer = opt.producer + " " + SWARM_VERSION;
+  return h;
+}
+
 bool InFlight(core::AgentStatus s) {
   return s == core::AgentStatus::kFlying || s == core::AgentStatus::kHovering || s == core::AgentStatus::kLanding;
 }
@@ -58,12 +69,7 @@ void MissionService::Recover() {
   last_dds_id_ = std::max(last_dds_id_, rec.dds_mission_id);
   t->metrics = std::make_unique<FormationMetrics>(t->mission);
   t->stream = std::make_shared<TelemetryStream>(opt_.sse_ring, opt_.sse_client_queue);
-  flightlog::Header h;
-  h.mission_json = rec.mission_json;
-  h.dt_s = 0.001;
-  h.log_period_s = opt_.log_period_s;
-  h.agent_ids = rec.agent_ids;
-  h.producer = opt_.producer + " " + SWARM_VERSION;
+  const flightlog::Header h = LogHeaderOf(rec, opt_);
   Tracker* tp = t.get();
   try {
     t->recorder = MissionRecorder::Resume(
@@ -218,12 +224,7 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
     t->msg.mission_id = dds_id;
     t->msg.start_time_ns = start_ns;
     t->msg.mission = mission;
-    flightlog::Header h;
-    h.mission_json = rec.mission_json;
-    h.dt_s = 0.001;
-    h.log_period_s = opt_.log_period_s;
-    h.agent_ids = rec.agent_ids;
-    h.producer = opt_.producer + " " + SWARM_VERSION;
+    const flightlog::Header h = LogHeaderOf(rec, opt_);
     try {
       t->recorder = std::make_unique<MissionRecorder>(LogPathOf(rec.id), h, opt_.flush_period_s);
     } catch (const std::exception& e) {

@@ -22,6 +22,8 @@ file="${1:?usage: test_compose.sh COMPOSE_FILE}"
 name="$(basename "$file" .yml)"
 log() { echo "$name: $*"; }
 fail() { echo "$name: FAIL: $*" >&2; exit 1; }
+# shellcheck source=../common/mission_api.sh
+source "$root/tests/common/mission_api.sh"
 
 bash "$root/scripts/containers.sh" possible || exit $?
 eval "$(bash "$root/scripts/containers.sh" env)"
@@ -107,27 +109,12 @@ log "every service healthy ${t_healthy} s after up"
 
 auth=(-H "Authorization: Bearer $SWARM_TOKEN")
 get() { curl -fsS --max-time 10 "$api/$1"; }
-alive() {
-  get agents 2>/dev/null | jq '[.agents[] | select(.status != "lost")] | length' 2>/dev/null || echo 0
-}
-deadline=$((SECONDS + 60))
-until [[ "$(alive)" == "${#agents[@]}" ]]; do
-  ((SECONDS < deadline)) || fail "the server sees $(alive) of ${#agents[@]} agents after 60 s"
-  sleep 1
-done
+api_get() { get "$1"; }
+api_wait_agents "${#agents[@]}" 60 "$name"
 log "the server sees all ${#agents[@]} agents $((SECONDS - t0)) s after up"
 
 submit() {  # submit MISSION_JSON -> mission id
   curl -fsS --max-time 10 -X POST "${auth[@]}" -H "Content-Type: application/json" --data "$1" "$api/missions" | jq -r .id
-}
-wait_final() {  # wait_final ID TIMEOUT_S -> final status
-  local deadline=$((SECONDS + $2)) st=""
-  while ((SECONDS < deadline)); do
-    st=$(get "missions/$1" | jq -r .status || true)
-    case "$st" in completed | aborted | failed | interrupted) break ;; esac
-    sleep 1
-  done
-  echo "$st"
 }
 check_flight() {  # check_flight ID FOLLOWER_IDS_JSON: every agent in the log, followers within 20 mm
   local m ids
@@ -154,7 +141,7 @@ id=$(submit "$mission")
 # The effective mission (presets expanded) names the followers in slot order.
 effective=$(get "missions/$id" | jq -c .mission)
 followers=$(jq -c '[.formation.slots[].id]' <<<"$effective")
-st=$(wait_final "$id" 150)
+st=$(api_wait_final "$id" 150)
 [[ $st == completed ]] || fail "mission $id ($mission_file) ended '$st'"
 t_first=$((SECONDS - t0))
 log "mission $id ($mission_file) completed $((SECONDS - t_submit)) s after submission, $t_first s after up"
@@ -200,7 +187,7 @@ get agents | jq -e --argjson o "$others" --argjson f "$first" \
   '[.agents[] | select(.id as $i | $o | index($i)) | .health.agent_status == "flying" and .health.leader_id == $f] | all' \
   >/dev/null || fail "mission $id2: followers $others do not fly behind agent $first ($(get agents | jq -c '[.agents[] | {id, role, health: .health.agent_status, leader: .health.leader_id}]'))"
 log "mission $id2: followers $others fly behind agent $first"
-st=$(wait_final "$id2" 120)
+st=$(api_wait_final "$id2" 120)
 [[ $st == completed ]] || fail "mission $id2 ended '$st'"
 log "mission $id2 completed"
 log "from up: every service healthy in ${t_healthy} s, the first mission completed in ${t_first} s"

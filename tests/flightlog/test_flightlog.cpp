@@ -20,6 +20,7 @@
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/flightlog/flightlog.pb.h"
+#include "temp_dir.hpp"
 
 namespace fl = swarm::flightlog;
 namespace fs = std::filesystem;
@@ -29,25 +30,6 @@ using swarm::core::AgentStatus;
 using swarm::core::Vec3;
 
 namespace {
-
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "swarm_flightlog_XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  [[nodiscard]] const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
@@ -225,7 +207,7 @@ TEST(FlightLogProto, FromProtoRejectsMalformedSamples) {
 }
 
 TEST(FlightLog, WriterReaderRoundTrip) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path file = dir.path() / "flight.swarmlog";
   const fl::Header h = MakeHeader();
   {
@@ -278,7 +260,7 @@ TEST(FlightLog, WriterReaderRoundTrip) {
 }
 
 TEST(FlightLog, StreamIsProtobufDelimitedFormat) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path file = dir.path() / "f.swarmlog";
   {
     fl::Writer w(file);
@@ -306,7 +288,7 @@ TEST(FlightLog, StreamIsProtobufDelimitedFormat) {
 // A crash mid-write leaves a prefix of the last message: the reader returns everything
 // before it and reports truncated().
 void CheckTruncationAtEveryByte(bool last_is_event) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path full = dir.path() / "full.swarmlog";
   constexpr int kSamples = 5;
   {
@@ -346,7 +328,7 @@ TEST(FlightLog, TruncatedLastStateSampleEndsCleanly) { CheckTruncationAtEveryByt
 TEST(FlightLog, TruncatedLastEventEndsCleanly) { CheckTruncationAtEveryByte(true); }
 
 TEST(FlightLog, TruncatedOrEmptyHeaderThrows) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path full = dir.path() / "full.swarmlog";
   {
     fl::Writer w(full);
@@ -362,7 +344,7 @@ TEST(FlightLog, TruncatedOrEmptyHeaderThrows) {
 }
 
 TEST(FlightLog, GarbageThrowsWithTheByteOffset) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path good = dir.path() / "good.swarmlog";
   {
     fl::Writer w(good);
@@ -415,7 +397,7 @@ TEST(FlightLog, GarbageThrowsWithTheByteOffset) {
 }
 
 TEST(FlightLog, UnsupportedFormatVersionThrows) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path file = dir.path() / "v2.swarmlog";
   fl::Header h = MakeHeader();
   h.format_version = 2;
@@ -428,7 +410,7 @@ TEST(FlightLog, UnsupportedFormatVersionThrows) {
 }
 
 TEST(FlightLog, FlushHandsDataToTheOs) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path file = dir.path() / "live.swarmlog";
   fl::Writer w(file);
   w.WriteHeader(MakeHeader());
@@ -449,7 +431,7 @@ TEST(FlightLog, FlushHandsDataToTheOs) {
 }
 
 TEST(FlightLog, WriterMisuseAndBadInput) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   EXPECT_THROW(fl::Writer(dir.path() / "no" / "such" / "dir.swarmlog"), fl::FlightLogError);
   EXPECT_THROW(fl::Reader(dir.path() / "missing.swarmlog"), fl::FlightLogError);
 
@@ -555,7 +537,7 @@ TEST(FlightLogCsv, MalformedInputThrowsNamingTheLine) {
 }
 
 TEST(FlightLogCsv, WriteCsvOfALogHasARowPerStateRecord) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_flightlog");
   const fs::path file = dir.path() / "f.swarmlog";
   {
     fl::Writer w(file);

@@ -19,6 +19,8 @@ if [[ $(id -u) -ne 0 ]] || ! ip netns list >/dev/null 2>&1; then
 fi
 # shellcheck source=netns.sh
 source "$root/tests/multihost/netns.sh"
+# shellcheck source=../common/mission_api.sh
+source "$root/tests/common/mission_api.sh"
 
 P="smh$$"
 TOKEN="multihost-test-token"
@@ -47,6 +49,7 @@ fail() { echo "multihost: FAIL: $*" >&2; exit 1; }
 srv_ip=$(netns_ip "$P" "$net" 1)
 api="http://$srv_ip:8080/api/v1"
 curl_srv() { netns_exec "$P" 1 curl -fsS --max-time 5 "$@"; }
+api_get() { curl_srv "$api/$1"; }
 
 netns_setup "$P" "$net" 4
 
@@ -69,13 +72,7 @@ start_swarm() {  # $1: ds|multicast, $2: domain
       --profile "$PROFILE" --deadline-periods 10 "${ds[@]}"
   done
   # wait until the server sees all three agents
-  local deadline=$((SECONDS + 40)) n=0
-  while ((SECONDS < deadline)); do
-    n=$(curl_srv "$api/agents" 2>/dev/null | jq '[.agents[] | select(.status != "lost")] | length' 2>/dev/null || echo 0)
-    [[ "$n" == 3 ]] && break
-    sleep 0.5
-  done
-  [[ "$n" == 3 ]] || fail "$mode: the server sees $n of 3 agents"
+  api_wait_agents 3 40 "$mode"
   echo "multihost: $mode: server on host 1 sees agents 0, 1, 2 on hosts 2-4"
 }
 
@@ -84,15 +81,6 @@ submit() {
     --data @"$root/missions/paper_mission1.json" "$api/missions" | jq -r .id
 }
 
-wait_final() {  # $1 mission id, $2 timeout s -> prints final status
-  local deadline=$((SECONDS + $2)) st=""
-  while ((SECONDS < deadline)); do
-    st=$(curl_srv "$api/missions/$1" | jq -r .status || true)
-    case "$st" in completed | aborted | failed | interrupted) break ;; esac
-    sleep 1
-  done
-  echo "$st"
-}
 
 check_formation() {  # $1 mission id, $2 follower ids (JSON array): steady formation RMS <= 20 mm
   local m
@@ -114,20 +102,13 @@ echo "multihost: ds: discovery server killed (pid $ds_pid) while mission $id fli
 sleep 2
 spawn 1 "$work/ds-61-restarted.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811
 echo "multihost: ds: discovery server restarted"
-st=$(wait_final "$id" 90)
+st=$(api_wait_final "$id" 90)
 [[ $st == completed ]] || fail "ds: mission $id ended $st after the discovery server's restart"
 check_formation "$id" '[1,2]'
 echo "multihost: ds: mission 1 completed across the discovery server's restart"
 spawn 2 "$work/agent3-61.log" "$build/agent/swarm_agent" --id 3 --domain 61 --profile "$PROFILE" \
   --discovery-server "$srv_ip:11811"
-deadline=$((SECONDS + 40))
-n=0
-while ((SECONDS < deadline)); do
-  n=$(curl_srv "$api/agents" 2>/dev/null | jq '[.agents[] | select(.status != "lost")] | length' 2>/dev/null || echo 0)
-  [[ "$n" == 4 ]] && break
-  sleep 0.5
-done
-[[ "$n" == 4 ]] || fail "ds: the newcomer (agent 3) was not discovered after the restart: the server sees $n of 4 agents"
+api_wait_agents 4 40 "ds: the newcomer (agent 3) after the discovery server's restart"
 echo "multihost: ds: newcomer agent 3 discovered through the restarted discovery server"
 netns_stop_all
 
@@ -160,7 +141,7 @@ for _ in $(seq 1 40); do
 done
 [[ $back != lost ]] || fail "agent 2 did not rejoin after its link was restored"
 echo "multihost: agent 2 rejoined ($back)"
-st=$(wait_final "$id" 60)
+st=$(api_wait_final "$id" 60)
 [[ $st == completed ]] || fail "multicast: mission $id ended $st"
 check_formation "$id" '[1]'  # agent 2 hovered while cut off (leader lost)
 echo "multihost: multicast: mission 1 completed"

@@ -7,7 +7,6 @@
 #pragma once
 
 #include <fcntl.h>
-#include <httplib.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -39,6 +38,9 @@
 
 #include "../common/child_process.hpp"
 #include "swarm/dds/clock.hpp"
+// httplib.h after everything else: the <resolv.h> it includes defines a macro `_res`, a
+// parameter name in Eigen's headers (which the swarm headers include).
+#include <httplib.h>
 
 namespace swarm::servertest {
 

@@ -18,6 +18,7 @@
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using swarm::core::AgentRole;
@@ -28,25 +29,6 @@ using swarm::sim::FlightRecording;
 using swarm::sim::TelemetryRecord;
 
 namespace {
-
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "swarm_outputs_XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  [[nodiscard]] const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 std::string ReadAll(const fs::path& p) {
   std::string bytes(fs::file_size(p), '\0');
@@ -226,7 +208,7 @@ std::vector<std::size_t> PolylinePoints(const std::string& s) {
 }  // namespace
 
 TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_outputs");
   const FlightRecording rec = TestRecording();
   const fs::path file = dir.path() / "out" / "telemetry.csv";
   swarm::sim::WriteTelemetryCsv(rec, file);
@@ -272,7 +254,7 @@ TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
 }
 
 TEST(FlightLogFile, RoundTripThroughReadRecording) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_outputs");
   const FlightRecording rec = TestRecording();
   const fs::path file = dir.path() / "flight.swarmlog";
   swarm::sim::WriteFlightLogFile(rec, file);
@@ -312,7 +294,7 @@ TEST(FlightLogFile, RoundTripThroughReadRecording) {
 }
 
 TEST(FlightLogFile, TruncatedLogYieldsTheRecordsBeforeTheCut) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_outputs");
   const FlightRecording rec = TestRecording();
   const fs::path file = dir.path() / "flight.swarmlog";
   swarm::sim::WriteFlightLogFile(rec, file);
@@ -324,7 +306,7 @@ TEST(FlightLogFile, TruncatedLogYieldsTheRecordsBeforeTheCut) {
 }
 
 TEST(Plots, WellFormedOnePolylinePerSeriesAndDeterministic) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_outputs");
   const FlightRecording rec = TestRecording();
   const std::vector<std::string> names = swarm::sim::WritePlots(rec, dir.path() / "a");
   const std::vector<std::string> again = swarm::sim::WritePlots(rec, dir.path() / "b");
@@ -355,7 +337,7 @@ TEST(Plots, WellFormedOnePolylinePerSeriesAndDeterministic) {
 }
 
 TEST(Plots, DegenerateRecordingsStillGiveValidFiles) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_outputs");
   FlightRecording rec = TestRecording();
   rec.records.resize(1);  // a single sample of the leader
   rec.records[0].s.p_W = Vec3::Zero();
@@ -372,7 +354,7 @@ TEST(Plots, DegenerateRecordingsStillGiveValidFiles) {
 }
 
 TEST(Outputs, SimulatedFlightEndToEnd) {
-  TempDir dir;
+  swarm::test::TempDir dir("swarm_outputs");
   swarm::core::Mission m = TestMission();
   m.duration_s = 2.0;
   m.steady_from_s = 1.0;

@@ -3,11 +3,30 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 
 #include "swarm/dds/participant.hpp"
 
 namespace swarm::dds {
+
+/// Parses the command line. Returns nothing to go on, or the exit code after CLI11 printed
+/// what it was asked or what is wrong: 0 for --help and --version, 2 for a bad flag.
+inline std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  return std::nullopt;
+}
 
 /// What the flags fill in besides ParticipantOptions: the DDS Security directory and identity.
 struct SecurityFlags {

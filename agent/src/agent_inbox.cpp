@@ -1,0 +1,168 @@
+// What the DDS listener threads received, applied on the control thread: missions,
+// commands, leader samples and the transport's signals for core's leader supervision.
+#include <algorithm>
+#include <cmath>
+
+#include "agent_runner_impl.hpp"
+
+namespace swarm::dds {
+
+using core::AgentRole;
+using detail::kMaxPendingLeaderSamples;
+
+void AgentRunner::Impl::Drain() {
+  std::optional<idl::MissionSpec> mission;
+  std::deque<CommandMessage> commands;
+  std::vector<int> lost;
+  std::vector<Event> events;
+  std::vector<std::pair<int, Announced>> announces;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    announces.swap(in_.announces);
+    mission.swap(in_.mission);
+    commands.swap(in_.commands);
+    lost.swap(in_.lost_agents);
+    events.swap(in_.events);
+    leader_received_ = in_.leader_received;
+    leader_malformed_ = in_.leader_malformed;
+    dds_deadline_missed_ = in_.dds_deadline_missed;
+    qos_incompatible_ = in_.qos_incompatible;
+    while (!in_.leader.empty()) {
+      LeaderMsg& m = in_.leader.front();
+      if (m.mission_id == mission_id_ && mission_id_ != 0) {
+        if (pending_.size() >= kMaxPendingLeaderSamples) pending_.pop_front();
+        pending_.push_back(m);
+        // Received: proves the leader alive, also before core's step reaches its time.
+        if (opt_.mode == Mode::kRealtime)
+          core_->OnLeaderSampleReceived(current_leader_.load(), m.s.t_s, MissionTime(MonoNs()));
+      } else {
+        ++leader_other_mission_;
+      }
+      in_.leader.pop_front();
+    }
+  }
+  for (const Event& e : events) spdlog::log(e.level, "agent {}: {}", opt_.agent_id, e.text);
+  if (mission) ApplyMission(*mission);
+  for (const CommandMessage& c : commands) ApplyCommand(c);
+  for (int id : lost) {
+    if (core_ && core_->has_mission() && reported_lost_.insert({mission_id_, id}).second) {
+      spdlog::warn("agent {}: agent {} left (its participant is gone)", opt_.agent_id, id);
+      core_->MarkAgentLost(id);
+    }
+  }
+  // The transport's signals for core's leader supervision (docs/agents.md "Leader loss").
+  for (const auto& [id, a] : announces) core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+  if (opt_.mode == Mode::kRealtime && current_leader_.load() >= 0) {
+    // Liveliness of the leader's state topic, lost with no sample received since.
+    const std::uint64_t lost_at = liveliness_lost_at_.load();
+    if (lost_at == kNoLivelinessLoss) {
+      core_->OnLeaderLivelinessRegained(current_leader_.load());
+    } else if (lost_at == leader_received_total_.load()) {
+      core_->OnLeaderLivelinessLost(current_leader_.load(), MissionTime(liveliness_lost_mono_.load()));
+    }
+  }
+  if (core_->yielded_to() >= 0 && core_->yielded_to() != yield_reported_) {
+    yield_reported_ = core_->yielded_to();
+    spdlog::warn("agent {}: agent {} already leads mission {} (promoted while this agent was gone): hovering",
+                 opt_.agent_id, yield_reported_, mission_id_);
+    announce_now_ = true;
+  }
+}
+
+void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
+  if (spec.mission_id() == mission_id_ && mission_id_ != 0) return;
+  MissionMessage m;
+  try {
+    m = FromIdl(spec);
+  } catch (const core::MissionError& e) {
+    ++missions_rejected_;
+    last_error_ = e.what();
+    announce_now_ = true;
+    spdlog::error("agent {}: rejected mission {} (path '{}', rule {}): {}; keeping the current one", opt_.agent_id,
+                  spec.mission_id(), e.path(), e.rule(), e.what());
+    return;
+  }
+  const auto ids = m.mission.AgentIds();
+  if (std::find(ids.begin(), ids.end(), opt_.agent_id) == ids.end()) {
+    spdlog::info("agent {}: not in mission '{}' ({}); idle", opt_.agent_id, m.mission.name, m.mission_id);
+    if (core_->has_mission()) core_->ClearMission();
+    mission_.reset();
+    mission_id_ = 0;
+    announce_now_ = true;
+    UpdateLeaderReader();
+    return;
+  }
+  for (std::size_t i = 0; i < 6; ++i) verdicts_total_[i] += core_->verdict_counts()[i];
+  deadline_misses_before_ += core_->leader_stale_episodes();
+  const std::int64_t now_mono = MonoNs();
+  mono0_ns_ = now_mono + (m.start_time_ns - RealNs());
+  const double t_now = MissionTime(now_mono);
+  core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
+  // A real-time agent joins at the mission time it is now: a late joiner awaits its leader
+  // from then, and a late leader yields to one promoted meanwhile (core's LeaderSupervisor).
+  core_->SetMission(m.mission, /*place_at_start=*/true,
+                    {m.mission_id, opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0});
+  losses_reported_ = 0;
+  yield_reported_ = -1;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    for (const auto& [id, a] : in_.announced)
+      core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+  }
+  mission_id_ = m.mission_id;
+  phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
+  frame_ = 0;
+  ready_ = false;
+  mission_ = std::move(m);
+  announce_now_ = true;
+  spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name, mission_id_,
+               core::ToString(core_->role()),
+               core_->role() == AgentRole::kFollower ? " of agent " + std::to_string(core_->leader_id()) : "",
+               opt_.mode == Mode::kLockstep ? std::string("on the lockstep clock")
+                                            : (t_now < 0 ? "in " : "") + std::to_string(std::abs(t_now)) +
+                                                  (t_now < 0 ? " s" : " s ago (late join)"));
+  current_leader_.store(-2);  // force a reader update (and clear queued samples)
+  UpdateLeaderReader();
+}
+
+void AgentRunner::Impl::ApplyCommand(const CommandMessage& c) {
+  if (c.kind == CommandKind::kPromote) {
+    if (!core_->has_mission()) return;
+    spdlog::warn("agent {}: command promote: agent {} leads", opt_.agent_id, c.target_id);
+    core_->PromoteLeader(c.target_id);
+    UpdateLeaderReader();
+    announce_now_ = true;
+    return;
+  }
+  if (c.target_id != -1 && c.target_id != opt_.agent_id) return;
+  spdlog::warn("agent {}: command {}", opt_.agent_id, ToString(c.kind));
+  if (c.kind == CommandKind::kLand) {
+    core_->CommandLand();
+  } else {
+    core_->CommandHover();  // abort and hover: hold where it is
+  }
+  announce_now_ = true;
+}
+
+void AgentRunner::Impl::ReportLeaderLoss() {
+  // core's LeaderSupervisor committed a loss at this step (and applied the policy).
+  losses_reported_ = core_->leader_losses();
+  const core::LeaderLossEvent& e = core_->leader_loss();
+  const std::string cause(core::ToString(e.cause));
+  ++leader_losses_;
+  leader_loss_cause_ = cause;
+  nlohmann::json ev = {{"t_s", e.t_s},
+                       {"hold_t_s", e.hold_t_s},
+                       {"cause", cause},
+                       {"lost_leader", e.lost_leader},
+                       {"last_leader_sample_t_s", e.last_sample_t_s},
+                       {"status", core::ToString(core_->status())},
+                       {"new_leader", core_->role() == AgentRole::kLeader ? opt_.agent_id : core_->leader_id()}};
+  loss_events_.push_back(ev);
+  spdlog::warn("agent {}: leader {} lost ({}) at t={:.3f} s, last sample t={:.3f} s: now {} {}", opt_.agent_id,
+               e.lost_leader, cause, e.t_s, e.last_sample_t_s, core::ToString(core_->role()),
+               core::ToString(core_->status()));
+  announce_now_ = true;
+}
+
+}  // namespace swarm::dds

@@ -1,0 +1,152 @@
+// What the agent writes: its state sample, its announce (health) and its stats file.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "agent_runner_impl.hpp"
+#include "swarm/dds/health_json.hpp"
+
+#ifndef SWARM_VERSION
+#define SWARM_VERSION "0.0.0"
+#endif
+
+namespace swarm::dds {
+
+using core::AgentRole;
+
+namespace detail {
+
+double CpuSeconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  auto s = [](const timeval& tv) { return static_cast<double>(tv.tv_sec) + static_cast<double>(tv.tv_usec) * 1e-6; };
+  return s(ru.ru_utime) + s(ru.ru_stime);
+}
+
+}  // namespace detail
+
+namespace {
+
+std::string HostName() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "?";
+  return buf;
+}
+
+}  // namespace
+
+void AgentRunner::Impl::Publish(const AgentSample& s) {
+  const std::int64_t stamp = RealNs();
+  ToIdl(s, mission_id_, stamp, out_state_);
+  const std::int64_t t0 = MonoNs();
+  if (!state_writer_->Write(out_state_) && log_write_fail_()) {
+    spdlog::warn("agent {}: state write failed", opt_.agent_id);
+  }
+  write_ns_ += MonoNs() - t0;
+  if (recorder_) recorder_->Add(s, mission_id_, stamp);
+}
+
+AgentHealth AgentRunner::Impl::Health() const {
+  AgentHealth h;
+  h.agent_id = opt_.agent_id;
+  h.host = HostName();
+  h.pid = static_cast<int>(getpid());
+  h.version = SWARM_VERSION;
+  if (mission_) {
+    const auto& c = mission_->mission.controller;
+    h.controller = std::string(core::ToString(c.type)) + "/" + std::string(core::ToString(c.switching)) + "/" +
+                   std::string(core::ToString(c.gains));
+    h.mission_name = mission_->mission.name;
+  }
+  h.mode = opt_.mode;
+  h.role = core_->role();
+  h.status = core_->status();
+  h.leader_id = core_->role() == AgentRole::kFollower ? core_->leader_id() : -1;
+  h.mission_id = mission_id_;
+  h.mission_time_s =
+      opt_.mode == Mode::kRealtime && mission_ ? static_cast<double>(MonoNs() - mono0_ns_) * 1e-9 : core_->time_s();
+  h.stamp_ns = RealNs();
+  h.ready = ready_;
+  h.lockstep_frame = frame_;
+  h.steps = steps_;
+  h.loop_overruns = overruns_;
+  h.deadline_misses = DeadlineMisses();
+  h.dds_deadline_missed = dds_deadline_missed_;
+  h.leader_samples_received = leader_received_;
+  const auto& v = core_->verdict_counts();
+  auto total = [&](core::SampleVerdict x) {
+    const auto i = static_cast<std::size_t>(x);
+    return static_cast<std::uint32_t>(verdicts_total_[i] + v[i]);
+  };
+  h.leader_accepted = total(core::SampleVerdict::kAccepted);
+  h.leader_non_finite = total(core::SampleVerdict::kNonFinite);
+  h.leader_out_of_order = total(core::SampleVerdict::kOutOfOrder);
+  h.leader_implausible = total(core::SampleVerdict::kImplausible);
+  h.leader_wrong_sender = total(core::SampleVerdict::kWrongSender);
+  h.leader_losses = leader_losses_;
+  h.leader_loss_cause = leader_loss_cause_;
+  h.missions_rejected = missions_rejected_;
+  h.qos_incompatible = qos_incompatible_;
+  h.last_error = last_error_;
+  return h;
+}
+
+void AgentRunner::Impl::Announce() {
+  idl::AgentAnnounce a = ToIdl(Health());
+  announce_writer_->Write(a);
+  last_announce_ns_ = MonoNs();
+  announce_now_ = false;
+  if (recorder_) recorder_->Flush();
+}
+
+void AgentRunner::Impl::WriteStats() {
+  if (opt_.stats_path.empty()) return;
+  const AgentHealth h = Health();
+  std::vector<std::int64_t> lat;
+  {
+    std::lock_guard<std::mutex> lock(in_.mu);
+    lat = in_.latency_ns;
+  }
+  std::sort(lat.begin(), lat.end());
+  auto pct = [&](double p) -> double {
+    if (lat.empty()) return 0.0;
+    const auto i = static_cast<std::size_t>(
+        std::min<double>(static_cast<double>(lat.size() - 1), std::floor(p * static_cast<double>(lat.size()))));
+    return static_cast<double>(lat[i]) * 1e-3;
+  };
+  const double wall = static_cast<double>(MonoNs() - boot_mono_ns_) * 1e-9;
+  nlohmann::json j = {
+      {"agent_id", h.agent_id},
+      {"mode", ToString(h.mode)},
+      {"role", core::ToString(h.role)},
+      {"status", core::ToString(h.status)},
+      {"leader_id", h.leader_id},
+      {"mission_id", h.mission_id},
+      {"mission_time_s", h.mission_time_s},
+      {"wall_s", wall},
+      {"cpu_s", detail::CpuSeconds() - boot_cpu_s_},
+      {"wakes", wakes_},
+      {"loop_work_max_ms", static_cast<double>(work_max_ns_) * 1e-6},
+      {"loop_work_mean_us", wakes_ ? static_cast<double>(work_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
+      {"state_write_mean_us", wakes_ ? static_cast<double>(write_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
+      {"leader_samples_malformed", leader_malformed_},
+      {"leader_samples_other_mission", leader_other_mission_},
+      {"leader_loss_events", loss_events_},
+      {"lockstep_frames", h.lockstep_frame},
+      {"latency_us",
+       {{"samples", lat.size()},
+        {"p50", pct(0.5)},
+        {"p90", pct(0.9)},
+        {"p99", pct(0.99)},
+        {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
+  };
+  AddHealthCounters(j, h);
+  std::ofstream out(opt_.stats_path);
+  out << j.dump(2) << "\n";
+  if (!out) spdlog::error("agent {}: cannot write stats '{}'", opt_.agent_id, opt_.stats_path);
+}
+
+}  // namespace swarm::dds
