@@ -15,6 +15,10 @@ find_package(OpenSSL REQUIRED)  # TLS (--tls-cert/--tls-key): the certificate ch
 # configure_file re-runs when docs/mission.schema.json changes.
 file(READ ${PROJECT_SOURCE_DIR}/docs/mission.schema.json SWARM_MISSION_SCHEMA_JSON)
 configure_file(src/schema.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/gen/schema.cpp @ONLY)
+# The OpenAPI description (GET /api/v1/openapi.json), embedded the same way; openapi.cpp
+# inlines the mission schema into it.
+file(READ ${PROJECT_SOURCE_DIR}/docs/openapi.json SWARM_OPENAPI_JSON)
+configure_file(src/openapi.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/gen/openapi.cpp @ONLY)
 
 add_library(swarm_server_lib STATIC
   src/registry.cpp
@@ -34,7 +38,9 @@ add_library(swarm_server_lib STATIC
   src/dds_bridge.cpp
   src/time_util.cpp
   src/storage.cpp
+  src/openapi.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/gen/schema.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/gen/openapi.cpp
 )
 add_library(swarm::server ALIAS swarm_server_lib)
 target_include_directories(swarm_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -65,7 +65,8 @@ struct Ctx {
 struct Route {
   std::string method;
   std::regex re;
-  std::string name;  ///< template, also the metrics label
+  std::string path;  ///< the path template, as docs/openapi.json documents it (GET /api/v1 lists them)
+  std::string name;  ///< the metrics label (the path template, but one label for /metrics and /api/v1/metrics)
   bool mutating = false;
   std::function<void(Ctx&)> fn;
 };

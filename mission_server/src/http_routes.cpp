@@ -14,21 +14,27 @@ using namespace http_detail;
 // ---- routing -----------------------------------------------------------------------------
 
 void HttpApi::Impl::AddRoutes() {
-  auto add = [this](std::string method, std::string re, std::string name, bool mutating, std::function<void(Ctx&)> f) {
-    routes.push_back({std::move(method), std::regex(re), std::move(name), mutating, std::move(f)});
+  // The one route table: Dispatch matches requests against it, GET /api/v1 lists its
+  // paths, and tests/server/test_openapi.mjs checks those against docs/openapi.json.
+  auto add = [this](std::string method, std::string re, std::string path, bool mutating, std::function<void(Ctx&)> f,
+                    std::string label = "") {
+    if (label.empty()) label = path;
+    routes.push_back({std::move(method), std::regex(re), std::move(path), std::move(label), mutating, std::move(f)});
   };
   const std::string id = "(m-[0-9]{6,18})";
   add("GET", "/api/v1/?", "/api/v1", false, [this](Ctx& c) {
     AllowParams(c.req, {});
+    json endpoints = json::array();
+    for (const Route& r : routes) {
+      const std::string e = r.method + " " + r.path;
+      if (std::find(endpoints.begin(), endpoints.end(), e) == endpoints.end()) endpoints.push_back(e);
+    }
     SendJson(
         c.res, 200,
         {{"name", "swarm_server"},
          {"version", SWARM_VERSION},
-         {"endpoints",
-          {"POST /api/v1/missions", "GET /api/v1/missions?status=&limit=&offset=", "GET /api/v1/missions/{id}",
-           "POST /api/v1/missions/{id}/abort", "GET /api/v1/missions/{id}/telemetry?speed=",
-           "GET /api/v1/missions/{id}/log?format=protobuf|csv", "GET /api/v1/agents", "GET /api/v1/telemetry",
-           "GET /api/v1/health", "GET /api/v1/schema/mission", "GET /metrics"}},
+         {"endpoints", endpoints},
+         {"openapi", "/api/v1/openapi.json"},
          {"auth", opt.token.empty() ? "none" : (opt.auth_reads ? "bearer (all endpoints)" : "bearer (mutating)")}});
   });
   add("GET", "/api/v1/health", "/api/v1/health", false, [this](Ctx& c) {
@@ -44,6 +50,11 @@ void HttpApi::Impl::AddRoutes() {
     AllowParams(c.req, {});
     c.res.status = 200;
     c.res.set_content(std::string(MissionSchemaJson()), "application/schema+json");
+  });
+  add("GET", "/api/v1/openapi.json", "/api/v1/openapi.json", false, [](Ctx& c) {
+    AllowParams(c.req, {});
+    c.res.status = 200;
+    c.res.set_content(OpenApiJson(), "application/json");
   });
   add("POST", "/api/v1/missions", "/api/v1/missions", true, [this](Ctx& c) {
     AllowParams(c.req, {});
@@ -114,7 +125,7 @@ void HttpApi::Impl::AddRoutes() {
     c.res.set_content(MetricsText(), "text/plain; version=0.0.4; charset=utf-8");
   };
   add("GET", "/metrics", "/metrics", false, metrics);
-  add("GET", "/api/v1/metrics", "/metrics", false, metrics);
+  add("GET", "/api/v1/metrics", "/api/v1/metrics", false, metrics, "/metrics");
 }
 
 }  // namespace swarm::server
