@@ -17,6 +17,7 @@ set(_browser_tests
   # name                    script                  DDS domain
   "browser_live_replay      test_live_replay.mjs    150"
   "browser_abort_invalid    test_abort_invalid.mjs  151"
+  "browser_api_reference    test_api_reference.mjs  152"
 )
 foreach(_spec IN LISTS _browser_tests)
   string(REGEX REPLACE " +" ";" _spec "${_spec}")

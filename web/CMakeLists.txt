@@ -11,6 +11,8 @@ set(SWARM_WEB_SOURCES
   package.json
   package-lock.json
   index.html
+  reference/index.html
+  reference/init.js
   tsconfig.json
   vite.config.ts
   src/main.ts
