@@ -146,8 +146,10 @@ runTest('openapi', async (o) => {
   await call('GET', `/api/v1/missions/${missingId}/telemetry`, { expect: 404 });
   await call('GET', `/api/v1/missions/${a}/telemetry?speed=-1`, { expect: 400 });
   await call('GET', `/api/v1/missions/${a}/telemetry`, { headers: { 'Last-Event-ID': 'abc' }, expect: 400 });
-  await call('GET', `/api/v1/missions/${a}/telemetry`, { sseMs: 3000, expect: 200 }); // live, while it flies
-  await call('GET', '/api/v1/telemetry', { sseMs: 1500, expect: 200 });
+  const liveMission = await call('GET', `/api/v1/missions/${a}/telemetry`, { sseMs: 3000, expect: 200 }); // while it flies
+  assert(/^event: status$/m.test(liveMission.text), 'the mission stream starts with its status');
+  const live = await call('GET', '/api/v1/telemetry', { sseMs: 1500, expect: 200 });
+  assert(/^event: telemetry$/m.test(live.text), 'the live stream has telemetry batches');
   await call('GET', '/api/v1/telemetry?last_event_id=x', { expect: 400 });
   await call('GET', '/api/v1/telemetry?speed=1', { expect: 400 });
   await call('GET', '/api/v1/missions?status=flying', { expect: 400 });
