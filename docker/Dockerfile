@@ -35,7 +35,7 @@ COPY agent agent
 COPY mission_server mission_server
 COPY web web
 COPY missions missions
-COPY docs/mission.schema.json docs/
+COPY docs/mission.schema.json docs/openapi.json docs/
 RUN --mount=type=cache,target=/ccache --mount=type=secret,id=ca \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \

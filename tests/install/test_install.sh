@@ -15,7 +15,7 @@ trap cleanup EXIT
 fail() { echo "install: FAIL: $*" >&2; exit 1; }
 
 cmake --install "$build" --prefix "$prefix" >"$prefix/install.log"
-for f in bin/swarm_sim bin/swarm_agent bin/swarm_ctl bin/swarm_server share/quadswarm/mission.schema.json \
+for f in bin/swarm_sim bin/swarm_agent bin/swarm_ctl bin/swarm_server share/quadswarm/mission.schema.json share/quadswarm/openapi.json \
   share/quadswarm/profiles/udp_only.xml share/quadswarm/missions/paper_mission1.json; do
   [[ -e "$prefix/$f" ]] || fail "$f not installed"
 done
