@@ -12,13 +12,15 @@ find_package(spdlog REQUIRED)
 find_package(OpenSSL REQUIRED)  # TLS (--tls-cert/--tls-key): the certificate checks in http_tls.cpp
 
 # The mission JSON Schema, embedded so that GET /api/v1/schema/mission needs no source tree.
-# configure_file re-runs when docs/mission.schema.json changes.
 file(READ ${PROJECT_SOURCE_DIR}/docs/mission.schema.json SWARM_MISSION_SCHEMA_JSON)
 configure_file(src/schema.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/gen/schema.cpp @ONLY)
 # The OpenAPI description (GET /api/v1/openapi.json), embedded the same way; openapi.cpp
 # inlines the mission schema into it.
 file(READ ${PROJECT_SOURCE_DIR}/docs/openapi.json SWARM_OPENAPI_JSON)
 configure_file(src/openapi.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/gen/openapi.cpp @ONLY)
+# Both documents are read at configure time: an edit of either re-runs the configure step.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${PROJECT_SOURCE_DIR}/docs/mission.schema.json ${PROJECT_SOURCE_DIR}/docs/openapi.json)
 
 add_library(swarm_server_lib STATIC
   src/registry.cpp
