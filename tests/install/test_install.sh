@@ -30,4 +30,9 @@ for _ in $(seq 1 100); do [[ -s "$prefix/port" ]] && break; sleep 0.1; done
 grep -q "web $prefix/share/quadswarm/web" "$prefix/server.log" || fail "the server did not pick the installed UI: $(head -3 "$prefix/server.log")"
 page=$(curl -fsS "http://127.0.0.1:$(cat "$prefix/port")/")
 diff <(echo "$page") "$prefix/share/quadswarm/web/index.html" >/dev/null || fail "GET / is not the installed index.html"
-echo "install: the installed server serves the installed UI at /"
+ref=$(curl -fsS "http://127.0.0.1:$(cat "$prefix/port")/reference/")
+diff <(echo "$ref") "$prefix/share/quadswarm/web/reference/index.html" >/dev/null ||
+  fail "GET /reference/ is not the installed reference/index.html"
+curl -fsS "http://127.0.0.1:$(cat "$prefix/port")/reference/swagger-ui-bundle.js" -o /dev/null ||
+  fail "GET /reference/swagger-ui-bundle.js failed"
+echo "install: the installed server serves the installed UI at / and the API reference at /reference/"
