@@ -15,7 +15,7 @@ trap cleanup EXIT
 fail() { echo "install: FAIL: $*" >&2; exit 1; }
 
 cmake --install "$build" --prefix "$prefix" >"$prefix/install.log"
-for f in bin/swarm_sim bin/swarm_agent bin/swarm_ctl bin/swarm_server share/quadswarm/mission.schema.json \
+for f in bin/swarm_sim bin/swarm_agent bin/swarm_ctl bin/swarm_server share/quadswarm/mission.schema.json share/quadswarm/openapi.json \
   share/quadswarm/profiles/udp_only.xml share/quadswarm/missions/paper_mission1.json; do
   [[ -e "$prefix/$f" ]] || fail "$f not installed"
 done
@@ -30,4 +30,9 @@ for _ in $(seq 1 100); do [[ -s "$prefix/port" ]] && break; sleep 0.1; done
 grep -q "web $prefix/share/quadswarm/web" "$prefix/server.log" || fail "the server did not pick the installed UI: $(head -3 "$prefix/server.log")"
 page=$(curl -fsS "http://127.0.0.1:$(cat "$prefix/port")/")
 diff <(echo "$page") "$prefix/share/quadswarm/web/index.html" >/dev/null || fail "GET / is not the installed index.html"
-echo "install: the installed server serves the installed UI at /"
+ref=$(curl -fsS "http://127.0.0.1:$(cat "$prefix/port")/reference/")
+diff <(echo "$ref") "$prefix/share/quadswarm/web/reference/index.html" >/dev/null ||
+  fail "GET /reference/ is not the installed reference/index.html"
+curl -fsS "http://127.0.0.1:$(cat "$prefix/port")/reference/swagger-ui-bundle.js" -o /dev/null ||
+  fail "GET /reference/swagger-ui-bundle.js failed"
+echo "install: the installed server serves the installed UI at / and the API reference at /reference/"
