@@ -23,7 +23,7 @@
 
 #include "../agent/agent_harness.hpp"
 #include "../server/flightlog_summary.hpp"
-#include "../server/server_harness.hpp"  // after Eigen (see there)
+#include "../server/server_harness.hpp"
 
 namespace swarm::faults {
 namespace {

@@ -38,8 +38,11 @@
 
 #include "../common/child_process.hpp"
 #include "swarm/dds/clock.hpp"
-// httplib.h after everything else: the <resolv.h> it includes defines a macro `_res`, a
-// parameter name in Eigen's headers (which the swarm headers include).
+// Eigen's Core before httplib.h: the <resolv.h> that httplib.h includes defines a macro `_res`,
+// a parameter name in Eigen/Core's headers, so Eigen/Core must be read first (whichever headers
+// the including test reads next).
+#include <Eigen/Core>
+// httplib.h after Eigen/Core (see above).
 #include <httplib.h>
 
 namespace swarm::servertest {

@@ -12,7 +12,7 @@
 #include <map>
 #include <set>
 
-#include "server_harness.hpp"  // after Eigen (see there)
+#include "server_harness.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"

@@ -10,7 +10,7 @@
 #include <filesystem>
 
 #include "flightlog_summary.hpp"
-#include "server_harness.hpp"  // after Eigen (see there)
+#include "server_harness.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
