@@ -74,6 +74,7 @@ void HeaderToProto(const Header& h, pb::Header& out) {
     out.add_agent_ids(static_cast<std::uint32_t>(id));
   }
   out.set_producer(h.producer);
+  out.set_start_unix_ns(h.start_unix_ns);
 }
 
 Header HeaderFromProto(const pb::Header& in, std::uint64_t offset) {
@@ -95,6 +96,7 @@ Header HeaderFromProto(const pb::Header& in, std::uint64_t offset) {
     h.agent_ids.push_back(static_cast<int>(id));
   }
   h.producer = in.producer();
+  h.start_unix_ns = in.start_unix_ns();
   return h;
 }
 

@@ -38,11 +38,12 @@ class FlightLogError : public std::runtime_error {
 
 struct Header {
   std::uint32_t format_version = kFormatVersion;
-  std::string mission_json;    ///< the effective mission, core::ToJson(Mission).dump()
-  double dt_s = 0.0;           ///< control / integration period
-  double log_period_s = 0.0;   ///< period of the state records, per agent
-  std::vector<int> agent_ids;  ///< leader first, then slots in order; each in 0..65535
-  std::string producer;        ///< "swarm_sim 0.1", "swarm_server 0.1", ...
+  std::string mission_json;        ///< the effective mission, core::ToJson(Mission).dump()
+  double dt_s = 0.0;               ///< control / integration period
+  double log_period_s = 0.0;       ///< period of the state records, per agent
+  std::vector<int> agent_ids;      ///< leader first, then slots in order; each in 0..65535
+  std::string producer;            ///< "swarm_sim 0.1", "swarm_server 0.1", ...
+  std::int64_t start_unix_ns = 0;  ///< CLOCK_REALTIME of mission time 0 [ns]; 0: unknown
 };
 
 /// Something that happened (status change, leader lost, abort, ...).
