@@ -1,4 +1,5 @@
-// A recording to and from a swarm::flightlog file (WriteFlightLogFile, ReadRecording).
+// A recording to and from a swarm::flightlog file (WriteFlightLogFile, ReadRecording), and a
+// flight log file as MCAP (WriteMcapFile).
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -26,6 +27,7 @@ void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file, std::s
     h.log_period_s = rec.log_period_s;
     h.agent_ids = rec.agent_ids;
     h.producer = std::string(producer);
+    h.start_unix_ns = rec.start_unix_ns;
     w.WriteHeader(h);
     std::map<int, core::AgentStatus> last_status;
     for (const TelemetryRecord& r : rec.records) {
@@ -47,6 +49,12 @@ void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file, std::s
   }
 }
 
+flightlog::McapExportResult WriteMcapFile(const fs::path& log, const fs::path& file) {
+  flightlog::McapExportResult result;
+  WriteAtomically(file, [&](std::ostream& out) { result = flightlog::WriteMcap(log, out); });
+  return result;
+}
+
 FlightRecording ReadRecording(const fs::path& file, bool* truncated) {
   flightlog::Reader reader(file);
   const flightlog::Header& h = reader.ReadHeader();
@@ -55,6 +63,7 @@ FlightRecording ReadRecording(const fs::path& file, bool* truncated) {
   rec.dt_s = h.dt_s;
   rec.log_period_s = h.log_period_s;
   rec.agent_ids = h.agent_ids;
+  rec.start_unix_ns = h.start_unix_ns;
   flightlog::Record r;
   while (reader.Next(r)) {
     if (r.kind != flightlog::Record::Kind::kState) continue;

@@ -3,8 +3,10 @@
 //   swarm_sim compare [--out DIR]            the four controllers x three switching functions
 //   swarm_sim sweep [--out DIR]              gain sensitivity (Tables 3-8)
 //   swarm_sim validate MISSION.json          check a mission file
+//   swarm_sim convert LOG --to mcap [-o OUT]  a flight log (.swarmlog) as MCAP
 #include <CLI/CLI.hpp>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -18,6 +20,7 @@
 
 #include "progress.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/experiments.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -140,10 +143,14 @@ int CmdRun(const RunArgs& a) {
   MakeOutDir(out);
   sim::Simulation simulation(m, opt);
   sim::SimResult r;
+  // Mission time 0 on the wall clock: the MCAP's times, so that logs of one clock line up.
+  const std::int64_t start_unix_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   {
     sim::ProgressBar bar("flying " + m.name, !a.quiet);
     r = simulation.Run([&](double f) { bar.Update(f); });
   }
+  r.recording.start_unix_ns = start_unix_ns;
 
   nlohmann::json config = {
       {"producer", std::string("swarm_sim ") + kVersion},
@@ -167,6 +174,7 @@ int CmdRun(const RunArgs& a) {
   WriteText(out / "metrics.json", core::ToJson(r.metrics).dump(2) + "\n");
   sim::WriteTelemetryCsv(r.recording, out / "telemetry.csv");
   sim::WriteFlightLogFile(r.recording, out / "flight.swarmlog");
+  sim::WriteMcapFile(out / "flight.swarmlog", out / "flight.mcap");
   std::vector<std::string> plots;
   if (!a.no_plots) {
     MakeOutDir(out / "plots");
@@ -187,7 +195,7 @@ int CmdRun(const RunArgs& a) {
         "steady window t >= %.1f s)\n",
         m.steady_from_s);
     std::printf("results: %s\n", fs::absolute(out).string().c_str());
-    std::printf("  metrics.json telemetry.csv flight.swarmlog mission.json config.json\n");
+    std::printf("  metrics.json telemetry.csv flight.swarmlog flight.mcap mission.json config.json\n");
     if (!plots.empty()) {
       std::printf("  plots/:");
       for (const auto& p : plots) std::printf(" %s", p.c_str());
@@ -207,6 +215,34 @@ void WriteExperiment(const std::string& out, const std::string& stem, const std:
   WriteText(fs::path(out) / (stem + ".csv"), sim::FormatCsv(rows));
   WriteText(fs::path(out) / (stem + ".json"), sim::ToJson(rows).dump(2) + "\n");
   std::printf("written: %s/%s.{md,csv,json}\n", fs::absolute(out).string().c_str(), stem.c_str());
+}
+
+struct ConvertArgs {
+  std::string log, to = "mcap", out;
+};
+
+int CmdConvert(const ConvertArgs& a) {
+  const fs::path in(a.log);
+  fs::path out = a.out.empty() ? fs::path(in).replace_extension(".mcap") : fs::path(a.out);
+  std::error_code ec;
+  if (fs::equivalent(in, out, ec)) throw UsageError("--out: '" + out.string() + "' is the input log itself");
+  flightlog::McapExportResult r;
+  try {
+    r = sim::WriteMcapFile(in, out);
+  } catch (const flightlog::FlightLogError& e) {
+    std::fprintf(stderr, "swarm_sim: error: %s: not a readable flight log: %s (at byte %llu); nothing written\n",
+                 in.string().c_str(), e.what(), static_cast<unsigned long long>(e.offset()));
+    return 1;
+  }
+  if (r.truncated) {
+    std::fprintf(stderr,
+                 "swarm_sim: warning: %s is cut short (a crash mid-write?); converted the records before the cut\n",
+                 in.string().c_str());
+  }
+  std::printf("%s: %llu state records, %llu events, %llu MCAP messages\n", out.string().c_str(),
+              static_cast<unsigned long long>(r.state_records), static_cast<unsigned long long>(r.events),
+              static_cast<unsigned long long>(r.messages));
+  return 0;
 }
 
 }  // namespace
@@ -249,9 +285,16 @@ int main(int argc, char** argv) {
   auto* validate = app.add_subcommand("validate", "check a mission file and print its effective form");
   validate->add_option("mission", val_mission, "mission file")->required()->check(CLI::ExistingFile);
 
+  ConvertArgs ca;
+  auto* convert = app.add_subcommand("convert", "write a flight log (.swarmlog) in another format");
+  convert->add_option("log", ca.log, "flight log (.swarmlog)")->required()->check(CLI::ExistingFile);
+  convert->add_option("--to", ca.to, "output format: mcap (the default)")->check(CLI::IsMember({"mcap"}));
+  convert->add_option("--out,-o", ca.out, "output file (default: the log's path with the extension .mcap)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) return CmdRun(ra);
+    if (*convert) return CmdConvert(ca);
     if (*compare) {
       const auto gains = ParseEnum(kGainSets, cmp_gains, "--gains");
       sim::ProgressBar bar("compare");

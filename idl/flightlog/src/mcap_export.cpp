@@ -57,8 +57,10 @@ Overview Survey(const std::filesystem::path& log) {
 
 /// start + t_s in ns, clamped at 0 (MCAP times are unsigned).
 std::uint64_t TimeNs(std::int64_t start_ns, double t_s) {
-  const double ns = static_cast<double>(start_ns) + std::round(t_s * 1e9);
-  return ns <= 0.0 ? 0 : static_cast<std::uint64_t>(ns);
+  const double rel = std::round(t_s * 1e9);
+  if (!(std::abs(rel) < 9e18)) return 0;  // not a time (NaN, or beyond the year 2262)
+  const std::int64_t t = start_ns + static_cast<std::int64_t>(rel);
+  return t <= 0 ? 0 : static_cast<std::uint64_t>(t);
 }
 
 struct AgentChannels {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "swarm/core/metrics.hpp"
+#include "swarm/flightlog/mcap_export.hpp"
 #include "swarm/sim/simulation.hpp"
 
 namespace swarm::sim {
@@ -23,6 +24,11 @@ void WriteTelemetryCsv(const FlightRecording& rec, const std::filesystem::path& 
 /// changes between its records. Written atomically (temporary file + rename).
 void WriteFlightLogFile(const FlightRecording& rec, const std::filesystem::path& file,
                         std::string_view producer = "swarm_sim 0.1");
+
+/// The MCAP of the flight log file `log` (flightlog::WriteMcap: per agent its state and its
+/// frame, the events, Foxglove's scene), written atomically (temporary file + rename) to
+/// `file`. Throws flightlog::FlightLogError for a corrupt log, leaving no file behind.
+flightlog::McapExportResult WriteMcapFile(const std::filesystem::path& log, const std::filesystem::path& file);
 
 /// Reads a flight log back into a recording (events are skipped). The mission comes from the
 /// header's mission_json (throws core::MissionError if it does not parse); a state record

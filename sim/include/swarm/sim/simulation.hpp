@@ -2,6 +2,7 @@
 // mission, options and seeds give identical results.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct FlightRecording {
   double log_period_s = 0.01;
   std::vector<int> agent_ids;            ///< leader first, then slots in order
   std::vector<TelemetryRecord> records;  ///< time-ordered; per tick in agent_ids order
+  /// CLOCK_REALTIME of mission time 0 [ns] (the flight log's start_unix_ns); 0: unknown.
+  std::int64_t start_unix_ns = 0;
 };
 
 /// A leader loss an agent committed (core's LeaderSupervisor), with what it did about it.

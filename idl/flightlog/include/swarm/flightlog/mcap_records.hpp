@@ -92,10 +92,10 @@ struct MessageIndexRecord {
 struct ChunkIndexRecord {
   std::uint64_t message_start_time = 0;
   std::uint64_t message_end_time = 0;
-  std::uint64_t chunk_start_offset = 0;  ///< file offset of the chunk record's opcode
-  std::uint64_t chunk_length = 0;        ///< bytes of the chunk record (opcode included)
+  std::uint64_t chunk_start_offset = 0;                          ///< file offset of the chunk record's opcode
+  std::uint64_t chunk_length = 0;                                ///< bytes of the chunk record (opcode included)
   std::map<std::uint16_t, std::uint64_t> message_index_offsets;  ///< channel -> file offset
-  std::uint64_t message_index_length = 0;  ///< bytes of the message index records after it
+  std::uint64_t message_index_length = 0;                        ///< bytes of the message index records after it
   std::string compression;
   std::uint64_t compressed_size = 0;
   std::uint64_t uncompressed_size = 0;

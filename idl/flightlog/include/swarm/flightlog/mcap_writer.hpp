@@ -18,8 +18,8 @@
 namespace swarm::flightlog::mcap {
 
 struct WriterOptions {
-  std::string profile;                        ///< the header's profile ("" for protobuf)
-  std::string library = "swarm_flightlog";    ///< the header's library
+  std::string profile;                             ///< the header's profile ("" for protobuf)
+  std::string library = "swarm_flightlog";         ///< the header's library
   std::size_t chunk_bytes = std::size_t{1} << 20;  ///< a chunk is closed once it is this big
 };
 
