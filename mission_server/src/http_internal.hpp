@@ -4,6 +4,10 @@
 // response helpers, and HttpApi::Impl.
 #pragma once
 
+// Eigen (through service.hpp) before httplib.h: httplib.h includes <resolv.h>, whose macro
+// _res breaks the Eigen headers that name a parameter _res.
+#include "swarm/server/service.hpp"
+// httplib.h and the rest after it.
 #include <httplib.h>
 
 #include <array>
