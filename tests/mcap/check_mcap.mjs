@@ -5,7 +5,8 @@
 // the messages per agent, their times (start_unix_ns + t_s) and their values. The Foxglove
 // schemas in the file must match @foxglove/schemas. Exit 0 when all holds; 1 and a reason.
 //
-//   node check_mcap.mjs --web DIR --mcap FILE --csv FILE [--mission FILE]
+//   node check_mcap.mjs --web DIR --mcap FILE [--csv FILE] [--mission FILE]
+//     (without --csv: the file is read and decoded whole, but compared with nothing)
 //   node check_mcap.mjs --web DIR --reject-damaged FILE   (cut and corrupted copies fail)
 //
 // --web is the directory of web/package.json; the npm packages come from its node_modules.
@@ -172,6 +173,12 @@ async function CheckFile(file, csvFile, missionFile) {
   Check(stream.done(), "stream reader: the file is not complete");
   for (const [id, n] of counts) Check(streamCounts.get(id) === n, `channel ${id}: stream reader read another count`);
 
+  if (!csvFile) {
+    let n = 0n;
+    for (const c of counts.values()) n += c;
+    console.log(`check_mcap: OK ${file}: ${n} messages decoded (no CSV to compare with)`);
+    return;
+  }
   // Against the CSV: per agent, every sample in order, its time and its values.
   const csv = ReadCsv(csvFile);
   const role = (r) => `ROLE_${r.toUpperCase()}`;
@@ -259,8 +266,8 @@ async function CheckDamaged(file) {
 
 try {
   if (args["reject-damaged"]) await CheckDamaged(args["reject-damaged"]);
-  else if (args.mcap && args.csv) await CheckFile(args.mcap, args.csv, args.mission);
-  else Fail("need --mcap FILE --csv FILE, or --reject-damaged FILE");
+  else if (args.mcap) await CheckFile(args.mcap, args.csv, args.mission);
+  else Fail("need --mcap FILE [--csv FILE], or --reject-damaged FILE");
 } catch (e) {
   Fail(e.stack ?? String(e));
 }
