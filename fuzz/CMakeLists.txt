@@ -17,6 +17,10 @@ target_link_libraries(fuzz_mission PRIVATE swarm::core swarm::warnings)
 swarm_add_fuzzer(fuzz_flightlog fuzz_flightlog.cpp)
 target_link_libraries(fuzz_flightlog PRIVATE swarm::flightlog swarm::warnings)
 
+# The MCAP export and writer, fed fuzzed flight logs (seed corpus fuzz/corpus/mcap).
+swarm_add_fuzzer(fuzz_mcap fuzz_mcap.cpp)
+target_link_libraries(fuzz_mcap PRIVATE swarm::flightlog swarm::warnings)
+
 # The IDL <-> core conversions: convert.cpp and the generated types only (not the whole
 # swarm::dds library, whose agent runner and participant code the harness never calls, so the
 # sanitized build stays small). The generated (de)serializers are instrumented too, for ASan

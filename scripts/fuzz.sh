@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer harnesses with clang + ASan + UBSan and runs each for a bounded time
-# on a copy of its committed seed corpus (fuzz/corpus/<name>). Fails on any finding.
+# on a copy of its committed seed corpus (fuzz/corpus/<name>; fuzz_mcap: fuzz/corpus/flightlog).
+# Fails on any finding.
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 60)
 # Harnesses: fuzz_mission (mission parser and validator), fuzz_flightlog (flight-log reader),
+# fuzz_mcap (the MCAP export of fuzzed flight logs),
 # fuzz_convert (IDL <-> core conversions and the DDS type support; SWARM_FUZZ_DDS=OFF skips
 # it and the Fast DDS generated code). SWARM_FUZZ_BUILD_DIR: build dir (default build-fuzz).
 set -euo pipefail
@@ -13,7 +15,7 @@ CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Re
   -DSWARM_FUZZ=ON -DSWARM_SANITIZE=address,undefined,fuzzer-no-link \
   -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF -DSWARM_BUILD_WEB=OFF \
   -DSWARM_BUILD_DDS="${SWARM_FUZZ_DDS:-ON}" >/dev/null
-harnesses=(fuzz_mission fuzz_flightlog)
+harnesses=(fuzz_mission fuzz_flightlog fuzz_mcap)
 [[ -n "$(grep -l fuzz_convert "$build/build.ninja" 2>/dev/null)" ]] && harnesses+=(fuzz_convert)
 cmake --build "$build" -j "${SWARM_JOBS:-$(nproc)}" --target "${harnesses[@]}"
 work="$(mktemp -d)"
@@ -21,9 +23,11 @@ trap 'rm -rf "$work"' EXIT
 status=0
 for h in "${harnesses[@]}"; do
   name="${h#fuzz_}"
+  seeds="$name"
+  [[ $h == fuzz_mcap ]] && seeds=flightlog  # flight logs in, MCAP out
   mkdir -p "$work/$name"
-  cp -r "$root/fuzz/corpus/$name/." "$work/$name/" 2>/dev/null || true
-  echo "fuzz: $h for ${seconds}s (seed corpus: fuzz/corpus/$name)"
+  cp -r "$root/fuzz/corpus/$seeds/." "$work/$name/" 2>/dev/null || true
+  echo "fuzz: $h for ${seconds}s (seed corpus: fuzz/corpus/$seeds)"
   if ! UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
       "$build/fuzz/$h" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \
       -artifact_prefix="$work/$name-" -print_final_stats=1 "$work/$name" >"$work/$h.log" 2>&1; then

@@ -230,8 +230,8 @@ int CmdConvert(const ConvertArgs& a) {
   try {
     r = sim::WriteMcapFile(in, out);
   } catch (const flightlog::FlightLogError& e) {
-    std::fprintf(stderr, "swarm_sim: error: %s: not a readable flight log: %s (at byte %llu); nothing written\n",
-                 in.string().c_str(), e.what(), static_cast<unsigned long long>(e.offset()));
+    std::fprintf(stderr, "swarm_sim: error: %s: not a readable flight log: %s; nothing written\n", in.string().c_str(),
+                 e.what());
     return 1;
   }
   if (r.truncated) {
