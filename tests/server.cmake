@@ -20,6 +20,11 @@ if(TARGET swarm::server)
     SOURCES server/test_missions.cpp
     LIBS swarm::server_http swarm::simlib)
   add_dependencies(test_server_missions swarm_server swarm_agent)
+  # The MCAP export is also read with @mcap/core and protobufjs (tests/mcap/check_mcap.mjs).
+  find_program(SWARM_NODE_FOR_MCAP node)
+  if(SWARM_NODE_FOR_MCAP)
+    target_compile_definitions(test_server_missions PRIVATE SWARM_NODE_FOR_MCAP="${SWARM_NODE_FOR_MCAP}")
+  endif()
 
   swarm_add_gtest(test_server_recovery LABEL integration TIMEOUT 400
     SOURCES server/test_recovery.cpp

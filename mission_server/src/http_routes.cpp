@@ -27,7 +27,7 @@ void HttpApi::Impl::AddRoutes() {
          {"endpoints",
           {"POST /api/v1/missions", "GET /api/v1/missions?status=&limit=&offset=", "GET /api/v1/missions/{id}",
            "POST /api/v1/missions/{id}/abort", "GET /api/v1/missions/{id}/telemetry?speed=",
-           "GET /api/v1/missions/{id}/log?format=protobuf|csv", "GET /api/v1/agents", "GET /api/v1/telemetry",
+           "GET /api/v1/missions/{id}/log?format=protobuf|csv|mcap", "GET /api/v1/agents", "GET /api/v1/telemetry",
            "GET /api/v1/health", "GET /api/v1/schema/mission", "GET /metrics"}},
          {"auth", opt.token.empty() ? "none" : (opt.auth_reads ? "bearer (all endpoints)" : "bearer (mutating)")}});
   });

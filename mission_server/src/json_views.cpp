@@ -82,7 +82,8 @@ json MissionService::GetMission(const std::string& id) {
   j["log"] = {{"available", have_log},
               {"bytes", have_log ? json(fs::file_size(log, ec)) : json(0)},
               {"href", "/api/v1/missions/" + id + "/log"},
-              {"csv_href", "/api/v1/missions/" + id + "/log?format=csv"}};
+              {"csv_href", "/api/v1/missions/" + id + "/log?format=csv"},
+              {"mcap_href", "/api/v1/missions/" + id + "/log?format=mcap"}};
   if (active && active_->recorder && !active_->recorder->error().empty())
     j["log"]["error"] = active_->recorder->error();
   j["telemetry_href"] = "/api/v1/missions/" + id + "/telemetry";

@@ -64,6 +64,7 @@ void MissionService::Recover() {
   h.log_period_s = opt_.log_period_s;
   h.agent_ids = rec.agent_ids;
   h.producer = opt_.producer + " " + SWARM_VERSION;
+  h.start_unix_ns = rec.start_ns;
   Tracker* tp = t.get();
   try {
     t->recorder = MissionRecorder::Resume(
@@ -224,6 +225,7 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
     h.log_period_s = opt_.log_period_s;
     h.agent_ids = rec.agent_ids;
     h.producer = opt_.producer + " " + SWARM_VERSION;
+    h.start_unix_ns = start_ns;
     try {
       t->recorder = std::make_unique<MissionRecorder>(LogPathOf(rec.id), h, opt_.flush_period_s);
     } catch (const std::exception& e) {

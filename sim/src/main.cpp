@@ -103,6 +103,7 @@ struct RunArgs {
   std::string mission, out, controller, switching, gains;
   double publish_period_s = 0.001, latency_s = 0.0, loss = 0.0, log_rate_hz = 100.0;
   std::uint64_t bus_seed = 1;
+  std::int64_t start_unix_ns = -1;  ///< < 0: the wall clock when the flight starts
   std::vector<std::string> kills;
   bool quiet = false, no_plots = false;
 };
@@ -143,9 +144,13 @@ int CmdRun(const RunArgs& a) {
   MakeOutDir(out);
   sim::Simulation simulation(m, opt);
   sim::SimResult r;
-  // Mission time 0 on the wall clock: the MCAP's times, so that logs of one clock line up.
+  // Mission time 0 on the wall clock (the logs' start_unix_ns, the MCAP's time base), so that
+  // logs of one clock line up.
   const std::int64_t start_unix_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+      a.start_unix_ns >= 0
+          ? a.start_unix_ns
+          : std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+                .count();
   {
     sim::ProgressBar bar("flying " + m.name, !a.quiet);
     r = simulation.Run([&](double f) { bar.Update(f); });
@@ -262,6 +267,9 @@ int main(int argc, char** argv) {
   run->add_option("--loss", ra.loss, "bus sample loss probability [0, 1)");
   run->add_option("--bus-seed", ra.bus_seed, "seed of the loss process");
   run->add_option("--log-rate-hz", ra.log_rate_hz, "telemetry rate of the recording [Hz]");
+  run->add_option("--start-unix-ns", ra.start_unix_ns,
+                  "wall-clock time of mission time 0 in the logs [ns since 1970] (default: now)")
+      ->check(CLI::NonNegativeNumber);
   run->add_option("--kill", ra.kills, "stop agent ID at time T, as ID@T (repeatable)");
   run->add_option("--controller", ra.controller, "override: smc, ntsmc, stsmc, ntstsmc");
   run->add_option("--switching", ra.switching, "override: sign, sat, tanh");

@@ -28,8 +28,8 @@ class Fields {
   std::uint16_t U16() { return Int<std::uint16_t>(); }
   std::uint32_t U32() { return Int<std::uint32_t>(); }
   std::uint64_t U64() { return Int<std::uint64_t>(); }
-  std::string Str() { return Take(U32()); }            ///< String, Bytes (uint32), Map, Array
-  std::string Bytes64() { return Take(U64()); }        ///< Bytes with a uint64 length
+  std::string Str() { return Take(U32()); }      ///< String, Bytes (uint32), Map, Array
+  std::string Bytes64() { return Take(U64()); }  ///< Bytes with a uint64 length
   std::string Rest() { return Take(b_.size() - at_); }
   std::string Take(std::uint64_t n) {
     Need(n);

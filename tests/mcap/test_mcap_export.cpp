@@ -206,15 +206,16 @@ TEST(McapExport, ChannelsTimesAndValues) {
       EXPECT_EQ(m.schema, "foxglove.FrameTransform");
       EXPECT_EQ(tf.parent_frame_id(), "world");
       EXPECT_EQ(tf.child_frame_id(), "agent_0");
-      EXPECT_EQ(static_cast<std::uint64_t>(tf.timestamp().seconds()) * 1000000000U + static_cast<std::uint64_t>(tf.timestamp().nanos()),
+      EXPECT_EQ(static_cast<std::uint64_t>(tf.timestamp().seconds()) * 1000000000U +
+                    static_cast<std::uint64_t>(tf.timestamp().nanos()),
                 m.log_time);
       // The rotation maps body axes to world axes as R = Rz(psi) Ry(theta) Rx(phi) does.
       const double k = static_cast<double>((m.log_time - static_cast<std::uint64_t>(kStart)) / 10'000'000U);
       const double phi = 0.01 * k, theta = -0.02 * k, psi = 0.03 * k;
-      const Eigen::Matrix3d r = (Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitY()) *
-                                 Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitX()))
-                                    .toRotationMatrix();
+      const Eigen::Matrix3d r =
+          (Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
       const Eigen::Quaterniond q(tf.rotation().w(), tf.rotation().x(), tf.rotation().y(), tf.rotation().z());
       EXPECT_LT((q.toRotationMatrix() - r).norm(), 1e-12);
       EXPECT_EQ(tf.translation().x(), 0.1 * k);

@@ -27,7 +27,11 @@ TEST(McapRecords, Crc32IsZlibsAndIncremental) {
   EXPECT_EQ(Crc32(all), BitCrc32(all));
 }
 
-TEST(McapRecords, MagicIsTheSpecs) { EXPECT_EQ(kMagic, std::string_view("\x89" "MCAP0\r\n", 8)); }
+TEST(McapRecords, MagicIsTheSpecs) {
+  EXPECT_EQ(kMagic, std::string_view("\x89"
+                                     "MCAP0\r\n",
+                                     8));
+}
 
 TEST(McapRecords, Header) {
   EXPECT_EQ(Bytes1(HeaderRecord{"prof", "lib"}), Bytes().Str("prof").Str("lib").Record(0x01));
@@ -51,7 +55,8 @@ TEST(McapRecords, ChannelWithMetadataMap) {
   // The map: its byte length, then the entries (in key order here).
   const std::string entries = Bytes().Str("a").Str("1").Str("b").Str("2").str();
   EXPECT_EQ(Bytes1(c), Bytes().U16(3).U16(7).Str("/agent/1/state").Str("protobuf").Str(entries).Record(0x04));
-  EXPECT_EQ(Bytes1(ChannelRecord{0, 0, "/t", "json", {}}), Bytes().U16(0).U16(0).Str("/t").Str("json").U32(0).Record(0x04));
+  EXPECT_EQ(Bytes1(ChannelRecord{0, 0, "/t", "json", {}}),
+            Bytes().U16(0).U16(0).Str("/t").Str("json").U32(0).Record(0x04));
 }
 
 TEST(McapRecords, MessageDataIsTheRestOfTheRecord) {
@@ -83,21 +88,10 @@ TEST(McapRecords, ChunkIndex) {
   c.compression = "";
   c.compressed_size = 6;
   c.uncompressed_size = 7;
-  EXPECT_EQ(Bytes1(c), Bytes()
-                           .U64(1)
-                           .U64(2)
-                           .U64(3)
-                           .U64(4)
-                           .U32(20)
-                           .U16(0)
-                           .U64(40)
-                           .U16(1)
-                           .U64(50)
-                           .U64(5)
-                           .Str("")
-                           .U64(6)
-                           .U64(7)
-                           .Record(0x08));
+  EXPECT_EQ(
+      Bytes1(c),
+      Bytes().U64(1).U64(2).U64(3).U64(4).U32(20).U16(0).U64(40).U16(1).U64(50).U64(5).Str("").U64(6).U64(7).Record(
+          0x08));
 }
 
 TEST(McapRecords, AttachmentEndsWithTheCrcOfItsFields) {
@@ -123,32 +117,23 @@ TEST(McapRecords, Statistics) {
   s.message_start_time = 100;
   s.message_end_time = 200;
   s.channel_message_counts = {{0, 6}, {2, 4}};
-  EXPECT_EQ(Bytes1(s), Bytes()
-                           .U64(10)
-                           .U16(2)
-                           .U32(3)
-                           .U32(1)
-                           .U32(4)
-                           .U32(5)
-                           .U64(100)
-                           .U64(200)
-                           .U32(20)
-                           .U16(0)
-                           .U64(6)
-                           .U16(2)
-                           .U64(4)
-                           .Record(0x0B));
+  EXPECT_EQ(
+      Bytes1(s),
+      Bytes().U64(10).U16(2).U32(3).U32(1).U32(4).U32(5).U64(100).U64(200).U32(20).U16(0).U64(6).U16(2).U64(4).Record(
+          0x0B));
 }
 
 TEST(McapRecords, MetadataAndItsIndex) {
   const std::string entries = Bytes().Str("k").Str("v").str();
   EXPECT_EQ(Bytes1(MetadataRecord{"swarm.mission", {{"k", "v"}}}),
             Bytes().Str("swarm.mission").Str(entries).Record(0x0C));
-  EXPECT_EQ(Bytes1(MetadataIndexRecord{8, 9, "swarm.mission"}), Bytes().U64(8).U64(9).Str("swarm.mission").Record(0x0D));
+  EXPECT_EQ(Bytes1(MetadataIndexRecord{8, 9, "swarm.mission"}),
+            Bytes().U64(8).U64(9).Str("swarm.mission").Record(0x0D));
 }
 
 TEST(McapRecords, SummaryOffsetAndDataEnd) {
-  EXPECT_EQ(Bytes1(SummaryOffsetRecord{Opcode::kChunkIndex, 1000, 64}), Bytes().U8(0x08).U64(1000).U64(64).Record(0x0E));
+  EXPECT_EQ(Bytes1(SummaryOffsetRecord{Opcode::kChunkIndex, 1000, 64}),
+            Bytes().U8(0x08).U64(1000).U64(64).Record(0x0E));
   EXPECT_EQ(Bytes1(DataEndRecord{0x12345678U}), Bytes().U32(0x12345678U).Record(0x0F));
 }
 

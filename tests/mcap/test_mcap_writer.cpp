@@ -71,8 +71,7 @@ TEST(McapWriter, FileLayoutIndexesAndCrcs) {
   EXPECT_EQ(summary_crc, BitCrc32(std::string_view(f).substr(summary_start, footer_at + 9 + 16 - summary_start)));
 
   // The data section: header first, data end last, its CRC of everything before it.
-  const std::vector<RawRecord> data =
-      Records(std::string_view(f).substr(8, summary_start - 8), 8);
+  const std::vector<RawRecord> data = Records(std::string_view(f).substr(8, summary_start - 8), 8);
   ASSERT_GE(data.size(), 3u);
   EXPECT_EQ(data.front().opcode, 0x01);
   ASSERT_EQ(data.back().opcode, 0x0F);
@@ -81,7 +80,8 @@ TEST(McapWriter, FileLayoutIndexesAndCrcs) {
   for (const auto& r : data) at[r.offset] = &r;
 
   // Summary offsets: each group covers records of its opcode only.
-  const std::vector<RawRecord> summary = Records(std::string_view(f).substr(summary_start, summary_offset_start - summary_start), summary_start);
+  const std::vector<RawRecord> summary =
+      Records(std::string_view(f).substr(summary_start, summary_offset_start - summary_start), summary_start);
   const std::vector<RawRecord> offsets =
       Records(std::string_view(f).substr(summary_offset_start, footer_at - summary_offset_start), summary_offset_start);
   std::map<int, int> group_records;
@@ -196,7 +196,8 @@ TEST(McapWriter, SchemasAndChannelsPrecedeTheirMessages) {
   std::vector<int> ops;
   for (const auto& r : data) ops.push_back(r.opcode);
   // Header, 2 schemas, 3 channels, attachment, 2 metadata, one chunk and its 3 indexes, data end.
-  EXPECT_EQ(ops, (std::vector<int>{0x01, 0x03, 0x03, 0x04, 0x04, 0x04, 0x09, 0x0C, 0x0C, 0x06, 0x07, 0x07, 0x07, 0x0F}));
+  EXPECT_EQ(ops,
+            (std::vector<int>{0x01, 0x03, 0x03, 0x04, 0x04, 0x04, 0x09, 0x0C, 0x0C, 0x06, 0x07, 0x07, 0x07, 0x0F}));
 }
 
 TEST(McapWriter, EmptyFileHasAValidSummary) {
@@ -217,7 +218,7 @@ TEST(McapWriter, Misuse) {
   Writer w(out);
   EXPECT_THROW(w.AddChannel(3, "/x", "protobuf"), std::logic_error);  // no schema 3
   EXPECT_THROW(w.WriteMessage(0, 0, 0, 0, ""), std::logic_error);     // no channel 0
-  const std::uint16_t c = w.AddChannel(0, "/raw", "json");           // schemaless is allowed
+  const std::uint16_t c = w.AddChannel(0, "/raw", "json");            // schemaless is allowed
   w.WriteMessage(c, 0, 1, 1, "{}");
   w.Close();
   EXPECT_THROW(w.AddSchema("a", "b", ""), std::logic_error);

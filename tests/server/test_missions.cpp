@@ -4,11 +4,13 @@
 // actual leader) meeting the DDS agents issue's bounds: every follower's steady formation
 // RMS <= 20 mm and <= 2x the in-process ideal (swarm_sim with the default delivery model).
 // The recorded flight log replays through the SSE endpoint and exports to CSV with every
-// agent's samples. A flight spoiled by a stall of the shared machine (the agents report a
-// leader loss, or samples did not arrive) is flown again, at most twice.
+// agent's samples, and to MCAP that @mcap/core and protobufjs read (the same samples). A
+// flight spoiled by a stall of the shared machine (the agents report a leader loss, or
+// samples did not arrive) is flown again, at most twice.
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -16,6 +18,7 @@
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
+#include "swarm/flightlog/mcap_records.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
 
@@ -191,6 +194,26 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
       ++csv_rows[std::stoi(line.substr(a + 1, b - a - 1))];
     }
     EXPECT_EQ(csv_rows, per_agent);
+
+    // MCAP export, read by readers we did not write (tests/mcap/check_mcap.mjs: @mcap/core,
+    // protobufjs, @foxglove/schemas) and compared with the CSV export: every sample of every
+    // agent, its time (the mission's start + t_s) and its values.
+    const Reply mcap = Get(*lc, "/api/v1/missions/" + id + "/log?format=mcap");
+    ASSERT_EQ(mcap.status, 200);
+    EXPECT_EQ(mcap.text.substr(0, 8), std::string(flightlog::mcap::kMagic));
+    EXPECT_EQ(httplib::get_header_value(mcap.headers, "Content-Type"), "application/x-mcap");
+    EXPECT_EQ(httplib::get_header_value(mcap.headers, "Content-Disposition"),
+              "attachment; filename=\"" + id + ".mcap\"");
+    EXPECT_EQ(httplib::get_header_value(mcap.headers, "X-Swarm-Log-Truncated"), "false");
+#ifdef SWARM_NODE_FOR_MCAP
+    const std::string mcap_path = dir + "/" + id + ".mcap", csv_path = dir + "/" + id + ".csv";
+    { std::ofstream(mcap_path, std::ios::binary) << mcap.text; }
+    { std::ofstream(csv_path, std::ios::binary) << csv.text; }
+    const std::string check = std::string(SWARM_NODE_FOR_MCAP) + " " + SWARM_SOURCE_DIR +
+                              "/tests/mcap/check_mcap.mjs --web " + SWARM_SOURCE_DIR + "/web --mcap " + mcap_path +
+                              " --csv " + csv_path;
+    EXPECT_EQ(std::system(check.c_str()), 0) << check;
+#endif
 
     // Replay through the same SSE endpoint, as fast as possible: every batch, in order, with
     // every agent.

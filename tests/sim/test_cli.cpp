@@ -53,7 +53,7 @@ TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
   const Result r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "m1").string());
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* f : {"metrics.json", "telemetry.csv", "mission.json", "config.json", "flight.swarmlog",
-                        "plots/trajectories_3d.svg", "plots/formation_error.svg", "plots/position.svg",
+                        "flight.mcap", "plots/trajectories_3d.svg", "plots/formation_error.svg", "plots/position.svg",
                         "plots/attitude.svg", "plots/controls.svg", "plots/surfaces.svg"}) {
     EXPECT_TRUE(fs::exists(dir_ / "m1" / f)) << f;
   }
@@ -67,12 +67,14 @@ TEST_F(SimCli, RunWritesEveryResultAndPrintsWhere) {
 }
 
 TEST_F(SimCli, TwoRunsAreByteIdenticalApartFromWallClockFields) {
+  // The logs' start time is the wall clock unless given: the same for both runs here.
   for (const char* sub : {"a", "b"}) {
-    const Result r = RunSim("run " + missions_ + "paper_mission2.json -q --out " + (dir_ / sub).string());
+    const Result r = RunSim("run " + missions_ + "paper_mission2.json -q --start-unix-ns 1700000000000000000 --out " +
+                            (dir_ / sub).string());
     ASSERT_EQ(r.code, 0) << r.out;
   }
-  for (const char* f : {"telemetry.csv", "flight.swarmlog", "mission.json", "config.json", "plots/trajectories_3d.svg",
-                        "plots/controls.svg"}) {
+  for (const char* f : {"telemetry.csv", "flight.swarmlog", "flight.mcap", "mission.json", "config.json",
+                        "plots/trajectories_3d.svg", "plots/controls.svg"}) {
     EXPECT_TRUE(Slurp(dir_ / "a" / f) == Slurp(dir_ / "b" / f)) << f;
   }
   auto strip = [](nlohmann::json j) {

@@ -108,25 +108,31 @@ void Writer::FlushChunk() {
   chunk_index_.clear();
 }
 
+namespace {
+
+/// Writes record r through emit, and its index (offset and length filled in) to indexes.
+template <typename R, typename I, typename Emit>
+void EmitIndexed(const R& r, I index, std::uint64_t offset, std::vector<I>& indexes, Emit&& emit) {
+  std::string bytes;
+  Append(bytes, r);
+  index.offset = offset;
+  index.length = bytes.size();
+  emit(bytes);
+  indexes.push_back(std::move(index));
+}
+
+}  // namespace
+
 void Writer::WriteAttachment(const AttachmentRecord& a) {
   RequireOpen();
-  AttachmentIndexRecord ix{pos_, 0, a.log_time, a.create_time, a.data.size(), a.name, a.media_type};
-  std::string bytes;
-  Append(bytes, a);
-  ix.length = bytes.size();
-  Emit(bytes);
-  attachment_indexes_.push_back(std::move(ix));
+  EmitIndexed(a, AttachmentIndexRecord{0, 0, a.log_time, a.create_time, a.data.size(), a.name, a.media_type}, pos_,
+              attachment_indexes_, [this](const std::string& b) { Emit(b); });
   ++stats_.attachment_count;
 }
 
 void Writer::WriteMetadata(const MetadataRecord& m) {
   RequireOpen();
-  MetadataIndexRecord ix{pos_, 0, m.name};
-  std::string bytes;
-  Append(bytes, m);
-  ix.length = bytes.size();
-  Emit(bytes);
-  metadata_indexes_.push_back(std::move(ix));
+  EmitIndexed(m, MetadataIndexRecord{0, 0, m.name}, pos_, metadata_indexes_, [this](const std::string& b) { Emit(b); });
   ++stats_.metadata_count;
 }
 
