@@ -14,13 +14,14 @@
 #include <map>
 #include <set>
 
-#include "server_harness.hpp"  // after Eigen (see there)
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/flightlog/mcap_records.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
+// After Eigen (see there): httplib.h includes <resolv.h>, whose macro _res breaks Eigen.
+#include "server_harness.hpp"
 
 namespace swarm::servertest {
 namespace {
@@ -201,10 +202,13 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
     const Reply mcap = Get(*lc, "/api/v1/missions/" + id + "/log?format=mcap");
     ASSERT_EQ(mcap.status, 200);
     EXPECT_EQ(mcap.text.substr(0, 8), std::string(flightlog::mcap::kMagic));
-    EXPECT_EQ(httplib::get_header_value(mcap.headers, "Content-Type"), "application/x-mcap");
-    EXPECT_EQ(httplib::get_header_value(mcap.headers, "Content-Disposition"),
-              "attachment; filename=\"" + id + ".mcap\"");
-    EXPECT_EQ(httplib::get_header_value(mcap.headers, "X-Swarm-Log-Truncated"), "false");
+    const auto reply_header = [&](const char* name) {
+      const auto it = mcap.headers.find(name);
+      return it == mcap.headers.end() ? std::string("<none>") : it->second;
+    };
+    EXPECT_EQ(reply_header("Content-Type"), "application/x-mcap");
+    EXPECT_EQ(reply_header("Content-Disposition"), "attachment; filename=\"" + id + ".mcap\"");
+    EXPECT_EQ(reply_header("X-Swarm-Log-Truncated"), "false");
 #ifdef SWARM_NODE_FOR_MCAP
     const std::string mcap_path = dir + "/" + id + ".mcap", csv_path = dir + "/" + id + ".csv";
     { std::ofstream(mcap_path, std::ios::binary) << mcap.text; }
