@@ -16,13 +16,14 @@ using namespace service_detail;
 namespace {
 
 /// The flight-log header of a mission record: a new log and a resumed one alike.
-flightlog::Header LogHeaderOf(const MissionRecord& rec, const ServiceOptions& opt) {
+flightlog::Header LogHeaderOf(const MissionRecord& rec, std::int64_t start_ns, const ServiceOptions& opt) {
   flightlog::Header h;
   h.mission_json = rec.mission_json;
   h.dt_s = 0.001;
   h.log_period_s = opt.log_period_s;
   h.agent_ids = rec.agent_ids;
   h.producer = opt.producer + " " + SWARM_VERSION;
+  h.start_unix_ns = start_ns;
   return h;
 }
 
@@ -69,7 +70,7 @@ void MissionService::Recover() {
   last_dds_id_ = std::max(last_dds_id_, rec.dds_mission_id);
   t->metrics = std::make_unique<FormationMetrics>(t->mission);
   t->stream = std::make_shared<TelemetryStream>(opt_.sse_ring, opt_.sse_client_queue);
-  const flightlog::Header h = LogHeaderOf(rec, opt_);
+  const flightlog::Header h = LogHeaderOf(rec, rec.start_ns, opt_);
   Tracker* tp = t.get();
   try {
     t->recorder = MissionRecorder::Resume(
@@ -224,7 +225,7 @@ void MissionService::DispatchNext(std::int64_t real_ns) {
     t->msg.mission_id = dds_id;
     t->msg.start_time_ns = start_ns;
     t->msg.mission = mission;
-    const flightlog::Header h = LogHeaderOf(rec, opt_);
+    const flightlog::Header h = LogHeaderOf(rec, start_ns, opt_);
     try {
       t->recorder = std::make_unique<MissionRecorder>(LogPathOf(rec.id), h, opt_.flush_period_s);
     } catch (const std::exception& e) {

@@ -167,6 +167,7 @@ runTest('openapi', async (o) => {
   await call('GET', '/api/v1/missions?status=completed&limit=1&offset=0', { expect: 200 });
   await call('GET', `/api/v1/missions/${a}/log`, { expect: 200 });
   await call('GET', `/api/v1/missions/${a}/log?format=csv`, { expect: 200 });
+  await call('GET', `/api/v1/missions/${a}/log?format=mcap`, { expect: 200 });
   const replay = await call('GET', `/api/v1/missions/${a}/telemetry?speed=0`, { sseMs: 30000, expect: 200 });
   assert(/event: end\ndata: \{[^\n]*"replay_finished"/.test(replay.text), 'the replay ends with event: end (replay_finished)');
   assert(/event: telemetry/.test(replay.text), 'the replay has telemetry batches');
