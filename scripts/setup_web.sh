@@ -25,5 +25,6 @@ if [[ -f "$stamp" && ! "$web/package-lock.json" -nt "$stamp" ]]; then
   echo "setup_web: web/node_modules up to date (Node.js $version)"
 else
   echo "setup_web: npm ci in web/ (Node.js $version, npm $(npm --version))"
-  (cd "$web" && npm ci --no-audit --no-fund)
+  # No update check: it runs on in the background and writes into ~/.npm after npm exits.
+  (cd "$web" && npm ci --no-audit --no-fund --no-update-notifier)
 fi
