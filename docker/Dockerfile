@@ -14,13 +14,14 @@
 FROM debian:bookworm AS build
 ENV DEBIAN_FRONTEND=noninteractive
 WORKDIR /src
-# Set-up first, from the files it reads, so that a source change does not repeat it.
+# Set-up first, from the files it reads, so that a source change does not repeat it. npm's
+# download cache is a build cache (not a layer), like ccache below.
 COPY scripts/setup.sh scripts/setup_web.sh scripts/
 COPY web/package.json web/package-lock.json web/
-RUN --mount=type=secret,id=ca \
+RUN --mount=type=secret,id=ca --mount=type=cache,target=/root/.npm \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && bash scripts/setup.sh build \
- && rm -rf /var/lib/apt/lists/* /root/.npm
+ && rm -rf /var/lib/apt/lists/*
 # ccache in a build cache (not a layer): a rebuild after a source change, or from another
 # clone of the same sources, compiles only what changed.
 RUN apt-get update && apt-get install -y --no-install-recommends ccache && rm -rf /var/lib/apt/lists/*
@@ -36,7 +37,7 @@ COPY mission_server mission_server
 COPY web web
 COPY missions missions
 COPY docs/mission.schema.json docs/openapi.json docs/
-RUN --mount=type=cache,target=/ccache --mount=type=secret,id=ca \
+RUN --mount=type=cache,target=/ccache --mount=type=cache,target=/root/.npm --mount=type=secret,id=ca \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
       -DSWARM_BUILD_TESTS=OFF -DSWARM_BUILD_BENCHMARKS=OFF \
@@ -50,12 +51,12 @@ LABEL org.opencontainers.image.title="quadswarm"
 # The build stage's build directory is reused, so only the tests compile (the flags stay the
 # same: -Werror is the native build's check, scripts/test.sh).
 FROM build AS test
-RUN --mount=type=secret,id=ca \
+RUN --mount=type=secret,id=ca --mount=type=cache,target=/root/.npm \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && bash scripts/setup.sh test \
- && rm -rf /var/lib/apt/lists/* /root/.npm
+ && rm -rf /var/lib/apt/lists/*
 COPY . .
-RUN --mount=type=cache,target=/ccache --mount=type=secret,id=ca \
+RUN --mount=type=cache,target=/ccache --mount=type=cache,target=/root/.npm --mount=type=secret,id=ca \
     if [ -s /run/secrets/ca ]; then export NODE_EXTRA_CA_CERTS=/run/secrets/ca; fi \
  && cmake -S . -B /build -DSWARM_BUILD_TESTS=ON \
  && cmake --build /build -j "$(nproc)" \
