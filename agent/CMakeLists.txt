@@ -16,6 +16,7 @@ add_library(swarm_dds STATIC
   src/agent_realtime.cpp
   src/agent_lockstep.cpp
   src/agent_publish.cpp
+  src/state_publisher.cpp
 )
 add_library(swarm::dds ALIAS swarm_dds)
 target_include_directories(swarm_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,8 +1,11 @@
-# Agent tests (tests/agent/): IDL<->core conversions (unit) and multi-process DDS runs
+# Agent tests (tests/agent/): IDL<->core conversions and the publish hand-off (unit) and multi-process DDS runs
 # (integration; each test on its own DDS domain id, 50-69, so parallel runs cannot collide).
 if(TARGET swarm::dds)
   swarm_add_gtest(test_agent_convert LABEL unit
     SOURCES agent/test_convert.cpp
+    LIBS swarm::dds)
+  swarm_add_gtest(test_agent_publisher LABEL unit
+    SOURCES agent/test_state_publisher.cpp
     LIBS swarm::dds)
 
   if(TARGET swarm::simlib)

@@ -1,0 +1,149 @@
+// StatePublisher: the hand-off between the real-time loop and its publisher thread (latest
+// sample wins, nothing queues, the offering thread never waits on a write).
+#include "swarm/dds/state_publisher.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace swarm::dds {
+namespace {
+
+using namespace std::chrono_literals;
+
+/// A sink that records what it wrote and can be held inside a write until released.
+struct GatedSink {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::uint32_t> written;
+  bool hold = false;     // the next write blocks until `hold` is cleared
+  bool in_write = false;
+
+  bool Write(idl::AgentState& s) {
+    std::unique_lock<std::mutex> lock(mu);
+    in_write = true;
+    cv.notify_all();
+    cv.wait(lock, [this] { return !hold; });
+    written.push_back(s.seq());
+    in_write = false;
+    cv.notify_all();
+    return true;
+  }
+  void WaitInWrite() {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, 10s, [this] { return in_write; }));
+  }
+  void WaitWritten(std::size_t n) {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, 10s, [&] { return written.size() >= n; }));
+  }
+  void Release() {
+    std::lock_guard<std::mutex> lock(mu);
+    hold = false;
+    cv.notify_all();
+  }
+};
+
+idl::AgentState Sample(std::uint32_t seq) {
+  idl::AgentState s;
+  s.seq(seq);
+  return s;
+}
+
+TEST(StatePublisher, WritesEachSampleOfferedAfterThePreviousWasWritten) {
+  GatedSink sink;
+  StatePublisher pub(
+      10'000'000, [&](idl::AgentState& s) { return sink.Write(s); }, [](idl::AgentAnnounce&) { return true; });
+  for (std::uint32_t i = 1; i <= 5; ++i) {
+    pub.OfferState(Sample(i));
+    sink.WaitWritten(i);
+  }
+  pub.Stop();
+  EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 2, 3, 4, 5}));
+  const auto st = pub.stats();
+  EXPECT_EQ(st.state_written, 5u);
+  EXPECT_EQ(st.state_superseded, 0u);
+  EXPECT_EQ(st.state_write_failed, 0u);
+}
+
+TEST(StatePublisher, ABlockedWriteNeitherBlocksTheOfferNorQueuesTheLatestWins) {
+  GatedSink sink;
+  sink.hold = true;
+  const std::int64_t period_ns = 1'000'000;  // 1 ms: the held write is slow
+  StatePublisher pub(
+      period_ns, [&](idl::AgentState& s) { return sink.Write(s); }, [](idl::AgentAnnounce&) { return true; });
+  pub.OfferState(Sample(1));
+  sink.WaitInWrite();
+  // The publisher thread is inside write 1 and stays there: these offers return (or the test
+  // hangs), and each replaces the one before.
+  for (std::uint32_t i = 2; i <= 50; ++i) pub.OfferState(Sample(i));
+  EXPECT_EQ(pub.stats().state_superseded, 48u);  // 2..49 replaced, 50 waits in the slot
+  std::this_thread::sleep_for(5ms);
+  sink.Release();
+  sink.WaitWritten(2);
+  pub.Stop();
+  EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 50}));
+  const auto st = pub.stats();
+  EXPECT_EQ(st.state_written, 2u);
+  EXPECT_EQ(st.state_superseded, 48u);
+  EXPECT_GE(st.state_write_slow, 1u);
+  EXPECT_GE(st.state_write_max_ns, 5'000'000);
+}
+
+TEST(StatePublisher, StopWritesWhatTheSlotsHoldThenJoins) {
+  GatedSink sink;
+  sink.hold = true;
+  std::vector<std::uint64_t> announces;
+  StatePublisher pub(
+      10'000'000, [&](idl::AgentState& s) { return sink.Write(s); },
+      [&](idl::AgentAnnounce& a) {
+        announces.push_back(a.steps());  // publisher thread only; read after Stop() joined it
+        return false;
+      });
+  pub.OfferState(Sample(1));
+  sink.WaitInWrite();
+  pub.OfferState(Sample(2));
+  idl::AgentAnnounce a;
+  a.steps(7);
+  pub.OfferAnnounce(a);
+  a.steps(8);
+  pub.OfferAnnounce(a);
+  sink.Release();
+  pub.Stop();
+  pub.Stop();  // idempotent
+  EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 2}));
+  EXPECT_EQ(announces, (std::vector<std::uint64_t>{8}));
+  const auto st = pub.stats();
+  EXPECT_EQ(st.announce_written, 1u);
+  EXPECT_EQ(st.announce_superseded, 1u);
+}
+
+TEST(StatePublisher, CountsRefusedWrites) {
+  std::mutex mu;
+  std::condition_variable cv;
+  int calls = 0;
+  StatePublisher pub(
+      10'000'000,
+      [&](idl::AgentState&) {
+        std::lock_guard<std::mutex> lock(mu);
+        ++calls;
+        cv.notify_all();
+        return false;
+      },
+      [](idl::AgentAnnounce&) { return true; });
+  pub.OfferState(Sample(1));
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, 10s, [&] { return calls == 1; }));
+  }
+  pub.Stop();
+  EXPECT_EQ(pub.stats().state_write_failed, 1u);
+  EXPECT_EQ(pub.stats().state_written, 1u);
+}
+
+}  // namespace
+}  // namespace swarm::dds
