@@ -1,7 +1,5 @@
 // StatePublisher: the hand-off between the real-time loop and its publisher thread (latest
 // sample wins, nothing queues, the offering thread never waits on a write).
-#include "swarm/dds/state_publisher.hpp"
-
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,6 +7,8 @@
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#include "swarm/dds/state_publisher.hpp"
 
 namespace swarm::dds {
 namespace {
@@ -20,7 +20,7 @@ struct GatedSink {
   std::mutex mu;
   std::condition_variable cv;
   std::vector<std::uint32_t> written;
-  bool hold = false;     // the next write blocks until `hold` is cleared
+  bool hold = false;  // the next write blocks until `hold` is cleared
   bool in_write = false;
 
   bool Write(idl::AgentState& s) {

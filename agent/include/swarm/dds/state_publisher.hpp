@@ -23,11 +23,11 @@ class StatePublisher {
   using AnnounceSink = std::function<bool(idl::AgentAnnounce&)>;
 
   struct Stats {
-    std::uint64_t state_written = 0;      ///< state writes done (including refused ones)
-    std::uint64_t state_superseded = 0;   ///< state samples replaced before they were written
-    std::uint64_t state_write_failed = 0; ///< state writes DDS refused
-    std::uint64_t state_write_slow = 0;   ///< state writes that took longer than one period
-    std::int64_t state_write_max_ns = 0;  ///< longest state write
+    std::uint64_t state_written = 0;       ///< state writes done (including refused ones)
+    std::uint64_t state_superseded = 0;    ///< state samples replaced before they were written
+    std::uint64_t state_write_failed = 0;  ///< state writes DDS refused
+    std::uint64_t state_write_slow = 0;    ///< state writes that took longer than one period
+    std::int64_t state_write_max_ns = 0;   ///< longest state write
     std::int64_t state_write_sum_ns = 0;
     std::uint64_t announce_written = 0;
     std::uint64_t announce_superseded = 0;
