@@ -135,6 +135,20 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     ack_writer_ = std::make_unique<Writer<idl::ClockAck>>(*participant_, std::string(kClockAckTopic),
                                                           kProfileClockAckWriter, ClockAckWriterQos(), xev);
   }
+  if (!lockstep) {
+    // The control loop hands its samples over and never waits on a write: a best-effort
+    // write can block for seconds under loss (docs/reliability.md), and even the
+    // asynchronous announce writer's write() takes the writer's lock that its sending
+    // thread holds while a send blocks.
+    publisher_ = std::make_unique<StatePublisher>(
+        period_ns_,
+        [this](idl::AgentState& s) {
+          const bool ok = state_writer_->Write(s);
+          if (!ok && log_write_fail_()) spdlog::warn("agent {}: state write failed", opt_.agent_id);
+          return ok;
+        },
+        [this](idl::AgentAnnounce& a) { return announce_writer_->Write(a); });
+  }
   io_thread_ = std::thread([this] { IoLoop(); });
   spdlog::info("agent {} up: participant {}{}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
                o.agent_id, PrefixText(participant_->raw()->guid().guidPrefix), ParticipantIdText(*participant_),
@@ -150,6 +164,9 @@ AgentRunner::Impl::~Impl() {
     io_cv_.notify_all();
   }
   if (io_thread_.joinable()) io_thread_.join();
+  // The publisher thread writes through the writers: it stops (after writing what it holds)
+  // before they go.
+  publisher_.reset();
   // Endpoints first, then the participant (member order does the same; explicit for clarity).
   leader_readers_.clear();
   announce_reader_.reset();

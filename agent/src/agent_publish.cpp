@@ -42,7 +42,12 @@ void AgentRunner::Impl::Publish(const AgentSample& s) {
   const std::int64_t stamp = RealNs();
   ToIdl(s, mission_id_, stamp, out_state_);
   const std::int64_t t0 = MonoNs();
-  if (!state_writer_->Write(out_state_) && log_write_fail_()) {
+  // Real time: handed to the publisher thread (latest sample wins), `stamp` is the hand-off.
+  // Lockstep writes synchronously on the loop thread: the frame's sample is written before
+  // its ack, exactly as the lockstep equivalence with swarm_sim was established.
+  if (publisher_) {
+    publisher_->OfferState(out_state_);
+  } else if (!state_writer_->Write(out_state_) && log_write_fail_()) {
     spdlog::warn("agent {}: state write failed", opt_.agent_id);
   }
   write_ns_ += MonoNs() - t0;
@@ -96,7 +101,11 @@ AgentHealth AgentRunner::Impl::Health() const {
 
 void AgentRunner::Impl::Announce() {
   idl::AgentAnnounce a = ToIdl(Health());
-  announce_writer_->Write(a);
+  if (publisher_) {
+    publisher_->OfferAnnounce(a);
+  } else {
+    announce_writer_->Write(a);
+  }
   last_announce_ns_ = MonoNs();
   announce_now_ = false;
   if (recorder_) recorder_->Flush();
@@ -118,6 +127,7 @@ void AgentRunner::Impl::WriteStats() {
     return static_cast<double>(lat[i]) * 1e-3;
   };
   const double wall = static_cast<double>(MonoNs() - boot_mono_ns_) * 1e-9;
+  const StatePublisher::Stats p = publisher_ ? publisher_->stats() : StatePublisher::Stats{};
   nlohmann::json j = {
       {"agent_id", h.agent_id},
       {"mode", ToString(h.mode)},
@@ -129,9 +139,19 @@ void AgentRunner::Impl::WriteStats() {
       {"wall_s", wall},
       {"cpu_s", detail::CpuSeconds() - boot_cpu_s_},
       {"wakes", wakes_},
+      {"publish_period_ms", static_cast<double>(period_ns_) * 1e-6},
       {"loop_work_max_ms", static_cast<double>(work_max_ns_) * 1e-6},
       {"loop_work_mean_us", wakes_ ? static_cast<double>(work_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
-      {"state_write_mean_us", wakes_ ? static_cast<double>(write_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
+      {"state_handoff_mean_us", wakes_ ? static_cast<double>(write_sum_ns_) * 1e-3 / static_cast<double>(wakes_) : 0.0},
+      {"state_writes", p.state_written},
+      {"state_write_mean_us",
+       p.state_written ? static_cast<double>(p.state_write_sum_ns) * 1e-3 / static_cast<double>(p.state_written) : 0.0},
+      {"state_write_max_ms", static_cast<double>(p.state_write_max_ns) * 1e-6},
+      {"state_write_slow", p.state_write_slow},
+      {"state_write_failed", p.state_write_failed},
+      {"state_samples_superseded", p.state_superseded},
+      {"announce_write_max_ms", static_cast<double>(p.announce_write_max_ns) * 1e-6},
+      {"announces_superseded", p.announce_superseded},
       {"leader_samples_malformed", leader_malformed_},
       {"leader_samples_other_mission", leader_other_mission_},
       {"leader_loss_events", loss_events_},

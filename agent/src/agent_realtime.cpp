@@ -113,7 +113,7 @@ int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
     write_sum_ns_ += write_ns_;
     if (work > period_ns_ / 2 && log_slow_()) {
       spdlog::warn(
-          "agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state write {:.1f}, "
+          "agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state hand-off {:.1f}, "
           "announce {:.1f})",
           opt_.agent_id, static_cast<double>(work) * 1e-6, static_cast<double>(t_drained - now) * 1e-6,
           static_cast<double>(t_stepped - t_drained) * 1e-6, static_cast<double>(write_ns_) * 1e-6,

@@ -30,6 +30,7 @@
 #include "swarm/dds/clock.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/record.hpp"
+#include "swarm/dds/state_publisher.hpp"
 
 namespace swarm::dds {
 namespace detail {
@@ -191,7 +192,7 @@ struct AgentRunner::Impl {
   std::uint64_t verdicts_total_[6] = {};  // of earlier missions (core resets its counts)
   std::atomic<bool> count_dds_deadline_{false};
   RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0}, log_waiting_{5.0};
-  std::int64_t write_ns_ = 0;     ///< time spent in the state write this wake
+  std::int64_t write_ns_ = 0;     ///< time spent handing the state over (lockstep: writing it) this wake
   std::int64_t work_max_ns_ = 0;  ///< longest loop iteration (wake to sleep)
   std::int64_t work_sum_ns_ = 0, write_sum_ns_ = 0;
 
@@ -207,6 +208,9 @@ struct AgentRunner::Impl {
   /// Leader state readers by agent id. Kept until shutdown (a promotion adds one) so that no
   /// listener is deleted while it may run; listeners drop samples of a non-current leader.
   std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;  // io thread only
+  /// Real-time mode: writes the state and the announce off the control thread (lockstep
+  /// writes them on it). After the writers: destroyed (stopped and joined) before them.
+  std::unique_ptr<StatePublisher> publisher_;
 
   // ---- the io thread: creates leader readers (may block, see UpdateLeaderReader) ----
   std::mutex io_mu_;
