@@ -13,12 +13,16 @@
 # agent 2 may, its leader really was unreachable); each follower's formation error over
 # t = 10..19.5 s, from the agents' own records (swarm_formation_error), within the bound;
 # partition: the server marks the cut-off agents lost and sees them again after the heal;
-# agent 2 only holds through the short cut and commits the loss in the long one.
+# agent 2 only holds through the short cut and commits the loss in the long one; with
+# FAULTS_LOOP_PERIODS=K, every agent's worst loop iteration (its --stats loop_work_max_ms)
+# is within K publish periods (every scenario reports it).
 # Results go to BUILD_DIR/test-faults-runs/netimpair-SCENARIO.json (docs/reliability.md).
 # Everything (processes by PID, namespaces, the work dir) is removed in the EXIT trap.
 #   tests/faults/test_netimpair.sh BUILD_DIR SCENARIO [NET]
 # Agent flags for every agent: SWARM_FAULTS_AGENT_ARGS (default none: the agents' defaults).
 # FAULTS_BOUND_MM: the formation bound checked (default 60 mm).
+# FAULTS_LOOP_PERIODS: the bound on every agent's worst loop iteration, in publish periods
+# (default none: reported, not checked).
 # FAULTS_KEEP=1 keeps the work dir.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -34,6 +38,7 @@ source "$root/tests/multihost/netns.sh"
 
 loss=0 delay=0 jitter=0
 bound_mm="${FAULTS_BOUND_MM:-60}"
+loop_periods="${FAULTS_LOOP_PERIODS:-}"
 agent_args=()
 case "$scenario" in
   loss10) loss=10 ;;
@@ -184,11 +189,16 @@ l1=$(losses 1) l2=$(losses 2)
 sw=$(jq -c '{settings, ports: [.ports[] | {name, rx, tx, lost, cut, loss_pct: (if (.tx + .lost) > 0 then (100 * .lost / (.tx + .lost) * 10 | round / 10) else 0 end)}]}' "$work/switch.json")
 srv_metrics=$(echo "$mission" | jq -c '[.metrics.agents[]? | {id, formation_rms_m, tracking_rms_m}]')
 leader_overruns=$(jq -c '{loop_overruns, loop_work_max_ms}' "$work/agent0.json")
+# Every agent's loop: its worst iteration (wake to sleep) and its publisher thread's writes.
+loops=$(for i in 0 1 2; do
+  jq -c --argjson id "$i" '{id: $id, publish_period_ms, loop_work_max_ms, state_write_max_ms, state_write_slow,
+                            state_samples_superseded, announce_write_max_ms}' "$work/agent$i.json"
+done | jq -s -c .)
 jq -n --arg sc "$scenario" --arg st "$st" --argjson e1 "$e1" --argjson e2 "$e2" --argjson l1 "$l1" --argjson l2 "$l2" \
   --argjson sw "$sw" --argjson srv "$srv_metrics" --argjson part "$partition_json" --arg args "${agent_args[*]}" \
-  --argjson lo "$leader_overruns" --arg load0 "$load0" --arg load1 "$(cut -d' ' -f1-3 /proc/loadavg)" \
+  --argjson lo "$leader_overruns" --argjson loops "$loops" --arg load0 "$load0" --arg load1 "$(cut -d' ' -f1-3 /proc/loadavg)" \
   '{scenario: $sc, agent_args: $args, status: $st, loadavg_before: $load0, loadavg_after: $load1, leader: $lo,
-    follower1: ($e1 + $l1), follower2: ($e2 + $l2), switch: $sw, server_metrics: $srv, partition: $part}' | tee "$result"
+    loops: $loops, follower1: ($e1 + $l1), follower2: ($e2 + $l2), switch: $sw, server_metrics: $srv, partition: $part}' | tee "$result"
 
 [[ $st == completed ]] || fail "mission $id ended $st: $(echo "$mission" | jq -c '.history[-1]')"
 [[ $(echo "$l1" | jq .losses) == 0 ]] || fail "agent 1 declared its live, reachable leader lost: $l1"
@@ -200,6 +210,13 @@ else
     fail "agent 2 declared its leader lost before it was cut off for long (the 0.3 s cut is shorter than the lease): $l2"
   echo "$l2" | jq -e '[.events[] | select(.t_s >= 14 and .t_s < 17.5)] | length == 1' >/dev/null ||
     fail "agent 2 did not declare its unreachable leader lost during the 3 s cut: $l2"
+fi
+# The control loop never waits on DDS (docs/agents.md "The real-time loop"): every agent's
+# worst iteration stays within FAULTS_LOOP_PERIODS publish periods, however long a write takes.
+if [[ -n $loop_periods ]]; then
+  echo "$loops" | jq -e --argjson k "$loop_periods" \
+    'all(.[]; .publish_period_ms > 0 and .loop_work_max_ms <= $k * .publish_period_ms)' >/dev/null ||
+    fail "an agent's worst loop iteration exceeds $loop_periods publish periods: $loops"
 fi
 if [[ -n $bound_mm ]]; then
   for f in 1 2; do
