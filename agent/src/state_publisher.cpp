@@ -16,24 +16,22 @@ StatePublisher::StatePublisher(std::int64_t period_ns, StateSink state, Announce
 
 StatePublisher::~StatePublisher() { Stop(); }
 
-void StatePublisher::OfferState(const idl::AgentState& s) {
+template <typename T>
+void StatePublisher::Offer(T& slot, bool& full, std::uint64_t& superseded, const T& sample) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (state_full_) ++stats_.state_superseded;
-    state_slot_ = s;
-    state_full_ = true;
+    if (full) ++superseded;
+    slot = sample;
+    full = true;
   }
   cv_.notify_one();
 }
 
+void StatePublisher::OfferState(const idl::AgentState& s) {
+  Offer(state_slot_, state_full_, stats_.state_superseded, s);
+}
 void StatePublisher::OfferAnnounce(const idl::AgentAnnounce& a) {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (announce_full_) ++stats_.announce_superseded;
-    announce_slot_ = a;
-    announce_full_ = true;
-  }
-  cv_.notify_one();
+  Offer(announce_slot_, announce_full_, stats_.announce_superseded, a);
 }
 
 void StatePublisher::Stop() {

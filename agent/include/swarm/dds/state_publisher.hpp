@@ -47,6 +47,9 @@ class StatePublisher {
   [[nodiscard]] Stats stats() const;
 
  private:
+  /// Puts `sample` into `slot` (counting the one it replaces) and wakes the thread.
+  template <typename T>
+  void Offer(T& slot, bool& full, std::uint64_t& superseded, const T& sample);
   void Loop();
 
   const std::int64_t period_ns_;
