@@ -19,6 +19,8 @@ std::string_view ToString(LeaderLossPolicy p) { return NameOf(mission_detail::kP
 
 std::string_view ToString(FormationLawType f) { return NameOf(mission_detail::kLaws, f); }
 
+std::string_view ToString(FormationFrame f) { return NameOf(mission_detail::kFrames, f); }
+
 MissionError::MissionError(std::string path, std::string rule, const std::string& message)
     : std::runtime_error(message), path_(std::move(path)), rule_(std::move(rule)) {}
 
@@ -72,7 +74,7 @@ bool operator==(const Mission& a, const Mission& b) {
   if (a.version != b.version || a.name != b.name || a.description != b.description || a.duration_s != b.duration_s ||
       a.steady_from_s != b.steady_from_s || a.leader_id != b.leader_id || a.leader_start_m != b.leader_start_m ||
       !Same(a.trajectory, b.trajectory) || a.slots.size() != b.slots.size() || a.formation_law != b.formation_law ||
-      a.on_leader_loss != b.on_leader_loss) {
+      a.formation_frame != b.formation_frame || a.on_leader_loss != b.on_leader_loss) {
     return false;
   }
   for (std::size_t i = 0; i < a.slots.size(); ++i) {

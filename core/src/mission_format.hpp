@@ -38,10 +38,11 @@ inline constexpr std::string_view kCircleKeys[] = {"type", "center_m", "radius_m
 inline constexpr std::string_view kHoverKeys[] = {"type", "center_m"};
 inline constexpr std::string_view kWaypointsKeys[] = {"type", "waypoints"};
 inline constexpr std::string_view kWaypointKeys[] = {"t_s", "p_m"};
-inline constexpr std::string_view kFormationSlotsKeys[] = {"law", "gains", "slots"};
-inline constexpr std::string_view kPresetKeys[] = {"law", "gains", "preset", "spacing_m", "follower_ids", "count"};
-inline constexpr std::string_view kPresetAngleKeys[] = {"law",          "gains", "preset",   "spacing_m",
-                                                        "follower_ids", "count", "angle_rad"};
+inline constexpr std::string_view kFormationSlotsKeys[] = {"law", "frame", "gains", "slots"};
+inline constexpr std::string_view kPresetKeys[] = {"law",       "frame",        "gains", "preset",
+                                                   "spacing_m", "follower_ids", "count"};
+inline constexpr std::string_view kPresetAngleKeys[] = {"law",       "frame",        "gains", "preset",
+                                                        "spacing_m", "follower_ids", "count", "angle_rad"};
 inline constexpr std::string_view kSlotKeys[] = {"id", "distance_m", "angle_rad", "offset_m", "dz_m", "start_m"};
 inline constexpr std::string_view kFormationGainsKeys[] = {"k_f_1_s", "L_m_s", "delta_f", "leader_filter_tau_s"};
 inline constexpr std::string_view kControllerKeys[] = {"type", "switching", "gains", "gain_scale"};
@@ -82,6 +83,8 @@ inline constexpr EnumName<LeaderLossPolicy> kPolicies[] = {
     {"hover", LeaderLossPolicy::kHover}, {"land", LeaderLossPolicy::kLand}, {"promote", LeaderLossPolicy::kPromote}};
 inline constexpr EnumName<FormationLawType> kLaws[] = {{"ismc", FormationLawType::kIsmc},
                                                        {"slot", FormationLawType::kSlot}};
+inline constexpr EnumName<FormationFrame> kFrames[] = {
+    {"leader", FormationFrame::kLeader}, {"reference", FormationFrame::kReference}, {"world", FormationFrame::kWorld}};
 inline constexpr EnumName<Preset> kPresets[] = {
     {"triangle", Preset::kTriangle}, {"line", Preset::kLine}, {"v", Preset::kV}, {"ring", Preset::kRing}};
 

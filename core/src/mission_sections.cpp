@@ -278,6 +278,7 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
     }
   }
   o->Enum("law", m.formation_law, kLaws);
+  o->Enum("frame", m.formation_frame, kFrames);
   if (const json* g = o->Get("gains")) {
     const Obj go(*g, o->PathOf("gains"), kFormationGainsKeys, "the formation gains");
     FormationGains& fg = m.formation_gains;

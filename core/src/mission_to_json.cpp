@@ -56,6 +56,7 @@ json ToJson(const Mission& m) {
   }
   const FormationGains& g = m.formation_gains;
   j["formation"] = {{"law", ToString(m.formation_law)},
+                    {"frame", ToString(m.formation_frame)},
                     {"gains",
                      {{"k_f_1_s", g.k_f_1_s},
                       {"L_m_s", g.L_m_s},

@@ -30,11 +30,16 @@ inline constexpr std::size_t kMaxMissionValues = 200000;
 
 enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
 enum class FormationLawType : std::uint8_t { kIsmc, kSlot };
+/// The frame the slot offsets are given in (MATH.md §7 "The formation frame"): the leader's
+/// measured yaw (the paper, 7.2), the yaw of the mission's reference trajectory, or world axes.
+enum class FormationFrame : std::uint8_t { kLeader, kReference, kWorld };
 
 std::string_view ToString(LeaderLossPolicy p);
 std::string_view ToString(FormationLawType f);
+std::string_view ToString(FormationFrame f);
 
-/// One follower's place in the formation: an offset in the leader's yaw frame (7.2).
+/// One follower's place in the formation: an offset in the formation frame (7.2; the leader's
+/// yaw frame unless Mission::formation_frame says otherwise).
 struct SlotSpec {
   int id = 1;                    ///< agent id flying this slot
   Vec2 offset_m = Vec2::Zero();  ///< lambda^d = [lambda cos phi, lambda sin phi]
@@ -70,6 +75,7 @@ struct Mission {
   TrajectorySpec trajectory{};
   std::vector<SlotSpec> slots;  ///< in slot order (the promotion rank)
   FormationLawType formation_law = FormationLawType::kIsmc;
+  FormationFrame formation_frame = FormationFrame::kLeader;
   FormationGains formation_gains{};
   ControllerConfig controller{};
   WindParams wind{};
