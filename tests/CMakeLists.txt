@@ -23,7 +23,7 @@ target_include_directories(swarm_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(swarm_test_support INTERFACE nlohmann_json::nlohmann_json)
 
 swarm_add_gtest(test_core_unit LABEL unit
-  SOURCES core/test_physics.cpp core/test_controllers.cpp core/test_formation.cpp
+  SOURCES core/test_physics.cpp core/test_controllers.cpp core/test_formation.cpp core/test_formation_frame.cpp
           core/test_alloc.cpp core/test_agent_core.cpp core/test_leader_supervisor.cpp
   LIBS swarm::core)
 swarm_add_gtest(test_mission LABEL unit

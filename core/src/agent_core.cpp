@@ -237,24 +237,26 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
         break;
     }
     const LeaderEstimate L = estimator_.Estimate(t_, dt);
+    const FrameYaw frame = FormationFrameAt(L, t_);
     if (!formation_.initialized() || leader_stale_) {
       // First sample, or samples back after a hold: the formation law (MATH.md §7) starts
       // again from where the vehicle is, as at the mission start.
       leader_stale_ = false;
-      formation_.Reset(p, x_[idx::kEuler + 2], L);
+      formation_.Reset(p, x_[idx::kEuler + 2], L, frame);
     }
-    return formation_.Update(L, dt);
+    return formation_.Update(L, frame, dt);
   }
   if (role_ == AgentRole::kLeader && (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
     const double T = mission_->duration_s;
     if (t_ >= T) status_ = AgentStatus::kDone;
-    const TrajectoryPoint tp = traj_.Sample(std::min(t_, T));
+    const TrajectoryPoint tp = ReferenceAt(t_);
     ref.p_W = tp.p_W + traj_offset_W_;
-    if (t_ < T) {
-      ref.v_W = tp.v_W;
-      ref.a_W = tp.a_W;
-    }
-    return ref;  // MATH.md §4: psi_d = 0 for the leader
+    ref.v_W = tp.v_W;
+    ref.a_W = tp.a_W;
+    ref.yaw_rad = tp.yaw_rad;  // MATH.md §4: psi_d = 0 for the leader (every trajectory type)
+    ref.yaw_rate_rad_s = tp.yaw_rate_rad_s;
+    ref.yaw_accel_rad_s2 = tp.yaw_accel_rad_s2;
+    return ref;
   }
   // Holding: idle, hovering, landing, landed.
   ref.p_W = hold_W_;
@@ -272,6 +274,25 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
     ref.p_W.z() = 0.0;
   }
   return ref;
+}
+
+TrajectoryPoint AgentCore::ReferenceAt(double t_s) const {
+  if (!mission_) return {};
+  const double T = mission_->duration_s;
+  TrajectoryPoint tp = traj_.Sample(std::min(t_s, T));
+  if (t_s >= T) {  // held at the end point: no motion, no turning
+    tp.v_W.setZero();
+    tp.a_W.setZero();
+    tp.yaw_rate_rad_s = 0.0;
+    tp.yaw_accel_rad_s2 = 0.0;
+  }
+  return tp;
+}
+
+FrameYaw AgentCore::FormationFrameAt(const LeaderEstimate& leader, double t_s) const {
+  const FormationFrame frame = mission_ ? mission_->formation_frame : FormationFrame::kLeader;
+  if (frame == FormationFrame::kReference) return FrameYawOf(frame, leader, ReferenceAt(t_s));
+  return FrameYawOf(frame, leader, {});
 }
 
 const AgentSample& AgentCore::Step(const AgentSample* leader) {

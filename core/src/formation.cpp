@@ -14,18 +14,37 @@ Mat2 Rot2(double a) {
 
 }  // namespace
 
-SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
-  // MATH.md §7: p_slot = p_L + R(psi_L) lambda^d; p_slot_dot = p_L_dot + w_L R S lambda^d;
-  // p_slot_ddot = p_ddot_L,d - w_L^2 R lambda^d.
-  const Mat2 R = Rot2(L.yaw_rad);
+FrameYaw FrameYawOf(FormationFrame frame, const LeaderEstimate& L, const TrajectoryPoint& ref) {
+  // MATH.md §7 "The formation frame": psi_f per frame.
+  switch (frame) {
+    case FormationFrame::kLeader:
+      return {L.yaw_rad, L.yaw_rate_rad_s, 0.0};
+    case FormationFrame::kReference:
+      return {ref.yaw_rad, ref.yaw_rate_rad_s, ref.yaw_accel_rad_s2};
+    case FormationFrame::kWorld:
+      return {};
+  }
+  return {};
+}
+
+SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec2& lam, double dz) {
+  // MATH.md §7 "The formation frame": p_slot = p_L + R(psi_f) lambda^d;
+  // p_slot_dot = p_L_dot + w_f R S lambda^d; p_slot_ddot = p_ddot_L,d + (w_f_dot R S - w_f^2 R) lambda^d.
+  const Mat2 R = Rot2(f.yaw_rad);
   const Vec2 Rl = R * lam;
   const Vec2 RSl(-Rl.y(), Rl.x());  // R S lambda = S R lambda for planar rotations
-  const double w = L.yaw_rate_rad_s;
+  const double w = f.rate_rad_s;
+  const double wd = f.accel_rad_s2;
   SlotKinematics k;
   k.p_W = Vec3(L.p_W.x() + Rl.x(), L.p_W.y() + Rl.y(), L.p_W.z() + dz);
   k.v_W = Vec3(L.v_W.x() + w * RSl.x(), L.v_W.y() + w * RSl.y(), L.v_W.z());
-  k.a_W = Vec3(L.a_ref_W.x() - w * w * Rl.x(), L.a_ref_W.y() - w * w * Rl.y(), L.a_ref_W.z());
+  k.a_W =
+      Vec3(L.a_ref_W.x() + wd * RSl.x() - w * w * Rl.x(), L.a_ref_W.y() + wd * RSl.y() - w * w * Rl.y(), L.a_ref_W.z());
   return k;
+}
+
+SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
+  return SlotOf(L, FrameYawOf(FormationFrame::kLeader, L, {}), lam, dz);
 }
 
 FormationLaw::FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m, double dz_m)
@@ -37,45 +56,55 @@ void FormationLaw::SetSlot(const Vec2& offset_m, double dz_m) {
   initialized_ = false;  // re-slotting restarts the integral with s(0) = 0
 }
 
-Vec3 FormationLaw::ErrorOf(const LeaderEstimate& L) const {
-  // (7.1 fixed), (7.3): lambda = R(psi_L)^T (p_v - p_L), x = [lambda^d - lambda, psi_v - psi_L].
-  const double c = std::cos(L.yaw_rad), s = std::sin(L.yaw_rad);
+Vec3 FormationLaw::ErrorOf(const LeaderEstimate& L, const FrameYaw& f) const {
+  // (7.1 fixed), (7.3) with psi_L -> psi_f (MATH.md §7 "The formation frame"):
+  // lambda = R(psi_f)^T (p_v - p_L), x = [lambda^d - lambda, psi_v - psi_f].
+  const double c = std::cos(f.yaw_rad), s = std::sin(f.yaw_rad);
   const double dx = p_v_.x() - L.p_W.x(), dy = p_v_.y() - L.p_W.y();
   const double lam_x = c * dx + s * dy;
   const double lam_y = -s * dx + c * dy;
-  return {offset_.x() - lam_x, offset_.y() - lam_y, WrapAngle(yaw_v_ - L.yaw_rad)};
+  return {offset_.x() - lam_x, offset_.y() - lam_y, WrapAngle(yaw_v_ - f.yaw_rad)};
 }
 
 void FormationLaw::Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader) {
+  Reset(p_F_W, yaw_F_rad, leader, FrameYawOf(FormationFrame::kLeader, leader, {}));
+}
+
+void FormationLaw::Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader, const FrameYaw& frame) {
   p_v_ = p_F_W.head<2>();
   yaw_v_ = yaw_F_rad;
   // int x(0) = -x(0) / k_f so that s(0) = 0 (MATH.md §7).
-  integral_ = -ErrorOf(leader) / g_.k_f_1_s;
+  integral_ = -ErrorOf(leader, frame) / g_.k_f_1_s;
   initialized_ = true;
 }
 
 FlightReference FormationLaw::Update(const LeaderEstimate& L, double dt_s) {
-  const SlotKinematics slot = SlotOf(L, offset_, dz_);
+  return Update(L, FrameYawOf(FormationFrame::kLeader, L, {}), dt_s);
+}
+
+FlightReference FormationLaw::Update(const LeaderEstimate& L, const FrameYaw& f, double dt_s) {
+  const SlotKinematics slot = SlotOf(L, f, offset_, dz_);
   slot_ = slot;
   FlightReference ref;
   if (type_ == FormationLawType::kSlot) {
     ref.p_W = slot.p_W;
     ref.v_W = slot.v_W;
     ref.a_W = slot.a_W;
-    ref.yaw_rad = L.yaw_rad;
-    ref.yaw_rate_rad_s = L.yaw_rate_rad_s;
-    dbg_.x = ErrorOf(L);
+    ref.yaw_rad = f.yaw_rad;
+    ref.yaw_rate_rad_s = f.rate_rad_s;
+    dbg_.x = ErrorOf(L, f);
     return ref;
   }
 
   // (7.6)-(7.17): x_dot = M + N v; v = N^-1 (-M - k_f x - L sat(s / delta_f)).
-  const Vec3 x = ErrorOf(L);
+  // The frame's yaw psi_f, w_f replace psi_L, w_L throughout (MATH.md §7 "The formation frame").
+  const Vec3 x = ErrorOf(L, f);
   const Vec3 s = x + g_.k_f_1_s * integral_;  // (7.12); the integral is advanced below
   integral_ += x * dt_s;
-  const double cL = std::cos(L.yaw_rad), sL = std::sin(L.yaw_rad);
-  const double vLx = cL * L.v_W.x() + sL * L.v_W.y();  // (7.5): R(psi_L)^T p_L_dot
+  const double cL = std::cos(f.yaw_rad), sL = std::sin(f.yaw_rad);
+  const double vLx = cL * L.v_W.x() + sL * L.v_W.y();  // (7.5): R(psi_f)^T p_L_dot
   const double vLy = -sL * L.v_W.x() + cL * L.v_W.y();
-  const double wL = L.yaw_rate_rad_s;
+  const double wL = f.rate_rad_s;
   const Vec3 M(x.y() * wL + vLx - wL * offset_.y(), -x.x() * wL + vLy + wL * offset_.x(), -wL);
   Vec3 rhs;
   for (int i = 0; i < 3; ++i) {

@@ -92,6 +92,12 @@ class AgentCore {
   [[nodiscard]] const FormationLaw& formation() const { return formation_; }
   [[nodiscard]] const LeaderEstimator& leader_estimator() const { return estimator_; }
   [[nodiscard]] const FlightReference& reference() const { return ref_; }
+  /// The mission's reference trajectory at mission time t_s (held, at rest, from the end on;
+  /// without the offset a promoted leader adds).
+  [[nodiscard]] TrajectoryPoint ReferenceAt(double t_s) const;
+  /// The frame of the slot offsets at mission time t_s for a leader in state `leader`
+  /// (Mission::formation_frame, MATH.md §7 "The formation frame").
+  [[nodiscard]] FrameYaw FormationFrameAt(const LeaderEstimate& leader, double t_s) const;
   [[nodiscard]] LeaderLossCause leader_loss_cause() const { return loss_cause_; }
   [[nodiscard]] const LeaderSupervisor& supervisor() const { return supervisor_; }
   /// The latest committed leader loss and how many were committed (LeaderSupervisor).

@@ -4,6 +4,7 @@
 
 #include "swarm/core/controller.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/trajectory.hpp"
 #include "swarm/core/types.hpp"
 
 namespace swarm::core {
@@ -24,10 +25,25 @@ struct FormationDebug {
   Vec3 v_cmd = Vec3::Zero();  ///< [v_Fx, v_Fy, omega_F] (7.17)
 };
 
-/// Desired slot of a follower: p_slot = p_L + R(psi_L) lambda^d (+ dz), and its derivatives.
+/// The yaw psi_f of the frame the slot offsets are given in, and its first two derivatives
+/// (MATH.md §7 "The formation frame").
+struct FrameYaw {
+  double yaw_rad = 0.0;
+  double rate_rad_s = 0.0;
+  double accel_rad_s2 = 0.0;
+};
+/// psi_f = psi_L, omega_L, 0 ("leader", the paper: psi_L's second derivative is not known to the
+/// followers and neglected as in p_ddot_slot of §7); psi_ref(t) and its analytic derivatives
+/// from `ref`, the mission's reference trajectory at the current mission time ("reference");
+/// 0 ("world").
+FrameYaw FrameYawOf(FormationFrame frame, const LeaderEstimate& L, const TrajectoryPoint& ref);
+
+/// Desired slot of a follower: p_slot = p_L + R(psi_f) lambda^d (+ dz), and its derivatives.
 struct SlotKinematics {
   Vec3 p_W, v_W, a_W;
 };
+SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec2& offset_m, double dz_m);
+/// The slot in the leader's frame (the paper's).
 SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& offset_m, double dz_m);
 
 class FormationLaw {
@@ -35,8 +51,11 @@ class FormationLaw {
   FormationLaw() = default;
   FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m, double dz_m);
   /// Starts the virtual follower at the follower's own position and yaw, with s(0) = 0.
+  void Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader, const FrameYaw& frame);
+  /// One control period: returns the follower's position/yaw reference, slots in `frame`.
+  FlightReference Update(const LeaderEstimate& leader, const FrameYaw& frame, double dt_s);
+  /// The same in the leader's frame (the paper's).
   void Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader);
-  /// One control period: returns the follower's position/yaw reference.
   FlightReference Update(const LeaderEstimate& leader, double dt_s);
   void SetSlot(const Vec2& offset_m, double dz_m);
   [[nodiscard]] const FormationDebug& debug() const { return dbg_; }
@@ -47,7 +66,7 @@ class FormationLaw {
   [[nodiscard]] bool initialized() const { return initialized_; }
 
  private:
-  [[nodiscard]] Vec3 ErrorOf(const LeaderEstimate& L) const;
+  [[nodiscard]] Vec3 ErrorOf(const LeaderEstimate& L, const FrameYaw& f) const;
   FormationLawType type_ = FormationLawType::kIsmc;
   FormationGains g_{};
   Vec2 offset_ = Vec2::Zero();

@@ -43,6 +43,11 @@ struct TrajectoryPoint {
   Vec3 p_W = Vec3::Zero();
   Vec3 v_W = Vec3::Zero();
   Vec3 a_W = Vec3::Zero();
+  /// Reference yaw psi_ref and its derivatives: 0 on every type above (the leader flies
+  /// psi_d = 0, MATH.md §4). The formation frame "reference" rotates the slots by it (§7).
+  double yaw_rad = 0.0;
+  double yaw_rate_rad_s = 0.0;
+  double yaw_accel_rad_s2 = 0.0;
 };
 
 /// Evaluates a TrajectorySpec. Construction precomputes the spline (may allocate); Sample()
