@@ -93,11 +93,13 @@ std::map<std::string, E> NamesOf(std::initializer_list<E> values) {
 
 const auto kGainSets = NamesOf({core::GainSet::kPaper, core::GainSet::kTuned});
 const auto kSwitching = NamesOf({core::Switching::kSign, core::Switching::kSat, core::Switching::kTanh});
+const auto kFrames =
+    NamesOf({core::FormationFrame::kLeader, core::FormationFrame::kReference, core::FormationFrame::kWorld});
 const auto kControllers = NamesOf(
     {core::ControllerType::kSmc, core::ControllerType::kNtsm, core::ControllerType::kSt, core::ControllerType::kNtst});
 
 struct RunArgs {
-  std::string mission, out, controller, switching, gains;
+  std::string mission, out, controller, switching, gains, frame;
   double publish_period_s = 0.001, latency_s = 0.0, loss = 0.0, log_rate_hz = 100.0;
   std::uint64_t bus_seed = 1;
   std::vector<std::string> kills;
@@ -123,6 +125,7 @@ int CmdRun(const RunArgs& a) {
   if (!a.controller.empty()) m.controller.type = ParseEnum(kControllers, a.controller, "--controller");
   if (!a.switching.empty()) m.controller.switching = ParseEnum(kSwitching, a.switching, "--switching");
   if (!a.gains.empty()) m.controller.gains = ParseEnum(kGainSets, a.gains, "--gains");
+  if (!a.frame.empty()) m.formation_frame = ParseEnum(kFrames, a.frame, "--formation-frame");
 
   sim::SimOptions opt;
   opt.delivery = {a.publish_period_s, a.latency_s, a.loss, a.bus_seed};
@@ -230,6 +233,7 @@ int main(int argc, char** argv) {
   run->add_option("--controller", ra.controller, "override: smc, ntsmc, stsmc, ntstsmc");
   run->add_option("--switching", ra.switching, "override: sign, sat, tanh");
   run->add_option("--gains", ra.gains, "override: paper, tuned");
+  run->add_option("--formation-frame", ra.frame, "override formation.frame: leader, reference, world");
   run->add_flag("--no-plots", ra.no_plots, "skip the SVG plots");
   run->add_flag("--quiet,-q", ra.quiet, "no summary, no progress bar");
 

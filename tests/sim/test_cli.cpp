@@ -108,6 +108,17 @@ TEST_F(SimCli, BadFlagsAreRejectedClearly) {
   EXPECT_NE(r.code, 0);
 }
 
+TEST_F(SimCli, FormationFrameOverrideReachesTheEffectiveMission) {
+  const std::string run = "run " + missions_ + "paper_mission1.json --no-plots --quiet --out ";
+  Result r = RunSim(run + (dir_ / "w").string() + " --formation-frame world");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(dir_ / "w" / "mission.json")).at("formation").at("frame"), "world");
+  r = RunSim(run + (dir_ / "o").string() + " --formation-frame body");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("leader, reference, world"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
+}
+
 TEST_F(SimCli, CompareWritesItsTable) {
   const Result r = RunSim("compare --out " + dir_.string());
   ASSERT_EQ(r.code, 0) << r.out;
