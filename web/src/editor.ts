@@ -518,14 +518,16 @@ export class Editor {
       const f: JsonObject = {};
       if (prev?.law) f.law = prev.law;
       if (prev?.gains) f.gains = prev.gains;
+      if (prev?.frame) f.frame = prev.frame;
       f.slots = slots;
       this.doc.formation = f;
     } else {
       const count = prev ? formationSlots(this.doc).length || 2 : 2;
-      const base = prev && typeof prev.preset === 'string' ? prev : { law: prev?.law, gains: prev?.gains, count };
+      const base = prev && typeof prev.preset === 'string' ? prev : { law: prev?.law, gains: prev?.gains, frame: prev?.frame, count };
       const f = presetFormation(shape as PresetName, base);
       if (!f.law) delete f.law;
       if (!f.gains) delete f.gains;
+      if (!f.frame) delete f.frame;
       this.doc.formation = f;
     }
     this.changed(true);

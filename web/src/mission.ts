@@ -240,6 +240,7 @@ export function presetFormation(preset: PresetName, prev: JsonObject | undefined
   const f: JsonObject = {};
   if (prev?.law) f.law = prev.law;
   if (prev?.gains) f.gains = prev.gains;
+  if (prev?.frame) f.frame = prev.frame;
   f.preset = preset;
   f.spacing_m = typeof prev?.spacing_m === 'number' ? prev.spacing_m : 2;
   if (Array.isArray(prev?.follower_ids)) f.follower_ids = prev!.follower_ids;

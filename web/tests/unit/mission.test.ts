@@ -103,9 +103,10 @@ describe('formationSlots', () => {
     expect(geometryWarnings({ formation: { slots: [{ id: 1, offset_m: [1, 0] }, { id: 2, offset_m: [1.1, 0] }] } })).toHaveLength(1);
     expect(geometryWarnings(presetMission('paper3'))).toHaveLength(0);
   });
-  it('presetFormation keeps law and gains and sets the angle only for line and v', () => {
+  it('presetFormation keeps law, gains and frame and sets the angle only for line and v', () => {
     const f = presetFormation('ring', { law: 'slot', count: 4 });
     expect(f).toEqual({ law: 'slot', preset: 'ring', spacing_m: 2, count: 4 });
+    expect(presetFormation('line', { frame: 'world', count: 3 }).frame).toBe('world');
     expect(presetFormation('v', undefined).angle_rad).toBeCloseTo(Math.PI / 6, 15);
   });
 });
