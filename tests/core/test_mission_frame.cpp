@@ -9,6 +9,7 @@
 #include <string>
 
 #include "mini_schema.hpp"
+#include "mission_files.hpp"
 #include "swarm/core/mission.hpp"
 
 namespace swarm::core {
@@ -16,14 +17,7 @@ namespace {
 
 using nlohmann::json;
 
-json Schema() {
-  const std::string path = std::string(SWARM_SOURCE_DIR) + "/docs/mission.schema.json";
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
+using test_files::Schema;
 
 json WithSlots(const json& frame) {
   json f = {{"slots", {{{"id", 1}, {"offset_m", {-2, 0}}}}}};
