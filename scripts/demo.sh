@@ -123,7 +123,7 @@ demo: submitted $(basename "$mission") as mission $id: $reply
   API        $base/api/v1            (docs/api.md)
   mission    $base/api/v1/missions/$id
   telemetry  curl -N $base/api/v1/missions/$id/telemetry
-  flight log $base/api/v1/missions/$id/log   (?format=csv)
+  flight log $base/api/v1/missions/$id/log   (?format=csv or ?format=mcap)
   agents     $base/api/v1/agents
   metrics    $base/metrics
 
