@@ -1,6 +1,6 @@
 # agent/: one agent process over Fast DDS (ARCHITECTURE.md "DDS"; docs/agents.md).
 #   swarm::dds   participant, topics, QoS, IDL<->core conversions, the agent runner
-#   swarm_agent  one quadrotor            swarm_ctl  mission / command / clock / watch
+#   swarm_agent  one quadrotor, or a host of many           swarm_ctl  mission / command / clock / watch
 find_package(fastrtps REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(OpenSSL REQUIRED)  # DDS Security file checks (participant.cpp); Fast DDS links it too
@@ -12,11 +12,13 @@ add_library(swarm_dds STATIC
   src/record.cpp
   src/agent_runner.cpp
   src/agent_endpoints.cpp
+  src/agent_leader_readers.cpp
   src/agent_inbox.cpp
   src/agent_realtime.cpp
   src/agent_lockstep.cpp
   src/agent_publish.cpp
   src/state_publisher.cpp
+  src/id_list.cpp
 )
 add_library(swarm::dds ALIAS swarm_dds)
 target_include_directories(swarm_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

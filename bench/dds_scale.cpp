@@ -1,10 +1,11 @@
-// DDS agents at scale on one machine: N agent processes (1 leader + N-1 followers in a grid
-// formation on paper mission 1's spiral) at 100 Hz in real time. Reports CPU per agent,
-// deadline misses, loop overruns, latency and the followers' steady formation RMS.
-// Results and how to reproduce them: docs/benchmarks.md "DDS agents".
+// DDS agents at scale on one machine: N agents (1 leader + N-1 followers in a grid formation
+// on paper mission 1's spiral, formation frame "reference") at 100 Hz in real time, one
+// process per agent or K agents per process (agent hosts). Reports CPU per agent, deadline
+// misses, loop overruns, the worst loop iteration, latency and the followers' steady
+// formation RMS. Results and how to reproduce them: docs/benchmarks.md "DDS agents".
 //
-//   swarm_bench_dds_scale [--agents 10,25,50] [--duration-s 30] [--domain 71] [--out FILE.json]
-//                         [--agent-args "--announce-period-s 5"] [--idle]
+//   swarm_bench_dds_scale [--agents 10,25,50] [--agents-per-process 1,1,50] [--duration-s 30]
+//                         [--domain 71] [--out FILE.json] [--agent-args "--announce-period-s 5"] [--idle]
 // --idle: no mission; the CPU the N agents take while they only hover and announce (the
 // part of the cost that does not come from flying in formation).
 #include <unistd.h>
@@ -33,7 +34,7 @@ std::string GridMission(const std::string& dir, int followers, double duration_s
     const int row = i / 7, col = i % 7;
     slots.push_back({{"id", i + 1}, {"offset_m", {-1.0 * (row + 1), 1.0 * (col - 3)}}});
   }
-  j["formation"] = {{"law", "ismc"}, {"slots", slots}};
+  j["formation"] = {{"law", "ismc"}, {"frame", "reference"}, {"slots", slots}};
   const std::string path = dir + "/mission.json";
   std::ofstream(path) << j.dump(2);
   return path;
@@ -93,7 +94,22 @@ nlohmann::json RunIdle(int n, double duration_s, int domain, const std::vector<s
   return {{"agents", n}, {"all_announced", all}, {"cpu_total_pct", pct}, {"cpu_per_agent_mean_pct", pct / n}};
 }
 
-nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<std::string>& args) {
+/// Starts `ids` as hosts of `per_process` agents each (1: one process per agent).
+void StartAgents(test::Swarm& swarm, const std::vector<int>& ids, int per_process,
+                 const std::vector<std::string>& args) {
+  for (std::size_t i = 0; i < ids.size(); i += static_cast<std::size_t>(per_process)) {
+    const std::vector<int> chunk(
+        ids.begin() + static_cast<std::ptrdiff_t>(i),
+        ids.begin() + static_cast<std::ptrdiff_t>(std::min(ids.size(), i + static_cast<std::size_t>(per_process))));
+    if (chunk.size() == 1) {
+      swarm.StartAgent(chunk.front(), args);
+    } else {
+      swarm.StartHost(chunk, args);
+    }
+  }
+}
+
+nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, const std::vector<std::string>& args) {
   // One directory per domain: two runs side by side (a variant against a baseline) keep apart.
   const std::string dir = test::TestDir("bench_dds_scale_" + std::to_string(n) + "_d" + std::to_string(domain));
   const std::string file = GridMission(dir, n - 1, duration_s);
@@ -102,7 +118,7 @@ nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<st
   test::Watcher watch(domain);
   // Normal scheduling: N SCHED_FIFO processes would together take the whole machine while
   // they discover each other (and this is a benchmark of the shared 2-core box as it is).
-  for (int id : m.AgentIds()) swarm.StartAgent(id, args);
+  StartAgents(swarm, m.AgentIds(), per_process, args);
   if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 120)) {
     std::fprintf(stderr, "N=%d: only %zu agents announced\n", n, watch.Agents().size());
   }
@@ -111,7 +127,7 @@ nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<st
   swarm.StopAll(10.0);
 
   const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
-  double cpu_sum = 0, cpu_max = 0, worst_rms = 0;
+  double cpu_sum = 0, cpu_max = 0, worst_rms = 0, loop_max_ms = 0;
   std::uint64_t wakes = 0, overruns = 0, misses = 0, dds_missed = 0, losses = 0;
   std::vector<double> p50, p99;
   for (int id : m.AgentIds()) {
@@ -121,6 +137,7 @@ nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<st
     cpu_max = std::max(cpu_max, cpu);
     wakes += st["wakes"].get<std::uint64_t>();
     overruns += st["loop_overruns"].get<std::uint64_t>();
+    loop_max_ms = std::max(loop_max_ms, st["host_loop_work_max_ms"].get<double>());
     if (id == m.leader_id) continue;
     misses += st["deadline_misses"].get<std::uint64_t>();
     dds_missed += st["dds_deadline_missed"].get<std::uint64_t>();
@@ -142,7 +159,9 @@ nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<st
   const double leader_samples = followers * duration_s * 100.0;
   nlohmann::json r = {
       {"agents", n},
+      {"agents_per_process", per_process},
       {"completed", done},
+      {"loop_work_max_ms", loop_max_ms},
       {"cpu_per_agent_mean_pct", 100.0 * cpu_sum / n},
       {"cpu_per_agent_max_pct", 100.0 * cpu_max},
       {"cpu_total_pct", 100.0 * cpu_sum},
@@ -166,11 +185,16 @@ nlohmann::json RunOne(int n, double duration_s, int domain, const std::vector<st
 int main(int argc, char** argv) {
   CLI::App app{"DDS agents at scale: N agent processes at 100 Hz on this machine"};
   std::vector<int> agents{10, 25, 50};
+  std::vector<int> per_process{1};
   double duration_s = 30.0;
   int domain = 71;
   std::string out, agent_args;
   bool idle = false;
   app.add_option("--agents", agents, "agent counts to run")->delimiter(',');
+  app.add_option("--agents-per-process", per_process,
+                 "agents per process (agent hosts): one value for every run, or one per --agents entry")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 1024));
   app.add_option("--agent-args", agent_args,
                  "extra flags for every agent, e.g. \"--announce-period-s 5\" (default: --announce-period-s 1 "
                  "--rt-priority 0)");
@@ -179,6 +203,11 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain)->check(CLI::Range(0, 232));
   app.add_option("--out", out, "also write the results as JSON");
   CLI11_PARSE(app, argc, argv);
+  if (per_process.size() != 1 && per_process.size() != agents.size()) {
+    std::fprintf(stderr, "--agents-per-process: give one value or one per --agents entry (%zu)\n", agents.size());
+    return 2;
+  }
+  auto per = [&](std::size_t i) { return per_process.size() == 1 ? per_process[0] : per_process[i]; };
   nlohmann::json all = nlohmann::json::array();
   const auto args = swarm::bench::AgentArgs(agent_args);
   std::string shown;
@@ -197,20 +226,25 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::printf(
-      "| agents | CPU/agent mean [%% core] | CPU/agent max | deadline misses | DDS deadline missed | "
-      "loop overruns | leader losses | latency p50 / p99 [us] | worst formation RMS [mm] |\n"
-      "|---|---|---|---|---|---|---|---|---|\n");
+      "| agents | per process | CPU total [%% core] | CPU/agent mean [%% core] | CPU/agent max | deadline misses | "
+      "DDS deadline missed | loop overruns | worst loop [ms] | leader losses | latency p50 / p99 [us] | "
+      "worst formation RMS [mm] |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
-  for (int n : agents) {
-    const auto r = swarm::bench::RunOne(n, duration_s, domain, args);
+  for (std::size_t i = 0; i < agents.size(); ++i) {
+    const int n = agents[i];
+    const auto r = swarm::bench::RunOne(n, per(i), duration_s, domain, args);
     all.push_back(r);
     std::printf(
-        "| %d%s | %.1f | %.1f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %llu | %.0f / %.0f | %.2f |\n", n,
-        r["completed"].get<bool>() ? "" : " (incomplete)", r["cpu_per_agent_mean_pct"].get<double>(),
-        r["cpu_per_agent_max_pct"].get<double>(), r["deadline_misses"].get<unsigned long long>(),
-        r["deadline_miss_pct"].get<double>(), r["dds_deadline_missed"].get<unsigned long long>(),
-        r["dds_deadline_missed_pct"].get<double>(), r["loop_overruns"].get<unsigned long long>(),
-        r["loop_overrun_pct"].get<double>(), r["leader_losses"].get<unsigned long long>(),
+        "| %d%s | %d | %.1f | %.2f | %.2f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %.1f | %llu | %.0f / "
+        "%.0f "
+        "| %.2f |\n",
+        n, r["completed"].get<bool>() ? "" : " (incomplete)", per(i), r["cpu_total_pct"].get<double>(),
+        r["cpu_per_agent_mean_pct"].get<double>(), r["cpu_per_agent_max_pct"].get<double>(),
+        r["deadline_misses"].get<unsigned long long>(), r["deadline_miss_pct"].get<double>(),
+        r["dds_deadline_missed"].get<unsigned long long>(), r["dds_deadline_missed_pct"].get<double>(),
+        r["loop_overruns"].get<unsigned long long>(), r["loop_overrun_pct"].get<double>(),
+        r["loop_work_max_ms"].get<double>(), r["leader_losses"].get<unsigned long long>(),
         r["latency_p50_us_median"].get<double>(), r["latency_p99_us_max"].get<double>(),
         r["formation_rms_worst_mm"].get<double>());
     std::fflush(stdout);

@@ -10,7 +10,7 @@ namespace swarm::dds {
 using core::AgentRole;
 using detail::kMaxPendingLeaderSamples;
 
-void AgentRunner::Impl::Drain() {
+void HostedAgent::Drain() {
   std::optional<idl::MissionSpec> mission;
   std::deque<CommandMessage> commands;
   std::vector<int> lost;
@@ -51,7 +51,10 @@ void AgentRunner::Impl::Drain() {
     }
   }
   // The transport's signals for core's leader supervision (docs/agents.md "Leader loss").
-  for (const auto& [id, a] : announces) core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+  for (const auto& [id, a] : announces) {
+    core_->OnAgentProcess(id, a.process);
+    core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+  }
   if (opt_.mode == Mode::kRealtime && current_leader_.load() >= 0) {
     // Liveliness of the leader's state topic, lost with no sample received since.
     const std::uint64_t lost_at = liveliness_lost_at_.load();
@@ -69,7 +72,7 @@ void AgentRunner::Impl::Drain() {
   }
 }
 
-void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
+void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   if (spec.mission_id() == mission_id_ && mission_id_ != 0) return;
   MissionMessage m;
   try {
@@ -106,8 +109,10 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
   yield_reported_ = -1;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
-    for (const auto& [id, a] : in_.announced)
+    for (const auto& [id, a] : in_.announced) {
+      core_->OnAgentProcess(id, a.process);
       core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+    }
   }
   mission_id_ = m.mission_id;
   phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
@@ -125,7 +130,7 @@ void AgentRunner::Impl::ApplyMission(const idl::MissionSpec& spec) {
   UpdateLeaderReader();
 }
 
-void AgentRunner::Impl::ApplyCommand(const CommandMessage& c) {
+void HostedAgent::ApplyCommand(const CommandMessage& c) {
   if (c.kind == CommandKind::kPromote) {
     if (!core_->has_mission()) return;
     spdlog::warn("agent {}: command promote: agent {} leads", opt_.agent_id, c.target_id);
@@ -144,7 +149,7 @@ void AgentRunner::Impl::ApplyCommand(const CommandMessage& c) {
   announce_now_ = true;
 }
 
-void AgentRunner::Impl::ReportLeaderLoss() {
+void HostedAgent::ReportLeaderLoss() {
   // core's LeaderSupervisor committed a loss at this step (and applied the policy).
   losses_reported_ = core_->leader_losses();
   const core::LeaderLossEvent& e = core_->leader_loss();

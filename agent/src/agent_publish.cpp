@@ -38,15 +38,15 @@ std::string HostName() {
 
 }  // namespace
 
-void AgentRunner::Impl::Publish(const AgentSample& s) {
+void HostedAgent::Publish(const AgentSample& s) {
   const std::int64_t stamp = RealNs();
   ToIdl(s, mission_id_, stamp, out_state_);
   const std::int64_t t0 = MonoNs();
   // Real time: handed to the publisher thread (latest sample wins), `stamp` is the hand-off.
   // Lockstep writes synchronously on the loop thread: the frame's sample is written before
   // its ack, exactly as the lockstep equivalence with swarm_sim was established.
-  if (publisher_) {
-    publisher_->OfferState(out_state_);
+  if (host_.publisher_) {
+    host_.publisher_->OfferState(slot_, out_state_, /*wake=*/false);  // the host wakes it once per iteration
   } else if (!state_writer_->Write(out_state_) && log_write_fail_()) {
     spdlog::warn("agent {}: state write failed", opt_.agent_id);
   }
@@ -54,7 +54,7 @@ void AgentRunner::Impl::Publish(const AgentSample& s) {
   if (recorder_) recorder_->Add(s, mission_id_, stamp);
 }
 
-AgentHealth AgentRunner::Impl::Health() const {
+AgentHealth HostedAgent::Health() const {
   AgentHealth h;
   h.agent_id = opt_.agent_id;
   h.host = HostName();
@@ -99,19 +99,19 @@ AgentHealth AgentRunner::Impl::Health() const {
   return h;
 }
 
-void AgentRunner::Impl::Announce() {
+void HostedAgent::Announce() {
   idl::AgentAnnounce a = ToIdl(Health());
-  if (publisher_) {
-    publisher_->OfferAnnounce(a);
+  if (host_.publisher_) {
+    host_.publisher_->OfferAnnounce(slot_, a, /*wake=*/false);
   } else {
-    announce_writer_->Write(a);
+    host_.announce_writer_->Write(a);
   }
   last_announce_ns_ = MonoNs();
   announce_now_ = false;
   if (recorder_) recorder_->Flush();
 }
 
-void AgentRunner::Impl::WriteStats() {
+void HostedAgent::WriteStats() {
   if (opt_.stats_path.empty()) return;
   const AgentHealth h = Health();
   std::vector<std::int64_t> lat;
@@ -126,8 +126,10 @@ void AgentRunner::Impl::WriteStats() {
         std::min<double>(static_cast<double>(lat.size() - 1), std::floor(p * static_cast<double>(lat.size()))));
     return static_cast<double>(lat[i]) * 1e-3;
   };
-  const double wall = static_cast<double>(MonoNs() - boot_mono_ns_) * 1e-9;
-  const StatePublisher::Stats p = publisher_ ? publisher_->stats() : StatePublisher::Stats{};
+  const double wall = static_cast<double>(MonoNs() - host_.boot_mono_ns_) * 1e-9;
+  const StatePublisher::Stats p = host_.publisher_ ? host_.publisher_->stats(slot_) : StatePublisher::Stats{};
+  const double host_cpu_s = detail::CpuSeconds() - host_.boot_cpu_s_;
+  const auto hosted = static_cast<double>(host_.agents_.size());
   nlohmann::json j = {
       {"agent_id", h.agent_id},
       {"mode", ToString(h.mode)},
@@ -137,7 +139,12 @@ void AgentRunner::Impl::WriteStats() {
       {"mission_id", h.mission_id},
       {"mission_time_s", h.mission_time_s},
       {"wall_s", wall},
-      {"cpu_s", detail::CpuSeconds() - boot_cpu_s_},
+      // A host's CPU is shared evenly: cpu_s is this agent's share, host_cpu_s the process's.
+      {"cpu_s", host_cpu_s / hosted},
+      {"host_cpu_s", host_cpu_s},
+      {"host_agents", host_.agents_.size()},
+      {"host_wakes", host_.host_wakes_},
+      {"host_loop_work_max_ms", static_cast<double>(host_.host_work_max_ns_) * 1e-6},
       {"wakes", wakes_},
       {"publish_period_ms", static_cast<double>(period_ns_) * 1e-6},
       {"loop_work_max_ms", static_cast<double>(work_max_ns_) * 1e-6},

@@ -1,8 +1,10 @@
 // The real-time loop: wake on the mission's grid, drain the inbox, step core up to now.
 #include <time.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <vector>
 
 #include "agent_runner_impl.hpp"
 
@@ -26,7 +28,7 @@ void SleepUntil(std::int64_t mono_ns, const std::atomic<bool>& stop) {
 
 }  // namespace
 
-const AgentSample* AgentRunner::Impl::NextLeaderSample(double t_s, double t_target_s) {
+const AgentSample* HostedAgent::NextLeaderSample(double t_s, double t_target_s) {
   if (pending_.empty()) return nullptr;
   const double ts = pending_.front().s.t_s;
   // Not before its time if it lies within this wake (the follower is catching up); anything
@@ -37,7 +39,7 @@ const AgentSample* AgentRunner::Impl::NextLeaderSample(double t_s, double t_targ
   return &offer_.s;
 }
 
-void AgentRunner::Impl::StepTo(double t_target_s) {
+void HostedAgent::StepTo(double t_target_s) {
   const AgentSample* last = nullptr;
   // At most 2 s of simulated time per wake (a few ms of CPU): a process far behind (a late
   // join, a long stall) catches up over several wakes instead of hogging a core, which
@@ -66,10 +68,12 @@ void AgentRunner::Impl::StepTo(double t_target_s) {
   if (last != nullptr && core_->time_s() > t_target_s - timing_.publish_period_s) Publish(*last);
 }
 
-void AgentRunner::Impl::WaitForLeaderCatchUp(double t_target_s) {
+bool HostedAgent::WaitForLeaderCatchUp(double t_target_s) {
   // After a stall of the whole machine the leader wakes at the same moment and publishes its
   // caught-up sample within a millisecond or so: wait up to half a period for it.
-  if (!core_->has_mission() || core_->role() != AgentRole::kFollower || core_->status() != AgentStatus::kFlying) return;
+  if (!core_->has_mission() || core_->role() != AgentRole::kFollower || core_->status() != AgentStatus::kFlying) {
+    return false;
+  }
   const auto until = std::chrono::steady_clock::now() + std::chrono::nanoseconds(period_ns_ / 2);
   const double fresh = t_target_s - timing_.publish_period_s;
   std::unique_lock<std::mutex> lock(in_.mu);
@@ -79,51 +83,68 @@ void AgentRunner::Impl::WaitForLeaderCatchUp(double t_target_s) {
     }
     return false;
   });
+  return true;
+}
+
+std::int64_t HostedAgent::RealtimeWake(std::int64_t due, std::int64_t now, bool& may_wait) {
+  ++wakes_;
+  if (now - due > period_ns_) {
+    ++overruns_;
+    if (log_late_()) {
+      spdlog::warn("agent {}: loop overrun, woke {:.1f} ms late ({} overruns so far)", opt_.agent_id,
+                   static_cast<double>(now - due) * 1e-6, overruns_);
+    }
+    // Let the DDS receive threads deliver what arrived while this process was stalled (once
+    // per host wake: a host's agents were stalled together).
+    if (may_wait && WaitForLeaderCatchUp(static_cast<double>(now - mono0_ns_) * 1e-9)) may_wait = false;
+  }
+  Drain();
+  const std::int64_t t_drained = MonoNs();
+  const double t_target = static_cast<double>(now - mono0_ns_) * 1e-9;
+  write_ns_ = 0;
+  if (t_target >= 0.0) StepTo(t_target);
+  const std::int64_t t_stepped = MonoNs();
+  if (announce_now_ || now - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
+    Announce();
+  }
+  const std::int64_t t_done = MonoNs();
+  const std::int64_t work = t_done - now;
+  work_max_ns_ = std::max(work_max_ns_, work);
+  work_sum_ns_ += work;
+  write_sum_ns_ += write_ns_;
+  if (work > period_ns_ / 2 && log_slow_()) {
+    spdlog::warn(
+        "agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state hand-off {:.1f}, "
+        "announce {:.1f})",
+        opt_.agent_id, static_cast<double>(work) * 1e-6, static_cast<double>(t_drained - now) * 1e-6,
+        static_cast<double>(t_stepped - t_drained) * 1e-6, static_cast<double>(write_ns_) * 1e-6,
+        static_cast<double>(t_done - t_stepped) * 1e-6);
+  }
+  // Next wake: on the mission's grid (mission time 0 + phase + k periods).
+  const std::int64_t base = mono0_ns_ + phase_ns_;
+  const std::int64_t k = (now - base) >= 0 ? (now - base) / period_ns_ + 1 : -((base - now) / period_ns_);
+  std::int64_t next = base + k * period_ns_;
+  if (next <= now) next += period_ns_;
+  return next;
 }
 
 int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
-  std::int64_t next = MonoNs();
+  // Each agent keeps its own wake grid (leaders on the period, followers half a period later);
+  // the host sleeps until the earliest and wakes every agent that is due.
+  std::vector<std::int64_t> next(agents_.size(), MonoNs());
   while (!stop.load()) {
-    SleepUntil(next, stop);
+    SleepUntil(*std::min_element(next.begin(), next.end()), stop);
     if (stop.load()) break;
-    std::int64_t now = MonoNs();
-    ++wakes_;
-    if (now - next > period_ns_) {
-      ++overruns_;
-      if (log_late_()) {
-        spdlog::warn("agent {}: loop overrun, woke {:.1f} ms late ({} overruns so far)", opt_.agent_id,
-                     static_cast<double>(now - next) * 1e-6, overruns_);
-      }
-      // Let the DDS receive threads deliver what arrived while this process was stalled.
-      WaitForLeaderCatchUp(static_cast<double>(now - mono0_ns_) * 1e-9);
+    const std::int64_t t0 = MonoNs();
+    ++host_wakes_;
+    LogEvents();
+    bool may_wait = true;
+    for (std::size_t i = 0; i < agents_.size(); ++i) {
+      const std::int64_t now = MonoNs();
+      if (next[i] <= now) next[i] = agents_[i]->RealtimeWake(next[i], now, may_wait);
     }
-    Drain();
-    const std::int64_t t_drained = MonoNs();
-    const double t_target = static_cast<double>(now - mono0_ns_) * 1e-9;
-    write_ns_ = 0;
-    if (t_target >= 0.0) StepTo(t_target);
-    const std::int64_t t_stepped = MonoNs();
-    if (announce_now_ || now - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
-      Announce();
-    }
-    const std::int64_t t_done = MonoNs();
-    const std::int64_t work = t_done - now;
-    work_max_ns_ = std::max(work_max_ns_, work);
-    work_sum_ns_ += work;
-    write_sum_ns_ += write_ns_;
-    if (work > period_ns_ / 2 && log_slow_()) {
-      spdlog::warn(
-          "agent {}: slow loop iteration {:.1f} ms (inbox {:.1f}, steps {:.1f} incl. state hand-off {:.1f}, "
-          "announce {:.1f})",
-          opt_.agent_id, static_cast<double>(work) * 1e-6, static_cast<double>(t_drained - now) * 1e-6,
-          static_cast<double>(t_stepped - t_drained) * 1e-6, static_cast<double>(write_ns_) * 1e-6,
-          static_cast<double>(t_done - t_stepped) * 1e-6);
-    }
-    // Next wake: on the mission's grid (mission time 0 + phase + k periods).
-    const std::int64_t base = mono0_ns_ + phase_ns_;
-    const std::int64_t k = (now - base) >= 0 ? (now - base) / period_ns_ + 1 : -((base - now) / period_ns_);
-    next = base + k * period_ns_;
-    if (next <= now) next += period_ns_;
+    publisher_->Wake();  // one wake for every sample handed over in this iteration
+    host_work_max_ns_ = std::max(host_work_max_ns_, MonoNs() - t0);
   }
   return kExitOk;
 }

@@ -1,10 +1,14 @@
-// The agent runner's state, shared by the files that implement it (private to agent/src):
+// The agent runner's state, shared by the files that implement it (private to agent/src).
+// A runner is a host of one or more agents (docs/agents.md "Agent hosts"): the host
+// (AgentRunner::Impl) owns the participant, the endpoints every agent shares and the loop;
+// each HostedAgent owns its AgentCore, its state writer, its inbox and its counters.
 //   agent_runner.cpp     options check, core's configuration, the public facade
-//   agent_endpoints.cpp  the participant and its endpoints, the io thread that makes leader readers
+//   agent_endpoints.cpp  the host's participant and shared endpoints, fanned out to its agents;
+//                        the io thread that makes leader readers; each agent's state writer
 //   agent_inbox.cpp      what the DDS threads received, applied on the control thread
 //   agent_realtime.cpp   the real-time loop: wake on the mission grid, step core to now
 //   agent_lockstep.cpp   the lockstep loop: one frame of the clock topic at a time
-//   agent_publish.cpp    what the agent writes: its state, its announce (health), its stats file
+//   agent_publish.cpp    what an agent writes: its state, its announce (health), its stats file
 #pragma once
 
 #include <spdlog/spdlog.h>
@@ -66,7 +70,8 @@ class RateLimit {
 struct Announced {
   std::int64_t mono_ns = 0;  ///< when it was received
   std::uint64_t mission_id = 0;
-  bool leads = false;  ///< role leader, status flying
+  bool leads = false;         ///< role leader, status flying
+  std::uint64_t process = 0;  ///< its participant's GUID prefix, hashed (AgentCore::OnAgentProcess)
 };
 
 struct LeaderMsg {
@@ -79,26 +84,29 @@ constexpr std::size_t kMaxPendingLeaderSamples = 64;
 
 }  // namespace detail
 
-struct AgentRunner::Impl {
+/// One agent of a host: its AgentCore and everything that is its own. Runs on the host's
+/// control thread, except the On*Locked fan-out targets (DDS threads, host mutex held).
+struct HostedAgent {
   using AgentSample = core::AgentSample;
   using Announced = detail::Announced;
   using LeaderMsg = detail::LeaderMsg;
   using RateLimit = detail::RateLimit;
+  using Host = AgentRunner::Impl;
 
-  explicit Impl(const AgentOptions& o);
-  ~Impl();
+  /// `o`: the host's options with this agent's id and its record/stats paths.
+  HostedAgent(Host& host, const AgentOptions& o, std::size_t slot);
 
-  int Run(const std::atomic<bool>& stop);
-  int RunRealtime(const std::atomic<bool>& stop);
-  int RunLockstep(const std::atomic<bool>& stop);
+  // Fan-out targets of the host's shared endpoints (DDS threads; the host mutex held).
+  void OnLeaderSampleLocked(const idl::AgentState& st, const std::optional<AgentSample>& s, std::int64_t recv_ns,
+                            bool lockstep);
+  void OnLeaderLiveliness(int alive);
+  void OnLeaderDeadlineMissedLocked();
 
   // Inbox handling (control thread).
   void Drain();
   void ApplyMission(const idl::MissionSpec& spec);
   void ApplyCommand(const CommandMessage& c);
   void UpdateLeaderReader();
-  void IoLoop();
-  void CreateLeaderReader(int agent_id);  // io thread
   void ReportLeaderLoss();
   [[nodiscard]] double MissionTime(std::int64_t mono_ns) const {
     return static_cast<double>(mono_ns - mono0_ns_) * 1e-9;
@@ -106,23 +114,30 @@ struct AgentRunner::Impl {
   [[nodiscard]] std::uint64_t DeadlineMisses() const {
     return deadline_misses_before_ + core_->leader_stale_episodes();
   }
-  // Real-time stepping.
+  // Real-time stepping: one wake of this agent (due at `due`, woken at `now`); returns its next
+  // wake. `may_wait`: it may wait for a leader's catch-up sample after an overrun (cleared if it did).
+  std::int64_t RealtimeWake(std::int64_t due, std::int64_t now, bool& may_wait);
   void StepTo(double t_target_s);
   const AgentSample* NextLeaderSample(double t_s, double t_target_s);
   void Publish(const AgentSample& s);
-  void WaitForLeaderCatchUp(double t_target_s);
-  bool FrameDueLocked() const;  // in_.mu held
+  bool WaitForLeaderCatchUp(double t_target_s);
+  // Lockstep: poll the inbox, then run the due frame if its inputs are there.
+  enum class Frame { kIdle, kRan, kWaiting, kFailed };
+  bool LockstepWakeLocked() const;  // host mutex held
+  void LockstepPoll();
+  Frame LockstepFrame(std::int64_t& waiting_since_ns);
+  bool FrameDueLocked() const;  // host mutex held
   void Announce();
   AgentHealth Health() const;
+  void Finish();  ///< logs the totals and writes the stats file
   void WriteStats();
   core::AgentConfig ConfigFor(const core::Mission* m) const;
 
+  Host& host_;
   AgentOptions opt_;
+  std::size_t slot_;  ///< index in the host (its publisher slot)
   StateTiming timing_;
   std::int64_t period_ns_;
-  std::int64_t boot_mono_ns_;
-  std::int64_t boot_real_ns_;
-  double boot_cpu_s_;
 
   // ---- inbox: written by DDS listener threads, read by the control thread ----
   /// Something a DDS thread saw, logged by the control thread.
@@ -133,8 +148,9 @@ struct AgentRunner::Impl {
   static Event Info(std::string t) { return {spdlog::level::info, std::move(t)}; }
   static Event Warn(std::string t) { return {spdlog::level::warn, std::move(t)}; }
   struct Inbox {
-    std::mutex mu;
-    std::condition_variable cv;
+    Inbox(std::mutex& m, std::condition_variable& c) : mu(m), cv(c) {}
+    std::mutex& mu;               ///< the host's: one lock for every hosted agent's inbox
+    std::condition_variable& cv;  ///< the host's
     std::optional<idl::MissionSpec> mission;
     std::deque<CommandMessage> commands;
     std::deque<LeaderMsg> leader;
@@ -145,7 +161,6 @@ struct AgentRunner::Impl {
     std::uint64_t leader_overflow = 0;
     std::uint32_t dds_deadline_missed = 0;
     std::vector<int> lost_agents;
-    std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids;
     /// Other agents' newest announce (replayed to the core of a new mission) and the announces
     /// received since the last Drain (forwarded to core: AgentCore::OnAgentAnnounced).
     std::map<int, Announced> announced;
@@ -196,28 +211,70 @@ struct AgentRunner::Impl {
   std::int64_t work_max_ns_ = 0;  ///< longest loop iteration (wake to sleep)
   std::int64_t work_sum_ns_ = 0, write_sum_ns_ = 0;
 
-  // ---- DDS (declared last: destroyed first, participant after its endpoints) ----
-  std::unique_ptr<Participant> participant_;
+  /// Its own state topic's writer (the host's participant; destroyed by the host after its
+  /// publisher thread stopped).
   std::unique_ptr<Writer<idl::AgentState>> state_writer_;
+};
+
+/// The host: the process's participant, the endpoints its agents share, one control loop.
+struct AgentRunner::Impl {
+  using Event = HostedAgent::Event;
+
+  explicit Impl(const AgentOptions& o);
+  ~Impl();
+
+  int Run(const std::atomic<bool>& stop);
+  int RunRealtime(const std::atomic<bool>& stop);
+  int RunLockstep(const std::atomic<bool>& stop);
+
+  /// Asks the io thread for a reader of `agent_id`'s state topic (control thread).
+  void WantLeaderReader(int agent_id);
+  [[nodiscard]] bool HasLeaderReader(int agent_id) const;
+  void IoLoop();
+  void CreateLeaderReader(int agent_id);    // io thread
+  void LogEvents();                         ///< the host's own events (control thread)
+  [[nodiscard]] std::string Label() const;  ///< "agent 3" or "host of agents 0-49"
+
+  AgentOptions opt_;
+  std::vector<int> ids_;  ///< hosted agent ids, ascending
+  StateTiming timing_;
+  std::int64_t period_ns_;
+  std::int64_t boot_mono_ns_;
+  double boot_cpu_s_;
+  std::int64_t host_work_max_ns_ = 0;  ///< longest loop iteration over all of its agents
+  std::uint64_t host_wakes_ = 0;
+
+  /// One lock and one condition for the inboxes of every hosted agent.
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<Event> events_;                                               ///< the shared endpoints' events (mu_)
+  std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids_;  // (mu_)
+
+  /// Fixed once constructed (the listeners iterate it). Destroyed after every reader.
+  std::vector<std::unique_ptr<HostedAgent>> agents_;
+
+  // ---- DDS (destroyed in ~Impl: readers, then the agents' writers, then the participant) ----
+  std::unique_ptr<Participant> participant_;
   std::unique_ptr<Writer<idl::AgentAnnounce>> announce_writer_;
   std::unique_ptr<Writer<idl::ClockAck>> ack_writer_;
   std::unique_ptr<Reader<idl::MissionSpec>> mission_reader_;
   std::unique_ptr<Reader<idl::AgentAnnounce>> announce_reader_;
   std::unique_ptr<Reader<idl::Command>> command_reader_;
   std::unique_ptr<Reader<idl::ClockFrame>> clock_reader_;
-  /// Leader state readers by agent id. Kept until shutdown (a promotion adds one) so that no
-  /// listener is deleted while it may run; listeners drop samples of a non-current leader.
+  /// Leader state readers by agent id, one per leader for all of the host's followers. Kept
+  /// until shutdown (a promotion adds one) so that no listener is deleted while it may run;
+  /// listeners hand samples only to agents that follow that leader now.
   std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;  // io thread only
-  /// Real-time mode: writes the state and the announce off the control thread (lockstep
-  /// writes them on it). After the writers: destroyed (stopped and joined) before them.
+  /// Real-time mode: writes the states and announces off the control thread (lockstep writes
+  /// them on it).
   std::unique_ptr<StatePublisher> publisher_;
 
-  // ---- the io thread: creates leader readers (may block, see UpdateLeaderReader) ----
-  std::mutex io_mu_;
+  // ---- the io thread: creates leader readers (may block, see HostedAgent::UpdateLeaderReader) ----
+  mutable std::mutex io_mu_;
   std::condition_variable io_cv_;
-  std::optional<int> io_want_;
+  std::deque<int> io_want_;
+  std::set<int> io_ready_;  ///< leader ids whose reader exists (lockstep readiness)
   bool io_stop_ = false;
-  std::atomic<int> reader_for_{-1};  ///< the leader id whose reader exists (lockstep readiness)
   std::thread io_thread_;
 };
 

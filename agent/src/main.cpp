@@ -1,5 +1,5 @@
-// swarm_agent: one quadrotor as its own process (docs/agents.md).
-//   swarm_agent --id 1 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
+// swarm_agent: one quadrotor as its own process, or a host of many (docs/agents.md).
+//   swarm_agent --id 1 | --ids 1-49,60 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
 //               [--profile FILE.xml] [--discovery-server HOST:PORT] [--log-level info]
 //               [--security-dir PKI_DIR [--security-identity agent<id>]]
 #include <pthread.h>
@@ -23,8 +23,10 @@
 #include <string>
 #include <thread>
 
+#include "swarm/core/mission.hpp"
 #include "swarm/dds/agent_runner.hpp"
 #include "swarm/dds/cli.hpp"
+#include "swarm/dds/id_list.hpp"
 
 namespace {
 
@@ -110,11 +112,16 @@ int AgentMain(int argc, char** argv) {
   std::string mode = "realtime";
   std::string level = "info";
   std::vector<double> start{0.0, 0.0, 0.0};
-  app.add_option("--id", o.agent_id, "agent id (the mission names the leader and each slot's id)")
-      ->required()
-      ->check(CLI::Range(0, 65535));
+  std::string ids_text;
+  auto* id_opt = app.add_option("--id", o.agent_id, "agent id (the mission names the leader and each slot's id)")
+                     ->check(CLI::Range(0, 65535));
+  auto* ids_opt = app.add_option("--ids", ids_text,
+                                 "host several agents in this process: ids and ranges, e.g. 0,5,10-19 "
+                                 "(docs/agents.md \"Agent hosts\")")
+                      ->excludes(id_opt);
+  id_opt->excludes(ids_opt);
   dds::SecurityFlags security;
-  dds::AddParticipantFlags(app, o.dds, security, "default: agent<id>");
+  dds::AddParticipantFlags(app, o.dds, security, "default: agent<id>; a host of several agents must name one");
   app.add_option("--rate-hz", o.rate_hz, "state publish rate = loop wake rate [Hz]")
       ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
@@ -153,6 +160,24 @@ int AgentMain(int argc, char** argv) {
   app.add_option("--record", o.record_path, "write every published sample to this CSV file");
   app.add_option("--stats", o.stats_path, "write counters, latency and CPU as JSON at exit");
   if (auto rc = dds::ParseCommandLine(app, argc, argv)) return *rc;
+  auto usage_error = [](const std::string& m) {
+    std::fprintf(stderr, "swarm_agent: %s\nRun with --help for more information.\n", m.c_str());
+    return 2;
+  };
+  if (id_opt->count() == 0 && ids_opt->count() == 0) return usage_error("give --id N or --ids LIST");
+  if (ids_opt->count() != 0) {
+    try {
+      o.agent_ids = dds::ParseIdList(ids_text, static_cast<std::size_t>(core::kMaxAgents));
+    } catch (const std::invalid_argument& e) {
+      return usage_error(std::string("--ids: ") + e.what());
+    }
+    o.agent_id = o.agent_ids.front();
+    if (o.agent_ids.size() == 1) o.agent_ids.clear();  // a host of one is a standalone agent
+  }
+  if (o.agent_ids.size() > 1 && !security.dir.empty() && security.identity.empty()) {
+    return usage_error(
+        "--security-dir with several --ids needs --security-identity (a host identity, docs/security.md)");
+  }
   o.mode = mode == "lockstep" ? dds::Mode::kLockstep : dds::Mode::kRealtime;
   dds::ApplySecurityFlags(security, o.dds, dds::AgentIdentity(o.agent_id));
   o.start_m = core::Vec3(start[0], start[1], start[2]);

@@ -1,38 +1,52 @@
-// The publisher thread of the real-time agent (swarm/dds/state_publisher.hpp).
+// The publisher thread of the real-time agents (swarm/dds/state_publisher.hpp).
 #include "swarm/dds/state_publisher.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <utility>
 
 #include "swarm/dds/clock.hpp"
 
 namespace swarm::dds {
 
-StatePublisher::StatePublisher(std::int64_t period_ns, StateSink state, AnnounceSink announce)
+StatePublisher::StatePublisher(std::int64_t period_ns, std::size_t slots, StateSink state, AnnounceSink announce)
     : period_ns_(period_ns),
       state_sink_(std::move(state)),
       announce_sink_(std::move(announce)),
-      thread_([this] { Loop(); }) {}
+      slots_(slots),
+      thread_([this] { Loop(); }) {
+  work_.reserve(slots);
+}
 
 StatePublisher::~StatePublisher() { Stop(); }
 
-template <typename T>
-void StatePublisher::Offer(T& slot, bool& full, std::uint64_t& superseded, const T& sample) {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (full) ++superseded;
-    slot = sample;
-    full = true;
+void StatePublisher::Queue(std::size_t slot, Slot& s, bool wake) {
+  if (!s.queued) {
+    s.queued = true;
+    work_.push_back(slot);
   }
-  cv_.notify_one();
+  if (wake) cv_.notify_one();
 }
 
-void StatePublisher::OfferState(const idl::AgentState& s) {
-  Offer(state_slot_, state_full_, stats_.state_superseded, s);
+void StatePublisher::OfferState(std::size_t slot, const idl::AgentState& st, bool wake) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Slot& s = slots_.at(slot);
+  if (s.state_full) ++s.stats.state_superseded;
+  s.state = st;
+  s.state_full = true;
+  Queue(slot, s, wake);
 }
-void StatePublisher::OfferAnnounce(const idl::AgentAnnounce& a) {
-  Offer(announce_slot_, announce_full_, stats_.announce_superseded, a);
+
+void StatePublisher::OfferAnnounce(std::size_t slot, const idl::AgentAnnounce& a, bool wake) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Slot& s = slots_.at(slot);
+  if (s.announce_full) ++s.stats.announce_superseded;
+  s.announce = a;
+  s.announce_full = true;
+  Queue(slot, s, wake);
 }
+
+void StatePublisher::Wake() { cv_.notify_one(); }
 
 void StatePublisher::Stop() {
   {
@@ -43,49 +57,72 @@ void StatePublisher::Stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-StatePublisher::Stats StatePublisher::stats() const {
+StatePublisher::Stats StatePublisher::stats(std::size_t slot) const {
   std::lock_guard<std::mutex> lock(mu_);
-  return stats_;
+  return slots_.at(slot).stats;
 }
 
 void StatePublisher::Loop() {
   // The thread's own copies: the loop may refill a slot while a write is under way.
-  idl::AgentState state{};
-  idl::AgentAnnounce announce{};
-  std::unique_lock<std::mutex> lock(mu_);
-  for (;;) {
-    cv_.wait(lock, [this] { return stop_ || state_full_ || announce_full_; });
-    if (!state_full_ && !announce_full_) return;  // stopping, nothing left to write
-    const bool has_state = std::exchange(state_full_, false);
-    const bool has_announce = std::exchange(announce_full_, false);
-    if (has_state) state = state_slot_;
-    if (has_announce) announce = announce_slot_;
-    lock.unlock();
-    // The state first: it is what followers steer by.
+  struct Taken {
+    std::size_t slot;
+    bool has_state, has_announce;
+    idl::AgentState state;
+    idl::AgentAnnounce announce;
     std::int64_t state_ns = 0, announce_ns = 0;
     bool state_ok = true;
-    if (has_state) {
-      const std::int64_t t0 = MonoNs();
-      state_ok = state_sink_(state);
-      state_ns = MonoNs() - t0;
+  };
+  std::vector<Taken> taken(slots_.size());
+  std::vector<std::size_t> work;
+  work.reserve(slots_.size());
+  std::unique_lock<std::mutex> lock(mu_);
+  for (;;) {
+    cv_.wait(lock, [this] { return stop_ || !work_.empty(); });
+    if (work_.empty()) return;  // stopping, nothing left to write
+    work.swap(work_);
+    for (std::size_t k = 0; k < work.size(); ++k) {
+      Slot& s = slots_[work[k]];
+      Taken& t = taken[k];
+      t.slot = work[k];
+      t.has_state = std::exchange(s.state_full, false);
+      t.has_announce = std::exchange(s.announce_full, false);
+      s.queued = false;
+      if (t.has_state) t.state = s.state;
+      if (t.has_announce) t.announce = s.announce;
     }
-    if (has_announce) {
+    lock.unlock();
+    // The states first: they are what followers steer by.
+    for (std::size_t k = 0; k < work.size(); ++k) {
+      Taken& t = taken[k];
+      if (!t.has_state) continue;
       const std::int64_t t0 = MonoNs();
-      announce_sink_(announce);
-      announce_ns = MonoNs() - t0;
+      t.state_ok = state_sink_(t.slot, t.state);
+      t.state_ns = MonoNs() - t0;
+    }
+    for (std::size_t k = 0; k < work.size(); ++k) {
+      Taken& t = taken[k];
+      if (!t.has_announce) continue;
+      const std::int64_t t0 = MonoNs();
+      announce_sink_(t.slot, t.announce);
+      t.announce_ns = MonoNs() - t0;
     }
     lock.lock();
-    if (has_state) {
-      ++stats_.state_written;
-      if (!state_ok) ++stats_.state_write_failed;
-      if (state_ns > period_ns_) ++stats_.state_write_slow;
-      stats_.state_write_max_ns = std::max(stats_.state_write_max_ns, state_ns);
-      stats_.state_write_sum_ns += state_ns;
+    for (std::size_t k = 0; k < work.size(); ++k) {
+      const Taken& t = taken[k];
+      Stats& st = slots_[t.slot].stats;
+      if (t.has_state) {
+        ++st.state_written;
+        if (!t.state_ok) ++st.state_write_failed;
+        if (t.state_ns > period_ns_) ++st.state_write_slow;
+        st.state_write_max_ns = std::max(st.state_write_max_ns, t.state_ns);
+        st.state_write_sum_ns += t.state_ns;
+      }
+      if (t.has_announce) {
+        ++st.announce_written;
+        st.announce_write_max_ns = std::max(st.announce_write_max_ns, t.announce_ns);
+      }
     }
-    if (has_announce) {
-      ++stats_.announce_written;
-      stats_.announce_write_max_ns = std::max(stats_.announce_write_max_ns, announce_ns);
-    }
+    work.clear();
   }
 }
 

@@ -62,6 +62,8 @@ struct AnnounceBoard {
   std::map<int, dds::AgentHealth> agents;
   std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> ids;
   std::set<int> gone;
+  /// The participant that announces each agent: a host announces many (docs/agents.md "Agent hosts").
+  std::map<int, eprosima::fastrtps::rtps::GuidPrefix_t> process_of;
 };
 
 std::unique_ptr<dds::Reader<idl::AgentAnnounce>> WatchAnnounces(dds::Participant& p, AnnounceBoard& b,
@@ -79,6 +81,7 @@ std::unique_ptr<dds::Reader<idl::AgentAnnounce>> WatchAnnounces(dds::Participant
             if (!h) return;
             b.agents[h->agent_id] = *h;
             b.ids[info.instance_handle] = h->agent_id;
+            b.process_of[h->agent_id] = eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix;
             b.gone.erase(h->agent_id);
           } else if (auto it = b.ids.find(info.instance_handle); it != b.ids.end()) {
             b.gone.insert(it->second);
@@ -219,6 +222,15 @@ int RunCommand(const Common& c, const std::string& kind_text, const std::string&
     for (const auto& [id, h] : board.agents) n += board.gone.count(id) == 0 ? 1 : 0;
     return n;
   };
+  // One command reader per process: a host's agents share theirs.
+  auto alive_processes = [&board] {
+    std::lock_guard<std::mutex> lock(board.mu);
+    std::set<eprosima::fastrtps::rtps::GuidPrefix_t> prefixes;
+    for (const auto& [id, h] : board.agents) {
+      if (board.gone.count(id) == 0 && board.process_of.count(id) != 0) prefixes.insert(board.process_of.at(id));
+    }
+    return static_cast<int>(prefixes.size());
+  };
   auto target_announced = [&board, &m] {
     std::lock_guard<std::mutex> lock(board.mu);
     return m.target_id == -1 || board.agents.count(m.target_id) > 0;
@@ -226,7 +238,7 @@ int RunCommand(const Common& c, const std::string& kind_text, const std::string&
   const auto until = Clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(wait_s * 1e3));
   std::pair<int, int> last{-1, -1};
   while (Clock::now() < until && !g_stop.load()) {
-    const std::pair<int, int> now{w.matched(), alive_agents()};
+    const std::pair<int, int> now{w.matched(), alive_processes()};
     if (now.first > 0 && now.first >= now.second && target_announced() && now == last) break;
     last = now;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -236,9 +248,11 @@ int RunCommand(const Common& c, const std::string& kind_text, const std::string&
                  c.dds.domain_id);
     return 1;
   }
-  if (w.matched() < alive_agents()) {
-    std::fprintf(stderr, "swarm_ctl: %d agents announce themselves but only %d command readers matched within %.1f s\n",
-                 alive_agents(), w.matched(), wait_s);
+  if (w.matched() < alive_processes()) {
+    std::fprintf(stderr,
+                 "swarm_ctl: %d agents in %d processes announce themselves but only %d command readers matched "
+                 "within %.1f s\n",
+                 alive_agents(), alive_processes(), w.matched(), wait_s);
   }
   if (!target_announced()) {
     std::fprintf(stderr, "swarm_ctl: agent %d has not announced itself; sending anyway\n", m.target_id);
@@ -258,8 +272,8 @@ int RunCommand(const Common& c, const std::string& kind_text, const std::string&
     }
     if (acked || left_s <= 0.0) break;
   }
-  std::printf("command %s target %s sent to %d agents%s\n", kind_text.c_str(), target.c_str(), w.matched(),
-              acked ? "" : " (not all acknowledged)");
+  std::printf("command %s target %s sent to %d agents in %d processes%s\n", kind_text.c_str(), target.c_str(),
+              alive_agents(), w.matched(), acked ? "" : " (not all acknowledged)");
   return acked ? 0 : 1;
 }
 

@@ -155,9 +155,20 @@ void AgentCore::OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool le
   }
 }
 
+void AgentCore::OnAgentProcess(int agent_id, std::uint64_t process) {
+  if (agent_id != id_) process_of_[agent_id] = process;
+}
+
 void AgentCore::ApplyLeaderLoss(LeaderLossCause cause) {
   loss_cause_ = cause;
   MarkAgentLost(leader_id_);
+  // The leader's process is gone (or unreachable): so is every agent it hosts. Only mission
+  // agents are marked (lost_ids_ holds at most the mission's agents: no allocation in Step).
+  if (const auto it = process_of_.find(leader_id_); it != process_of_.end() && mission_) {
+    for (const auto& [id, process] : process_of_) {
+      if (process == it->second && id != id_ && mission_->SlotOf(id) != nullptr) MarkAgentLost(id);
+    }
+  }
   if (!mission_) return HoldHere(AgentStatus::kHovering);
   switch (mission_->on_leader_loss) {
     case LeaderLossPolicy::kHover:

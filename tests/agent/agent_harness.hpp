@@ -231,21 +231,22 @@ class Swarm {
   ~Swarm() { StopAll(1.0); }
 
   Proc& StartAgent(int id, const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {
-        Bin("swarm_agent"), "--id",     std::to_string(id), "--domain", std::to_string(domain_),
-        "--record",         Record(id), "--stats",          Stats(id)};
-    // Defaults the caller may override (CLI11 rejects a repeated option).
-    const std::vector<std::pair<std::string, std::string>> defaults = {{"--announce-period-s", "0.2"},
-                                                                       {"--rt-priority", "10"}};
-    for (const auto& [flag, value] : defaults) {
-      if (std::find(extra.begin(), extra.end(), flag) == extra.end()) {
-        argv.push_back(flag);
-        argv.push_back(value);
-      }
-    }
-    for (const auto& e : extra) argv.push_back(e);
-    agents_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
+    agents_[id] = std::make_unique<Proc>(AgentArgv({"--id", std::to_string(id)}, Record(id), Stats(id), extra),
+                                         dir_ + "/agent" + std::to_string(id) + ".log");
     return *agents_[id];
+  }
+
+  /// One swarm_agent process hosting `ids` (--ids), logging to host<first id>.log; its agents'
+  /// records and stats are where Record(id) and Stats(id) say.
+  Proc& StartHost(const std::vector<int>& ids, const std::vector<std::string>& extra = {}) {
+    std::string list;
+    for (int id : ids) list += (list.empty() ? "" : ",") + std::to_string(id);
+    const std::string pattern = dir_ + "/agent{id}";
+    auto p = std::make_unique<Proc>(AgentArgv({"--ids", list}, pattern + ".csv", pattern + ".json", extra),
+                                    dir_ + "/host" + std::to_string(ids.front()) + ".log");
+    // Known by its first agent's id (agent(), exit_codes()).
+    agents_[ids.front()] = std::move(p);
+    return *agents_[ids.front()];
   }
 
   Proc& StartCtl(const std::string& name, const std::vector<std::string>& args) {
@@ -317,9 +318,30 @@ class Swarm {
   [[nodiscard]] const std::map<int, int>& exit_codes() const { return exit_codes_; }
 
  private:
+  std::vector<std::string> AgentArgv(const std::vector<std::string>& who, const std::string& record,
+                                     const std::string& stats, const std::vector<std::string>& extra) const {
+    std::vector<std::string> argv = {Bin("swarm_agent")};
+    argv.insert(argv.end(), who.begin(), who.end());
+    for (const std::string& a : {std::string("--domain"), std::to_string(domain_), std::string("--record"), record,
+                                 std::string("--stats"), stats}) {
+      argv.push_back(a);
+    }
+    // Defaults the caller may override (CLI11 rejects a repeated option).
+    const std::vector<std::pair<std::string, std::string>> defaults = {{"--announce-period-s", "0.2"},
+                                                                       {"--rt-priority", "10"}};
+    for (const auto& [flag, value] : defaults) {
+      if (std::find(extra.begin(), extra.end(), flag) == extra.end()) {
+        argv.push_back(flag);
+        argv.push_back(value);
+      }
+    }
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
+  }
+
   int domain_;
   std::string dir_;
-  std::map<int, std::unique_ptr<Proc>> agents_;
+  std::map<int, std::unique_ptr<Proc>> agents_;  ///< by agent id (a host: its first id)
   std::vector<std::unique_ptr<Proc>> ctls_;
   std::map<int, int> exit_codes_;
   std::uint64_t mission_id_ = 0;

@@ -1,8 +1,10 @@
 // Lockstep: paper mission 2 with three agent processes driven by swarm_ctl clock must
 // reproduce the in-process simulation with the same delivery model (publish period 0.01 s,
 // one-sample delay: swarm_sim run --publish-period-s 0.01 --latency-s 0.01) at every logged
-// sample. Domain 55.
+// sample, with one process per agent (domain 55) and with one host of all three (domain 59).
 #include <gtest/gtest.h>
+
+#include <functional>
 
 #include "agent_harness.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -10,13 +12,15 @@
 namespace swarm::test {
 namespace {
 
-TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
-  const int domain = 55;
-  Swarm swarm(domain, TestDir("lockstep_mission2"));
+/// Flies paper mission 2 in lockstep, its agents started by `start`, and compares every
+/// published sample with the in-process simulation.
+void ExpectLockstepReproducesTheSim(int domain, const std::string& name,
+                                    const std::function<void(Swarm&, const core::Mission&)>& start) {
+  Swarm swarm(domain, TestDir(name));
   Watcher watch(domain);
   const std::string mission_file = Src("missions/paper_mission2.json");
   const core::Mission m = core::ParseMissionText(ReadText(mission_file));
-  for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
+  start(swarm, m);
   ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
   swarm.StartMission(mission_file, 0);
   Proc& clock = swarm.StartCtl("ctl_clock", {"clock", "--period-steps", "10", "--timeout-s", "60"});
@@ -55,6 +59,19 @@ TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
     EXPECT_EQ(common, expected) << "agent " << id;
     std::printf("agent %d: %zu samples compared, max |p_dds - p_sim| = %.3g m\n", id, common, worst);
   }
+}
+
+TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
+  ExpectLockstepReproducesTheSim(55, "lockstep_mission2", [](Swarm& swarm, const core::Mission& m) {
+    for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
+  });
+}
+
+// One host flying all three agents (docs/agents.md "Agent hosts"): the same samples.
+TEST(AgentLockstep, OneHostOfAllAgentsReproducesTheInProcessSim) {
+  ExpectLockstepReproducesTheSim(59, "lockstep_host", [](Swarm& swarm, const core::Mission& m) {
+    swarm.StartHost(m.AgentIds(), {"--mode", "lockstep"});
+  });
 }
 
 }  // namespace

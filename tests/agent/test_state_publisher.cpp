@@ -5,7 +5,9 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "swarm/dds/state_publisher.hpp"
@@ -57,14 +59,15 @@ idl::AgentState Sample(std::uint32_t seq) {
 TEST(StatePublisher, WritesEachSampleOfferedAfterThePreviousWasWritten) {
   GatedSink sink;
   StatePublisher pub(
-      10'000'000, [&](idl::AgentState& s) { return sink.Write(s); }, [](idl::AgentAnnounce&) { return true; });
+      10'000'000, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      [](std::size_t, idl::AgentAnnounce&) { return true; });
   for (std::uint32_t i = 1; i <= 5; ++i) {
-    pub.OfferState(Sample(i));
+    pub.OfferState(0, Sample(i));
     sink.WaitWritten(i);
   }
   pub.Stop();
   EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 2, 3, 4, 5}));
-  const auto st = pub.stats();
+  const auto st = pub.stats(0);
   EXPECT_EQ(st.state_written, 5u);
   EXPECT_EQ(st.state_superseded, 0u);
   EXPECT_EQ(st.state_write_failed, 0u);
@@ -75,19 +78,20 @@ TEST(StatePublisher, ABlockedWriteNeitherBlocksTheOfferNorQueuesTheLatestWins) {
   sink.hold = true;
   const std::int64_t period_ns = 1'000'000;  // 1 ms: the held write is slow
   StatePublisher pub(
-      period_ns, [&](idl::AgentState& s) { return sink.Write(s); }, [](idl::AgentAnnounce&) { return true; });
-  pub.OfferState(Sample(1));
+      period_ns, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      [](std::size_t, idl::AgentAnnounce&) { return true; });
+  pub.OfferState(0, Sample(1));
   sink.WaitInWrite();
   // The publisher thread is inside write 1 and stays there: these offers return (or the test
   // hangs), and each replaces the one before.
-  for (std::uint32_t i = 2; i <= 50; ++i) pub.OfferState(Sample(i));
-  EXPECT_EQ(pub.stats().state_superseded, 48u);  // 2..49 replaced, 50 waits in the slot
+  for (std::uint32_t i = 2; i <= 50; ++i) pub.OfferState(0, Sample(i));
+  EXPECT_EQ(pub.stats(0).state_superseded, 48u);  // 2..49 replaced, 50 waits in the slot
   std::this_thread::sleep_for(5ms);
   sink.Release();
   sink.WaitWritten(2);
   pub.Stop();
   EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 50}));
-  const auto st = pub.stats();
+  const auto st = pub.stats(0);
   EXPECT_EQ(st.state_written, 2u);
   EXPECT_EQ(st.state_superseded, 48u);
   EXPECT_GE(st.state_write_slow, 1u);
@@ -99,25 +103,25 @@ TEST(StatePublisher, StopWritesWhatTheSlotsHoldThenJoins) {
   sink.hold = true;
   std::vector<std::uint64_t> announces;
   StatePublisher pub(
-      10'000'000, [&](idl::AgentState& s) { return sink.Write(s); },
-      [&](idl::AgentAnnounce& a) {
+      10'000'000, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      [&](std::size_t, idl::AgentAnnounce& a) {
         announces.push_back(a.steps());  // publisher thread only; read after Stop() joined it
         return false;
       });
-  pub.OfferState(Sample(1));
+  pub.OfferState(0, Sample(1));
   sink.WaitInWrite();
-  pub.OfferState(Sample(2));
+  pub.OfferState(0, Sample(2));
   idl::AgentAnnounce a;
   a.steps(7);
-  pub.OfferAnnounce(a);
+  pub.OfferAnnounce(0, a);
   a.steps(8);
-  pub.OfferAnnounce(a);
+  pub.OfferAnnounce(0, a);
   sink.Release();
   pub.Stop();
   pub.Stop();  // idempotent
   EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 2}));
   EXPECT_EQ(announces, (std::vector<std::uint64_t>{8}));
-  const auto st = pub.stats();
+  const auto st = pub.stats(0);
   EXPECT_EQ(st.announce_written, 1u);
   EXPECT_EQ(st.announce_superseded, 1u);
 }
@@ -127,22 +131,58 @@ TEST(StatePublisher, CountsRefusedWrites) {
   std::condition_variable cv;
   int calls = 0;
   StatePublisher pub(
-      10'000'000,
-      [&](idl::AgentState&) {
+      10'000'000, 1,
+      [&](std::size_t, idl::AgentState&) {
         std::lock_guard<std::mutex> lock(mu);
         ++calls;
         cv.notify_all();
         return false;
       },
-      [](idl::AgentAnnounce&) { return true; });
-  pub.OfferState(Sample(1));
+      [](std::size_t, idl::AgentAnnounce&) { return true; });
+  pub.OfferState(0, Sample(1));
   {
     std::unique_lock<std::mutex> lock(mu);
     ASSERT_TRUE(cv.wait_for(lock, 10s, [&] { return calls == 1; }));
   }
   pub.Stop();
-  EXPECT_EQ(pub.stats().state_write_failed, 1u);
-  EXPECT_EQ(pub.stats().state_written, 1u);
+  EXPECT_EQ(pub.stats(0).state_write_failed, 1u);
+  EXPECT_EQ(pub.stats(0).state_written, 1u);
+}
+
+TEST(StatePublisher, OneThreadServesEverySlotAndDeferredOffersWaitForWake) {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::pair<std::size_t, std::uint32_t>> written;
+  StatePublisher pub(
+      10'000'000, 3,
+      [&](std::size_t slot, idl::AgentState& s) {
+        std::lock_guard<std::mutex> lock(mu);
+        written.emplace_back(slot, s.seq());
+        cv.notify_all();
+        return true;
+      },
+      [](std::size_t, idl::AgentAnnounce&) { return true; });
+  // A host offers every agent's sample without waking the thread, then wakes it once (the
+  // thread may still pick offers up on its own, e.g. when it was not asleep yet).
+  pub.OfferState(2, Sample(20), /*wake=*/false);
+  pub.OfferState(0, Sample(1), false);
+  pub.OfferState(0, Sample(2), false);  // replaces 1
+  pub.OfferState(1, Sample(10), false);
+  pub.Wake();
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, 10s, [&] { return written.size() == 3; }));
+  }
+  pub.Stop();
+  // One write per slot in offer order, the latest sample of each (unless the thread took
+  // sample 1 before 2 replaced it).
+  const std::vector<std::pair<std::size_t, std::uint32_t>> all{{2, 20}, {0, 2}, {1, 10}};
+  const std::vector<std::pair<std::size_t, std::uint32_t>> early{{2, 20}, {0, 1}, {0, 2}, {1, 10}};
+  EXPECT_TRUE(written == all || written == early) << written.size() << " writes";
+  EXPECT_EQ(pub.stats(0).state_superseded + pub.stats(0).state_written, 2u);
+  EXPECT_EQ(pub.stats(1).state_written, 1u);
+  EXPECT_EQ(pub.stats(2).state_written, 1u);
+  EXPECT_THROW(pub.OfferState(3, Sample(1)), std::out_of_range);
 }
 
 }  // namespace

@@ -110,5 +110,45 @@ TEST(AgentCoreLeaderStale, DefaultConfigHasNoHoldStage) {
   EXPECT_EQ(p.follower.leader_stale_episodes(), 0U);
 }
 
+/// The spiral with followers 1, 2 and 3 and promotion on leader loss; agent 3's core, fed the
+/// leader's samples until t = 5 s, then nothing.
+AgentCore PromotingFollower3(const std::vector<std::pair<int, std::uint64_t>>& processes) {
+  Mission m = SpiralPair();
+  m.on_leader_loss = LeaderLossPolicy::kPromote;
+  for (int id : {2, 3}) {
+    SlotSpec s;
+    s.id = id;
+    s.offset_m = Vec2(-1.0 * id, 0.0);
+    m.slots.push_back(s);
+  }
+  AgentCore leader(0, Vec3::Zero(), TwoStage());
+  AgentCore f3(3, Vec3::Zero(), TwoStage());
+  leader.SetMission(m);
+  f3.SetMission(m);
+  for (const auto& [id, process] : processes) f3.OnAgentProcess(id, process);
+  AgentSample last{};
+  while (f3.time_s() < 5.0) {
+    const bool send = leader.time_s() >= last.t_s + 0.01 - 1e-9;
+    const AgentSample& s = leader.Step(nullptr);
+    if (send) last = s;
+    f3.Step(send ? &last : nullptr);
+  }
+  while (f3.leader_losses() == 0 && f3.time_s() < 7.0) f3.Step(nullptr);
+  return f3;
+}
+
+TEST(AgentCoreProcesses, PromotionSkipsTheAgentsOfTheLostLeadersProcess) {
+  // Agents 0 and 1 share a process (a host): losing the leader loses 1 too, so 2 leads.
+  const AgentCore hosted = PromotingFollower3({{0, 7}, {1, 7}, {2, 8}});
+  ASSERT_EQ(hosted.leader_losses(), 1U);
+  EXPECT_EQ(hosted.leader_id(), 2);
+  EXPECT_EQ(hosted.role(), AgentRole::kFollower);
+  // One process per agent (or nothing known): 1 is the next follower by slot order.
+  EXPECT_EQ(PromotingFollower3({{0, 7}, {1, 8}, {2, 9}}).leader_id(), 1);
+  EXPECT_EQ(PromotingFollower3({}).leader_id(), 1);
+  // This agent's own process is never its own loss: it shares 0's and goes on with 1 and 2 gone.
+  EXPECT_EQ(PromotingFollower3({{0, 7}, {1, 7}, {2, 7}, {3, 7}}).leader_id(), 3);
+}
+
 }  // namespace
 }  // namespace swarm::core

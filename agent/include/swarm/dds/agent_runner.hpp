@@ -1,12 +1,15 @@
-// One agent process: the DDS participant and endpoints around core's AgentCore, paced in
-// real time or driven by the lockstep clock (docs/agents.md). swarm_agent's main only
-// parses flags and calls this.
+// The agents of one process: one DDS participant and its endpoints around one core
+// AgentCore per agent, paced in real time or driven by the lockstep clock (docs/agents.md).
+// A process hosts one agent (--id) or many (--ids, docs/agents.md "Agent hosts"); on the wire
+// a hosted agent is indistinguishable from a standalone one. swarm_agent's main only parses
+// flags and calls this.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "swarm/core/types.hpp"
 #include "swarm/dds/health.hpp"
@@ -15,7 +18,9 @@
 namespace swarm::dds {
 
 struct AgentOptions {
-  int agent_id = 0;
+  int agent_id = 0;  ///< the agent of a one-agent process (agent_ids empty)
+  /// The agents this process hosts, ascending and unique; empty: agent_id alone.
+  std::vector<int> agent_ids;
   Mode mode = Mode::kRealtime;
   double rate_hz = 100.0;  ///< state publish rate = loop wake rate (real time)
   /// Leader deadline, in publish periods: a follower whose leader estimate is older holds where
@@ -32,8 +37,10 @@ struct AgentOptions {
   /// declares its leader lost after this long. Covers endpoint matching.
   double first_sample_grace_s = 3.0;
   double lockstep_timeout_s = 30.0;  ///< waiting for a frame or the leader's sample
-  std::string record_path;           ///< CSV of every published sample (record.hpp)
-  std::string stats_path;            ///< JSON written at exit: counters, latency, CPU
+  /// CSV of every published sample (record.hpp) and JSON written at exit (counters, latency,
+  /// CPU). With several agents the path must hold "{id}", replaced by each agent's id.
+  std::string record_path;
+  std::string stats_path;
   ParticipantOptions dds{};
 };
 
@@ -52,12 +59,20 @@ class AgentRunner {
   /// Runs the loop until `stop` becomes true (checked at least once per publish period).
   int Run(const std::atomic<bool>& stop);
 
- private:
+  /// The host (private to agent/src: agent_runner_impl.hpp).
   struct Impl;
+
+ private:
   std::unique_ptr<Impl> impl_;
 };
 
 /// Validates options; throws std::invalid_argument naming the option.
 void Validate(const AgentOptions& o);
+
+/// The ids a runner with these options hosts: agent_ids, or agent_id alone.
+std::vector<int> HostedIds(const AgentOptions& o);
+
+/// `path` with every "{id}" replaced by `agent_id`.
+std::string PathForAgent(const std::string& path, int agent_id);
 
 }  // namespace swarm::dds

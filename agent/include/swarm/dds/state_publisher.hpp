@@ -1,26 +1,31 @@
-// The real-time agent's publisher thread: the control loop hands its newest state sample and
-// announce to it and never waits on a DDS write (docs/agents.md "The real-time loop").
+// The real-time agents' publisher thread: the control loop hands each agent's newest state
+// sample and announce to it and never waits on a DDS write (docs/agents.md "The real-time
+// loop"). One thread serves every agent of a host, one slot pair per agent.
 #pragma once
 
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "swarm/idl/swarm.h"
 
 namespace swarm::dds {
 
-/// One slot per writer, latest sample wins: Offer* copies the sample into the slot under a
-/// mutex (no allocation for AgentState, a fixed-size type) and wakes the publisher thread,
-/// which writes it. A sample still in its slot when the next one is offered is replaced and
-/// counted as superseded; nothing queues. Stop() writes what is still in the slots, then joins.
+/// One state slot and one announce slot per agent, latest sample wins: Offer* copies the
+/// sample into its slot under a mutex (no allocation for AgentState, a fixed-size type),
+/// which the publisher thread writes. A sample still in its slot when the next one is offered
+/// is replaced and counted as superseded; nothing queues. Offers wake the thread unless told
+/// not to (a host offers all of its agents' samples, then calls Wake() once). Stop() writes
+/// what is still in the slots, then joins.
 class StatePublisher {
  public:
-  /// Writes one sample; false if DDS refused it. Called on the publisher thread only.
-  using StateSink = std::function<bool(idl::AgentState&)>;
-  using AnnounceSink = std::function<bool(idl::AgentAnnounce&)>;
+  /// Writes one sample of agent slot `slot`; false if DDS refused it. Publisher thread only.
+  using StateSink = std::function<bool(std::size_t slot, idl::AgentState&)>;
+  using AnnounceSink = std::function<bool(std::size_t slot, idl::AgentAnnounce&)>;
 
   struct Stats {
     std::uint64_t state_written = 0;       ///< state writes done (including refused ones)
@@ -34,22 +39,29 @@ class StatePublisher {
     std::int64_t announce_write_max_ns = 0;
   };
 
-  /// `period_ns`: the publish period (a write longer than it is slow).
-  StatePublisher(std::int64_t period_ns, StateSink state, AnnounceSink announce);
+  /// `period_ns`: the publish period (a write longer than it is slow); `slots`: agents served.
+  StatePublisher(std::int64_t period_ns, std::size_t slots, StateSink state, AnnounceSink announce);
   ~StatePublisher();
   StatePublisher(const StatePublisher&) = delete;
   StatePublisher& operator=(const StatePublisher&) = delete;
 
-  void OfferState(const idl::AgentState& s);
-  void OfferAnnounce(const idl::AgentAnnounce& a);
+  void OfferState(std::size_t slot, const idl::AgentState& s, bool wake = true);
+  void OfferAnnounce(std::size_t slot, const idl::AgentAnnounce& a, bool wake = true);
+  /// Wakes the thread for what was offered with wake = false.
+  void Wake();
   /// Writes what the slots hold, then stops and joins the thread (idempotent).
   void Stop();
-  [[nodiscard]] Stats stats() const;
+  [[nodiscard]] Stats stats(std::size_t slot) const;
 
  private:
-  /// Puts `sample` into `slot` (counting the one it replaces) and wakes the thread.
-  template <typename T>
-  void Offer(T& slot, bool& full, std::uint64_t& superseded, const T& sample);
+  struct Slot {
+    idl::AgentState state{};
+    idl::AgentAnnounce announce{};
+    bool state_full = false, announce_full = false, queued = false;
+    Stats stats;
+  };
+  /// Marks `s` as holding something to write (once in the work list) and maybe wakes the thread.
+  void Queue(std::size_t slot, Slot& s, bool wake);
   void Loop();
 
   const std::int64_t period_ns_;
@@ -57,10 +69,9 @@ class StatePublisher {
   AnnounceSink announce_sink_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
-  idl::AgentState state_slot_{};
-  idl::AgentAnnounce announce_slot_{};
-  bool state_full_ = false, announce_full_ = false, stop_ = false;
-  Stats stats_;
+  std::vector<Slot> slots_;
+  std::vector<std::size_t> work_;  ///< slots with something to write, in offer order
+  bool stop_ = false;
   std::thread thread_;  // last: starts after everything above is constructed
 };
 

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <vector>
 
@@ -72,6 +73,12 @@ class AgentCore {
   void OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
   /// Marks another agent as gone, so that promotion skips it (and it no longer announces).
   void MarkAgentLost(int agent_id);
+  /// Which process another agent runs in (any key that tells processes apart; the DDS agent
+  /// uses its participant's GUID prefix). Agents of one process share its fate: a committed
+  /// loss of the leader marks every mission agent of the leader's process lost too, before
+  /// promotion picks the next follower (docs/agents.md "Agent hosts"). Without it every agent
+  /// is its own process.
+  void OnAgentProcess(int agent_id, std::uint64_t process);
   /// Makes `new_leader_id` the leader (promotion): if it is this agent, it takes over the
   /// trajectory from where it is; otherwise this agent re-slots on the new leader.
   void PromoteLeader(int new_leader_id);
@@ -134,7 +141,8 @@ class AgentCore {
   AgentRole role_ = AgentRole::kIdle;
   AgentStatus status_ = AgentStatus::kIdle;
   int leader_id_ = -1;
-  std::vector<int> lost_ids_;  ///< agents known to be gone (skipped by promotion)
+  std::vector<int> lost_ids_;                ///< agents known to be gone (skipped by promotion)
+  std::map<int, std::uint64_t> process_of_;  ///< OnAgentProcess (kept across missions)
   Vec3 hold_W_ = Vec3::Zero();
   double land_start_t_ = 0.0;
   double hold_yaw_ = 0.0;
