@@ -78,6 +78,7 @@ WriterQos AnnounceWriterQos() {
   // transport may block on the port of a participant that was just killed).
   WriterQos q = ReliableWriter(true, 1);
   q.publish_mode().kind = dds::ASYNCHRONOUS_PUBLISH_MODE;
+  OneInstancePerAgent(q);  // a host writes one instance per hosted agent
   return q;
 }
 ReaderQos AnnounceReaderQos() {
@@ -91,7 +92,11 @@ WriterQos CommandWriterQos() { return ReliableWriter(false, 32); }
 ReaderQos CommandReaderQos() { return ReliableReader(false, 32); }
 WriterQos ClockWriterQos() { return ReliableWriter(true, 1); }
 ReaderQos ClockReaderQos() { return ReliableReader(true, 1); }
-WriterQos ClockAckWriterQos() { return ReliableWriter(true, 1); }
+WriterQos ClockAckWriterQos() {
+  WriterQos q = ReliableWriter(true, 1);
+  OneInstancePerAgent(q);  // a host acks for each hosted agent
+  return q;
+}
 ReaderQos ClockAckReaderQos() {
   ReaderQos q = ReliableReader(true, 1);
   OneInstancePerAgent(q);

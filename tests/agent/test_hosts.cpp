@@ -1,6 +1,6 @@
 // Agent hosts (docs/agents.md "Agent hosts"): one swarm_agent process flying several agents
 // interoperates with standalone agents both ways, and a killed host loses all of its agents
-// at once, the survivors' promotion skipping every one of them. Domains 57-58 and 60.
+// at once, the survivors' promotion skipping every one of them. Domains 57, 60, 68 and 72.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -53,7 +53,23 @@ void FlyMixed(int domain, const std::string& name, const std::vector<int>& hoste
 
 TEST(AgentHosts, HostedLeaderAndFollowerWithAStandaloneFollower) { FlyMixed(57, "hosts_leader", {0, 1}); }
 
-TEST(AgentHosts, StandaloneLeaderWithHostedFollowers) { FlyMixed(58, "hosts_followers", {1, 2}); }
+TEST(AgentHosts, StandaloneLeaderWithHostedFollowers) { FlyMixed(68, "hosts_followers", {1, 2}); }
+
+TEST(AgentHosts, EveryAgentOfAHostOfMoreThanTenAnnouncesItself) {
+  // One announce writer with an instance per agent: Fast DDS's default resource limits would
+  // keep only 10 instances.
+  const int domain = 72;
+  Swarm swarm(domain, TestDir("hosts_twelve"));
+  Watcher watch(domain);
+  std::vector<int> ids;
+  for (int id = 100; id < 112; ++id) ids.push_back(id);
+  const int pid = swarm.StartHost(ids).pid();
+  EXPECT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 12; }, 30))
+      << watch.Agents().size() << " of 12 agents announced";
+  for (const auto& [id, h] : watch.Agents()) EXPECT_EQ(h.pid, pid) << "agent " << id;
+  swarm.StopAll(5.0);
+  for (const auto& [id, rc] : swarm.exit_codes()) EXPECT_EQ(rc, 0);
+}
 
 TEST(AgentHosts, AKilledHostLosesAllItsAgentsAndPromotionSkipsThem) {
   // Paper mission 3 (leader 0, followers 1-4), promote on leader loss. Agents 0 and 1 share a
