@@ -15,6 +15,8 @@ add_library(swarm_core STATIC
   src/mission_text_parser.cpp
   src/mission_to_json.cpp
   src/formation.cpp
+  src/formation_presets.cpp
+  src/separation.cpp
   src/leader_estimator.cpp
   src/leader_supervisor.cpp
   src/agent_core.cpp

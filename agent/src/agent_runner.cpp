@@ -8,7 +8,7 @@ namespace swarm::dds {
 
 void Validate(const AgentOptions& o) {
   auto bad = [](const std::string& m) { throw std::invalid_argument(m); };
-  if (o.agent_id < 0 || o.agent_id >= core::kMaxAgents * 256) bad("--id must be in [0, 65535]");
+  if (o.agent_id < 0 || o.agent_id > core::kMaxAgentId) bad("--id must be in [0, 65535]");
   if (!std::isfinite(o.rate_hz) || o.rate_hz < 1.0 || o.rate_hz > 1000.0) bad("--rate-hz must be in [1, 1000]");
   if (o.deadline_periods < 1 || o.deadline_periods > 100) bad("--deadline-periods must be in [1, 100]");
   if (o.lease_periods < 1 || o.lease_periods > 100) bad("--lease-periods must be in [1, 100]");

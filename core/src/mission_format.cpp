@@ -19,7 +19,7 @@ struct NamedKeys {
   std::string_view name;
   Keys keys;
 };
-const std::array<NamedKeys, 21> kObjects = {{
+const std::array<NamedKeys, 23> kObjects = {{
     {"mission", kMissionKeys},
     {"leader", kLeaderKeys},
     {"trajectory_spiral", kSpiralKeys},
@@ -35,6 +35,8 @@ const std::array<NamedKeys, 21> kObjects = {{
     {"formation_preset_line", kPresetAngleKeys},
     {"formation_preset_v", kPresetAngleKeys},
     {"formation_preset_ring", kPresetKeys},
+    {"formation_preset_grid", kPresetColumnsKeys},
+    {"formation_preset_rings", kPresetKeys},
     {"slot", kSlotKeys},
     {"formation_gains", kFormationGainsKeys},
     {"controller", kControllerKeys},
@@ -42,8 +44,8 @@ const std::array<NamedKeys, 21> kObjects = {{
     {"gusts", kGustsKeys},
     {"uncertainty", kUncertaintyKeys},
 }};
-const std::array<std::string_view, 21> kObjectNames = [] {
-  std::array<std::string_view, 21> n{};
+const std::array<std::string_view, 23> kObjectNames = [] {
+  std::array<std::string_view, 23> n{};
   for (std::size_t i = 0; i < kObjects.size(); ++i) n[i] = kObjects[i].name;
   return n;
 }();

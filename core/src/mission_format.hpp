@@ -13,7 +13,7 @@ namespace swarm::core::mission_detail {
 
 using Keys = std::span<const std::string_view>;
 
-inline constexpr int kMaxId = 65535;
+inline constexpr int kMaxId = kMaxAgentId;
 inline constexpr int kMaxDepth = 64;
 inline constexpr std::size_t kMaxNameBytes = 64;
 inline constexpr std::size_t kMaxDescriptionBytes = 4096;
@@ -43,6 +43,8 @@ inline constexpr std::string_view kPresetKeys[] = {"law",       "frame",        
                                                    "spacing_m", "follower_ids", "count"};
 inline constexpr std::string_view kPresetAngleKeys[] = {"law",       "frame",        "gains", "preset",
                                                         "spacing_m", "follower_ids", "count", "angle_rad"};
+inline constexpr std::string_view kPresetColumnsKeys[] = {"law",       "frame",        "gains", "preset",
+                                                          "spacing_m", "follower_ids", "count", "columns"};
 inline constexpr std::string_view kSlotKeys[] = {"id", "distance_m", "angle_rad", "offset_m", "dz_m", "start_m"};
 inline constexpr std::string_view kFormationGainsKeys[] = {"k_f_1_s", "L_m_s", "delta_f", "leader_filter_tau_s"};
 inline constexpr std::string_view kControllerKeys[] = {"type", "switching", "gains", "gain_scale"};
@@ -59,7 +61,7 @@ struct EnumName {
   E value;
 };
 
-enum class Preset : std::uint8_t { kTriangle, kLine, kV, kRing };
+enum class Preset : std::uint8_t { kTriangle, kLine, kV, kRing, kGrid, kRings };
 
 inline constexpr EnumName<TrajectoryType> kTrajectoryTypes[] = {{"spiral", TrajectoryType::kSpiral},
                                                                 {"s_path", TrajectoryType::kSPath},
@@ -86,7 +88,8 @@ inline constexpr EnumName<FormationLawType> kLaws[] = {{"ismc", FormationLawType
 inline constexpr EnumName<FormationFrame> kFrames[] = {
     {"leader", FormationFrame::kLeader}, {"reference", FormationFrame::kReference}, {"world", FormationFrame::kWorld}};
 inline constexpr EnumName<Preset> kPresets[] = {
-    {"triangle", Preset::kTriangle}, {"line", Preset::kLine}, {"v", Preset::kV}, {"ring", Preset::kRing}};
+    {"triangle", Preset::kTriangle}, {"line", Preset::kLine}, {"v", Preset::kV},
+    {"ring", Preset::kRing},         {"grid", Preset::kGrid}, {"rings", Preset::kRings}};
 
 template <typename E, std::size_t N>
 std::string_view NameOf(const EnumName<E> (&table)[N], E value) {

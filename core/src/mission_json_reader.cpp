@@ -117,7 +117,8 @@ std::int64_t ReadInteger(const json& v, const std::string& path, std::int64_t lo
   if (!v.is_number()) Fail(path, "wrong_type", "expected " + want + ", found " + Describe(v));
   if (v.is_number_unsigned()) {
     const auto u = v.get<std::uint64_t>();
-    if (u > static_cast<std::uint64_t>(hi)) {
+    // JSON text gives non-negative integers as unsigned: check the lower bound here too.
+    if (u > static_cast<std::uint64_t>(hi) || (lo > 0 && u < static_cast<std::uint64_t>(lo))) {
       Fail(path, "out_of_range", "expected " + want + ", found " + Short(v));
     }
     return static_cast<std::int64_t>(u);

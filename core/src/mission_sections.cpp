@@ -16,7 +16,9 @@
 
 #include "mission_format.hpp"
 #include "mission_json_reader.hpp"
+#include "swarm/core/formation_presets.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/separation.hpp"
 
 namespace swarm::core::mission_detail {
 
@@ -190,8 +192,19 @@ Vec2 PresetOffset(Preset p, int k, int n, double spacing, double angle) {
       const double a = 2.0 * kPi * (k - 1) / n;
       return spacing * Vec2(std::cos(a), std::sin(a));
     }
+    case Preset::kGrid:
+    case Preset::kRings:
+      break;  // whole layouts at once: PresetLayout
   }
   return Vec2::Zero();
+}
+
+// The layouts that place each follower from the ones before it (formation_presets.hpp), in
+// O(n); empty for the presets PresetOffset places one by one.
+std::vector<Vec2> PresetLayout(Preset p, int n, double spacing, int columns) {
+  if (p == Preset::kGrid) return GridOffsets(n, spacing, columns > 0 ? columns : GridDefaultColumns(n));
+  if (p == Preset::kRings) return RingsOffsets(n, spacing);
+  return {};
 }
 
 FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id) {
@@ -203,6 +216,10 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
   double angle = preset == Preset::kV ? kPi / 6.0 : kPi / 3.0;
   if (preset == Preset::kLine) o.Number("angle_rad", angle, {-kTwoPi, kTwoPi});
   if (preset == Preset::kV) o.Number("angle_rad", angle, {0.0, kPi / 2.0, true, false});
+  int columns = 0;  // grid: 0 = ceil(sqrt(n))
+  if (const json* c = o.Get("columns"); c != nullptr && preset == Preset::kGrid) {
+    columns = static_cast<int>(ReadInteger(*c, o.PathOf("columns"), 1, kMaxAgents - 1));
+  }
 
   std::vector<int> ids;
   if (const json* f = o.Get("follower_ids")) {
@@ -233,10 +250,11 @@ FormationResult ParsePresetFormation(const Obj& o, Preset preset, int leader_id)
 
   FormationResult out;
   const int n = static_cast<int>(ids.size());
+  const std::vector<Vec2> layout = PresetLayout(preset, n, spacing, columns);
   for (int k = 1; k <= n; ++k) {
     SlotSpec s;
     s.id = ids[static_cast<std::size_t>(k - 1)];
-    s.offset_m = PresetOffset(preset, k, n, spacing, angle);
+    s.offset_m = layout.empty() ? PresetOffset(preset, k, n, spacing, angle) : layout[static_cast<std::size_t>(k - 1)];
     if (s.offset_m.cwiseAbs().maxCoeff() > kMaxCoordinate_m) {
       Fail(o.PathOf("spacing_m"), "out_of_range",
            "follower " + std::to_string(k) + " of the preset would sit " + Approx(s.offset_m.norm()) +
@@ -262,8 +280,10 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
   if (j.contains("preset")) {
     const Preset preset = ReadEnum(j.at("preset"), Child(path, "preset"), kPresets);
     const bool has_angle = preset == Preset::kLine || preset == Preset::kV;
-    o.emplace(j, path, has_angle ? Keys(kPresetAngleKeys) : Keys(kPresetKeys),
-              "a \"" + std::string(NameOf(kPresets, preset)) + "\" preset formation");
+    const Keys keys = has_angle                 ? Keys(kPresetAngleKeys)
+                      : preset == Preset::kGrid ? Keys(kPresetColumnsKeys)
+                                                : Keys(kPresetKeys);
+    o.emplace(j, path, keys, "a \"" + std::string(NameOf(kPresets, preset)) + "\" preset formation");
     out = ParsePresetFormation(*o, preset, leader_id);
   } else {
     o.emplace(j, path, kFormationSlotsKeys, "the formation");
@@ -290,24 +310,25 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
   return out;
 }
 
-// Slots apart from each other and from the leader; all start points apart.
+// Slots apart from each other and from the leader; all start points apart. Each check reports
+// the pair a double loop over the agents in slot order (the leader first) meets first, found
+// with a spatial hash (FirstTooClose) in about linear time.
 void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
-  auto off3 = [](const SlotSpec& s) { return Vec3(s.offset_m.x(), s.offset_m.y(), s.dz_m); };
-  for (std::size_t i = 0; i < m.slots.size(); ++i) {
-    const Vec3 oi = off3(m.slots[i]);
-    if (oi.norm() < kMinSeparation_m) {
+  std::vector<Vec3> points;  // [leader, slot 0, slot 1, ...]
+  points.reserve(m.slots.size() + 1);
+  points.push_back(Vec3::Zero());  // the leader's own slot
+  for (const SlotSpec& s : m.slots) points.emplace_back(s.offset_m.x(), s.offset_m.y(), s.dz_m);
+  if (const auto c = FirstTooClose(points, kMinSeparation_m)) {
+    const std::size_t i = c->i - 1;
+    if (c->k == 0) {
       Fail(slot_paths[i], "slots_too_close",
-           "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Approx(oi.norm()) +
+           "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Approx(c->distance_m) +
                " m from the leader; slots must be at least " + Num(kMinSeparation_m) + " m apart");
     }
-    for (std::size_t k = 0; k < i; ++k) {
-      const double d = (oi - off3(m.slots[k])).norm();
-      if (d < kMinSeparation_m) {
-        Fail(slot_paths[i], "slots_too_close",
-             "the slots of agents " + std::to_string(m.slots[k].id) + " and " + std::to_string(m.slots[i].id) +
-                 " are " + Approx(d) + " m apart; slots must be at least " + Num(kMinSeparation_m) + " m apart");
-      }
-    }
+    Fail(slot_paths[i], "slots_too_close",
+         "the slots of agents " + std::to_string(m.slots[c->k - 1].id) + " and " + std::to_string(m.slots[i].id) +
+             " are " + Approx(c->distance_m) + " m apart; slots must be at least " + Num(kMinSeparation_m) +
+             " m apart");
   }
   // Resolve the start points (the effective mission always carries them).
   for (std::size_t i = 0; i < m.slots.size(); ++i) {
@@ -319,20 +340,16 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
     }
     m.slots[i].start_m = start;
   }
-  for (std::size_t i = 0; i < m.slots.size(); ++i) {
-    const Vec3& si = *m.slots[i].start_m;
-    const std::string& p = slot_paths[i];
-    double d = (si - m.leader_start_m).norm();
-    int other = m.leader_id;
-    for (std::size_t k = 0; k < i && d >= kMinSeparation_m; ++k) {
-      d = (si - *m.slots[k].start_m).norm();
-      other = m.slots[k].id;
-    }
-    if (d < kMinSeparation_m) {
-      Fail(p, "starts_too_close",
-           "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) + " would start " + Approx(d) +
-               " m apart; start points must be at least " + Num(kMinSeparation_m) + " m apart (set \"start_m\")");
-    }
+  points.clear();
+  points.push_back(m.leader_start_m);
+  for (const SlotSpec& s : m.slots) points.push_back(*s.start_m);
+  if (const auto c = FirstTooClose(points, kMinSeparation_m)) {
+    const std::size_t i = c->i - 1;
+    const int other = c->k == 0 ? m.leader_id : m.slots[c->k - 1].id;
+    Fail(slot_paths[i], "starts_too_close",
+         "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) + " would start " +
+             Approx(c->distance_m) + " m apart; start points must be at least " + Num(kMinSeparation_m) +
+             " m apart (set \"start_m\")");
   }
 }
 

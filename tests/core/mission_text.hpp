@@ -7,7 +7,7 @@
 
 namespace swarm::core::fixtures {
 
-/// A hover mission with n explicit slots (ids 1..n). More than 255 followers is refused
+/// A hover mission with n explicit slots (ids 1..n). More than 1023 followers is refused
 /// (too_many_agents) after the whole text is parsed; more than the array limit while parsing.
 inline std::string SlotsText(std::size_t n) {
   std::string text = R"({"version":1,"duration_s":10,"trajectory":{"type":"hover"},"formation":{"slots":[)";

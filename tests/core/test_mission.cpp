@@ -306,7 +306,7 @@ TEST(Mission, EnumNames) {
   EXPECT_EQ(c("smc", "tanh", "paper").gains, GainSet::kPaper);
 }
 
-TEST(Mission, TwoHundredFiftySixAgentsAreAllowed) {
+TEST(Mission, TheAgentLimitIsAllowed) {
   json slots = json::array();
   for (int i = 0; i < kMaxAgents - 1; ++i) {
     slots.push_back({{"id", i + 1}, {"offset_m", {2.0 + i % 16, 2.0 + i / 16}}});
@@ -346,7 +346,7 @@ TEST(MissionText, HundredThousandSlotsAreRejectedWhileParsing) {
   EXPECT_EQ(e.rule(), "too_many_agents") << e.what();
   EXPECT_EQ(e.path(), "/formation/slots") << e.what();
   // Under the array limit, ParseMission's own check gives the same rule and path.
-  const MissionError small = TextError(SlotsText(300));
+  const MissionError small = TextError(SlotsText(kMaxAgents + 10));
   EXPECT_EQ(small.rule(), "too_many_agents") << small.what();
   EXPECT_EQ(small.path(), "/formation/slots") << small.what();
 }

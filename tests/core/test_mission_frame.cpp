@@ -48,7 +48,7 @@ TEST(MissionFrame, EveryValueParsesWithSlotsAndEveryPreset) {
     SCOPED_TRACE(name);
     EXPECT_EQ(ParseMission(WithSlots(name)).formation_frame, frame);
     EXPECT_EQ(schema.Validate(WithSlots(name)), "");
-    for (const char* preset : {"triangle", "line", "v", "ring"}) {
+    for (const char* preset : {"triangle", "line", "v", "ring", "grid", "rings"}) {
       SCOPED_TRACE(preset);
       EXPECT_EQ(ParseMission(WithPreset(preset, name)).formation_frame, frame);
       EXPECT_EQ(schema.Validate(WithPreset(preset, name)), "");

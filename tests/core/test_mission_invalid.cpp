@@ -313,7 +313,7 @@ const std::vector<Invalid> kInvalid = {
         },
         "duplicate_id", "/formation/follower_ids/2"),
     J(
-        "TwoHundredFiftySevenAgents",
+        "OneAgentOverTheLimit",
         [](json& d) {
           json s = json::array();
           for (int i = 0; i < kMaxAgents; ++i) s.push_back({{"id", i + 1}, {"offset_m", {i, 1}}});
@@ -328,6 +328,43 @@ const std::vector<Invalid> kInvalid = {
           Slots(d).get_ref<json::array_t&>().resize(1000000);
         },
         "too_many_agents", "/formation/slots", SchemaToo::kRejects, false),
+    // From text, 0 is an unsigned integer: the lower bound must hold for it too.
+    J(
+        "PresetCountZero",
+        [](json& d) {
+          d["formation"] = {{"preset", "line"}, {"count", 0}};
+        },
+        "out_of_range", "/formation/count"),
+    J(
+        "GridColumnsZero",
+        [](json& d) {
+          d["formation"] = {{"preset", "grid"}, {"count", 4}, {"columns", 0}};
+        },
+        "out_of_range", "/formation/columns"),
+    J(
+        "GridColumnsNotInteger",
+        [](json& d) {
+          d["formation"] = {{"preset", "grid"}, {"count", 4}, {"columns", 2.5}};
+        },
+        "wrong_type", "/formation/columns"),
+    J(
+        "ColumnsForRings",
+        [](json& d) {
+          d["formation"] = {{"preset", "rings"}, {"count", 4}, {"columns", 2}};
+        },
+        "unknown_key", "/formation/columns"),
+    J(
+        "AngleForGrid",
+        [](json& d) {
+          d["formation"] = {{"preset", "grid"}, {"count", 4}, {"angle_rad", 1}};
+        },
+        "unknown_key", "/formation/angle_rad"),
+    J(
+        "GridSpacingTooSmall",
+        [](json& d) {
+          d["formation"] = {{"preset", "grid"}, {"spacing_m", 0.25}, {"count", 4}};
+        },
+        "slots_too_close", "/formation", kCannot),
     J(
         "PresetCountMillion",
         [](json& d) {

@@ -19,13 +19,14 @@
 
 namespace swarm::core {
 
-inline constexpr int kMaxAgents = 256;  ///< leader + followers
+inline constexpr int kMaxAgents = 1024;    ///< leader + followers, per mission
+inline constexpr int kMaxAgentId = 65535;  ///< agent ids are 0 .. kMaxAgentId
 inline constexpr int kMaxWaypoints = 10000;
 inline constexpr double kMaxCoordinate_m = 1e4;                            ///< |every position coordinate| limit
 inline constexpr double kMinSeparation_m = 0.3;                            ///< between slots, and between start points
 inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< ParseMissionText
-/// ParseMissionText: JSON values (scalars, arrays and objects) in one text. A mission with
-/// kMaxWaypoints waypoints and kMaxAgents agents has about 63000.
+/// ParseMissionText: JSON values (scalars, arrays and objects) in one text. The effective
+/// mission (ToJson) with kMaxWaypoints waypoints and kMaxAgents agents has about 70300.
 inline constexpr std::size_t kMaxMissionValues = 200000;
 
 enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
