@@ -183,9 +183,7 @@ std::string SlotsMissionText(int n) {
   return doc.dump();
 }
 
-std::string GridMissionText(int n) {
-  return Doc({{"preset", "grid"}, {"spacing_m", 1}, {"count", n}}).dump();
-}
+std::string GridMissionText(int n) { return Doc({{"preset", "grid"}, {"spacing_m", 1}, {"count", n}}).dump(); }
 
 TEST(MissionLimits, ThousandTwentyFourAgentsParseAsSlotsAndAsPresets) {
   ASSERT_EQ(kMaxAgents, 1024);
@@ -271,7 +269,7 @@ TEST(Separation, WorkIsLinearInTheNumberOfPoints) {
   const std::size_t large = pairs(1023, 0.3);
   RecordProperty("pairs_128", std::to_string(small));
   RecordProperty("pairs_1024", std::to_string(large));
-  EXPECT_LE(large, 10u * 1024u) << large;  // at most 10 per point (8 neighbours in a plane grid)
+  EXPECT_LE(large, 10u * 1024u) << large;                    // at most 10 per point (8 neighbours in a plane grid)
   EXPECT_LE(large, 9u * small) << small << " -> " << large;  // 8x the points, about 8x the work
   const std::vector<Vec2> rings = RingsOffsets(1023, 0.3);
   std::vector<Vec3> p = {Vec3::Zero()};
