@@ -9,7 +9,7 @@ import { h, clear, debounce } from './dom';
 import { bestField, getAt, parseErrorBody, setAt } from './errorpath';
 import {
   CONTROLLERS, GAIN_SETS, LAWS, LEADER_LOSS, MISSION_PRESETS, PRESET_NAMES, SWITCHINGS, TRAJECTORY_TYPES, WIND_MODELS,
-  defaultTrajectory, deepCopy, explicitSlots, formationSlots, geometryWarnings, presetFormation, presetMission,
+  defaultTrajectory, deepCopy, explicitSlots, formationSlots, geometryWarnings, gridDefaultColumns, presetFormation, presetMission,
   presetTakesAngle, presetDefaultAngle, tidy, type JsonObject, type PresetName, type TrajectoryType,
 } from './mission';
 import { drawPath, drawSlots } from './preview';
@@ -461,6 +461,10 @@ export class Editor {
       if (Array.isArray(f.follower_ids)) count.querySelector('input')!.disabled = true;
       fields.push(count, ids);
       if (presetTakesAngle(preset)) fields.push(this.deg(preset === 'v' ? 'Half-angle' : 'Angle', `${P}/angle_rad`, presetDefaultAngle(preset)));
+      if (preset === 'grid') {
+        const n = formationSlots(this.doc).length;
+        fields.push(this.num('Columns', `${P}/columns`, { int: true, placeholder: gridDefaultColumns(n), title: 'followers per row; default ceil(sqrt(followers))' }));
+      }
     } else if (f) {
       fields.push(this.slotsEditor());
     }

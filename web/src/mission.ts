@@ -8,13 +8,14 @@ import mission2 from '../../missions/paper_mission2.json';
 import mission3 from '../../missions/paper_mission3.json';
 import exampleWaypoints from '../../missions/example_waypoints.json';
 import exampleRing from '../../missions/example_ring_figure8.json';
+import grid200 from '../../missions/grid_200.json';
 
 export type Vec2 = [number, number];
 export type Vec3 = [number, number, number];
 // eslint-disable-next-line @typescript-eslint/no-explicit-any
 export type JsonObject = Record<string, any>;
 
-export const PRESET_NAMES = ['triangle', 'line', 'v', 'ring'] as const;
+export const PRESET_NAMES = ['triangle', 'line', 'v', 'ring', 'grid', 'rings'] as const;
 export type PresetName = (typeof PRESET_NAMES)[number];
 
 export const TRAJECTORY_TYPES = ['spiral', 's_path', 'line', 'circle', 'figure_eight', 'hover', 'waypoints'] as const;
@@ -31,6 +32,8 @@ export const LAWS = ['ismc', 'slot'] as const;
 export const START_OFFSET_M: Vec3 = [-1, -1, 0];
 /** Minimum distance between slots and between start points (MissionError slots_too_close). */
 export const MIN_SEPARATION_M = 0.3;
+/** At most this many agents per mission (leader + followers), core's kMaxAgents. */
+export const MAX_AGENTS = 1024;
 
 /** One follower's slot: offset in the leader's yaw frame (x forward, y left) and height. */
 export interface Slot {
@@ -59,8 +62,24 @@ export function deepCopy<T>(v: T): T {
   return JSON.parse(JSON.stringify(v)) as T;
 }
 
-/** Offset of follower k (1-based) of n in a preset; core/src/mission_sections.cpp PresetOffset. */
-export function presetOffset(preset: PresetName, k: number, n: number, spacing: number, angle: number): Vec2 {
+/** Default column count of a grid of n followers: ceil(sqrt(n)); core's GridDefaultColumns. */
+export function gridDefaultColumns(n: number): number {
+  let c = 1;
+  while (c * c < n) ++c;
+  return c;
+}
+
+/** Followers ring q (1-based) of the rings preset holds: floor(2πq); core's RingCapacity. */
+export function ringCapacity(q: number): number {
+  return Math.floor(2 * Math.PI * q);
+}
+
+/**
+ * Offset of follower k (1-based) of n in a preset; core/src/mission_sections.cpp PresetOffset
+ * and, for grid and rings, core/src/formation_presets.cpp (MATH.md §7 "Presets for large
+ * formations"). `columns` is the grid's (default ceil(sqrt(n))).
+ */
+export function presetOffset(preset: PresetName, k: number, n: number, spacing: number, angle: number, columns?: number): Vec2 {
   const row = Math.ceil(k / 2);
   switch (preset) {
     case 'line':
@@ -76,6 +95,21 @@ export function presetOffset(preset: PresetName, k: number, n: number, spacing: 
     case 'ring': {
       const a = (2 * Math.PI * (k - 1)) / n;
       return [spacing * Math.cos(a), spacing * Math.sin(a)];
+    }
+    case 'grid': {
+      const c = columns !== undefined && columns >= 1 ? Math.floor(columns) : gridDefaultColumns(n);
+      const i = k - 1;
+      const r = Math.floor(i / c);
+      const inRow = Math.min(c, n - r * c);
+      return [-(r + 1) * spacing, ((inRow - 1) / 2 - (i % c)) * spacing];
+    }
+    case 'rings': {
+      let q = 1;
+      let first = 0; // followers on the rings inside ring q
+      while (first + ringCapacity(q) < k) first += ringCapacity(q++);
+      const m = Math.min(ringCapacity(q), n - first);
+      const a = (2 * Math.PI * (k - 1 - first)) / m;
+      return [q * spacing * Math.cos(a), q * spacing * Math.sin(a)];
     }
   }
 }
@@ -121,14 +155,15 @@ export function formationSlots(m: JsonObject): Slot[] {
     const preset = f.preset as PresetName;
     const spacing = num(f.spacing_m, 2);
     const angle = presetTakesAngle(preset) ? num(f.angle_rad, presetDefaultAngle(preset)) : 0;
+    const columns = preset === 'grid' && typeof f.columns === 'number' && f.columns >= 1 ? f.columns : undefined;
     let ids: number[] = [];
     if (Array.isArray(f.follower_ids)) ids = f.follower_ids.filter((x: unknown) => typeof x === 'number');
     else if (typeof f.count === 'number' && f.count >= 1) {
-      const n = Math.min(Math.floor(f.count), 255);
+      const n = Math.min(Math.floor(f.count), MAX_AGENTS - 1);
       for (let k = 1; k <= n; ++k) ids.push(lead + k);
     }
     const n = ids.length;
-    ids.forEach((id, i) => out.push(withStart(id, presetOffset(preset, i + 1, n, spacing, angle), 0, '/formation')));
+    ids.forEach((id, i) => out.push(withStart(id, presetOffset(preset, i + 1, n, spacing, angle, columns), 0, '/formation')));
     return out;
   }
   if (!Array.isArray(f.slots)) return out;
@@ -193,13 +228,14 @@ export interface MissionPreset {
   mission: JsonObject;
 }
 
-/** The paper's three missions and the two examples, as shipped in missions/. */
+/** The paper's three missions and three examples, as shipped in missions/. */
 export const MISSION_PRESETS: MissionPreset[] = [
   { key: 'paper1', label: 'Paper mission 1 (triangle, spiral)', mission: clean(mission1) },
   { key: 'paper2', label: 'Paper mission 2 (line of 3, S path)', mission: clean(mission2) },
   { key: 'paper3', label: 'Paper mission 3 (line of 5, S path)', mission: clean(mission3) },
   { key: 'waypoints', label: 'Example: V on waypoints', mission: clean(exampleWaypoints) },
   { key: 'ring', label: 'Example: ring on a figure eight', mission: clean(exampleRing) },
+  { key: 'grid200', label: 'Example: 200 in a grid on the spiral', mission: clean(grid200) },
 ];
 
 export function presetMission(key: string): JsonObject {
@@ -246,6 +282,7 @@ export function presetFormation(preset: PresetName, prev: JsonObject | undefined
   if (Array.isArray(prev?.follower_ids)) f.follower_ids = prev!.follower_ids;
   else f.count = typeof prev?.count === 'number' ? prev.count : count;
   if (presetTakesAngle(preset)) f.angle_rad = presetDefaultAngle(preset);
+  if (preset === 'grid' && prev?.preset === 'grid' && typeof prev.columns === 'number') f.columns = prev.columns;
   return f;
 }
 

@@ -79,6 +79,9 @@ function grid(ctx: CanvasRenderingContext2D, v: View, unitLabel = 'm'): void {
   ctx.fillText(`grid ${step} ${unitLabel}`, v.w - 64, v.hgt - 6);
 }
 
+/** More slots than this: the formation preview draws dots only (no ids, no leader lines). */
+export const CROWD_SLOTS = 60;
+
 /**
  * The formation seen from above in the leader's yaw frame: x forward (right), y left (up).
  * The leader at the origin, heading arrow; each slot with its id.
@@ -105,10 +108,11 @@ export function drawSlots(canvas: HTMLCanvasElement, m: JsonObject): void {
   ctx.font = '11px system-ui, sans-serif';
   ctx.fillText('x forward →', w - 80, v.y(0) - 6);
   ctx.fillText('↑ y left', v.x(0) + 6, 14);
-  // Lines from leader to slots.
+  // Lines from leader to slots, and ids, unless the formation is a crowd (grid, rings).
+  const crowd = slots.length > CROWD_SLOTS;
   ctx.setLineDash([4, 4]);
   ctx.strokeStyle = 'rgba(201,209,217,0.3)';
-  for (const s of slots) {
+  for (const s of crowd ? [] : slots) {
     ctx.beginPath();
     ctx.moveTo(v.x(0), v.y(0));
     ctx.lineTo(v.x(s.offset[0]), v.y(s.offset[1]));
@@ -129,8 +133,9 @@ export function drawSlots(canvas: HTMLCanvasElement, m: JsonObject): void {
   slots.forEach((s, i) => {
     ctx.fillStyle = agentColor(i, false);
     ctx.beginPath();
-    ctx.arc(v.x(s.offset[0]), v.y(s.offset[1]), 7, 0, 2 * Math.PI);
+    ctx.arc(v.x(s.offset[0]), v.y(s.offset[1]), crowd ? 3 : 7, 0, 2 * Math.PI);
     ctx.fill();
+    if (crowd) return;
     ctx.fillStyle = FG;
     const dz = s.dz ? ` dz ${s.dz}` : '';
     ctx.fillText(`${s.id}${dz}`, v.x(s.offset[0]) + 9, v.y(s.offset[1]) - 8);

@@ -8,12 +8,11 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { CSS2DObject, CSS2DRenderer } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
 import { mergeGeometries } from 'three/examples/jsm/utils/BufferGeometryUtils.js';
-import { formationSlots, leaderId, missionDuration, slotWorld, type JsonObject, type Slot, type Vec3 } from './mission';
+import { MAX_AGENTS, formationSlots, leaderId, missionDuration, slotWorld, type JsonObject, type Slot, type Vec3 } from './mission';
 import { samplePath } from './trajectory';
 import type { AgentTelemetry, Frame } from './telemetry';
 import { agentColor } from './dom';
 
-const MAX_AGENTS = 256;
 const TRAIL_POINTS = 600;
 const TRAIL_MIN_STEP_M = 0.02;
 /** Drawn size of a quadrotor: larger than life (0.45 m) so that it reads at swarm scale. */

@@ -4,7 +4,7 @@
 import { describe, expect, it } from 'vitest';
 import {
   agentIds, explicitSlots, formationSlots, geometryWarnings, presetFormation, presetMission,
-  presetOffset, slotWorld, tidy, MISSION_PRESETS,
+  gridDefaultColumns, presetOffset, ringCapacity, slotWorld, tidy, MAX_AGENTS, MISSION_PRESETS,
 } from '../../src/mission';
 
 const TOL = 12;
@@ -108,6 +108,53 @@ describe('formationSlots', () => {
     expect(f).toEqual({ law: 'slot', preset: 'ring', spacing_m: 2, count: 4 });
     expect(presetFormation('line', { frame: 'world', count: 3 }).frame).toBe('world');
     expect(presetFormation('v', undefined).angle_rad).toBeCloseTo(Math.PI / 6, 15);
+  });
+});
+
+// The same expected values as tests/core/test_mission_presets.cpp (MATH.md §7 "Presets for
+// large formations").
+describe('grid and rings presets', () => {
+  const near = (a: number[], b: number[]) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+  const minSpacing = (p: number[][]) => {
+    let d = Infinity;
+    p.forEach((a, i) => {
+      d = Math.min(d, Math.hypot(a[0], a[1]));
+      for (let k = 0; k < i; ++k) d = Math.min(d, near(a, p[k]));
+    });
+    return d;
+  };
+  it('grid: rows behind the leader, centred, left to right; columns default ceil(sqrt n)', () => {
+    expect([1, 2, 4, 5, 199, 1023].map(gridDefaultColumns)).toEqual([1, 2, 2, 3, 15, 32]);
+    const got = formationSlots({ formation: { preset: 'grid', spacing_m: 1.5, count: 5 } }).map((s) => s.offset);
+    const want = [[-1.5, 1.5], [-1.5, 0], [-1.5, -1.5], [-3, 0.75], [-3, -0.75]];
+    got.forEach((o, i) => expect(near(o, want[i])).toBeLessThan(1e-15));
+    const column = formationSlots({ formation: { preset: 'grid', spacing_m: 2, count: 4, columns: 1 } });
+    expect(column.map((s) => s.offset)).toEqual([[-2, 0], [-4, 0], [-6, 0], [-8, 0]]);
+    const p = formationSlots({ formation: { preset: 'grid', spacing_m: 1.25, count: 199 } }).map((s) => s.offset);
+    expect(minSpacing(p)).toBeCloseTo(1.25, TOL);
+  });
+  it('rings: floor(2πq) on ring q, inner first, the last ring evenly spread', () => {
+    expect([1, 2, 3, 4, 18].map(ringCapacity)).toEqual([6, 12, 18, 25, 113]);
+    const p = formationSlots({ formation: { preset: 'rings', spacing_m: 2, count: 20 } }).map((s) => s.offset);
+    p.forEach((o, i) => expect(Math.hypot(o[0], o[1])).toBeCloseTo(i < 6 ? 2 : i < 18 ? 4 : 6, TOL));
+    expect(near(p[7], [4 * Math.cos(Math.PI / 6), 4 * Math.sin(Math.PI / 6)])).toBeLessThan(1e-14);
+    expect(near(p[19], [-6, 0])).toBeLessThan(1e-14);
+    const big = formationSlots({ formation: { preset: 'rings', spacing_m: 1, count: 1023 } }).map((s) => s.offset);
+    expect(big).toHaveLength(1023);
+    expect(minSpacing(big)).toBeGreaterThan(1 - 1e-12);
+    expect(Math.hypot(...big[1022])).toBeCloseTo(18, TOL);
+  });
+  it('counts are capped at the agent limit, and the shape picker keeps a grid its columns', () => {
+    expect(MAX_AGENTS).toBe(1024);
+    expect(formationSlots({ formation: { preset: 'grid', count: 5000 } })).toHaveLength(1023);
+    expect(presetFormation('grid', { preset: 'grid', count: 9, columns: 3 }).columns).toBe(3);
+    expect(presetFormation('rings', { preset: 'grid', count: 9, columns: 3 }).columns).toBeUndefined();
+    expect(presetFormation('grid', { preset: 'v', count: 9 })).toEqual({ preset: 'grid', spacing_m: 2, count: 9 });
+  });
+  it('the shipped 200-agent grid mission expands to 199 followers', () => {
+    const m = presetMission('grid200');
+    expect(agentIds(m)).toHaveLength(200);
+    expect(geometryWarnings(m)).toHaveLength(0);
   });
 });
 
