@@ -199,8 +199,8 @@ Vec2 PresetOffset(Preset p, int k, int n, double spacing, double angle) {
   return Vec2::Zero();
 }
 
-// The layouts that place each follower from the ones before it (formation_presets.hpp), in
-// O(n); empty for the presets PresetOffset places one by one.
+// The layouts computed for all n followers at once (formation_presets.hpp, O(n)); empty for
+// the presets PresetOffset places one by one.
 std::vector<Vec2> PresetLayout(Preset p, int n, double spacing, int columns) {
   if (p == Preset::kGrid) return GridOffsets(n, spacing, columns > 0 ? columns : GridDefaultColumns(n));
   if (p == Preset::kRings) return RingsOffsets(n, spacing);
