@@ -434,7 +434,7 @@ std::uint64_t Bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 TEST(Mission, ToJsonRoundTripIsExactForEveryMissionFile) {
   for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json", "example_waypoints.json",
-                        "example_ring_figure8.json"}) {
+                        "example_ring_figure8.json", "grid_200.json"}) {
     SCOPED_TRACE(f);
     const Mission m = LoadMission(f);
     const json j = ToJson(m);
