@@ -171,6 +171,21 @@ TEST(LargePresets, ParseConformToTheSchemaAndRoundTrip) {
   }
 }
 
+// missions/grid_200.json is what its description and docs/simulator.md say.
+TEST(LargePresets, TheShippedGridMissionHasTwoHundredAgents) {
+  const Mission m = test_files::LoadMission("grid_200.json");
+  ASSERT_EQ(m.slots.size(), 199u);
+  EXPECT_EQ(m.leader_id, 0);
+  EXPECT_EQ(m.formation_frame, FormationFrame::kReference);
+  EXPECT_EQ(m.trajectory.type, TrajectoryType::kSpiral);
+  for (std::size_t i = 0; i < m.slots.size(); ++i) EXPECT_EQ(m.slots[i].id, static_cast<int>(i) + 1);
+  EXPECT_EQ(m.slots[0].offset_m, Vec2(-1.5, 10.5));      // row 1, 15 columns 1.5 m apart
+  EXPECT_EQ(m.slots[194].offset_m, Vec2(-19.5, -10.5));  // the farthest, 22.2 m away
+  EXPECT_EQ(m.slots[198].offset_m, Vec2(-21, -2.25));    // row 14 holds the last 4
+  std::vector<Vec2> p = Offsets(m);
+  EXPECT_NEAR(MinSpacing(p), 1.5, 1e-12);
+}
+
 // ---- the agent limit and linear parsing ----------------------------------------------------
 
 // A hover mission with n followers as explicit slots on a grid 1 m apart (ids 1..n).
