@@ -16,7 +16,7 @@ add_library(swarm_core STATIC
   src/mission_to_json.cpp
   src/formation.cpp
   src/formation_presets.cpp
-  src/separation.cpp
+  src/spatial_hash.cpp
   src/leader_estimator.cpp
   src/leader_supervisor.cpp
   src/agent_core.cpp

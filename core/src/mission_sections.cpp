@@ -18,7 +18,7 @@
 #include "mission_json_reader.hpp"
 #include "swarm/core/formation_presets.hpp"
 #include "swarm/core/mission.hpp"
-#include "swarm/core/separation.hpp"
+#include "swarm/core/spatial_hash.hpp"
 
 namespace swarm::core::mission_detail {
 
@@ -314,21 +314,21 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
 // the pair a double loop over the agents in slot order (the leader first) meets first, found
 // with a spatial hash (FirstTooClose) in about linear time.
 void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
-  std::vector<Vec3> points;  // [leader, slot 0, slot 1, ...]
+  const double min_d = kMinSeparation_m;  // slots and start points
+  std::vector<Vec3> points;               // [leader, slot 0, slot 1, ...]
   points.reserve(m.slots.size() + 1);
   points.push_back(Vec3::Zero());  // the leader's own slot
   for (const SlotSpec& s : m.slots) points.emplace_back(s.offset_m.x(), s.offset_m.y(), s.dz_m);
-  if (const auto c = FirstTooClose(points, kMinSeparation_m)) {
+  if (const auto c = FirstTooClose(points, min_d)) {
     const std::size_t i = c->i - 1;
     if (c->k == 0) {
       Fail(slot_paths[i], "slots_too_close",
            "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Approx(c->distance_m) +
-               " m from the leader; slots must be at least " + Num(kMinSeparation_m) + " m apart");
+               " m from the leader; slots must be at least " + Num(min_d) + " m apart");
     }
     Fail(slot_paths[i], "slots_too_close",
          "the slots of agents " + std::to_string(m.slots[c->k - 1].id) + " and " + std::to_string(m.slots[i].id) +
-             " are " + Approx(c->distance_m) + " m apart; slots must be at least " + Num(kMinSeparation_m) +
-             " m apart");
+             " are " + Approx(c->distance_m) + " m apart; slots must be at least " + Num(min_d) + " m apart");
   }
   // Resolve the start points (the effective mission always carries them).
   for (std::size_t i = 0; i < m.slots.size(); ++i) {
@@ -343,12 +343,12 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
   points.clear();
   points.push_back(m.leader_start_m);
   for (const SlotSpec& s : m.slots) points.push_back(*s.start_m);
-  if (const auto c = FirstTooClose(points, kMinSeparation_m)) {
+  if (const auto c = FirstTooClose(points, min_d)) {
     const std::size_t i = c->i - 1;
     const int other = c->k == 0 ? m.leader_id : m.slots[c->k - 1].id;
     Fail(slot_paths[i], "starts_too_close",
          "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) + " would start " +
-             Approx(c->distance_m) + " m apart; start points must be at least " + Num(kMinSeparation_m) +
+             Approx(c->distance_m) + " m apart; start points must be at least " + Num(min_d) +
              " m apart (set \"start_m\")");
   }
 }

@@ -18,7 +18,7 @@
 #include "mission_files.hpp"
 #include "swarm/core/formation_presets.hpp"
 #include "swarm/core/mission.hpp"
-#include "swarm/core/separation.hpp"
+#include "swarm/core/spatial_hash.hpp"
 
 namespace swarm::core {
 namespace {
@@ -135,21 +135,34 @@ TEST(RingsPreset, EveryPairIsAtLeastOneSpacingApart) {
 }
 
 // The default starts (slot + (-1, -1, 0), MATH.md §8) shift every follower alike, so only the
-// leader's start can clash: with a slot within 0.3 m of (1, 1) m. A ring of radius k s misses
-// that point whenever |k s - sqrt 2| >= 0.3 for every k: spacing_m in [0.86, 1.11] or >= 1.72
-// (docs/missions.md "Presets"). The grid never clashes (every slot has x <= -s).
+// leader's start can clash: with a slot closer than d = kMinSeparation_m to (1, 1) m. A ring
+// of radius q s misses that point whenever |q s - sqrt 2| >= d for every q: always for
+// s >= sqrt 2 + d, and at d = 0.3 m also for s in [0.86, 1.11] (docs/missions.md "Presets").
+// The grid never clashes (every slot has x <= -s).
+bool RingsMissTheLeadersStart(double s) {
+  for (int q = 1; q * s < 3.0; ++q) {
+    if (std::abs(q * s - std::sqrt(2.0)) < kMinSeparation_m) return false;
+  }
+  return true;
+}
+
 TEST(RingsPreset, DefaultStartsAreApartForTheDocumentedSpacings) {
-  for (double s : {0.86, 1.0, 1.11, 1.72, 2.0, 5.0}) {
+  std::vector<double> spacings = {std::sqrt(2.0) + kMinSeparation_m, 2.0, 5.0};
+  for (double s : {0.86, 1.0, 1.11}) {
+    if (RingsMissTheLeadersStart(s)) spacings.push_back(s);
+  }
+  for (double s : spacings) {
+    ASSERT_TRUE(RingsMissTheLeadersStart(s)) << s;
     for (int n = 1; n <= 1023; n += (n < 130 ? 1 : 37)) {
       EXPECT_NO_THROW((void)ParseMission(Doc({{"preset", "rings"}, {"spacing_m", s}, {"count", n}})))
           << "spacing " << s << ", " << n << " followers";
     }
   }
-  try {
+  try {  // ring 3 (1.5 m) passes (1, 1) at 40 deg, 0.15 m away
     (void)ParseMission(Doc({{"preset", "rings"}, {"spacing_m", 0.5}, {"count", 40}}));
     ADD_FAILURE() << "accepted";
   } catch (const MissionError& e) {
-    EXPECT_EQ(e.rule(), "starts_too_close") << e.what();  // ring 3 (1.5 m) passes (1, 1) at 40 deg
+    EXPECT_EQ(e.rule(), "starts_too_close") << e.what();
   }
 }
 

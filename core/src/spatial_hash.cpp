@@ -1,5 +1,5 @@
-// FirstTooClose (separation.hpp): a spatial hash over cells of the minimum distance.
-#include "swarm/core/separation.hpp"
+// FirstTooClose (spatial_hash.hpp): a spatial hash over cells of the minimum distance.
+#include "swarm/core/spatial_hash.hpp"
 
 #include <cmath>
 #include <cstddef>
