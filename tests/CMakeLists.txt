@@ -27,8 +27,10 @@ swarm_add_gtest(test_core_unit LABEL unit
           core/test_alloc.cpp core/test_agent_core.cpp core/test_leader_supervisor.cpp
   LIBS swarm::core)
 swarm_add_gtest(test_mission LABEL unit
-  SOURCES core/test_mission.cpp core/test_mission_invalid.cpp core/test_mission_frame.cpp core/test_mission_presets.cpp
-          core/test_trajectory.cpp
+  SOURCES core/test_mission.cpp core/test_mission_invalid.cpp core/test_mission_frame.cpp core/test_trajectory.cpp
+  LIBS swarm::core swarm::test_support)
+swarm_add_gtest(test_mission_presets LABEL unit
+  SOURCES core/test_mission_presets.cpp
   LIBS swarm::core swarm::test_support)
 
 # Test groups owned by other parts of the tree.

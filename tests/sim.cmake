@@ -1,6 +1,10 @@
 # In-process simulator: mission targets (closed_loop), determinism (regression), CLI.
 swarm_add_gtest(test_sim_missions LABEL closed_loop
-  SOURCES sim/test_missions.cpp sim/test_formation_frame_sim.cpp sim/test_large_formation_sim.cpp
+  SOURCES sim/test_missions.cpp sim/test_formation_frame_sim.cpp
+  LIBS swarm::simlib)
+# 200 quadrotors (missions/grid_200.json), about 7 s.
+swarm_add_gtest(test_sim_large LABEL closed_loop
+  SOURCES sim/test_large_formation_sim.cpp
   LIBS swarm::simlib)
 swarm_add_gtest(test_sim_regression LABEL regression
   SOURCES sim/test_determinism.cpp sim/test_cli.cpp
