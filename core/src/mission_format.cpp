@@ -44,8 +44,8 @@ const std::array<NamedKeys, 23> kObjects = {{
     {"gusts", kGustsKeys},
     {"uncertainty", kUncertaintyKeys},
 }};
-const std::array<std::string_view, 23> kObjectNames = [] {
-  std::array<std::string_view, 23> n{};
+const std::array<std::string_view, kObjects.size()> kObjectNames = [] {
+  std::array<std::string_view, kObjects.size()> n{};
   for (std::size_t i = 0; i < kObjects.size(); ++i) n[i] = kObjects[i].name;
   return n;
 }();
