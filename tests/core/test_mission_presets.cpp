@@ -158,8 +158,8 @@ TEST(RingsPreset, DefaultStartsAreApartForTheDocumentedSpacings) {
           << "spacing " << s << ", " << n << " followers";
     }
   }
-  try {  // ring 3 (1.5 m) passes (1, 1) at 40 deg, 0.15 m away
-    (void)ParseMission(Doc({{"preset", "rings"}, {"spacing_m", 0.5}, {"count", 40}}));
+  try {  // ring 3 (1.53 m) passes (1, 1) at 40 deg, 0.17 m away
+    (void)ParseMission(Doc({{"preset", "rings"}, {"spacing_m", 0.51}, {"count", 40}}));
     ADD_FAILURE() << "accepted";
   } catch (const MissionError& e) {
     EXPECT_EQ(e.rule(), "starts_too_close") << e.what();
