@@ -29,6 +29,9 @@ swarm_add_gtest(test_core_unit LABEL unit
 swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_mission_invalid.cpp core/test_mission_frame.cpp core/test_trajectory.cpp
   LIBS swarm::core swarm::test_support)
+swarm_add_gtest(test_mission_presets LABEL unit
+  SOURCES core/test_mission_presets.cpp
+  LIBS swarm::core swarm::test_support)
 
 # Test groups owned by other parts of the tree.
 foreach(group outputs mcap sim agent server openapi browser docker multihost install security faults containers)

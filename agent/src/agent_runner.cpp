@@ -26,7 +26,9 @@ void Validate(const AgentOptions& o) {
   auto bad = [](const std::string& m) { throw std::invalid_argument(m); };
   const std::vector<int> ids = HostedIds(o);
   for (int id : ids) {
-    if (id < 0 || id > 65535) bad("agent id " + std::to_string(id) + " is outside [0, 65535]");
+    if (id < 0 || id > core::kMaxAgentId) {
+      bad("agent id " + std::to_string(id) + " is outside [0, " + std::to_string(core::kMaxAgentId) + "]");
+    }
   }
   if (!std::is_sorted(ids.begin(), ids.end()) || std::adjacent_find(ids.begin(), ids.end()) != ids.end()) {
     bad("--ids must be ascending and unique");

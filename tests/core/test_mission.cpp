@@ -306,7 +306,7 @@ TEST(Mission, EnumNames) {
   EXPECT_EQ(c("smc", "tanh", "paper").gains, GainSet::kPaper);
 }
 
-TEST(Mission, TwoHundredFiftySixAgentsAreAllowed) {
+TEST(Mission, TheAgentLimitIsAllowed) {
   json slots = json::array();
   for (int i = 0; i < kMaxAgents - 1; ++i) {
     slots.push_back({{"id", i + 1}, {"offset_m", {2.0 + i % 16, 2.0 + i / 16}}});
@@ -346,7 +346,7 @@ TEST(MissionText, HundredThousandSlotsAreRejectedWhileParsing) {
   EXPECT_EQ(e.rule(), "too_many_agents") << e.what();
   EXPECT_EQ(e.path(), "/formation/slots") << e.what();
   // Under the array limit, ParseMission's own check gives the same rule and path.
-  const MissionError small = TextError(SlotsText(300));
+  const MissionError small = TextError(SlotsText(kMaxAgents + 10));
   EXPECT_EQ(small.rule(), "too_many_agents") << small.what();
   EXPECT_EQ(small.path(), "/formation/slots") << small.what();
 }
@@ -434,7 +434,7 @@ std::uint64_t Bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 TEST(Mission, ToJsonRoundTripIsExactForEveryMissionFile) {
   for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json", "example_waypoints.json",
-                        "example_ring_figure8.json"}) {
+                        "example_ring_figure8.json", "grid_200.json"}) {
     SCOPED_TRACE(f);
     const Mission m = LoadMission(f);
     const json j = ToJson(m);
