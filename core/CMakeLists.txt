@@ -14,11 +14,14 @@ add_library(swarm_core STATIC
   src/mission_parse.cpp
   src/mission_text_parser.cpp
   src/mission_to_json.cpp
+  src/mission_events.cpp
+  src/formation_change.cpp
   src/formation.cpp
   src/leader_estimator.cpp
   src/leader_supervisor.cpp
   src/agent_core.cpp
   src/metrics.cpp
+  src/separation.cpp
   src/utf8.cpp
 )
 add_library(swarm::core ALIAS swarm_core)

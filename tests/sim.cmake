@@ -1,6 +1,6 @@
 # In-process simulator: mission targets (closed_loop), determinism (regression), CLI.
 swarm_add_gtest(test_sim_missions LABEL closed_loop
-  SOURCES sim/test_missions.cpp sim/test_formation_frame_sim.cpp
+  SOURCES sim/test_missions.cpp sim/test_formation_frame_sim.cpp sim/test_formation_change_sim.cpp
   LIBS swarm::simlib)
 swarm_add_gtest(test_sim_regression LABEL regression
   SOURCES sim/test_determinism.cpp sim/test_cli.cpp

@@ -99,6 +99,10 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJ
   leader_id_ = m.leader_id;
   role_ = is_leader ? AgentRole::kLeader : AgentRole::kFollower;
   if (slot != nullptr) formation_ = FormationLaw(m.formation_law, m.formation_gains, slot->offset_m, slot->dz_m);
+  my_slot_.Reserve(m.events.size());  // PromoteLeader must not allocate inside Step
+  leader_slot_.Reserve(m.events.size());
+  my_slot_.Assign(m, id_);
+  leader_slot_.Assign(m, -1);
   status_ = AgentStatus::kFlying;
   t_ = 0.0;
   step_ = 0;
@@ -192,14 +196,12 @@ void AgentCore::PromoteLeader(int new_leader_id) {
     return;
   }
   role_ = AgentRole::kFollower;
-  // Re-slot on the new leader, keeping the formation's geometry.
-  Vec2 offset = mine ? mine->offset_m : Vec2::Zero();
-  double dz = mine ? mine->dz_m : 0.0;
-  if (theirs) {
-    offset -= theirs->offset_m;
-    dz -= theirs->dz_m;
-  }
-  formation_.SetSlot(offset, dz);
+  // Re-slot on the new leader, keeping the formation's geometry (at this time, and through the
+  // events still to come: the slot is mine(t) - theirs(t)).
+  leader_slot_.Assign(*mission_, theirs != nullptr ? new_leader_id : -1);
+  if (mine == nullptr) my_slot_.Assign(*mission_, -1);
+  const Vec3 offset = my_slot_.At(t_).offset_m - leader_slot_.At(t_).offset_m;
+  formation_.SetSlot(offset.head<2>(), offset.z());
 }
 
 FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
@@ -238,6 +240,14 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
     }
     const LeaderEstimate L = estimator_.Estimate(t_, dt);
     const FrameYaw frame = FormationFrameAt(L, t_);
+    if (!mission_->events.empty()) {
+      // The slot moves along the events' minimum-jerk paths (MATH.md §7 "Formation changes").
+      const MovingSlot mine = my_slot_.At(t_);
+      const MovingSlot theirs = leader_slot_.At(t_);
+      const double k = cfg_.slot_rate_terms ? 1.0 : 0.0;
+      formation_.MoveSlot(mine.offset_m - theirs.offset_m, k * (mine.rate_m_s - theirs.rate_m_s),
+                          k * (mine.accel_m_s2 - theirs.accel_m_s2));
+    }
     if (!formation_.initialized() || leader_stale_) {
       // First sample, or samples back after a hold: the formation law (MATH.md §7) starts
       // again from where the vehicle is, as at the mission start.

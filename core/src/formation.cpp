@@ -43,6 +43,20 @@ SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec2& la
   return k;
 }
 
+SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec3& off, const Vec3& rate,
+                      const Vec3& accel) {
+  // MATH.md §7 "Formation changes": with lambda^d(t), p_slot_dot gains R lambda^d_dot and
+  // p_slot_ddot gains 2 w_f R S lambda^d_dot + R lambda^d_ddot; z gains dz_dot, dz_ddot.
+  SlotKinematics k = SlotOf(L, f, Vec2(off.x(), off.y()), off.z());
+  const Mat2 R = Rot2(f.yaw_rad);
+  const Vec2 Rr = R * rate.head<2>();
+  const Vec2 Ra = R * accel.head<2>();
+  const double w = f.rate_rad_s;
+  k.v_W += Vec3(Rr.x(), Rr.y(), rate.z());
+  k.a_W += Vec3(Ra.x() - 2.0 * w * Rr.y(), Ra.y() + 2.0 * w * Rr.x(), accel.z());
+  return k;
+}
+
 SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
   return SlotOf(L, FrameYawOf(FormationFrame::kLeader, L, {}), lam, dz);
 }
@@ -53,7 +67,16 @@ FormationLaw::FormationLaw(FormationLawType type, const FormationGains& gains, c
 void FormationLaw::SetSlot(const Vec2& offset_m, double dz_m) {
   offset_ = offset_m;
   dz_ = dz_m;
+  rate_.setZero();
+  accel_.setZero();
   initialized_ = false;  // re-slotting restarts the integral with s(0) = 0
+}
+
+void FormationLaw::MoveSlot(const Vec3& offset_m, const Vec3& rate_m_s, const Vec3& accel_m_s2) {
+  offset_ = offset_m.head<2>();
+  dz_ = offset_m.z();
+  rate_ = rate_m_s;
+  accel_ = accel_m_s2;
 }
 
 Vec3 FormationLaw::ErrorOf(const LeaderEstimate& L, const FrameYaw& f) const {
@@ -83,7 +106,7 @@ FlightReference FormationLaw::Update(const LeaderEstimate& L, double dt_s) {
 }
 
 FlightReference FormationLaw::Update(const LeaderEstimate& L, const FrameYaw& f, double dt_s) {
-  const SlotKinematics slot = SlotOf(L, f, offset_, dz_);
+  const SlotKinematics slot = SlotOf(L, f, Vec3(offset_.x(), offset_.y(), dz_), rate_, accel_);
   slot_ = slot;
   FlightReference ref;
   if (type_ == FormationLawType::kSlot) {
@@ -105,7 +128,8 @@ FlightReference FormationLaw::Update(const LeaderEstimate& L, const FrameYaw& f,
   const double vLx = cL * L.v_W.x() + sL * L.v_W.y();  // (7.5): R(psi_f)^T p_L_dot
   const double vLy = -sL * L.v_W.x() + cL * L.v_W.y();
   const double wL = f.rate_rad_s;
-  const Vec3 M(x.y() * wL + vLx - wL * offset_.y(), -x.x() * wL + vLy + wL * offset_.x(), -wL);
+  // A moving slot adds lambda^d_dot to x_dot (MATH.md §7 "Formation changes").
+  const Vec3 M(x.y() * wL + vLx - wL * offset_.y() + rate_.x(), -x.x() * wL + vLy + wL * offset_.x() + rate_.y(), -wL);
   Vec3 rhs;
   for (int i = 0; i < 3; ++i) {
     rhs[i] = -M[i] - g_.k_f_1_s * x[i] - g_.L_m_s * Clamp(s[i] / g_.delta_f, -1.0, 1.0);
@@ -118,9 +142,9 @@ FlightReference FormationLaw::Update(const LeaderEstimate& L, const FrameYaw& f,
   // forward Euler alone lags the slot by dt a / (2 k_f) (~1.5 mm on the spiral at 1 kHz).
   const Vec2 pv_dot = Rot2(yaw_v_) * v.head<2>();
   const Vec2 a_xy = slot.a_W.head<2>() - g_.k_f_1_s * (pv_dot - slot.v_W.head<2>());
-  ref.p_W = Vec3(p_v_.x(), p_v_.y(), L.p_W.z() + dz_);
-  ref.v_W = Vec3(pv_dot.x(), pv_dot.y(), L.v_W.z());
-  ref.a_W = Vec3(a_xy.x(), a_xy.y(), L.a_ref_W.z());
+  ref.p_W = Vec3(p_v_.x(), p_v_.y(), slot.p_W.z());
+  ref.v_W = Vec3(pv_dot.x(), pv_dot.y(), slot.v_W.z());
+  ref.a_W = Vec3(a_xy.x(), a_xy.y(), slot.a_W.z());
   p_v_ += pv_dot * dt_s + 0.5 * a_xy * dt_s * dt_s;
   yaw_v_ = WrapAngle(yaw_v_ + v.z() * dt_s);
   ref.yaw_rad = yaw_v_;

@@ -77,6 +77,8 @@ nlohmann::json ToJson(const AgentMetrics& m) {
                            {"u3", m.control_tv_per_s[2]},
                            {"u4", m.control_tv_per_s[3]}};
   j["samples"] = m.samples;
+  if (m.min_separation_m)
+    j["min_separation_m"] = std::isfinite(*m.min_separation_m) ? nlohmann::json(*m.min_separation_m) : nlohmann::json();
   return j;
 }
 
@@ -91,6 +93,15 @@ nlohmann::json ToJson(const RunMetrics& m) {
   j["agent_steps_per_s"] = m.agent_steps_per_s;
   j["agents"] = nlohmann::json::array();
   for (const auto& a : m.agents) j["agents"].push_back(ToJson(a));
+  if (m.separation) {
+    const SeparationSummary& s = *m.separation;
+    const bool any = std::isfinite(s.min_m);
+    j["separation"] = {{"threshold_m", s.threshold_m},
+                       {"min_m", any ? nlohmann::json(s.min_m) : nlohmann::json()},
+                       {"pair", any ? nlohmann::json::array({s.id_a, s.id_b}) : nlohmann::json()},
+                       {"t_s", s.t_s},
+                       {"time_below_min_s", s.time_below_min_s}};
+  }
   return j;
 }
 

@@ -20,6 +20,7 @@ std::string_view ToString(LeaderLossPolicy p) { return NameOf(mission_detail::kP
 std::string_view ToString(FormationLawType f) { return NameOf(mission_detail::kLaws, f); }
 
 std::string_view ToString(FormationFrame f) { return NameOf(mission_detail::kFrames, f); }
+std::string_view ToString(FormationAssign a) { return NameOf(mission_detail::kAssigns, a); }
 
 MissionError::MissionError(std::string path, std::string rule, const std::string& message)
     : std::runtime_error(message), path_(std::move(path)), rule_(std::move(rule)) {}
@@ -82,6 +83,21 @@ bool operator==(const Mission& a, const Mission& b) {
     const SlotSpec& y = b.slots[i];
     if (x.id != y.id || x.offset_m != y.offset_m || x.dz_m != y.dz_m || a.FollowerStart(x) != b.FollowerStart(y)) {
       return false;
+    }
+  }
+  if (a.safety.min_separation_m != b.safety.min_separation_m || a.events.size() != b.events.size()) return false;
+  for (std::size_t i = 0; i < a.events.size(); ++i) {
+    const FormationEvent& x = a.events[i];
+    const FormationEvent& y = b.events[i];
+    if (x.at_s != y.at_s || x.transition_s != y.transition_s || x.assign != y.assign ||
+        x.slots.size() != y.slots.size()) {
+      return false;
+    }
+    for (std::size_t k = 0; k < x.slots.size(); ++k) {
+      if (x.slots[k].id != y.slots[k].id || x.slots[k].offset_m != y.slots[k].offset_m ||
+          x.slots[k].dz_m != y.slots[k].dz_m) {
+        return false;
+      }
     }
   }
   const FormationGains& fa = a.formation_gains;

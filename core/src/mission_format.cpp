@@ -19,7 +19,7 @@ struct NamedKeys {
   std::string_view name;
   Keys keys;
 };
-const std::array<NamedKeys, 21> kObjects = {{
+const std::array<NamedKeys, 23> kObjects = {{
     {"mission", kMissionKeys},
     {"leader", kLeaderKeys},
     {"trajectory_spiral", kSpiralKeys},
@@ -41,9 +41,11 @@ const std::array<NamedKeys, 21> kObjects = {{
     {"wind", kWindKeys},
     {"gusts", kGustsKeys},
     {"uncertainty", kUncertaintyKeys},
+    {"safety", kSafetyKeys},
+    {"event", kEventKeys},
 }};
-const std::array<std::string_view, 21> kObjectNames = [] {
-  std::array<std::string_view, 21> n{};
+const std::array<std::string_view, kObjects.size()> kObjectNames = [] {
+  std::array<std::string_view, kObjects.size()> n{};
   for (std::size_t i = 0; i < kObjects.size(); ++i) n[i] = kObjects[i].name;
   return n;
 }();

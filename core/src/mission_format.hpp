@@ -26,8 +26,8 @@ inline constexpr double kTwoPi = 2.0 * kPi;
 // ---- key tables (names match the $defs of docs/mission.schema.json) -------------------------
 
 inline constexpr std::string_view kMissionKeys[] = {
-    "$schema",    "version",   "name",       "description", "duration_s",  "steady_from_s", "leader",
-    "trajectory", "formation", "controller", "wind",        "uncertainty", "on_leader_loss"};
+    "$schema",   "version",    "name", "description", "duration_s",     "steady_from_s", "leader", "trajectory",
+    "formation", "controller", "wind", "uncertainty", "on_leader_loss", "safety",        "events"};
 inline constexpr std::string_view kLeaderKeys[] = {"id", "start_m"};
 inline constexpr std::string_view kSpiralKeys[] = {"type", "center_m", "radius_m", "angular_rate_rad_s",
                                                    "climb_rate_m_s"};
@@ -50,6 +50,8 @@ inline constexpr std::string_view kWindKeys[] = {"model",     "amplitude_m_s", "
                                                  "phase_rad", "rho_cd_a_kg_m", "gusts"};
 inline constexpr std::string_view kGustsKeys[] = {"stddev_m_s", "tau_s", "seed"};
 inline constexpr std::string_view kUncertaintyKeys[] = {"mass_fraction", "inertia_fraction", "seed"};
+inline constexpr std::string_view kSafetyKeys[] = {"min_separation_m"};
+inline constexpr std::string_view kEventKeys[] = {"at_s", "formation", "transition_s", "assign"};
 
 // ---- string tables for enums (own tables: ToString(ControllerType) lives elsewhere) ---------
 
@@ -85,6 +87,8 @@ inline constexpr EnumName<FormationLawType> kLaws[] = {{"ismc", FormationLawType
                                                        {"slot", FormationLawType::kSlot}};
 inline constexpr EnumName<FormationFrame> kFrames[] = {
     {"leader", FormationFrame::kLeader}, {"reference", FormationFrame::kReference}, {"world", FormationFrame::kWorld}};
+inline constexpr EnumName<FormationAssign> kAssigns[] = {{"optimal", FormationAssign::kOptimal},
+                                                         {"ids", FormationAssign::kIds}};
 inline constexpr EnumName<Preset> kPresets[] = {
     {"triangle", Preset::kTriangle}, {"line", Preset::kLine}, {"v", Preset::kV}, {"ring", Preset::kRing}};
 

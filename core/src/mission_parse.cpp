@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "mission_events.hpp"
 #include "mission_format.hpp"
 #include "mission_json_reader.hpp"
 #include "mission_sections.hpp"
@@ -116,7 +117,9 @@ Mission ParseMission(const json& doc) {
   }
   top.Enum("on_leader_loss", m.on_leader_loss, kPolicies);
 
+  ParseSafety(top, m);
   CheckGeometry(m, slot_paths);
+  ParseEvents(top, m);
   return m;
 }
 

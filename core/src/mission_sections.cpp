@@ -295,17 +295,18 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
   auto off3 = [](const SlotSpec& s) { return Vec3(s.offset_m.x(), s.offset_m.y(), s.dz_m); };
   for (std::size_t i = 0; i < m.slots.size(); ++i) {
     const Vec3 oi = off3(m.slots[i]);
-    if (oi.norm() < kMinSeparation_m) {
+    if (oi.norm() < m.safety.min_separation_m) {
       Fail(slot_paths[i], "slots_too_close",
            "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Approx(oi.norm()) +
-               " m from the leader; slots must be at least " + Num(kMinSeparation_m) + " m apart");
+               " m from the leader; slots must be at least " + Num(m.safety.min_separation_m) + " m apart");
     }
     for (std::size_t k = 0; k < i; ++k) {
       const double d = (oi - off3(m.slots[k])).norm();
-      if (d < kMinSeparation_m) {
+      if (d < m.safety.min_separation_m) {
         Fail(slot_paths[i], "slots_too_close",
              "the slots of agents " + std::to_string(m.slots[k].id) + " and " + std::to_string(m.slots[i].id) +
-                 " are " + Approx(d) + " m apart; slots must be at least " + Num(kMinSeparation_m) + " m apart");
+                 " are " + Approx(d) + " m apart; slots must be at least " + Num(m.safety.min_separation_m) +
+                 " m apart");
       }
     }
   }
@@ -324,14 +325,15 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
     const std::string& p = slot_paths[i];
     double d = (si - m.leader_start_m).norm();
     int other = m.leader_id;
-    for (std::size_t k = 0; k < i && d >= kMinSeparation_m; ++k) {
+    for (std::size_t k = 0; k < i && d >= m.safety.min_separation_m; ++k) {
       d = (si - *m.slots[k].start_m).norm();
       other = m.slots[k].id;
     }
-    if (d < kMinSeparation_m) {
+    if (d < m.safety.min_separation_m) {
       Fail(p, "starts_too_close",
            "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) + " would start " + Approx(d) +
-               " m apart; start points must be at least " + Num(kMinSeparation_m) + " m apart (set \"start_m\")");
+               " m apart; start points must be at least " + Num(m.safety.min_separation_m) +
+               " m apart (set \"start_m\")");
     }
   }
 }

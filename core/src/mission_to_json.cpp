@@ -78,6 +78,19 @@ json ToJson(const Mission& m) {
                       {"inertia_fraction", m.uncertainty.inertia_fraction},
                       {"seed", m.uncertainty.seed}};
   j["on_leader_loss"] = ToString(m.on_leader_loss);
+  j["safety"] = {{"min_separation_m", m.safety.min_separation_m}};
+  json events = json::array();
+  for (const FormationEvent& e : m.events) {
+    json es = json::array();  // the resolved ids (after the assignment)
+    for (const SlotSpec& s : e.slots) {
+      es.push_back({{"id", s.id}, {"offset_m", json::array({s.offset_m.x(), s.offset_m.y()})}, {"dz_m", s.dz_m}});
+    }
+    events.push_back({{"at_s", e.at_s},
+                      {"formation", {{"slots", es}}},
+                      {"transition_s", e.transition_s},
+                      {"assign", ToString(e.assign)}});
+  }
+  j["events"] = events;
   return j;
 }
 

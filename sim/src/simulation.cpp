@@ -91,6 +91,8 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
   std::vector<core::AgentCore> agents;
   agents.reserve(n);
   std::vector<core::ErrorMetrics> metrics;
+  core::SeparationMetrics separation(ids, mission_.safety.min_separation_m, dt);
+  std::vector<Vec3> positions(n, Vec3::Zero());
   std::vector<double> kill_t(n, INFINITY);
   std::vector<int> index_of(static_cast<std::size_t>(max_id + 1), -1);
   // The agents are told the bus's publish period (swarm_agent derives it from --rate-hz).
@@ -170,6 +172,12 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
       }
       if (log_now) result.recording.records.push_back({s, e});
     }
+    if (k < steps) {  // the same samples as the error metrics
+      for (std::size_t i = 0; i < n; ++i) {
+        if (out[i] != nullptr) positions[i] = out[i]->p_W;
+      }
+      separation.Add(t, positions, alive);
+    }
     if (progress && k % progress_every == 0) progress(static_cast<double>(k) / static_cast<double>(steps));
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -183,6 +191,8 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
   rm.wall_time_s = wall;
   rm.agent_steps_per_s = wall > 0.0 ? static_cast<double>(agent_steps) / wall : 0.0;
   for (auto& m : metrics) rm.agents.push_back(m.Result());
+  rm.separation = separation.Result();
+  for (std::size_t i = 0; i < n; ++i) rm.agents[i].min_separation_m = rm.separation->agent_min_m[i];
   result.bus_samples_lost = bus.lost();
   if (progress) progress(1.0);
   return result;

@@ -175,9 +175,11 @@ TEST(Mission, TrianglePresetWithTwoFollowersIsPaperMission1) {
 }
 
 TEST(Mission, TrianglePresetGrowsByRows) {
-  const Mission m = WithFormation({{"preset", "triangle"}, {"spacing_m", 1.5}, {"count", 5}});
-  ExpectOffsets(m, {Polar(1.5, kPi / 3), Polar(1.5, 2 * kPi / 3), Polar(3.0, kPi / 3), Polar(3.0, 2 * kPi / 3),
-                    Polar(4.5, kPi / 3)});
+  // spacing 2 m: at 1.5 m the first follower's default start (slot + (-1, -1, 0)) is 0.39 m from
+  // the leader's, below the 0.5 m minimum separation.
+  const Mission m = WithFormation({{"preset", "triangle"}, {"spacing_m", 2.0}, {"count", 5}});
+  ExpectOffsets(m, {Polar(2.0, kPi / 3), Polar(2.0, 2 * kPi / 3), Polar(4.0, kPi / 3), Polar(4.0, 2 * kPi / 3),
+                    Polar(6.0, kPi / 3)});
 }
 
 TEST(Mission, LinePresetIsPaperMissions2And3) {

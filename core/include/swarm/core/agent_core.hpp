@@ -11,6 +11,7 @@
 #include "swarm/core/agent_sample.hpp"
 #include "swarm/core/controller.hpp"
 #include "swarm/core/formation.hpp"
+#include "swarm/core/formation_change.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/leader_supervisor.hpp"
 #include "swarm/core/mission.hpp"
@@ -30,6 +31,9 @@ struct AgentConfig {
   LeaderEstimatorParams estimator{};
   QuadrotorParams nominal{};  ///< what the controller believes
   CommandLimits limits{};
+  /// Feed a moving slot's rate and acceleration forward (MATH.md §7 "Formation changes"); off
+  /// only to measure what they buy (docs/controllers.md "Transition tracking").
+  bool slot_rate_terms = true;
 };
 
 /// How an agent joined its mission (the transport knows; the simulator starts every agent at 0).
@@ -129,6 +133,8 @@ class AgentCore {
   Trajectory traj_;
   Vec3 traj_offset_W_ = Vec3::Zero();
   FormationLaw formation_;
+  SlotSchedule my_slot_;      ///< this follower's slot over the mission's events
+  SlotSchedule leader_slot_;  ///< the current leader's (zero unless promoted from a slot)
   LeaderEstimator estimator_;
   LeaderSupervisor supervisor_;
   AgentRole role_ = AgentRole::kIdle;

@@ -45,6 +45,11 @@ struct SlotKinematics {
 SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec2& offset_m, double dz_m);
 /// The slot in the leader's frame (the paper's).
 SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& offset_m, double dz_m);
+/// A moving slot (MATH.md §7 "Formation changes"): offset [lambda^d, dz] with its rate and
+/// acceleration in the formation frame; p_slot gains R lambda^d_dot, 2 w_f R S lambda^d_dot and
+/// R lambda^d_ddot.
+SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec3& offset_m, const Vec3& rate_m_s,
+                      const Vec3& accel_m_s2);
 
 class FormationLaw {
  public:
@@ -58,6 +63,10 @@ class FormationLaw {
   void Reset(const Vec3& p_F_W, double yaw_F_rad, const LeaderEstimate& leader);
   FlightReference Update(const LeaderEstimate& leader, double dt_s);
   void SetSlot(const Vec2& offset_m, double dz_m);
+  /// Moves the slot without restarting the law (a formation transition, MATH.md §7
+  /// "Formation changes"): offset [lambda^d, dz] and its rate and acceleration in the formation
+  /// frame, used by the next Update.
+  void MoveSlot(const Vec3& offset_m, const Vec3& rate_m_s, const Vec3& accel_m_s2);
   [[nodiscard]] const FormationDebug& debug() const { return dbg_; }
   /// The desired slot computed by the last Update (against the leader estimate).
   [[nodiscard]] const SlotKinematics& slot() const { return slot_; }
@@ -71,7 +80,9 @@ class FormationLaw {
   FormationGains g_{};
   Vec2 offset_ = Vec2::Zero();
   double dz_ = 0.0;
-  Vec2 p_v_ = Vec2::Zero();  ///< virtual follower position (xy)
+  Vec3 rate_ = Vec3::Zero();   ///< [lambda^d_dot, dz_dot]
+  Vec3 accel_ = Vec3::Zero();  ///< [lambda^d_ddot, dz_ddot]
+  Vec2 p_v_ = Vec2::Zero();    ///< virtual follower position (xy)
   double yaw_v_ = 0.0;
   Vec3 integral_ = Vec3::Zero();
   FormationDebug dbg_{};

@@ -4,10 +4,12 @@
 #include <array>
 #include <cstdint>
 #include <nlohmann/json_fwd.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "swarm/core/agent_sample.hpp"
+#include "swarm/core/separation.hpp"
 #include "swarm/core/types.hpp"
 
 namespace swarm::core {
@@ -25,6 +27,7 @@ struct AgentMetrics {
   std::array<double, 4> control_tv_per_s{};         ///< U1, u2, u3 [N/s], u4 [N m/s], steady window
   double attitude_rms_rad = 0.0;                    ///< steady-window RMS of |(phi - phi_c, theta - theta_c)|
   std::uint64_t samples = 0;
+  std::optional<double> min_separation_m;  ///< nearest other agent over the flight (SeparationMetrics)
 };
 
 class ErrorMetrics {
@@ -59,6 +62,7 @@ struct RunMetrics {
   double wall_time_s = 0.0;
   double agent_steps_per_s = 0.0;
   std::vector<AgentMetrics> agents;
+  std::optional<SeparationSummary> separation;  ///< closest approach (SeparationMetrics)
 };
 
 nlohmann::json ToJson(const AgentMetrics& m);

@@ -21,8 +21,10 @@ namespace swarm::core {
 
 inline constexpr int kMaxAgents = 256;  ///< leader + followers
 inline constexpr int kMaxWaypoints = 10000;
-inline constexpr double kMaxCoordinate_m = 1e4;                            ///< |every position coordinate| limit
-inline constexpr double kMinSeparation_m = 0.3;                            ///< between slots, and between start points
+inline constexpr double kMaxCoordinate_m = 1e4;  ///< |every position coordinate| limit
+/// Default of the mission's safety.min_separation_m: between slots, between start points, and
+/// along every planned formation transition (MATH.md §7 "Formation changes").
+inline constexpr double kMinSeparation_m = 0.5;
 inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< ParseMissionText
 /// ParseMissionText: JSON values (scalars, arrays and objects) in one text. A mission with
 /// kMaxWaypoints waypoints and kMaxAgents agents has about 63000.
@@ -36,7 +38,11 @@ enum class FormationFrame : std::uint8_t { kLeader, kReference, kWorld };
 
 std::string_view ToString(LeaderLossPolicy p);
 std::string_view ToString(FormationLawType f);
+/// How a formation event gives its slots to the followers (MATH.md §7 "Formation changes"):
+/// minimal sum of squared travel distances, or the ids the new slots name.
+enum class FormationAssign : std::uint8_t { kOptimal, kIds };
 std::string_view ToString(FormationFrame f);
+std::string_view ToString(FormationAssign a);
 
 /// One follower's place in the formation: an offset in the formation frame (7.2; the leader's
 /// yaw frame unless Mission::formation_frame says otherwise).
@@ -64,6 +70,21 @@ struct UncertaintySpec {
   std::uint64_t seed = 1;
 };
 
+/// A timed formation change (mission key "events"): from at_s on, every follower's slot moves
+/// from its previous offset to the one in `slots` along a minimum-jerk path of transition_s.
+/// `slots` carry the resolved ids (after the optimal assignment); start_m is unused.
+struct FormationEvent {
+  double at_s = 0.0;
+  std::vector<SlotSpec> slots;
+  double transition_s = 0.0;  ///< always filled in (default: the shortest within authority)
+  FormationAssign assign = FormationAssign::kOptimal;
+};
+
+/// Mission key "safety".
+struct SafetySpec {
+  double min_separation_m = kMinSeparation_m;  ///< slots, start points and planned transitions
+};
+
 struct Mission {
   int version = 1;
   std::string name = "mission";
@@ -81,6 +102,8 @@ struct Mission {
   WindParams wind{};
   UncertaintySpec uncertainty{};
   LeaderLossPolicy on_leader_loss = LeaderLossPolicy::kHover;
+  SafetySpec safety{};
+  std::vector<FormationEvent> events;  ///< in time order, transitions do not overlap
 
   /// Start position of a follower: explicit start_m, else initial slot + (-1, -1, 0) (MATH §8).
   [[nodiscard]] Vec3 FollowerStart(const SlotSpec& slot) const;

@@ -1,0 +1,78 @@
+// Formation events in closed loop (MATH.md §7 "Formation changes"): missions/formation_change.json,
+// the paper's S path with a line of four followers that becomes a ring of radius 3 m at
+// t = 15 s over 5 s, followers assigned optimally. The bounds are the issue's targets (issue 16):
+// closest approach >= 0.5 m, every follower within 5 cm of its moving slot during the
+// transition, steady formation RMS <= 10 mm over t >= 25 s.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "swarm/core/mission.hpp"
+#include "swarm/sim/simulation.hpp"
+
+namespace swarm::sim {
+namespace {
+
+core::Mission Load(const std::string& name) {
+  std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/missions/" + name);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return core::ParseMissionText(ss.str());
+}
+
+struct Flight {
+  SimResult r;
+  double transition_max_m = 0.0;  ///< max over followers and t in [at, at + T] of |true error|
+};
+
+Flight Fly(const core::Mission& m, bool slot_rate_terms) {
+  SimOptions opt;
+  opt.log_period_s = opt.agent.dt_s;  // every control step
+  opt.agent.slot_rate_terms = slot_rate_terms;
+  Flight f{Simulation(m, opt).Run()};
+  const core::FormationEvent& e = m.events.at(0);
+  for (const TelemetryRecord& rec : f.r.recording.records) {
+    if (rec.s.role != core::AgentRole::kFollower || rec.s.t_s < e.at_s || rec.s.t_s > e.at_s + e.transition_s) continue;
+    f.transition_max_m = std::max(f.transition_max_m, rec.true_error_m.norm());
+  }
+  return f;
+}
+
+TEST(FormationChange, LineToRingMeetsTheTargets) {
+  const core::Mission m = Load("formation_change.json");
+  ASSERT_EQ(m.events.size(), 1u);
+  const Flight f = Fly(m, true);
+  ASSERT_TRUE(f.r.metrics.separation.has_value());
+  const core::SeparationSummary& sep = *f.r.metrics.separation;
+  std::printf("closest approach %.4f m (agents %d, %d at t = %.3f s), %.3f s below %.2f m\n", sep.min_m, sep.id_a,
+              sep.id_b, sep.t_s, sep.time_below_min_s, sep.threshold_m);
+  EXPECT_GE(sep.min_m, 0.5);
+  EXPECT_EQ(sep.time_below_min_s, 0.0);
+  std::printf("transition: max |error| %.2f mm over the followers\n", 1e3 * f.transition_max_m);
+  EXPECT_LE(f.transition_max_m, 0.05);
+  for (const core::AgentMetrics& a : f.r.metrics.agents) {
+    ASSERT_TRUE(a.min_separation_m.has_value());
+    EXPECT_GE(*a.min_separation_m, sep.min_m) << a.id;
+    if (a.role != core::AgentRole::kFollower) continue;
+    std::printf("follower %d: steady RMS %.2f mm, max %.2f mm\n", a.id, 1e3 * a.rms_m, 1e3 * a.max_m);
+    EXPECT_LE(a.rms_m, 0.010) << a.id;
+  }
+}
+
+// What the moving-slot terms of MATH.md §7 buy: without them the slot's rate and acceleration
+// are not fed forward and the error during the transition is the lag of the feedback alone.
+TEST(FormationChange, SlotRateTermsKeepTheTransitionErrorSmall) {
+  const core::Mission m = Load("formation_change.json");
+  const Flight with = Fly(m, true);
+  const Flight without = Fly(m, false);
+  std::printf("transition max |error|: %.2f mm with the slot-rate terms, %.2f mm without\n",
+              1e3 * with.transition_max_m, 1e3 * without.transition_max_m);
+  EXPECT_LT(with.transition_max_m, without.transition_max_m);
+}
+
+}  // namespace
+}  // namespace swarm::sim
