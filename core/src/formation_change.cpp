@@ -122,8 +122,8 @@ double ShortestTransition(const std::vector<SlotSpec>& current, const std::vecto
   return T;
 }
 
-TransitionConflict ClosestApproach(const std::vector<SlotSpec>& current, const std::vector<SlotSpec>& next,
-                                   double T, int leader_id) {
+TransitionConflict ClosestApproach(const std::vector<SlotSpec>& current, const std::vector<SlotSpec>& next, double T,
+                                   int leader_id) {
   // Agents on straight lines with the same progress s(t): the relative offset
   // d(s) = d0 + s (d1 - d0) is linear in s, so its closest approach is at
   // s* = clamp(-d0 . dd / |dd|^2, 0, 1), and t* = s^-1(s*) (s is monotone).

@@ -54,7 +54,8 @@ FormationEvent ParseEvent(const json& j, const std::string& path, const Mission&
   }
   o.Enum("assign", e.assign, kAssigns);
   std::optional<double> transition;
-  if (const json* t = o.Get("transition_s")) transition = ReadNumber(*t, o.PathOf("transition_s"), {0.0, kMaxDuration_s});
+  if (const json* t = o.Get("transition_s"))
+    transition = ReadNumber(*t, o.PathOf("transition_s"), {0.0, kMaxDuration_s});
 
   const json& fj = o.Require("formation", "the new formation: \"slots\" or \"preset\"");
   const std::string fpath = o.PathOf("formation");

@@ -63,8 +63,8 @@ double ShortestTransition(const std::vector<SlotSpec>& current, const std::vecto
 /// Closest approach of every pair (followers, and each follower with the leader at the origin of
 /// the formation frame when leader_id >= 0) on straight-line minimum-jerk paths from `current`
 /// to `next` (matched by id; 3-D offsets [x, y, dz]), over a transition of T_s.
-TransitionConflict ClosestApproach(const std::vector<SlotSpec>& current, const std::vector<SlotSpec>& next,
-                                   double T_s, int leader_id);
+TransitionConflict ClosestApproach(const std::vector<SlotSpec>& current, const std::vector<SlotSpec>& next, double T_s,
+                                   int leader_id);
 
 /// Plans a change from `current` to `next`: assigns the followers of `current` to the slots of
 /// `next` (kOptimal: minimal sum of squared travel distances in the formation frame; kIds: the

@@ -12,11 +12,11 @@
 namespace swarm::core {
 
 struct SeparationSummary {
-  double threshold_m = 0.0;       ///< the mission's safety.min_separation_m
-  double min_m = 0.0;             ///< closest approach of any pair over the flight (inf: < 2 agents)
-  int id_a = -1, id_b = -1;       ///< the pair (id_a < id_b)
-  double t_s = 0.0;               ///< when
-  double time_below_min_s = 0.0;  ///< samples with some pair closer than threshold_m, times dt
+  double threshold_m = 0.0;         ///< the mission's safety.min_separation_m
+  double min_m = 0.0;               ///< closest approach of any pair over the flight (inf: < 2 agents)
+  int id_a = -1, id_b = -1;         ///< the pair (id_a < id_b)
+  double t_s = 0.0;                 ///< when
+  double time_below_min_s = 0.0;    ///< samples with some pair closer than threshold_m, times dt
   std::vector<double> agent_min_m;  ///< per agent (in the order of the ids given), nearest other agent
 };
 
