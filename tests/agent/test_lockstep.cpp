@@ -1,7 +1,8 @@
 // Lockstep: paper mission 2 with three agent processes driven by swarm_ctl clock must
 // reproduce the in-process simulation with the same delivery model (publish period 0.01 s,
 // one-sample delay: swarm_sim run --publish-period-s 0.01 --latency-s 0.01) at every logged
-// sample. Domain 55.
+// sample. Domain 55. The same with a formation event (missions/formation_change.json, the
+// line-to-ring change flown by AgentCore in both): domain 58.
 #include <gtest/gtest.h>
 
 #include "agent_harness.hpp"
@@ -10,14 +11,14 @@
 namespace swarm::test {
 namespace {
 
-TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
-  const int domain = 55;
-  Swarm swarm(domain, TestDir("lockstep_mission2"));
+void ExpectLockstep(int domain, const std::string& dir, const std::string& mission) {
+  Swarm swarm(domain, TestDir(dir));
   Watcher watch(domain);
-  const std::string mission_file = Src("missions/paper_mission2.json");
+  const std::string mission_file = Src(mission);
   const core::Mission m = core::ParseMissionText(ReadText(mission_file));
   for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
-  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
+  const std::size_t n = m.AgentIds().size();
+  ASSERT_TRUE(watch.WaitFor([n](const auto& a) { return a.size() >= n; }, 30));
   swarm.StartMission(mission_file, 0);
   Proc& clock = swarm.StartCtl("ctl_clock", {"clock", "--period-steps", "10", "--timeout-s", "60"});
   const int rc = clock.Wait(180.0);
@@ -55,6 +56,14 @@ TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
     EXPECT_EQ(common, expected) << "agent " << id;
     std::printf("agent %d: %zu samples compared, max |p_dds - p_sim| = %.3g m\n", id, common, worst);
   }
+}
+
+TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
+  ExpectLockstep(55, "lockstep_mission2", "missions/paper_mission2.json");
+}
+
+TEST(AgentLockstep, FormationEventReproducesTheInProcessSim) {
+  ExpectLockstep(58, "lockstep_formation_change", "missions/formation_change.json");
 }
 
 }  // namespace

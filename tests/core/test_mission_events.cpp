@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "mission_files.hpp"
 #include "mini_schema.hpp"
+#include "mission_files.hpp"
 #include "swarm/core/formation_change.hpp"
 #include "swarm/core/mission.hpp"
 
@@ -87,7 +87,8 @@ TEST(MissionEvents, TransitionDefaultsToTheShortestWithinAuthority) {
 
 TEST(MissionEvents, SwapWithIdsIsATransitionConflict) {
   const Error e = ErrorOf([](json& d) {
-    d["events"][0]["formation"]["slots"] = json::parse(R"([{"id": 1, "offset_m": [2, 1]}, {"id": 2, "offset_m": [-2, 1]}])");
+    d["events"][0]["formation"]["slots"] =
+        json::parse(R"([{"id": 1, "offset_m": [2, 1]}, {"id": 2, "offset_m": [-2, 1]}])");
     d["events"][0]["assign"] = "ids";
   });
   EXPECT_EQ(e.rule, "transition_conflict") << e.message;
@@ -177,15 +178,25 @@ TEST(MissionEvents, BadEventsAreRejectedWithRuleAndPath) {
        },
        "followers_mismatch", "/events/0/formation"},
       {"new slots too close",
-       [](json& d) { d["events"][0]["formation"]["slots"][1]["offset_m"] = {-2, -0.7}; }, "slots_too_close",
-       "/events/0/formation"},
+       [](json& d) {
+         d["events"][0]["formation"]["slots"][1]["offset_m"] = {-2, -0.7};
+       },
+       "slots_too_close", "/events/0/formation"},
       {"preset count differs",
-       [](json& d) { d["events"][0]["formation"] = {{"preset", "ring"}, {"spacing_m", 3}, {"count", 3}}; },
+       [](json& d) {
+         d["events"][0]["formation"] = {{"preset", "ring"}, {"spacing_m", 3}, {"count", 3}};
+       },
        "followers_mismatch", "/events/0/formation"},
-      {"safety unknown key", [](json& d) { d["safety"] = {{"min_distance_m", 1}}; }, "unknown_key",
-       "/safety/min_distance_m"},
-      {"safety zero", [](json& d) { d["safety"] = {{"min_separation_m", 0}}; }, "out_of_range",
-       "/safety/min_separation_m"},
+      {"safety unknown key",
+       [](json& d) {
+         d["safety"] = {{"min_distance_m", 1}};
+       },
+       "unknown_key", "/safety/min_distance_m"},
+      {"safety zero",
+       [](json& d) {
+         d["safety"] = {{"min_separation_m", 0}};
+       },
+       "out_of_range", "/safety/min_separation_m"},
   };
   for (const Bad& c : cases) {
     const Error e = ErrorOf(c.mutate);

@@ -85,10 +85,15 @@ TEST(FormationMetrics, MatchesTheSimulatorsTruthErrorSampleForSample) {
     EXPECT_NEAR(a.max_m, b.max_m, 0.1 * b.max_m + 1e-3) << "agent " << id;
     EXPECT_GT(a.samples, 1000u);
   }
-  // Same JSON schema as metrics.json.
+  // Same JSON schema as metrics.json, except the closest approach ("separation", per agent
+  // "min_separation_m"), which only swarm_sim computes so far (issue 16 item 4: the server's part
+  // is still to do; core::SeparationMetrics is what it will feed).
   const nlohmann::json jm = core::ToJson(mine), js = core::ToJson(res.metrics);
-  for (auto it = js.begin(); it != js.end(); ++it) EXPECT_TRUE(jm.contains(it.key())) << it.key();
-  EXPECT_EQ(jm["agents"][1].size(), js["agents"][1].size());
+  for (auto it = js.begin(); it != js.end(); ++it) {
+    if (it.key() != "separation") EXPECT_TRUE(jm.contains(it.key())) << it.key();
+  }
+  EXPECT_EQ(jm["agents"][1].size() + 1, js["agents"][1].size());
+  EXPECT_TRUE(js["agents"][1].contains("min_separation_m"));
 }
 
 TEST(FormationMetrics, RejectsDuplicatesNonFiniteAndStrangers) {

@@ -71,6 +71,16 @@ TEST(FormationChange, SlotRateTermsKeepTheTransitionErrorSmall) {
   const Flight without = Fly(m, false);
   std::printf("transition max |error|: %.2f mm with the slot-rate terms, %.2f mm without\n",
               1e3 * with.transition_max_m, 1e3 * without.transition_max_m);
+  for (std::size_t i = 0; i < with.r.metrics.agents.size(); ++i) {
+    const core::AgentMetrics& a = with.r.metrics.agents[i];
+    const core::AgentMetrics& b = without.r.metrics.agents[i];
+    if (a.role != core::AgentRole::kFollower) continue;
+    std::printf("follower %d: steady RMS %.2f mm with, %.2f mm without; settling (5 cm) %.2f s with, %.2f s without\n",
+                a.id, 1e3 * a.rms_m, 1e3 * b.rms_m, a.settling_time_s, b.settling_time_s);
+  }
+  const core::SeparationSummary& sw = *without.r.metrics.separation;
+  std::printf("without: closest approach %.4f m (agents %d, %d at t = %.3f s), %.3f s below %.2f m\n", sw.min_m,
+              sw.id_a, sw.id_b, sw.t_s, sw.time_below_min_s, sw.threshold_m);
   EXPECT_LT(with.transition_max_m, without.transition_max_m);
 }
 
