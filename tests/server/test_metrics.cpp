@@ -90,7 +90,9 @@ TEST(FormationMetrics, MatchesTheSimulatorsTruthErrorSampleForSample) {
   // is still to do; core::SeparationMetrics is what it will feed).
   const nlohmann::json jm = core::ToJson(mine), js = core::ToJson(res.metrics);
   for (auto it = js.begin(); it != js.end(); ++it) {
-    if (it.key() != "separation") EXPECT_TRUE(jm.contains(it.key())) << it.key();
+    if (it.key() != "separation") {
+      EXPECT_TRUE(jm.contains(it.key())) << it.key();
+    }
   }
   EXPECT_EQ(jm["agents"][1].size() + 1, js["agents"][1].size());
   EXPECT_TRUE(js["agents"][1].contains("min_separation_m"));

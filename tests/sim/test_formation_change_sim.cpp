@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "swarm/core/formation_change.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/sim/simulation.hpp"
 
@@ -45,6 +46,10 @@ Flight Fly(const core::Mission& m, bool slot_rate_terms) {
 TEST(FormationChange, LineToRingMeetsTheTargets) {
   const core::Mission m = Load("formation_change.json");
   ASSERT_EQ(m.events.size(), 1u);
+  const core::TransitionConflict plan =
+      core::ClosestApproach(m.slots, m.events[0].slots, m.events[0].transition_s, m.leader_id);
+  std::printf("planned closest approach %.4f m (agents %d, %d at t = %.3f s)\n", plan.distance_m, plan.id_a, plan.id_b,
+              m.events[0].at_s + plan.t_s);
   const Flight f = Fly(m, true);
   ASSERT_TRUE(f.r.metrics.separation.has_value());
   const core::SeparationSummary& sep = *f.r.metrics.separation;
