@@ -89,5 +89,43 @@ TEST(FormationChange, SlotRateTermsKeepTheTransitionErrorSmall) {
   EXPECT_LT(with.transition_max_m, without.transition_max_m);
 }
 
+// A leader lost before the event: with 'promote' follower 1 takes over the path and the others
+// fly mine(t) - theirs(t), so the event still re-forms the ring, now around where follower 1's
+// ring slot is. Bound: the 5 cm settling band of MATH.md §9, 10 s after the transition.
+TEST(FormationChange, EventsStillApplyAfterAPromotion) {
+  core::Mission m = Load("formation_change.json");
+  m.on_leader_loss = core::LeaderLossPolicy::kPromote;
+  SimOptions opt;
+  opt.kills.push_back({m.leader_id, 8.0});
+  const SimResult r = Simulation(m, opt).Run();
+  const int promoted = m.slots.at(0).id;
+  const core::FormationEvent& e = m.events.at(0);
+  auto ring = [&](int id) {
+    for (const core::SlotSpec& s : e.slots) {
+      if (s.id == id) return s.offset_m;
+    }
+    return core::Vec2(core::Vec2::Constant(1e9));
+  };
+  double worst = 0.0, worst_geometry = 0.0;
+  core::Vec3 p_promoted = core::Vec3::Zero();
+  for (const TelemetryRecord& rec : r.recording.records) {
+    if (rec.s.t_s < 30.0) continue;
+    if (rec.s.agent_id == promoted) {
+      EXPECT_EQ(rec.s.role, core::AgentRole::kLeader);
+      p_promoted = rec.s.p_W;  // records of one tick: leader first (agent_ids order)
+      continue;
+    }
+    if (rec.s.agent_id == m.leader_id) continue;
+    EXPECT_EQ(rec.s.leader_id, promoted);
+    worst = std::max(worst, rec.true_error_m.norm());
+    const double want = (ring(rec.s.agent_id) - ring(promoted)).norm();
+    worst_geometry = std::max(worst_geometry, std::abs((rec.s.p_W - p_promoted).head<2>().norm() - want));
+  }
+  std::printf("after the promotion and the event: max |error| %.2f mm, max distance error to the new leader %.2f mm\n",
+              1e3 * worst, 1e3 * worst_geometry);
+  EXPECT_LT(worst, 0.05);
+  EXPECT_LT(worst_geometry, 0.05);
+}
+
 }  // namespace
 }  // namespace swarm::sim
