@@ -30,6 +30,7 @@ FormationMetrics::FormationMetrics(const core::Mission& mission, double horizon_
     a.id = ids[i];
     a.index = i;
     a.slot = mission_.SlotOf(ids[i]);
+    if (a.slot != nullptr) a.schedule = core::SlotSchedule(mission_, ids[i]);
     agents_.emplace(ids[i], std::move(a));
     const core::AgentRole role = ids[i] == mission_.leader_id ? core::AgentRole::kLeader : core::AgentRole::kFollower;
     metrics_.emplace_back(ids[i], role, mission_.steady_from_s);
@@ -111,7 +112,8 @@ void FormationMetrics::Drain(Agent& f, bool force, std::vector<ProcessedSample>&
     if (!complete) return;
     ProcessedSample p{w, w.error_m, false, f.waiting.front().second};
     if (est) {
-      const core::SlotKinematics slot = core::SlotOf(*est, f.slot->offset_m, f.slot->dz_m);
+      const core::Vec3 off = f.schedule.At(t).offset_m;  // the moving slot during an event
+      const core::SlotKinematics slot = core::SlotOf(*est, core::Vec2(off.x(), off.y()), off.z());
       p.error_m = w.p_W - slot.p_W;
       p.against_leader = true;
     }

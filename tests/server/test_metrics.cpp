@@ -98,6 +98,30 @@ TEST(FormationMetrics, MatchesTheSimulatorsTruthErrorSampleForSample) {
   EXPECT_TRUE(js["agents"][1].contains("min_separation_m"));
 }
 
+// During a formation event the server measures against the moving slot, as swarm_sim does:
+// missions/formation_change.json up to 25 s (the line-to-ring change at 15-20 s).
+TEST(FormationMetrics, FollowsTheMovingSlotOfAnEvent) {
+  const core::Mission mission = Shortened("missions/formation_change.json", 25.0);
+  ASSERT_EQ(mission.events.size(), 1u);
+  const sim::SimResult res = sim::Simulation(mission, sim::SimOptions{}).Run();
+  FormationMetrics fm(mission);
+  std::vector<ProcessedSample> out;
+  std::map<std::pair<int, double>, core::Vec3> truth;
+  for (const sim::TelemetryRecord& r : res.recording.records) truth[{r.s.agent_id, r.s.t_s}] = r.true_error_m;
+  const auto& recs = res.recording.records;
+  for (std::size_t i = 0; i < recs.size();) {
+    std::size_t j = i;
+    while (j < recs.size() && recs[j].s.t_s == recs[i].s.t_s) ++j;
+    for (std::size_t k = j; k-- > i;) fm.Add(recs[k].s, 0, out);  // followers first, as above
+    i = j;
+  }
+  fm.Flush(true, out);
+  double worst = 0.0;
+  for (const ProcessedSample& p : out) worst = std::max(worst, (p.error_m - truth.at({p.s.agent_id, p.s.t_s})).norm());
+  EXPECT_EQ(out.size(), recs.size());
+  EXPECT_LT(worst, 1e-9) << "server error vs simulator truth";
+}
+
 TEST(FormationMetrics, RejectsDuplicatesNonFiniteAndStrangers) {
   const core::Mission mission = Shortened("missions/paper_mission1.json", 5.0);
   FormationMetrics fm(mission);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "swarm/core/agent_sample.hpp"
+#include "swarm/core/formation_change.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/metrics.hpp"
 #include "swarm/core/mission.hpp"
@@ -63,6 +64,7 @@ class FormationMetrics {
     int id = 0;
     std::size_t index = 0;  ///< into metrics_
     const core::SlotSpec* slot = nullptr;
+    core::SlotSchedule schedule;  ///< the slot over the mission's events (docs/missions.md "events")
     std::int64_t last_seq = -1;
     std::deque<core::LeaderPoint> history;  ///< the last ~2 s, for followers of this agent
     std::deque<std::pair<core::AgentSample, std::int64_t>>
