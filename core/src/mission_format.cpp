@@ -43,6 +43,8 @@ const std::array<NamedKeys, 23> kObjects = {{
     {"wind", kWindKeys},
     {"gusts", kGustsKeys},
     {"uncertainty", kUncertaintyKeys},
+    {"safety", kSafetyKeys},
+    {"event", kEventKeys},
 }};
 const std::array<std::string_view, kObjects.size()> kObjectNames = [] {
   std::array<std::string_view, kObjects.size()> n{};

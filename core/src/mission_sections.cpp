@@ -314,7 +314,7 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
 // the pair a double loop over the agents in slot order (the leader first) meets first, found
 // with a spatial hash (FirstTooClose) in about linear time.
 void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
-  const double min_d = kMinSeparation_m;  // slots and start points
+  const double min_d = m.safety.min_separation_m;  // slots and start points
   std::vector<Vec3> points;               // [leader, slot 0, slot 1, ...]
   points.reserve(m.slots.size() + 1);
   points.push_back(Vec3::Zero());  // the leader's own slot

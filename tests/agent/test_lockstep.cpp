@@ -2,6 +2,8 @@
 // reproduce the in-process simulation with the same delivery model (publish period 0.01 s,
 // one-sample delay: swarm_sim run --publish-period-s 0.01 --latency-s 0.01) at every logged
 // sample, with one process per agent (domain 55) and with one host of all three (domain 59).
+// The same with a formation event (missions/formation_change.json, the line-to-ring change
+// flown by AgentCore in both): domain 58.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -12,16 +14,21 @@
 namespace swarm::test {
 namespace {
 
-/// Flies paper mission 2 in lockstep, its agents started by `start`, and compares every
-/// published sample with the in-process simulation.
-void ExpectLockstepReproducesTheSim(int domain, const std::string& name,
-                                    const std::function<void(Swarm&, const core::Mission&)>& start) {
-  Swarm swarm(domain, TestDir(name));
+/// Flies `mission` in lockstep, its agents started by `start` (default: one process each),
+/// and compares every published sample with the in-process simulation.
+void ExpectLockstep(int domain, const std::string& dir, const std::string& mission,
+                    const std::function<void(Swarm&, const core::Mission&)>& start = {}) {
+  Swarm swarm(domain, TestDir(dir));
   Watcher watch(domain);
-  const std::string mission_file = Src("missions/paper_mission2.json");
+  const std::string mission_file = Src(mission);
   const core::Mission m = core::ParseMissionText(ReadText(mission_file));
-  start(swarm, m);
-  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 30));
+  if (start) {
+    start(swarm, m);
+  } else {
+    for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
+  }
+  const std::size_t n = m.AgentIds().size();
+  ASSERT_TRUE(watch.WaitFor([n](const auto& a) { return a.size() >= n; }, 30));
   swarm.StartMission(mission_file, 0);
   Proc& clock = swarm.StartCtl("ctl_clock", {"clock", "--period-steps", "10", "--timeout-s", "60"});
   const int rc = clock.Wait(180.0);
@@ -62,16 +69,18 @@ void ExpectLockstepReproducesTheSim(int domain, const std::string& name,
 }
 
 TEST(AgentLockstep, PaperMission2ReproducesTheInProcessSim) {
-  ExpectLockstepReproducesTheSim(55, "lockstep_mission2", [](Swarm& swarm, const core::Mission& m) {
-    for (int id : m.AgentIds()) swarm.StartAgent(id, {"--mode", "lockstep"});
-  });
+  ExpectLockstep(55, "lockstep_mission2", "missions/paper_mission2.json");
 }
 
 // One host flying all three agents (docs/agents.md "Agent hosts"): the same samples.
 TEST(AgentLockstep, OneHostOfAllAgentsReproducesTheInProcessSim) {
-  ExpectLockstepReproducesTheSim(59, "lockstep_host", [](Swarm& swarm, const core::Mission& m) {
+  ExpectLockstep(59, "lockstep_host", "missions/paper_mission2.json", [](Swarm& swarm, const core::Mission& m) {
     swarm.StartHost(m.AgentIds(), {"--mode", "lockstep"});
   });
+}
+
+TEST(AgentLockstep, FormationEventReproducesTheInProcessSim) {
+  ExpectLockstep(58, "lockstep_formation_change", "missions/formation_change.json");
 }
 
 }  // namespace

@@ -137,7 +137,8 @@ TEST(RingsPreset, EveryPairIsAtLeastOneSpacingApart) {
 // The default starts (slot + (-1, -1, 0), MATH.md §8) shift every follower alike, so only the
 // leader's start can clash: with a slot closer than d = kMinSeparation_m to (1, 1) m. A ring
 // of radius q s misses that point whenever |q s - sqrt 2| >= d for every q: always for
-// s >= sqrt 2 + d, and at d = 0.3 m also for s in [0.86, 1.11] (docs/missions.md "Presets").
+// s >= sqrt 2 + d (docs/missions.md "Presets"); the band [0.86, 1.11] that also works at
+// d = 0.3 m is checked when the default d allows it.
 // The grid never clashes (every slot has x <= -s).
 bool RingsMissTheLeadersStart(double s) {
   for (int q = 1; q * s < 3.0; ++q) {
