@@ -147,8 +147,8 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
     p50.push_back(st["latency_us"]["p50"].get<double>());
     p99.push_back(st["latency_us"]["p99"].get<double>());
     const core::SlotSpec* slot = m.SlotOf(id);
-    const auto e = test::FormationErrors(dds::ReadRecord(swarm.Record(id)), L, slot->offset_m, slot->dz_m,
-                                         m.steady_from_s, m.duration_s);
+    // In the mission's frame ("reference": the slot turns with the reference yaw).
+    const auto e = test::FormationErrors(dds::ReadRecord(swarm.Record(id)), L, m, *slot, m.steady_from_s, m.duration_s);
     worst_rms = std::max(worst_rms, e.empty() ? 1e9 : test::Rms(e));
   }
   std::sort(p50.begin(), p50.end());

@@ -76,7 +76,7 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   if (spec.mission_id() == mission_id_ && mission_id_ != 0) return;
   MissionMessage m;
   try {
-    m = FromIdl(spec);
+    m = host_.ParsedMission(spec);
   } catch (const core::MissionError& e) {
     ++missions_rejected_;
     last_error_ = e.what();
@@ -128,6 +128,23 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
                                                   (t_now < 0 ? " s" : " s ago (late join)"));
   current_leader_.store(-2);  // force a reader update (and clear queued samples)
   UpdateLeaderReader();
+}
+
+const MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& spec) {
+  // A host's agents get the same spec at once: one parse (a 200-agent mission takes
+  // milliseconds to validate), not one per agent inside one loop iteration.
+  if (!parsed_ || parsed_->spec.mission_id() != spec.mission_id() ||
+      parsed_->spec.start_time_ns() != spec.start_time_ns() || parsed_->spec.mission_json() != spec.mission_json()) {
+    parsed_.emplace();
+    parsed_->spec = spec;
+    try {
+      parsed_->mission = FromIdl(spec);
+    } catch (const core::MissionError& e) {
+      parsed_->error = e;
+    }
+  }
+  if (parsed_->error) throw *parsed_->error;
+  return *parsed_->mission;
 }
 
 void HostedAgent::ApplyCommand(const CommandMessage& c) {

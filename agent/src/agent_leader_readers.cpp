@@ -144,9 +144,9 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& a : agents_) {
     if (a->current_leader_.load() != want) continue;
-    a->in_.events.push_back(HostedAgent::Info("following agent " + std::to_string(want) + " on " + StateTopic(want) +
-                                              (ms > 5 ? " (creating the reader took " + std::to_string(ms) + " ms)"
-                                                      : "")));
+    a->in_.events.push_back(
+        HostedAgent::Info("following agent " + std::to_string(want) + " on " + StateTopic(want) +
+                          (ms > 5 ? " (creating the reader took " + std::to_string(ms) + " ms)" : "")));
   }
   cv_.notify_all();
 }

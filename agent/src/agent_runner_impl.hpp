@@ -242,6 +242,12 @@ struct AgentRunner::Impl {
   std::int64_t boot_mono_ns_;
   double boot_cpu_s_;
   std::int64_t host_work_max_ns_ = 0;  ///< longest loop iteration over all of its agents
+  struct ParsedSpec {
+    idl::MissionSpec spec;
+    std::optional<MissionMessage> mission;
+    std::optional<core::MissionError> error;
+  };
+  std::optional<ParsedSpec> parsed_;  ///< the last spec ParsedMission parsed
   std::uint64_t host_wakes_ = 0;
 
   /// One lock and one condition for the inboxes of every hosted agent.

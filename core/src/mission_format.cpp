@@ -19,7 +19,7 @@ struct NamedKeys {
   std::string_view name;
   Keys keys;
 };
-const std::array<NamedKeys, 23> kObjects = {{
+const std::array<NamedKeys, 25> kObjects = {{
     {"mission", kMissionKeys},
     {"leader", kLeaderKeys},
     {"trajectory_spiral", kSpiralKeys},

@@ -315,7 +315,7 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
 // with a spatial hash (FirstTooClose) in about linear time.
 void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
   const double min_d = m.safety.min_separation_m;  // slots and start points
-  std::vector<Vec3> points;               // [leader, slot 0, slot 1, ...]
+  std::vector<Vec3> points;                        // [leader, slot 0, slot 1, ...]
   points.reserve(m.slots.size() + 1);
   points.push_back(Vec3::Zero());  // the leader's own slot
   for (const SlotSpec& s : m.slots) points.emplace_back(s.offset_m.x(), s.offset_m.y(), s.dz_m);

@@ -34,6 +34,7 @@
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/trajectory.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/participant.hpp"
 #include "swarm/dds/record.hpp"
@@ -205,6 +206,26 @@ inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow
     if (!e) continue;
     const core::SlotKinematics slot = core::SlotOf(*e, offset_m, dz_m);
     out.push_back({r.s.t_s, (r.s.p_W - slot.p_W).norm()});
+  }
+  return out;
+}
+
+/// The same in the mission's formation frame (MATH.md §7 "The formation frame"): for the
+/// `reference` frame the slot turns with the reference trajectory's yaw, not the leader's.
+/// Fixed slots only (a mission without events).
+inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow>& F,
+                                                const std::vector<dds::RecordRow>& L, const core::Mission& m,
+                                                const core::SlotSpec& slot, double t_from = -1e9, double t_to = 1e9) {
+  const core::Trajectory traj(m.trajectory);
+  std::vector<ErrorSample> out;
+  for (const auto& r : F) {
+    if (r.s.t_s < t_from || r.s.t_s > t_to) continue;
+    const auto e = LeaderAt(L, r.s.t_s);
+    if (!e) continue;
+    const core::TrajectoryPoint ref = traj.Sample(std::min(r.s.t_s, m.duration_s));
+    const core::FrameYaw frame = core::FrameYawOf(m.formation_frame, *e, ref);
+    const core::SlotKinematics k = core::SlotOf(*e, frame, slot.offset_m, slot.dz_m);
+    out.push_back({r.s.t_s, (r.s.p_W - k.p_W).norm()});
   }
   return out;
 }

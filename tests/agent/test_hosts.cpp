@@ -31,9 +31,8 @@ void FlyMixed(int domain, const std::string& name, const std::vector<int>& hoste
 
   const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
   for (const auto& slot : m.slots) {
-    const auto e =
-        FormationErrors(dds::ReadRecord(swarm.Record(slot.id)), L, slot.offset_m, slot.dz_m, m.steady_from_s,
-                        m.duration_s);
+    const auto e = FormationErrors(dds::ReadRecord(swarm.Record(slot.id)), L, slot.offset_m, slot.dz_m, m.steady_from_s,
+                                   m.duration_s);
     ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
     const auto st = ReadJson(swarm.Stats(slot.id));
     std::printf("agent %d (%s): steady RMS %.2f mm, max %.2f mm, deadline misses %llu, host loop max %.2f ms\n",
