@@ -21,10 +21,14 @@ set(SWARM_WEB_SOURCES
   src/dom.ts
   src/editor.ts
   src/errorpath.ts
+  src/formationform.ts
+  src/formfields.ts
   src/history.ts
   src/json.ts
   src/live.ts
   src/mission.ts
+  src/missionedit.ts
+  src/missionform.ts
   src/missionview.ts
   src/plots.ts
   src/preview.ts
@@ -33,6 +37,7 @@ set(SWARM_WEB_SOURCES
   src/style.css
   src/telemetry.ts
   src/trajectory.ts
+  src/trajectoryform.ts
   ${PROJECT_SOURCE_DIR}/missions/paper_mission1.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission2.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission3.json
