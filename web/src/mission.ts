@@ -1,7 +1,8 @@
 // Mission documents (docs/missions.md, format version 1): the pieces of the format the UI
 // needs to preview a mission before the server sees it: ids, slot geometry (presets
-// expanded exactly as core/src/mission_sections.cpp PresetOffset does), start positions, and the
-// paper presets. Pure functions, no DOM.
+// expanded exactly as core/src/mission_sections.cpp PresetOffset does), start positions, the
+// minimum separation (`safety`), the number of `events`, and the paper presets. Pure
+// functions, no DOM.
 
 import mission1 from '../../missions/paper_mission1.json';
 import mission2 from '../../missions/paper_mission2.json';
@@ -30,8 +31,11 @@ export const LAWS = ['ismc', 'slot'] as const;
 
 /** Default start offset of a follower from its slot, docs/missions.md "Start positions". */
 export const START_OFFSET_M: Vec3 = [-1, -1, 0];
-/** Minimum distance between slots and between start points (MissionError slots_too_close). */
-export const MIN_SEPARATION_M = 0.3;
+/**
+ * Default of `safety.min_separation_m`, the minimum distance between slots and between start
+ * points (slots_too_close, starts_too_close); core's default too (docs/missions.md "safety").
+ */
+export const DEFAULT_MIN_SEPARATION_M = 0.5;
 /** At most this many agents per mission (leader + followers), core's kMaxAgents. */
 export const MAX_AGENTS = 1024;
 
@@ -195,21 +199,38 @@ export function slotWorld(p: Vec3, psi: number, s: Pick<Slot, 'offset' | 'dz'>):
   return [p[0] + c * s.offset[0] - sn * s.offset[1], p[1] + sn * s.offset[0] + c * s.offset[1], p[2] + s.dz];
 }
 
-/** Geometry problems the server would reject (slots_too_close), for an early hint. */
+/**
+ * The mission's minimum separation [m]: `safety.min_separation_m`, or the default 0.5 when it
+ * is absent or not in (0, 100] (the server rejects the latter; the hint uses the default).
+ */
+export function minSeparation(m: JsonObject): number {
+  const v = isObject(m.safety) ? m.safety.min_separation_m : undefined;
+  return typeof v === 'number' && Number.isFinite(v) && v > 0 && v <= 100 ? v : DEFAULT_MIN_SEPARATION_M;
+}
+
+/**
+ * Geometry problems the server would reject (slots_too_close), for an early hint: slots
+ * closer than the mission's minimum separation to each other or to the leader.
+ */
 export function geometryWarnings(m: JsonObject): string[] {
   const slots = formationSlots(m);
+  const min = minSeparation(m);
   const w: string[] = [];
   const d3 = (a: number[], b: number[]) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
   slots.forEach((s, i) => {
     const o = [s.offset[0], s.offset[1], s.dz];
-    if (d3(o, [0, 0, 0]) < MIN_SEPARATION_M) w.push(`slot of agent ${s.id} is closer than 0.3 m to the leader`);
+    if (d3(o, [0, 0, 0]) < min) w.push(`slot of agent ${s.id} is closer than ${min} m to the leader`);
     for (let k = 0; k < i; ++k) {
       const q = slots[k];
-      if (d3(o, [q.offset[0], q.offset[1], q.dz]) < MIN_SEPARATION_M)
-        w.push(`slots of agents ${q.id} and ${s.id} are closer than 0.3 m`);
+      if (d3(o, [q.offset[0], q.offset[1], q.dz]) < min) w.push(`slots of agents ${q.id} and ${s.id} are closer than ${min} m`);
     }
   });
   return w;
+}
+
+/** The number of timed formation changes (`events`) of a mission. */
+export function eventCount(m: JsonObject): number {
+  return Array.isArray(m.events) ? m.events.length : 0;
 }
 
 export function missionDuration(m: JsonObject): number {

@@ -1,12 +1,15 @@
-// The mission form: its sections in order (mission, leader, trajectory, formation,
-// controller, wind, uncertainty, leader loss), built from the controls of formfields.ts;
+// The mission form: its sections in order (mission, leader, trajectory, formation, safety,
+// formation events, controller, wind, uncertainty, leader loss), built from the controls of
+// formfields.ts; `events` are summarised, not edited (they are kept, and edited in the JSON);
 // the trajectory and formation sections are in their own modules. Rendering only: the editor
 // (editor.ts) owns the document and re-renders the form when it changes structurally.
 
 import { h } from './dom';
 import { FormFields, isObj, type FormHost } from './formfields';
 import { formationSection } from './formationform';
-import { CONTROLLERS, GAIN_SETS, LEADER_LOSS, SWITCHINGS, WIND_MODELS } from './mission';
+import {
+  CONTROLLERS, DEFAULT_MIN_SEPARATION_M, GAIN_SETS, LEADER_LOSS, SWITCHINGS, WIND_MODELS, eventCount, type JsonObject,
+} from './mission';
 import { trajectorySection } from './trajectoryform';
 
 /** The sections of the form for host.doc, in order; the first is the root section. */
@@ -29,6 +32,16 @@ export function missionForm(fl: FormFields, host: FormHost): HTMLElement[] {
     ),
     trajectorySection(fl, host),
     formationSection(fl, host),
+    fl.section(
+      'Safety',
+      '/safety',
+      fl.num('Min separation', '/safety/min_separation_m', {
+        unit: 'm',
+        placeholder: DEFAULT_MIN_SEPARATION_M,
+        title: 'minimum distance between slots, start points and agents along every formation change',
+      }),
+    ),
+    fl.section('Formation events', '/events', h('p', { class: 'note', id: 'events-summary' }, eventsSummary(d))),
     fl.section(
       'Controller',
       '/controller',
@@ -77,4 +90,13 @@ function windSection(fl: FormFields, host: FormHost): HTMLElement {
       ),
     ),
   );
+}
+
+/** One line about the mission's timed formation changes (docs/missions.md "events"). */
+export function eventsSummary(m: JsonObject): string {
+  const n = eventCount(m);
+  if (n === 0) return 'No formation events (timed formation changes go in "events" in the JSON).';
+  const at = (m.events as unknown[]).slice(0, 5).map((e) => (isObj(e) && typeof e.at_s === 'number' ? `${e.at_s}` : '?'));
+  if (n > 5) at.push('…');
+  return `${n} formation event${n === 1 ? '' : 's'} at t = ${at.join(', ')} s; edit them in the JSON (they are kept as they are).`;
 }

@@ -99,7 +99,7 @@ describe('formationSlots', () => {
     expect(tidy(0.30000000000000004)).toBe(0.3);
     expect(tidy(Math.PI)).toBe(Math.PI);
   });
-  it('geometry warnings flag slots closer than 0.3 m', () => {
+  it('geometry warnings flag slots closer than the minimum separation (default 0.5 m)', () => {
     expect(geometryWarnings({ formation: { slots: [{ id: 1, offset_m: [1, 0] }, { id: 2, offset_m: [1.1, 0] }] } })).toHaveLength(1);
     expect(geometryWarnings(presetMission('paper3'))).toHaveLength(0);
   });
