@@ -1,5 +1,7 @@
 // Leader state readers: one per leader id for all of a host's followers, created on the io
 // thread, their samples and QoS signals handed to every hosted agent that follows that leader.
+#include <pthread.h>
+
 #include <string_view>
 
 #include "agent_runner_impl.hpp"
@@ -77,6 +79,7 @@ bool AgentRunner::Impl::HasLeaderReader(int agent_id) const {
 }
 
 void AgentRunner::Impl::IoLoop() {
+  pthread_setname_np(pthread_self(), "swarm-io");
   for (;;) {
     int want = -1;
     {

@@ -231,8 +231,11 @@ struct AgentRunner::Impl {
   void WantLeaderReader(int agent_id);
   [[nodiscard]] bool HasLeaderReader(int agent_id) const;
   void IoLoop();
-  void CreateLeaderReader(int agent_id);    // io thread
-  void LogEvents();                         ///< the host's own events (control thread)
+  void CreateLeaderReader(int agent_id);  // io thread
+  void LogEvents();                       ///< the host's own events (control thread)
+  /// The mission in `spec`, parsed and validated once for all hosted agents (control thread);
+  /// throws core::MissionError as FromIdl does, every time it is asked for that spec.
+  const MissionMessage& ParsedMission(const idl::MissionSpec& spec);
   [[nodiscard]] std::string Label() const;  ///< "agent 3" or "host of agents 0-49"
 
   AgentOptions opt_;

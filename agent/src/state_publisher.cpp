@@ -1,6 +1,8 @@
 // The publisher thread of the real-time agents (swarm/dds/state_publisher.hpp).
 #include "swarm/dds/state_publisher.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <stdexcept>
 #include <utility>
@@ -63,6 +65,7 @@ StatePublisher::Stats StatePublisher::stats(std::size_t slot) const {
 }
 
 void StatePublisher::Loop() {
+  pthread_setname_np(pthread_self(), "swarm-publish");  // for per-thread profiles (top -H)
   // The thread's own copies: the loop may refill a slot while a write is under way.
   struct Taken {
     std::size_t slot;
