@@ -8,3 +8,11 @@ foreach(b dds_latency dds_scale)
     SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_dependencies(swarm_bench_${b} swarm_agent swarm_ctl)
 endforeach()
+
+# Lockstep at scale compares with the in-process simulator.
+add_executable(swarm_bench_dds_lockstep ${CMAKE_CURRENT_LIST_DIR}/dds_lockstep.cpp)
+target_link_libraries(swarm_bench_dds_lockstep PRIVATE swarm::dds swarm::simlib CLI11::CLI11
+                                                        nlohmann_json::nlohmann_json swarm::warnings)
+target_compile_definitions(swarm_bench_dds_lockstep PRIVATE
+  SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(swarm_bench_dds_lockstep swarm_agent swarm_ctl)

@@ -9,7 +9,7 @@
 #include <functional>
 
 #include "agent_harness.hpp"
-#include "swarm/sim/simulation.hpp"
+#include "lockstep_compare.hpp"
 
 namespace swarm::test {
 namespace {
@@ -37,34 +37,14 @@ void ExpectLockstep(int domain, const std::string& dir, const std::string& missi
   swarm.StopAll(5.0);
   for (const auto& [id, code] : swarm.exit_codes()) EXPECT_EQ(code, 0) << "agent " << id;
 
-  sim::SimOptions o;
-  o.delivery.publish_period_s = 0.01;
-  o.delivery.latency_s = 0.01;
-  o.log_period_s = 0.01;
-  const sim::SimResult ref = sim::Simulation(m, o).Run();
-  std::map<std::pair<int, std::uint32_t>, const core::AgentSample*> by_key;
-  for (const auto& r : ref.recording.records) by_key[{r.s.agent_id, r.s.seq}] = &r.s;
-
-  const std::size_t expected = static_cast<std::size_t>(std::llround(m.duration_s / 0.001)) / 10 + 1;
-  for (int id : m.AgentIds()) {
-    const auto rows = dds::ReadRecord(swarm.Record(id));
-    EXPECT_EQ(rows.size(), expected) << "agent " << id << " published samples";
-    std::size_t common = 0;
-    double worst = 0.0;
-    for (const auto& row : rows) {
-      auto it = by_key.find({id, row.s.seq});
-      if (it == by_key.end()) continue;
-      ++common;
-      EXPECT_EQ(row.s.t_s, it->second->t_s);
-      const double d = (row.s.p_W - it->second->p_W).norm();
-      worst = std::max(worst, d);
-      if (d > 1e-6) {
-        ADD_FAILURE() << "agent " << id << " t=" << row.s.t_s << " s: |p_dds - p_sim| = " << d << " m";
-        break;
-      }
-    }
-    EXPECT_EQ(common, expected) << "agent " << id;
-    std::printf("agent %d: %zu samples compared, max |p_dds - p_sim| = %.3g m\n", id, common, worst);
+  const std::size_t expected = ExpectedLockstepSamples(m);
+  for (const auto& [id, c] : CompareLockstepWithSim(m, swarm)) {
+    EXPECT_EQ(c.rows, expected) << "agent " << id << " published samples";
+    EXPECT_EQ(c.compared, expected) << "agent " << id;
+    EXPECT_EQ(c.time_mismatches, 0U) << "agent " << id;
+    EXPECT_LE(c.worst_m, 1e-6) << "agent " << id << " t=" << c.worst_t_s << " s: |p_dds - p_sim| = " << c.worst_m
+                               << " m";
+    std::printf("agent %d: %zu samples compared, max |p_dds - p_sim| = %.3g m\n", id, c.compared, c.worst_m);
   }
 }
 

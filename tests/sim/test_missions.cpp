@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "../core/mission_files.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/sim/experiments.hpp"
 #include "swarm/sim/simulation.hpp"
@@ -15,12 +16,7 @@
 namespace swarm::sim {
 namespace {
 
-core::Mission Load(const std::string& name) {
-  std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/missions/" + name);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return core::ParseMissionText(ss.str());
-}
+core::Mission Load(const std::string& name) { return core::test_files::LoadMission(name); }
 
 SimResult Fly(const core::Mission& m, SimOptions opt = {}) {
   opt.record = false;
