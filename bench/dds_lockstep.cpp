@@ -51,8 +51,9 @@ int main(int argc, char** argv) {
   const std::vector<int> ids = m.AgentIds();
   int hosts = 0;
   for (std::size_t i = 0; i < ids.size(); i += static_cast<std::size_t>(per), ++hosts) {
-    const std::vector<int> chunk(ids.begin() + static_cast<std::ptrdiff_t>(i),
-                                 ids.begin() + static_cast<std::ptrdiff_t>(std::min(ids.size(), i + static_cast<std::size_t>(per))));
+    const std::vector<int> chunk(
+        ids.begin() + static_cast<std::ptrdiff_t>(i),
+        ids.begin() + static_cast<std::ptrdiff_t>(std::min(ids.size(), i + static_cast<std::size_t>(per))));
     swarm.StartHost(chunk, {"--mode", "lockstep", "--rt-priority", "0", "--announce-period-s", "1"});
   }
   const auto t_start = std::chrono::steady_clock::now();
@@ -87,10 +88,10 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "| agents | hosts | mission [s] | discovery [s] | wall (clock start to end) [s] | wall per mission second [s] | "
-      "samples compared | agents with missing samples | max |p_dds - p_sim| [m] |\n|---|---|---|---|---|---|---|---|---|\n");
+      "samples compared | agents with missing samples | max |p_dds - p_sim| [m] "
+      "|\n|---|---|---|---|---|---|---|---|---|\n");
   std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %zu of %zu | %zu | %.3g (agent %d) |\n", n, hosts, duration_s,
-              discovery_s, wall_s, wall_s / duration_s, compared, expected * ids.size(), short_agents, worst,
-              worst_id);
+              discovery_s, wall_s, wall_s / duration_s, compared, expected * ids.size(), short_agents, worst, worst_id);
   if (time_mismatches != 0) std::printf("%zu samples with another time stamp than the simulator's\n", time_mismatches);
   return (short_agents == 0 && worst <= 1e-6 && time_mismatches == 0) ? 0 : 1;
 }

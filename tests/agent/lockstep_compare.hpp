@@ -18,8 +18,8 @@ struct AgentComparison {
   std::size_t rows = 0;      ///< samples the agent recorded
   std::size_t compared = 0;  ///< of those, samples the simulator has too (same agent, same seq)
   std::size_t time_mismatches = 0;
-  double worst_m = 0.0;      ///< largest |p_dds - p_sim|
-  double worst_t_s = NAN;    ///< at this mission time
+  double worst_m = 0.0;    ///< largest |p_dds - p_sim|
+  double worst_t_s = NAN;  ///< at this mission time
 };
 
 /// The samples one lockstep agent publishes in `m` with frames of `period_steps` 1 ms steps.
