@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
 # Creates the DDS Security PKI of a swarm (docs/security.md): a CA, one ECDSA (prime256v1)
-# identity per agent (agent<N>), one for the mission server (server) and one for the operator
-# tool (ctl), the domain governance and one permissions document per identity, both signed
-# by the CA (S/MIME, `openssl smime -sign -text`), as Fast DDS 2.9's builtin PKI-DH and
-# Access-Permissions plugins read them.
+# identity per agent (agent<N>), one per agent host (--host NAME=IDS), one for the mission
+# server (server) and one for the operator tool (ctl), the domain governance and one
+# permissions document per identity, both signed by the CA (S/MIME, `openssl smime -sign
+# -text`), as Fast DDS 2.9's builtin PKI-DH and Access-Permissions plugins read them.
 #
-#   scripts/make_pki.sh OUT_DIR [--agents 0-4] [--extra-ca] [--days 3650]
+#   scripts/make_pki.sh OUT_DIR [--agents 0-4] [--host NAME=IDS]... [--extra-ca] [--days 3650]
 #
-# --agents takes ids and ranges: 0-4, 0,1,2, 0-2,7. --extra-ca also creates OUT_DIR/extra_ca:
-# the same layout under a second, unrelated CA (for the test that a foreign certificate is
-# refused). Idempotent: an existing CA and certificates are kept (a certificate is re-issued
-# only if it is missing, unreadable or not signed by the CA); a document is signed again
-# only if its XML changed. Layout (what --security-dir expects):
+# --agents takes ids and ranges: 0-4, 0,1,2, 0-2,7. --host NAME=IDS (repeatable) issues the
+# identity NAME for a swarm_agent --ids host of the agents IDS (same syntax, e.g. host0=0-49):
+# its permissions grant exactly what agent<N>'s grant, for every N in IDS (each
+# swarm/agent/<N>/state). NAME: letters, digits, '_', '-', at most 64, starting with a letter;
+# not agent<N>, server, ctl or extra_ca. --extra-ca also creates OUT_DIR/extra_ca: the same
+# layout under a second, unrelated CA (for the test that a foreign certificate is refused).
+# Idempotent: an existing CA and certificates are kept (a certificate is re-issued only if it
+# is missing, unreadable or not signed by the CA); a document is signed again only if its XML
+# changed (so running again with other IDS for a host re-grants it). Layout (what
+# --security-dir expects):
 #
 #   OUT_DIR/ca_cert.pem  ca_key.pem            identity CA = permissions CA
 #   OUT_DIR/governance.xml  governance.p7s     governance, and the signed copy
-#   OUT_DIR/<name>/cert.pem key.pem            identity (name: agent<N>, server, ctl)
+#   OUT_DIR/<name>/cert.pem key.pem            identity (name: agent<N>, a host NAME, server, ctl)
 #   OUT_DIR/<name>/permissions.xml permissions.p7s
 set -euo pipefail
 
@@ -25,12 +30,13 @@ die() {
 }
 
 usage() {
-  sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 }
 
 OUT=""
 AGENTS="0-4"
+HOSTS=()
 EXTRA=0
 DAYS=3650
 CA_NAME="quadswarm CA"
@@ -38,6 +44,7 @@ ORG="quadswarm"
 while (($#)); do
   case "$1" in
     --agents) [[ $# -ge 2 ]] || die "--agents needs a value (e.g. 0-4)"; AGENTS="$2"; shift 2 ;;
+    --host) [[ $# -ge 2 ]] || die "--host needs a value NAME=IDS (e.g. host0=0-49)"; HOSTS+=("$2"); shift 2 ;;
     --extra-ca) EXTRA=1; shift ;;
     --days) [[ $# -ge 2 ]] || die "--days needs a value"; DAYS="$2"; shift 2 ;;
     # internal: the second CA of --extra-ca
@@ -52,22 +59,48 @@ done
 [[ "$DAYS" =~ ^[0-9]+$ && "$DAYS" -ge 1 ]] || die "--days must be a positive integer, got '$DAYS'"
 command -v openssl >/dev/null || die "openssl not found (scripts/setup.sh installs it)"
 
-# Agent ids: "0-4", "0,3,5-7"; ids 0..65535 like swarm_agent --id.
-IDS=()
-IFS=',' read -r -a parts <<<"$AGENTS"
-for p in "${parts[@]}"; do
-  if [[ "$p" =~ ^([0-9]+)-([0-9]+)$ ]]; then
-    a=$((10#${BASH_REMATCH[1]})); b=$((10#${BASH_REMATCH[2]}))
-    ((a <= b)) || die "bad range '$p' in --agents (low > high)"
-    for ((i = a; i <= b; i++)); do IDS+=("$i"); done
-  elif [[ "$p" =~ ^[0-9]+$ ]]; then
-    IDS+=("$((10#$p))")
-  else
-    die "bad --agents '$AGENTS': expected ids and ranges like 0-4 or 0,2,5-7"
-  fi
+# Agent ids: "0-4", "0,3,5-7"; ids 0..65535 like swarm_agent --id, at most 1024 (a mission's
+# limit). parse_ids WHAT TEXT fills PARSED (ascending, without duplicates).
+parse_ids() {
+  local what="$1" text="$2" p a b i
+  local -a parts=() raw=()
+  [[ -n "$text" ]] || die "$what is empty: expected ids and ranges like 0-4 or 0,2,5-7"
+  IFS=',' read -r -a parts <<<"$text"
+  for p in "${parts[@]}"; do
+    if [[ "$p" =~ ^([0-9]{1,5})-([0-9]{1,5})$ ]]; then
+      a=$((10#${BASH_REMATCH[1]})); b=$((10#${BASH_REMATCH[2]}))
+      ((a <= b)) || die "bad range '$p' in $what (low > high)"
+      ((b <= 65535)) || die "agent id $b out of range 0..65535 in $what"
+      ((b - a < 1024)) || die "$what names more than 1024 agents"
+      for ((i = a; i <= b; i++)); do raw+=("$i"); done
+    elif [[ "$p" =~ ^[0-9]{1,5}$ ]]; then
+      raw+=("$((10#$p))")
+    else
+      die "bad $what '$text': expected ids and ranges like 0-4 or 0,2,5-7"
+    fi
+  done
+  mapfile -t PARSED < <(printf '%s\n' "${raw[@]}" | sort -n -u)
+  for i in "${PARSED[@]}"; do ((i <= 65535)) || die "agent id $i out of range 0..65535 in $what"; done
+  ((${#PARSED[@]} <= 1024)) || die "$what names ${#PARSED[@]} agents; at most 1024"
+}
+parse_ids "--agents" "$AGENTS"
+IDS=("${PARSED[@]}")
+
+# Host identities: NAME=IDS, each NAME once, none of the fixed names.
+HOST_NAMES=()
+declare -A HOST_IDS=()
+for h in "${HOSTS[@]}"; do
+  [[ "$h" == *=* ]] || die "bad --host '$h': expected NAME=IDS (e.g. host0=0-49)"
+  name="${h%%=*}"
+  [[ "$name" =~ ^[A-Za-z][A-Za-z0-9_-]{0,63}$ ]] ||
+    die "bad --host name '$name': letters, digits, '_' and '-', at most 64, starting with a letter"
+  [[ ! "$name" =~ ^agent[0-9]+$ ]] || die "--host name '$name' clashes with the agent identities agent<N>"
+  case "$name" in server | ctl | extra_ca) die "--host name '$name' clashes with the fixed name '$name'" ;; esac
+  [[ -z "${HOST_IDS[$name]+x}" ]] || die "--host '$name' given twice"
+  parse_ids "--host $name" "${h#*=}"
+  HOST_NAMES+=("$name")
+  HOST_IDS[$name]="${PARSED[*]}"
 done
-for i in "${IDS[@]}"; do ((i <= 65535)) || die "agent id $i out of range 0..65535"; done
-((${#IDS[@]} <= 1024)) || die "--agents names ${#IDS[@]} agents; at most 1024"
 
 mkdir -p "$OUT" || die "cannot create '$OUT'"
 OUT="$(cd "$OUT" && pwd)"
@@ -198,9 +231,10 @@ topics() {
 
 # Permissions of one identity: $1 name, $2 publish topics (space separated), $3 subscribe topics.
 permissions() {
-  local name="$1" pub="$2" sub="$3"
-  # shellcheck disable=SC2086
-  local doc
+  local name="$1" doc
+  local -a pub sub  # word split without globbing ('swarm/agent/*/state' is no file pattern)
+  read -r -a pub <<<"$2"
+  read -r -a sub <<<"$3"
   doc="$(cat <<EOF
 <?xml version="1.0" encoding="utf-8"?>
 <!-- Permissions of $name (scripts/make_pki.sh; docs/security.md). Topic names are fnmatch()
@@ -217,10 +251,10 @@ permissions() {
       <allow_rule>
         $DOMAINS
         <publish>
-          $(topics $pub)
+          $(topics "${pub[@]}")
         </publish>
         <subscribe>
-          $(topics $sub)
+          $(topics "${sub[@]}")
         </subscribe>
       </allow_rule>
       <default>DENY</default>
@@ -236,10 +270,22 @@ EOF
 # What each role really writes and reads (agent/src/agent_runner.cpp, agent/tools/ctl.cpp,
 # mission_server/src/dds_bridge.cpp): an agent writes only its own state, its announce and
 # its lockstep acks; the server and swarm_ctl write missions, commands and the clock.
+# A host's identity: the same for a set of agents (each one's state topic; the shared topics
+# once).
 AGENT_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/command swarm/clock"
+agent_pub() {
+  local id out=""
+  for id in "$@"; do out+="swarm/agent/$id/state "; done
+  echo "${out}swarm/announce swarm/clock_ack"
+}
 for id in "${IDS[@]}"; do
   identity "agent$id"
-  permissions "agent$id" "swarm/agent/$id/state swarm/announce swarm/clock_ack" "$AGENT_SUB"
+  permissions "agent$id" "$(agent_pub "$id")" "$AGENT_SUB"
+done
+for name in "${HOST_NAMES[@]}"; do
+  identity "$name"
+  # shellcheck disable=SC2086
+  permissions "$name" "$(agent_pub ${HOST_IDS[$name]})" "$AGENT_SUB"
 done
 CONTROL_PUB="swarm/mission swarm/command swarm/clock"
 CONTROL_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/clock_ack"
@@ -250,7 +296,11 @@ done
 rm -f "$OUT/ca_cert.srl"
 
 if ((EXTRA)); then
-  "$0" "$OUT/extra_ca" --agents "$AGENTS" --days "$DAYS" --ca-name "foreign CA" --org "$ORG" >/dev/null
+  host_args=()
+  for h in "${HOSTS[@]}"; do host_args+=(--host "$h"); done
+  "$0" "$OUT/extra_ca" --agents "$AGENTS" "${host_args[@]}" --days "$DAYS" --ca-name "foreign CA" --org "$ORG" >/dev/null
   echo "make_pki: a second, unrelated PKI (same names, another CA) in $OUT/extra_ca"
 fi
-echo "make_pki: $OUT ready (agents ${IDS[*]}, server, ctl)"
+hosts=""
+for name in "${HOST_NAMES[@]}"; do hosts+=", $name (agents ${HOST_IDS[$name]})"; done
+echo "make_pki: $OUT ready (agents ${IDS[*]}$hosts, server, ctl)"
