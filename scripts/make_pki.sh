@@ -55,7 +55,7 @@ while (($#)); do
     *) [[ -z "$OUT" ]] || die "one OUT_DIR only (got '$OUT' and '$1')"; OUT="$1"; shift ;;
   esac
 done
-[[ -n "$OUT" ]] || die "usage: make_pki.sh OUT_DIR [--agents 0-4] [--extra-ca] (see --help)"
+[[ -n "$OUT" ]] || die "usage: make_pki.sh OUT_DIR [--agents 0-4] [--host NAME=IDS]... [--extra-ca] (see --help)"
 [[ "$DAYS" =~ ^[0-9]+$ && "$DAYS" -ge 1 ]] || die "--days must be a positive integer, got '$DAYS'"
 command -v openssl >/dev/null || die "openssl not found (scripts/setup.sh installs it)"
 

@@ -206,7 +206,10 @@ int AgentMain(int argc, char** argv) {
     std::fprintf(stderr, "swarm_agent: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    spdlog::critical("swarm_agent {}: {}", o.agent_id, e.what());
+    // A host is named by its --ids (a hosted agent's state writer the identity's permissions
+    // do not grant fails the whole host, naming the topic and the identity).
+    spdlog::critical("swarm_agent {}: {}", o.agent_ids.size() > 1 ? "--ids " + ids_text : std::to_string(o.agent_id),
+                     e.what());
     return 1;
   }
 }

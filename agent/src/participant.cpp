@@ -270,6 +270,9 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", uri(f.permissions));
     props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
     secure_ = true;
+    // The identity is the directory of the certificate in a make_pki.sh PKI (agent3, host0).
+    security_identity_ = std::filesystem::absolute(f.identity_certificate).parent_path().filename().string();
+    security_permissions_ = f.permissions;
   }
   if (!o.discovery_server.empty()) {
     const auto [ip, port] = ParseHostPort(o.discovery_server);
@@ -386,6 +389,15 @@ void Participant::OnAuthentication(std::function<void(const std::string& guid, b
   participant_->set_listener(nullptr);
   listener_.on_auth = std::move(f);
   InstallListener();
+}
+
+std::string Participant::EndpointRefused(bool writer, const std::string& topic) const {
+  std::string m = std::string("cannot create a data ") + (writer ? "writer" : "reader") + " on '" + topic + "'";
+  if (!secure_) return m;
+  // Under DDS Security the usual reason: the access-control plugin checked the topic against
+  // this identity's signed permissions (docs/security.md "Host identities").
+  return m + ": DDS Security identity '" + security_identity_ + "' may not " + (writer ? "publish" : "subscribe to") +
+         " it (its permissions '" + security_permissions_ + "' grant no such topic; see the Fast DDS log above)";
 }
 
 fdds::Topic* Participant::GetTopic(const std::string& name, fdds::TypeSupport type) {

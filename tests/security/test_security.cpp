@@ -2,91 +2,16 @@
 // from scripts/make_pki.sh, and participants without certificates, with another agent's
 // identity, and with a certificate of another CA; a secured swarm_server whose announce
 // binding drops an agent's announces of another. Domains 80-86 (docs/agents.md: agent tests
-// use 50-69, the DDS benchmarks 70-79).
+// use 50-69, the DDS benchmarks 70-79; the host identities' tests, test_security_hosts.cpp,
+// 87-89).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-
-#include "../agent/agent_harness.hpp"
-#include "swarm/sim/simulation.hpp"
+#include "security_harness.hpp"
 // After the project's headers (httplib.h's <resolv.h> breaks Eigen's headers after it).
 #include "../server/server_harness.hpp"
 
 namespace swarm::test {
 namespace {
-
-namespace fdds = eprosima::fastdds::dds;
-
-/// The PKI of these tests: made once by the ctest fixture (tests/security.cmake) in the build
-/// tree; made here (and removed at exit) when the binary runs on its own.
-class Pki {
- public:
-  static const std::string& Dir() {
-    static Pki pki;
-    return pki.dir_;
-  }
-
- private:
-  Pki() : dir_(SWARM_SECURITY_PKI_DIR) {
-    if (fs::exists(dir_ + "/extra_ca/agent2/permissions.p7s")) return;
-    owned_ = true;
-    const std::string cmd = "bash " + Src("scripts/make_pki.sh") + " " + dir_ + " --agents 0-4 --extra-ca >/dev/null";
-    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("make_pki.sh failed: " + cmd);
-  }
-  ~Pki() {
-    if (owned_) fs::remove_all(dir_);
-  }
-  std::string dir_;
-  bool owned_ = false;
-};
-
-std::vector<std::string> SecureArgs(const std::string& identity = "") {
-  std::vector<std::string> a = {"--security-dir", Pki::Dir()};
-  if (!identity.empty()) {
-    a.push_back("--security-identity");
-    a.push_back(identity);
-  }
-  return a;
-}
-
-dds::ParticipantOptions SecureOptions(const std::string& identity, const std::string& dir = Pki::Dir()) {
-  dds::ParticipantOptions o;
-  o.security = dds::SecurityFilesIn(dir, identity);
-  return o;
-}
-
-core::Mission LoadMission(const std::string& path) { return core::ParseMissionText(ReadText(path)); }
-
-double IdealRms(const core::Mission& m, int id) {
-  sim::SimOptions o;
-  o.record = false;
-  for (const auto& a : sim::Simulation(m, o).Run().metrics.agents) {
-    if (a.id == id) return a.rms_m;
-  }
-  return NAN;
-}
-
-/// The agent ids a watcher has heard from, for failure messages.
-std::string Seen(Watcher& w) {
-  std::string out = "seen:";
-  for (const auto& [id, h] : w.Agents()) out += " " + std::to_string(id) + (h.mission_id != 0 ? "(mission)" : "");
-  return out;
-}
-
-/// Counts the samples a reader takes.
-template <typename T>
-struct Counting {
-  std::atomic<int> n{0};
-  std::unique_ptr<dds::Reader<T>> r;
-  Counting(dds::Participant& p, const std::string& topic, const dds::ReaderQos& qos) {
-    r = std::make_unique<dds::Reader<T>>(p, topic, "", qos, [this](const T&, const fdds::SampleInfo& info) {
-      if (info.valid_data) n.fetch_add(1);
-    });
-  }
-};
 
 /// A secured swarm of mission 1's agents on `domain`, with a secured watcher ("server"
 /// identity) and swarm_ctl ("ctl" identity) publishing `mission_file`.
@@ -115,24 +40,7 @@ TEST(SecureSwarm, PaperMission1FliesWithSecurityOn) {
   EXPECT_GE(s.swarm.StopAll(5.0), 0.0) << "an agent had to be killed";
   for (const auto& [id, rc] : s.swarm.exit_codes()) EXPECT_EQ(rc, 0) << "agent " << id;
   for (const auto& f : LeftoverShm(shm)) ADD_FAILURE() << "left behind: " << f;
-  const auto L = dds::ReadRecord(s.swarm.Record(s.m.leader_id));
-  for (const auto& slot : s.m.slots) {
-    const auto F = dds::ReadRecord(s.swarm.Record(slot.id));
-    const auto e = FormationErrors(F, L, slot.offset_m, slot.dz_m, s.m.steady_from_s, s.m.duration_s);
-    ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
-    const double rms = Rms(e), ideal = IdealRms(s.m, slot.id);
-    const auto st = ReadJson(s.swarm.Stats(slot.id));
-    std::printf(
-        "secured agent %d: steady RMS %.2f mm (ideal %.2f mm), leader samples %llu, latency p50 %.0f us "
-        "p99 %.0f us\n",
-        slot.id, rms * 1e3, ideal * 1e3, st["leader_samples_received"].get<unsigned long long>(),
-        st["latency_us"]["p50"].get<double>(), st["latency_us"]["p99"].get<double>());
-    EXPECT_LE(rms, 2.0 * ideal) << "agent " << slot.id;
-    EXPECT_LE(rms, 0.020) << "agent " << slot.id;
-    for (const auto& ev : st["leader_loss_events"]) {
-      EXPECT_GT(ev["t_s"].get<double>(), s.m.duration_s) << "agent " << slot.id << " lost its leader in flight";
-    }
-  }
+  ExpectMission1Formation(s.swarm, s.m, "secured");
 }
 
 /// Writes `n` hostile samples at 100 Hz on agent 0's state topic through `w`: NaN positions.
@@ -258,44 +166,10 @@ TEST(SecurePermissions, AgentCannotWriteAnotherAgentsState) {
     o.security->permissions = dds::SecurityFilesIn(Pki::Dir(), "agent0").permissions;
     EXPECT_THROW(dds::Participant{o}, dds::DdsError) << "agent 1's certificate with agent 0's permissions";
   }
-  {
-    // No access-control plugin: nothing stops this participant locally.
-    const auto f = dds::SecurityFilesIn(Pki::Dir(), "agent1");
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
-    qos.name("agent1_no_access_control");
-    auto& props = qos.properties().properties();
-    props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
-    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.identity_ca);
-    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.identity_certificate);
-    props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.private_key);
-    props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
-    fdds::DomainParticipant* p = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
-    ASSERT_NE(p, nullptr);
-    fdds::TypeSupport type(new idl::AgentStatePubSubType());
-    type.register_type(p);
-    fdds::Topic* topic = p->create_topic(dds::StateTopic(0), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    fdds::DataWriter* w = pub->create_datawriter(topic, dds::StateWriterQos(dds::Mode::kRealtime, timing));
-    ASSERT_NE(w, nullptr) << "without access control the writer is created locally";
-    std::this_thread::sleep_for(std::chrono::seconds(2));
-    for (int i = 0; i < 300; ++i) {
-      idl::AgentState st;
-      st.agent_id(0);
-      st.seq(2000000 + static_cast<std::uint32_t>(i));
-      st.mission_time_s(1e3);
-      st.position_m()[0] = NAN;
-      w->write(&st);
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    fdds::PublicationMatchedStatus pm;
-    w->get_publication_matched_status(pm);
-    EXPECT_EQ(pm.total_count, 0) << "a writer without verified permissions matched a secured reader";
-    pub->delete_datawriter(w);
-    p->delete_publisher(pub);
-    p->delete_topic(topic);
-    factory->delete_participant(p);
-  }
+  // No access-control plugin: nothing stops this participant locally, but no secured reader
+  // matches its writer.
+  EXPECT_EQ(WriteWithoutAccessControl(domain, "agent1", dds::StateTopic(0), 0, 300), 0)
+      << "a writer without verified permissions matched a secured reader";
   ASSERT_TRUE(s.watch.WaitMissionTime(s.m.AgentIds(), 6.0, 30, mid));
   for (const auto& [id, h] : s.watch.Agents()) {
     EXPECT_EQ(h.leader_non_finite + h.leader_implausible + h.leader_out_of_order + h.leader_wrong_sender, 0U)

@@ -107,6 +107,10 @@ class Participant {
   /// participant whose authentication succeeded (authorized = true) or failed.
   void OnAuthentication(std::function<void(const std::string& guid, bool authorized)> f);
   [[nodiscard]] bool secure() const { return secure_; }
+  /// The error text of a data writer (or reader) on `topic` that Fast DDS did not create; under
+  /// DDS Security it names the identity and its permissions file (the usual reason is a topic
+  /// that the permissions do not grant).
+  [[nodiscard]] std::string EndpointRefused(bool writer, const std::string& topic) const;
 
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant* raw() const { return participant_; }
   [[nodiscard]] eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
@@ -140,9 +144,11 @@ class Participant {
   int participant_id_ = -1;
   std::vector<int> skipped_ids_;
   bool have_profiles_ = false;
-  bool shm_ = true;           ///< the shared-memory transport is in use
-  bool secure_ = false;       ///< DDS Security plugins configured
-  std::string profile_text_;  ///< to know which profile names the file defines
+  bool shm_ = true;                   ///< the shared-memory transport is in use
+  bool secure_ = false;               ///< DDS Security plugins configured
+  std::string security_identity_;     ///< its identity (directory name in the PKI), for errors
+  std::string security_permissions_;  ///< its permissions file, for errors
+  std::string profile_text_;          ///< to know which profile names the file defines
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -320,7 +326,7 @@ Writer<T>::Writer(Participant& p, const std::string& topic, std::string_view pro
   auto* t = p.GetTopic<typename detail::PubSubOf<T>::type>(topic);
   writer_ = p.publisher()->create_datawriter(t, p.WriterQosFor(profile, qos), &listener_,
                                              eprosima::fastdds::dds::StatusMask::all());
-  if (writer_ == nullptr) throw DdsError("cannot create a data writer on '" + topic + "'");
+  if (writer_ == nullptr) throw DdsError(p.EndpointRefused(true, topic));
 }
 
 template <typename T>
@@ -349,7 +355,7 @@ Reader<T>::Reader(Participant& p, const std::string& topic, std::string_view pro
   auto* t = p.GetTopic<typename detail::PubSubOf<T>::type>(topic);
   reader_ = p.subscriber()->create_datareader(t, p.ReaderQosFor(profile, qos), &listener_,
                                               eprosima::fastdds::dds::StatusMask::all());
-  if (reader_ == nullptr) throw DdsError("cannot create a data reader on '" + topic + "'");
+  if (reader_ == nullptr) throw DdsError(p.EndpointRefused(false, topic));
 }
 
 template <typename T>

@@ -1,0 +1,136 @@
+// DDS Security with agent hosts (docs/security.md "Host identities", docs/agents.md "Agent
+// hosts"): a host identity made by make_pki.sh --host host0=0-1 flies a secured mission with
+// a standalone agent; it cannot write the state of an agent it does not grant; a secured host
+// of several agents must name its identity. Domains 87-89 (test_security.cpp: 80-86).
+#include <gtest/gtest.h>
+
+#include "security_harness.hpp"
+
+namespace swarm::test {
+namespace {
+
+// (a) A host of agents 0 and 1 under the host identity host0 and a standalone agent 2 under
+// agent2 fly mission 1 secured with the bounds of SecureSwarm.PaperMission1FliesWithSecurityOn:
+// the leader's state reaches follower 1 inside the host's participant and follower 2 across
+// processes, both through the access-controlled, encrypted state topic.
+TEST(SecureHosts, HostIdentityFliesMission1WithAStandaloneAgent) {
+  const int domain = 87;
+  const std::string file = Src("missions/paper_mission1.json");
+  const core::Mission m = LoadMission(file);
+  Swarm swarm(domain, TestDir("secure_host_mission1"));
+  Watcher watch(domain, "", SecureOptions("server"));
+  swarm.StartHost({0, 1}, SecureArgs("host0"));
+  swarm.StartAgent(2, SecureArgs());
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 3; }, 40))
+      << "the secured host and agent did not announce to the secured watcher; " << Seen(watch);
+  const auto mid = swarm.StartMission(file, 2, SecureArgs());
+  ASSERT_TRUE(watch.WaitMissionTime(m.AgentIds(), m.duration_s + 0.3, m.duration_s + 40, mid))
+      << "the secured mission did not run to its end; " << Seen(watch);
+  for (const auto& [id, h] : watch.Agents()) EXPECT_EQ(h.mission_id, mid) << "agent " << id;
+  const auto shm = swarm.ShmFiles();
+  EXPECT_GE(swarm.StopAll(5.0), 0.0) << "a process had to be killed";
+  for (const auto& [id, rc] : swarm.exit_codes()) EXPECT_EQ(rc, 0) << (id == 0 ? "the host" : "agent 2");
+  for (const auto& f : LeftoverShm(shm)) ADD_FAILURE() << "left behind: " << f;
+  ExpectMission1Formation(swarm, m, "secured host");
+}
+
+// (b) host0 grants agents 0 and 1. Started with --ids 0-2 the host cannot create agent 2's
+// state writer: Fast DDS's access control refuses it locally, and the host stops at its start
+// (exit code 1) with an error naming the topic and the identity, rather than flying without
+// agent 2. No secured subscriber of swarm/agent/2/state receives anything or matches any writer,
+// neither from that host, nor from host0's certificate with the access-control plugin left out
+// (the subscriber checks the writer's signed permissions). Positive controls: the same host with
+// --ids 0-1 runs and its agent 0's state is received; agent 2's own identity writes
+// swarm/agent/2/state and the same subscriber receives it.
+TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
+  const int domain = 88;
+  const std::string dir = TestDir("secure_host_refused");
+  auto ro = SecureOptions("server");
+  ro.domain_id = domain;
+  ro.name = "state_reader";
+  dds::Participant reader(ro);
+  const dds::StateTiming timing{};  // the agents' defaults: QoS that would match theirs
+  Counting<idl::AgentState> s2(reader, dds::StateTopic(2), dds::StateReaderQos(dds::Mode::kRealtime, timing));
+  Counting<idl::AgentState> s0(reader, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
+  Swarm swarm(domain, dir);
+
+  {
+    Proc& host = swarm.StartHost({0, 1, 2}, SecureArgs("host0"));
+    EXPECT_EQ(host.Wait(30), 1) << "a host whose identity does not grant one of its agents should not start";
+    const std::string log = ReadText(dir + "/host0.log");
+    EXPECT_NE(log.find("swarm_agent --ids 0,1,2: cannot create a data writer on 'swarm/agent/2/state'"),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find("identity 'host0' may not publish it"), std::string::npos) << log;
+    EXPECT_NE(log.find("host0/permissions.p7s"), std::string::npos) << log;
+  }
+  EXPECT_EQ(s2.n.load(), 0) << "a subscriber received agent 2's state from host0";
+  EXPECT_EQ(s2.r->matched(), 0);
+
+  {
+    // The same check in this process: host0's identity may write agents 0's and 1's state,
+    // not agent 2's.
+    auto o = SecureOptions("host0");
+    o.domain_id = domain;
+    o.name = "host0_in_test";
+    dds::Participant p(o);
+    try {
+      dds::Writer<idl::AgentState> w(p, dds::StateTopic(2), "", dds::StateWriterQos(dds::Mode::kRealtime, timing));
+      ADD_FAILURE() << "host0's identity created a writer on agent 2's state";
+    } catch (const dds::DdsError& e) {
+      EXPECT_NE(std::string(e.what()).find("'swarm/agent/2/state'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("'host0'"), std::string::npos) << e.what();
+    }
+    for (int id : {0, 1}) {
+      EXPECT_NO_THROW(
+          dds::Writer<idl::AgentState>(p, dds::StateTopic(id), "", dds::StateWriterQos(dds::Mode::kRealtime, timing)))
+          << "host0 may write agent " << id << "'s state";
+    }
+  }
+  // A modified binary: host0's certificate without the access-control plugin.
+  EXPECT_EQ(WriteWithoutAccessControl(domain, "host0", dds::StateTopic(2), 2, 300), 0)
+      << "a writer without a grant matched the secured subscriber of agent 2's state";
+  EXPECT_EQ(s2.n.load(), 0) << "a subscriber received agent 2's state from host0's certificate";
+
+  // Positive controls.
+  swarm.StartHost({0, 1}, SecureArgs("host0"));
+  auto wait_for = [](const std::atomic<int>& n, int at_least, double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (n.load() < at_least && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return n.load() >= at_least;
+  };
+  EXPECT_TRUE(wait_for(s0.n, 50, 30)) << "the host of 0-1 under host0 did not deliver agent 0's state: " << s0.n.load()
+                                      << " samples; see " << dir << "/host0.log";
+  {
+    auto o = SecureOptions("agent2");
+    o.domain_id = domain;
+    o.name = "agent2_in_test";
+    dds::Participant p(o);
+    dds::Writer<idl::AgentState> w(p, dds::StateTopic(2), "", dds::StateWriterQos(dds::Mode::kRealtime, timing));
+    for (int i = 0; i < 500 && s2.n.load() < 20; ++i) {
+      idl::AgentState st;
+      st.agent_id(2);
+      st.seq(static_cast<std::uint32_t>(i));
+      w.Write(st);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_GE(s2.n.load(), 20) << "positive control: agent 2's identity reaches the subscriber of its state";
+  }
+  EXPECT_GE(swarm.StopAll(5.0), 0.0);
+  EXPECT_EQ(swarm.exit_codes().at(0), 0);
+}
+
+// (c) A secured host of several agents must name its identity: there is no agent<N> that
+// would be right for all of them. A CLI error (exit code 2) before any DDS entity.
+TEST(SecureHosts, HostWithoutSecurityIdentityIsACliError) {
+  const std::string dir = TestDir("secure_host_cli");
+  Proc p({Bin("swarm_agent"), "--ids", "0-1", "--domain", "89", "--security-dir", Pki::Dir()}, dir + "/host.log");
+  EXPECT_EQ(p.Wait(20), 2);
+  const std::string log = ReadText(dir + "/host.log");
+  EXPECT_NE(log.find("needs --security-identity"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace swarm::test
