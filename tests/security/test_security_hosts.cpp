@@ -63,6 +63,7 @@ TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
         << log;
     EXPECT_NE(log.find("identity 'host0' may not publish it"), std::string::npos) << log;
     EXPECT_NE(log.find("host0/permissions.p7s"), std::string::npos) << log;
+    std::ofstream(dir + "/host0_refused.log") << log;  // host0.log is the next host's
   }
   EXPECT_EQ(s2.n.load(), 0) << "a subscriber received agent 2's state from host0";
   EXPECT_EQ(s2.r->matched(), 0);
