@@ -1,7 +1,8 @@
 // DDS Security with agent hosts (docs/security.md "Host identities", docs/agents.md "Agent
 // hosts"): a host identity made by make_pki.sh --host host0=0-1 flies a secured mission with
 // a standalone agent; it cannot write the state of an agent it does not grant; a secured host
-// of several agents must name its identity. Domains 87-89 (test_security.cpp: 80-86).
+// of several agents must name its identity; make_pki.sh's --host grants and argument checks.
+// Domains 87-89 (test_security.cpp: 80-86).
 #include <gtest/gtest.h>
 
 #include "security_harness.hpp"
@@ -131,6 +132,55 @@ TEST(SecureHosts, HostWithoutSecurityIdentityIsACliError) {
   EXPECT_EQ(p.Wait(20), 2);
   const std::string log = ReadText(dir + "/host.log");
   EXPECT_NE(log.find("needs --security-identity"), std::string::npos) << log;
+}
+
+// make_pki.sh --host: the grant is each state topic of IDS plus what every agent has (the
+// subscriptions exactly agent<N>'s), running it again changes nothing, and bad names and ids
+// are refused with exit code 2 and a message. No DDS.
+TEST(MakePkiHosts, HostGrantsAndBadArguments) {
+  const std::string dir = TestDir("make_pki_hosts");
+  auto run = [&](const std::vector<std::string>& args, const std::string& log) {
+    std::vector<std::string> argv = {"/bin/bash", Src("scripts/make_pki.sh"), dir + "/pki"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    Proc p(argv, dir + "/" + log);
+    return p.Wait(120);
+  };
+  ASSERT_EQ(run({"--agents", "0", "--host", "h1=3,5-6"}, "ok.log"), 0) << ReadText(dir + "/ok.log");
+  const std::string host = ReadText(dir + "/pki/h1/permissions.xml");
+  const std::string agent = ReadText(dir + "/pki/agent0/permissions.xml");
+  EXPECT_NE(
+      host.find("<publish>\n          <topics><topic>swarm/agent/3/state</topic><topic>swarm/agent/5/state</topic>"
+                "<topic>swarm/agent/6/state</topic><topic>swarm/announce</topic><topic>swarm/clock_ack</topic>"
+                "</topics>\n        </publish>"),
+      std::string::npos)
+      << host;
+  EXPECT_NE(host.find("<subject_name>CN=h1,O=quadswarm</subject_name>"), std::string::npos) << host;
+  auto subscribe = [](const std::string& doc) { return doc.substr(doc.find("<subscribe>")); };
+  EXPECT_EQ(subscribe(host).substr(0, subscribe(host).find("</subscribe>")),
+            subscribe(agent).substr(0, subscribe(agent).find("</subscribe>")));
+  const std::string cert = ReadText(dir + "/pki/h1/cert.pem"), signed_doc = ReadText(dir + "/pki/h1/permissions.p7s");
+  ASSERT_EQ(run({"--agents", "0", "--host", "h1=3,5-6"}, "again.log"), 0);
+  EXPECT_EQ(ReadText(dir + "/pki/h1/cert.pem"), cert) << "idempotent: the certificate is kept";
+  EXPECT_EQ(ReadText(dir + "/pki/h1/permissions.p7s"), signed_doc) << "idempotent: the signed permissions are kept";
+  EXPECT_EQ(ReadText(dir + "/again.log").find("signed"), std::string::npos) << ReadText(dir + "/again.log");
+
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"--host", "agent3=1"}, "clashes with the agent identities"},
+      {{"--host", "server=1"}, "clashes with the fixed name 'server'"},
+      {{"--host", "ctl=1"}, "clashes with the fixed name 'ctl'"},
+      {{"--host", "extra_ca=1"}, "clashes with the fixed name 'extra_ca'"},
+      {{"--host", "0h=1"}, "bad --host name '0h'"},
+      {{"--host", "h1"}, "expected NAME=IDS"},
+      {{"--host", "h1=3-1"}, "bad range '3-1' in --host h1"},
+      {{"--host", "h1=70000"}, "out of range 0..65535 in --host h1"},
+      {{"--host", "h1=x"}, "bad --host h1 'x'"},
+      {{"--host", "h1=1", "--host", "h1=2"}, "--host 'h1' given twice"},
+  };
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    const std::string log = "bad" + std::to_string(i) + ".log";
+    EXPECT_EQ(run(bad[i].first, log), 2) << bad[i].second;
+    EXPECT_NE(ReadText(dir + "/" + log).find(bad[i].second), std::string::npos) << ReadText(dir + "/" + log);
+  }
 }
 
 }  // namespace
