@@ -40,9 +40,9 @@ TEST(SecureHosts, HostIdentityFliesMission1WithAStandaloneAgent) {
 // (exit code 1) with an error naming the topic and the identity, rather than flying without
 // agent 2. No secured subscriber of swarm/agent/2/state receives anything or matches any writer,
 // neither from that host, nor from host0's certificate with the access-control plugin left out
-// (the subscriber checks the writer's signed permissions). Positive controls: the same host with
-// --ids 0-1 runs and its agent 0's state is received; agent 2's own identity writes
-// swarm/agent/2/state and the same subscriber receives it.
+// (the subscriber checks the writer's signed permissions). Positive controls, before that last
+// check: the same host with --ids 0-1 runs and its agent 0's state is received; agent 2's own
+// identity writes swarm/agent/2/state and the same subscriber receives it.
 TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
   const int domain = 88;
   const std::string dir = TestDir("secure_host_refused");
@@ -89,12 +89,8 @@ TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
           << "host0 may write agent " << id << "'s state";
     }
   }
-  // A modified binary: host0's certificate without the access-control plugin.
-  EXPECT_EQ(WriteWithoutAccessControl(domain, "host0", dds::StateTopic(2), 2, 300), 0)
-      << "a writer without a grant matched the secured subscriber of agent 2's state";
-  EXPECT_EQ(s2.n.load(), 0) << "a subscriber received agent 2's state from host0's certificate";
-
-  // Positive controls.
+  // Positive controls (before the modified binary below: they show that this subscriber
+  // matches and receives what is granted).
   swarm.StartHost({0, 1}, SecureArgs("host0"));
   auto wait_for = [](const std::atomic<int>& n, int at_least, double timeout_s) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
@@ -120,6 +116,12 @@ TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
     }
     EXPECT_GE(s2.n.load(), 20) << "positive control: agent 2's identity reaches the subscriber of its state";
   }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int granted = s2.n.load();
+  // A modified binary: host0's certificate without the access-control plugin.
+  EXPECT_EQ(WriteWithoutAccessControl(domain, "host0", dds::StateTopic(2), 2, 300), 0)
+      << "a writer without a grant matched the secured subscriber of agent 2's state";
+  EXPECT_EQ(s2.n.load(), granted) << "a subscriber received agent 2's state from host0's certificate";
   EXPECT_GE(swarm.StopAll(5.0), 0.0);
   EXPECT_EQ(swarm.exit_codes().at(0), 0);
 }
