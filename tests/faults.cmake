@@ -1,7 +1,7 @@
 # Fault tests (label `faults`; issue "Fault tolerance and security"). The multi-process ones
 # also carry `integration`, so scripts/test.sh runs them in its serial pass.
 #   test_kill_matrix: kill -9 of a follower, the leader and the server in each mission phase
-#                     (DDS domains 30-38, one per case).
+#                     (DDS domains 30-38, one per case), and of an agent host (39).
 #   netimpair_*:      loss, delay with jitter and a healing partition in network namespaces,
 #                     through swarm_netimpair (a user-space switch: this kernel has no sch_netem).
 add_executable(swarm_netimpair netimpair/netimpair.cpp)
@@ -31,6 +31,10 @@ if(TARGET swarm::server_http AND TARGET swarm::dds)
       set_tests_properties(KillMatrix.${case} PROPERTIES LABELS "integration;faults" TIMEOUT 150 RUN_SERIAL TRUE)
     endforeach()
   endforeach()
+  # The agent-host row: a host of the leader and follower 1, killed steady.
+  add_test(NAME KillMatrix.HostKilledSteady
+           COMMAND test_kill_matrix --gtest_filter=Faults/KillMatrix.SurvivorsCopeAndTheVictimRejoins/HostKilledSteady)
+  set_tests_properties(KillMatrix.HostKilledSteady PROPERTIES LABELS "integration;faults" TIMEOUT 150 RUN_SERIAL TRUE)
 endif()
 
 # Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise). The bound

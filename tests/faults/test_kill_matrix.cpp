@@ -3,7 +3,10 @@
 // mission 1 shortened to 26 s, on_leader_loss promote) on their own DDS domain (30-38, one per
 // case). One process -- a follower (2), the leader (0) or the server -- is killed with SIGKILL
 // in one mission phase -- before the start (after dispatch, about 2.5 s before mission time
-// 0), converging (t = 2 s) or steady (t = 8 s) -- and restarted 1.5 s later. Checked:
+// 0), converging (t = 2 s) or steady (t = 8 s) -- and restarted 1.5 s later. One more row kills
+// an agent host (docs/agents.md "Agent hosts"): the leader and follower 1 in one process
+// (--ids 0,1), followers 2 and 3 standalone (a third slot behind the leader), killed steady on
+// domain 39; promotion must skip the host's follower 1, so 2 leads and 3 re-slots on it. Checked:
 //   * the survivors: no leader loss when the leader lives; the policy (promotion of agent 1,
 //     agent 2 re-slotted on it) when it was killed in flight; every follower back within
 //     5 cm of its slot (against its actual leader's recorded state) at the end;
@@ -17,7 +20,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 #include <vector>
 
@@ -32,10 +37,22 @@ namespace at = swarm::test;
 namespace st = swarm::servertest;
 using nlohmann::json;
 
-enum class Victim { kFollower, kLeader, kServer };
+enum class Victim { kFollower, kLeader, kServer, kHost };
 enum class Phase { kBeforeStart, kConverging, kSteady };
 
-const char* Name(Victim v) { return v == Victim::kFollower ? "Follower" : v == Victim::kLeader ? "Leader" : "Server"; }
+const char* Name(Victim v) {
+  switch (v) {
+    case Victim::kFollower:
+      return "Follower";
+    case Victim::kLeader:
+      return "Leader";
+    case Victim::kServer:
+      return "Server";
+    case Victim::kHost:
+      return "Host";
+  }
+  return "?";
+}
 const char* Name(Phase p) {
   return p == Phase::kBeforeStart ? "BeforeStart" : p == Phase::kConverging ? "Converging" : "Steady";
 }
@@ -148,6 +165,9 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   mj["duration_s"] = kDuration_s;
   mj["steady_from_s"] = 15.0;
   mj["on_leader_loss"] = "promote";
+  const bool host_case = c.victim == Victim::kHost;
+  if (host_case) mj["formation"]["slots"].push_back({{"id", 3}, {"distance_m", 2.0}, {"angle_rad", M_PI}});
+  const std::vector<int> ids = host_case ? std::vector<int>{0, 1, 2, 3} : std::vector<int>{0, 1, 2};
   const core::Mission mission = core::ParseMissionText(mj.dump());
 
   st::Server server(dir, c.domain, {"--start-delay-s", std::to_string(kStartDelay_s), "--recover-timeout-s", "10"});
@@ -158,18 +178,32 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   auto stats = [&](int id, int run) {
     return dir + "/agent" + std::to_string(id) + "_" + std::to_string(run) + ".json";
   };
+  // One process per agent, keyed by its (first) id; in the host case agent 0's process hosts 1.
   auto start_agent = [&](int id, int run) {
     const std::string n = std::to_string(id) + "_" + std::to_string(run);
-    std::vector<std::string> argv{
-        at::Bin("swarm_agent"), "--id",    std::to_string(id), "--domain", std::to_string(c.domain),
-        "--announce-period-s",  "0.2",     "--rt-priority",    "10",       "--record",
-        record(id, run),        "--stats", stats(id, run)};
+    const bool host = host_case && id == 0;
+    const std::string per_agent = dir + "/agent{id}_" + std::to_string(run);
+    std::vector<std::string> argv{at::Bin("swarm_agent"),
+                                  host ? "--ids" : "--id",
+                                  host ? "0,1" : std::to_string(id),
+                                  "--domain",
+                                  std::to_string(c.domain),
+                                  "--announce-period-s",
+                                  "0.2",
+                                  "--rt-priority",
+                                  "10",
+                                  "--record",
+                                  host ? per_agent + ".csv" : record(id, run),
+                                  "--stats",
+                                  host ? per_agent + ".json" : stats(id, run)};
     for (const auto& a : AgentArgs()) argv.push_back(a);
     agents[id] = std::make_unique<at::Proc>(argv, dir + "/agent" + n + ".log");
   };
-  for (int id : {0, 1, 2}) start_agent(id, 0);
+  for (int id : ids) {
+    if (!(host_case && id == 1)) start_agent(id, 0);
+  }
   at::Watcher watch(c.domain);
-  ASSERT_TRUE(st::WaitAgentsAlive(server, {0, 1, 2}, 30.0)) << "the server does not see the agents";
+  ASSERT_TRUE(st::WaitAgentsAlive(server, ids, 30.0)) << "the server does not see the agents";
 
   auto http = server.Client();
   const st::Reply sub = st::PostJson(*http, "/api/v1/missions", mj.dump());
@@ -177,12 +211,11 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   const std::string mid = sub.body["id"];
   // Dispatched: every agent holds the DDS mission.
   ASSERT_TRUE(watch.WaitFor(
-      [](const auto& a) {
-        if (a.size() < 3) return false;
-        for (int id : {0, 1, 2}) {
-          if (!a.count(id) || a.at(id).mission_id == 0) return false;
+      [&](const auto& a) {
+        for (int id : ids) {
+          if (!a.count(id) || a.at(id).mission_id == 0 || a.at(id).mission_id != a.at(0).mission_id) return false;
         }
-        return a.at(0).mission_id == a.at(1).mission_id && a.at(0).mission_id == a.at(2).mission_id;
+        return true;
       },
       20.0))
       << "the mission did not reach every agent";
@@ -192,7 +225,8 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   ASSERT_TRUE(watch.WaitFor(
       [&](const auto& a) { return a.count(1) && a.at(1).mission_id == dds_mid && a.at(1).mission_time_s >= t_kill; },
       30.0));
-  const int victim_id = c.victim == Victim::kFollower ? 2 : c.victim == Victim::kLeader ? 0 : -1;
+  // The victim process, by its first agent id (the host's is 0).
+  const int victim_id = c.victim == Victim::kFollower ? 2 : c.victim == Victim::kServer ? -1 : 0;
   const std::string log_path = dir + "/data/logs/" + mid + ".swarmlog";
   st::FlightLogSummary crash;
   double t_seen = -1e9;
@@ -238,7 +272,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
         15.0))
         << "the restarted agent (pid " << restarted_pid
         << ") did not announce the mission within 15 s (transient-local, served by the server)";
-    EXPECT_TRUE(st::WaitAgentsAlive(server, {0, 1, 2}, 15.0)) << "the server does not see the restarted agent";
+    EXPECT_TRUE(st::WaitAgentsAlive(server, ids, 15.0)) << "the server does not see the restarted agent";
   }
 
   // To the end of the mission; then the server's verdict.
@@ -264,20 +298,31 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   }
   // The flight log: every agent's samples, up to the end.
   st::FlightLogSummary fin = st::SummarizeFlightLog(log_path);
-  std::printf("server log: %zu samples (agent 0: %zu, 1: %zu, 2: %zu) up to t = %.2f s\n", fin.states, fin.per_agent[0],
-              fin.per_agent[1], fin.per_agent[2], fin.t_max);
+  std::printf("server log: %zu samples up to t = %.2f s;", fin.states, fin.t_max);
+  for (int id : ids) std::printf(" agent %d: %zu", id, fin.per_agent[id]);
+  std::printf("\n");
   EXPECT_FALSE(fin.truncated);
   EXPECT_GE(fin.t_max, kDuration_s - 1.0);
-  for (int id : {0, 1, 2}) EXPECT_GT(fin.per_agent[id], 500U) << "agent " << id;
+  for (int id : ids) EXPECT_GT(fin.per_agent[id], 500U) << "agent " << id;
   if (c.victim == Victim::kServer) {
     EXPECT_GE(fin.states + 3, crash.states) << "samples recorded before the crash are gone";
   }
 
-  // The agents' own view.
+  // The agents' own view. Killed: the victim process's agents; promoted: the first follower
+  // by rank that was not killed with the leader.
+  const std::vector<int> killed = host_case                       ? std::vector<int>{0, 1}
+                                  : c.victim == Victim::kFollower ? std::vector<int>{2}
+                                  : c.victim == Victim::kLeader   ? std::vector<int>{0}
+                                                                  : std::vector<int>{};
+  auto was_killed = [&](int id) { return std::find(killed.begin(), killed.end(), id) != killed.end(); };
   auto stat = [&](int id, int run) { return at::ReadJson(stats(id, run)); };
-  const bool promoted = c.victim == Victim::kLeader && c.phase != Phase::kBeforeStart;
-  for (int id : {1, 2}) {
-    if (id == victim_id) continue;
+  const bool promoted = (c.victim == Victim::kLeader || host_case) && c.phase != Phase::kBeforeStart;
+  const int new_leader = !promoted ? 0 : host_case ? 2 : 1;
+  std::vector<int> survivors;  // followers that were not killed
+  for (int id : ids) {
+    if (id != 0 && !was_killed(id)) survivors.push_back(id);
+  }
+  for (int id : survivors) {
     const json s = stat(id, 0);
     // Losses in flight: at the end of the mission the leader stops publishing first.
     int in_flight = 0;
@@ -290,24 +335,22 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
                 s["role"].get<std::string>().c_str(), s["leader_id"].get<int>());
     if (promoted) {
       EXPECT_GE(in_flight, 1) << "agent " << id << " missed the leader's death";
+      if (id == new_leader) {
+        EXPECT_EQ(s["role"], "leader") << "agent " << id << " was not promoted";
+      } else {
+        EXPECT_EQ(s["leader_id"], new_leader) << "agent " << id << " did not re-slot on the new leader";
+      }
     } else {
       EXPECT_EQ(in_flight, 0) << "agent " << id << " declared a live leader lost";
     }
   }
-  if (promoted) {
-    EXPECT_EQ(stat(1, 0)["role"], "leader");
-    EXPECT_EQ(stat(2, 0)["leader_id"], 1);
-  }
 
   // Formation at the end, against the actual leader's record.
-  const core::SlotSpec* s1 = mission.SlotOf(1);
-  const core::SlotSpec* s2 = mission.SlotOf(2);
-  auto rows = [&](int id) {
-    auto r = MissionRows(record(id, 0), dds_mid);
-    if (id == victim_id) r = Concat(r, MissionRows(record(id, 1), dds_mid));
-    return r;
-  };
-  const auto L0 = rows(0), R1 = rows(1), R2 = rows(2);
+  std::map<int, std::vector<dds::RecordRow>> rows;
+  for (int id : ids) {
+    rows[id] = MissionRows(record(id, 0), dds_mid);
+    if (was_killed(id)) rows[id] = Concat(rows[id], MissionRows(record(id, 1), dds_mid));
+  }
   struct Check {
     int id;
     const std::vector<dds::RecordRow>* leader;
@@ -315,20 +358,24 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     double dz;
   };
   std::vector<Check> checks;
-  if (promoted) {
-    checks.push_back({2, &R1, s2->offset_m - s1->offset_m, s2->dz_m - s1->dz_m});
-  } else {
-    checks.push_back({1, &L0, s1->offset_m, s1->dz_m});
-    checks.push_back({2, &L0, s2->offset_m, s2->dz_m});
+  for (int id : ids) {
+    if (id == 0 || id == new_leader || (promoted && was_killed(id))) continue;
+    const core::SlotSpec* s = mission.SlotOf(id);
+    if (promoted) {
+      const core::SlotSpec* l = mission.SlotOf(new_leader);
+      checks.push_back({id, &rows[new_leader], s->offset_m - l->offset_m, s->dz_m - l->dz_m});
+    } else {
+      checks.push_back({id, &rows[0], s->offset_m, s->dz_m});
+    }
   }
   for (const Check& k : checks) {
-    const auto& F = k.id == 1 ? R1 : R2;
+    const auto& F = rows[k.id];
     const auto all = at::FormationErrors(F, *k.leader, k.offset, k.dz);
     const auto end = at::FormationErrors(F, *k.leader, k.offset, k.dz, kEndFrom_s, kEndTo_s);
     const double settled = SettledFrom(all, kSlotBound_m);
     std::printf("agent %d: end error max %.1f mm, RMS %.1f mm (%zu samples); within 5 cm from t = %.2f s\n", k.id,
                 at::MaxOf(end) * 1e3, at::Rms(end) * 1e3, end.size(), settled);
-    if (end.size() <= 200U && k.id == victim_id) {
+    if (end.size() <= 200U && was_killed(k.id)) {
       // Seen in sessions 4 and 5 (fresh-clone CI, FollowerKilledSteady, passed on the rerun):
       // the restarted follower had no sample of the mission at the end. Its log is printed
       // below with the others'.
@@ -339,18 +386,24 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";
   }
   if (promoted) {
-    // The restarted ex-leader (docs/reliability.md "A restarted ex-leader").
-    const json s0 = stat(0, 1);
-    const auto E = MissionRows(record(0, 1), dds_mid);
-    double dmin = 1e9;
-    for (const auto& r : E) {
-      const auto l = at::LeaderAt(R1, r.s.t_s);
-      if (l) dmin = std::min(dmin, (r.s.p_W - l->p_W).norm());
+    // The restarted ex-leader (docs/reliability.md "A restarted ex-leader") and, in the host
+    // case, its restarted co-hosted follower.
+    for (int id : killed) {
+      const json s = stat(id, 1);
+      const auto E = MissionRows(record(id, 1), dds_mid);
+      double dmin = 1e9;
+      for (const auto& r : E) {
+        const auto l = at::LeaderAt(rows[new_leader], r.s.t_s);
+        if (l) dmin = std::min(dmin, (r.s.p_W - l->p_W).norm());
+      }
+      std::printf(
+          "restarted agent %d: role %s, status %s, leader %d, %zu samples, closest approach to the new "
+          "leader %.2f m\n",
+          id, s["role"].get<std::string>().c_str(), s["status"].get<std::string>().c_str(), s["leader_id"].get<int>(),
+          E.size(), dmin);
     }
-    std::printf("restarted ex-leader: role %s, status %s, %zu samples, closest approach to the new leader %.2f m\n",
-                s0["role"].get<std::string>().c_str(), s0["status"].get<std::string>().c_str(), E.size(), dmin);
-    // It joined late as the mission's leader while agent 1 led: it must not lead too.
-    EXPECT_EQ(s0["status"], "hovering") << "the restarted ex-leader flew as a second leader";
+    // It joined late as the mission's leader while another agent led: it must not lead too.
+    EXPECT_EQ(stat(0, 1)["status"], "hovering") << "the restarted ex-leader flew as a second leader";
   }
 }
 
@@ -360,7 +413,7 @@ INSTANTIATE_TEST_SUITE_P(
                     Case{Victim::kFollower, Phase::kSteady, 32}, Case{Victim::kLeader, Phase::kBeforeStart, 33},
                     Case{Victim::kLeader, Phase::kConverging, 34}, Case{Victim::kLeader, Phase::kSteady, 35},
                     Case{Victim::kServer, Phase::kBeforeStart, 36}, Case{Victim::kServer, Phase::kConverging, 37},
-                    Case{Victim::kServer, Phase::kSteady, 38}),
+                    Case{Victim::kServer, Phase::kSteady, 38}, Case{Victim::kHost, Phase::kSteady, 39}),
     CaseName);
 
 }  // namespace
