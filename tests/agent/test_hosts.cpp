@@ -1,6 +1,7 @@
 // Agent hosts (docs/agents.md "Agent hosts"): one swarm_agent process flying several agents
 // interoperates with standalone agents both ways, and a killed host loses all of its agents
-// at once, the survivors' promotion skipping every one of them. Domains 57, 60, 68 and 72.
+// at once, the survivors' promotion skipping every one of them; a host started after its
+// mission began joins it late, every agent in its slot. Domains 57, 60, 68, 72 and 73.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -114,6 +115,52 @@ TEST(AgentHosts, AKilledHostLosesAllItsAgentsAndPromotionSkipsThem) {
     }
   }
   EXPECT_EQ(ReadJson(swarm.Stats(2))["role"], "leader");
+}
+
+TEST(AgentHosts, AHostStartedLateJoinsTheMissionWithAllItsAgents) {
+  // Paper mission 3: the leader and follower 1 fly from the start; a host of followers 2-4 is
+  // started at t = 5 s, gets the mission from the transient-local topic, and every one of its
+  // agents flies from where it joined into its slot.
+  const int domain = 73;
+  Swarm swarm(domain, TestDir("hosts_late"));
+  Watcher watch(domain);
+  const std::string file = Src("missions/paper_mission3.json");
+  const core::Mission m = core::ParseMissionText(ReadText(file));
+  swarm.StartAgent(0);
+  swarm.StartAgent(1);
+  ASSERT_TRUE(watch.WaitFor([](const auto& a) { return a.size() >= 2; }, 30));
+  const auto mid = swarm.StartMission(file, 1);
+  ASSERT_TRUE(watch.WaitMissionTime({0, 1}, 5.0, 40, mid));
+  const int host_pid = swarm.StartHost({2, 3, 4}).pid();
+  ASSERT_TRUE(watch.WaitFor(
+      [&](const auto& a) {
+        for (int id : {2, 3, 4}) {
+          if (!a.count(id) || a.at(id).pid != host_pid || a.at(id).mission_id != mid) return false;
+        }
+        return true;
+      },
+      30))
+      << "the late host's agents did not get the mission (transient-local)";
+  ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2, 3, 4}, m.duration_s + 0.3, 60, mid)) << "mission did not run to its end";
+  swarm.StopAll(5.0);
+  const auto L = dds::ReadRecord(swarm.Record(0));
+  for (int id : {2, 3, 4}) {
+    std::vector<dds::RecordRow> F;  // the mission's samples (before it, the agent idled)
+    for (const auto& row : dds::ReadRecord(swarm.Record(id))) {
+      if (row.mission_id == mid) F.push_back(row);
+    }
+    ASSERT_FALSE(F.empty()) << "agent " << id;
+    EXPECT_GE(F.front().s.t_s, 4.9) << "agent " << id << " flew from mission time 0?";
+    const core::SlotSpec* slot = m.SlotOf(id);
+    const auto end = FormationErrors(F, L, slot->offset_m, slot->dz_m, m.duration_s - 5.0, m.duration_s);
+    ASSERT_GT(end.size(), 100U) << "agent " << id;
+    std::printf("late hosted agent %d: first sample t = %.2f s, end error max %.1f mm\n", id, F.front().s.t_s,
+                MaxOf(end) * 1e3);
+    EXPECT_LT(MaxOf(end), 0.05) << "agent " << id << " did not converge to its slot";
+    for (const auto& ev : ReadJson(swarm.Stats(id))["leader_loss_events"]) {
+      EXPECT_GT(ev["t_s"].get<double>(), m.duration_s) << "agent " << id << " lost its leader in flight";
+    }
+  }
 }
 
 }  // namespace
