@@ -17,6 +17,7 @@ add_library(swarm_core STATIC
   src/mission_events.cpp
   src/formation_change.cpp
   src/formation.cpp
+  src/mission_frame.cpp
   src/formation_presets.cpp
   src/spatial_hash.cpp
   src/leader_estimator.cpp

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "swarm/core/mission_frame.hpp"
+
 namespace swarm::core {
 
 std::string_view ToString(AgentRole r) {
@@ -298,22 +300,11 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
 }
 
 TrajectoryPoint AgentCore::ReferenceAt(double t_s) const {
-  if (!mission_) return {};
-  const double T = mission_->duration_s;
-  TrajectoryPoint tp = traj_.Sample(std::min(t_s, T));
-  if (t_s >= T) {  // held at the end point: no motion, no turning
-    tp.v_W.setZero();
-    tp.a_W.setZero();
-    tp.yaw_rate_rad_s = 0.0;
-    tp.yaw_accel_rad_s2 = 0.0;
-  }
-  return tp;
+  return mission_ ? MissionReferenceAt(*mission_, traj_, t_s) : TrajectoryPoint{};
 }
 
 FrameYaw AgentCore::FormationFrameAt(const LeaderEstimate& leader, double t_s) const {
-  const FormationFrame frame = mission_ ? mission_->formation_frame : FormationFrame::kLeader;
-  if (frame == FormationFrame::kReference) return FrameYawOf(frame, leader, ReferenceAt(t_s));
-  return FrameYawOf(frame, leader, {});
+  return mission_ ? MissionFrameYaw(*mission_, traj_, leader, t_s) : FrameYawOf(FormationFrame::kLeader, leader, {});
 }
 
 const AgentSample& AgentCore::Step(const AgentSample* leader) {

@@ -5,6 +5,7 @@
 
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
+#include "swarm/core/mission_frame.hpp"
 
 namespace swarm::server {
 
@@ -23,7 +24,7 @@ bool Finite(const core::AgentSample& s) {
 }  // namespace
 
 FormationMetrics::FormationMetrics(const core::Mission& mission, double horizon_s)
-    : mission_(mission), horizon_s_(horizon_s) {
+    : mission_(mission), traj_(mission_.trajectory), horizon_s_(horizon_s) {
   const std::vector<int> ids = mission_.AgentIds();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     Agent a;
@@ -113,7 +114,8 @@ void FormationMetrics::Drain(Agent& f, bool force, std::vector<ProcessedSample>&
     ProcessedSample p{w, w.error_m, false, f.waiting.front().second};
     if (est) {
       const core::Vec3 off = f.schedule.At(t).offset_m;  // the moving slot during an event
-      const core::SlotKinematics slot = core::SlotOf(*est, core::Vec2(off.x(), off.y()), off.z());
+      const core::FrameYaw frame = core::MissionFrameYaw(mission_, traj_, *est, t);
+      const core::SlotKinematics slot = core::SlotOf(*est, frame, core::Vec2(off.x(), off.y()), off.z());
       p.error_m = w.p_W - slot.p_W;
       p.against_leader = true;
     }

@@ -34,6 +34,7 @@
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/mission_frame.hpp"
 #include "swarm/core/trajectory.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/participant.hpp"
@@ -222,8 +223,7 @@ inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow
     if (r.s.t_s < t_from || r.s.t_s > t_to) continue;
     const auto e = LeaderAt(L, r.s.t_s);
     if (!e) continue;
-    const core::TrajectoryPoint ref = traj.Sample(std::min(r.s.t_s, m.duration_s));
-    const core::FrameYaw frame = core::FrameYawOf(m.formation_frame, *e, ref);
+    const core::FrameYaw frame = core::MissionFrameYaw(m, traj, *e, r.s.t_s);
     const core::SlotKinematics k = core::SlotOf(*e, frame, slot.offset_m, slot.dz_m);
     out.push_back({r.s.t_s, (r.s.p_W - k.p_W).norm()});
   }

@@ -98,11 +98,11 @@ TEST(FormationMetrics, MatchesTheSimulatorsTruthErrorSampleForSample) {
   EXPECT_TRUE(js["agents"][1].contains("min_separation_m"));
 }
 
-// During a formation event the server measures against the moving slot, as swarm_sim does:
-// missions/formation_change.json up to 25 s (the line-to-ring change at 15-20 s).
-TEST(FormationMetrics, FollowsTheMovingSlotOfAnEvent) {
-  const core::Mission mission = Shortened("missions/formation_change.json", 25.0);
-  ASSERT_EQ(mission.events.size(), 1u);
+/// Feeds FormationMetrics a swarm_sim run of `mission` (followers first in each tick: their
+/// samples must wait for the leader's) and returns the worst difference between the server's
+/// formation error and the simulator's truth; `n` gets the samples processed and `recs` the
+/// samples fed.
+double WorstAgainstTruth(const core::Mission& mission, std::size_t& n, std::size_t& recs_n) {
   const sim::SimResult res = sim::Simulation(mission, sim::SimOptions{}).Run();
   FormationMetrics fm(mission);
   std::vector<ProcessedSample> out;
@@ -112,14 +112,41 @@ TEST(FormationMetrics, FollowsTheMovingSlotOfAnEvent) {
   for (std::size_t i = 0; i < recs.size();) {
     std::size_t j = i;
     while (j < recs.size() && recs[j].s.t_s == recs[i].s.t_s) ++j;
-    for (std::size_t k = j; k-- > i;) fm.Add(recs[k].s, 0, out);  // followers first, as above
+    for (std::size_t k = j; k-- > i;) fm.Add(recs[k].s, 0, out);
     i = j;
   }
   fm.Flush(true, out);
   double worst = 0.0;
   for (const ProcessedSample& p : out) worst = std::max(worst, (p.error_m - truth.at({p.s.agent_id, p.s.t_s})).norm());
-  EXPECT_EQ(out.size(), recs.size());
-  EXPECT_LT(worst, 1e-9) << "server error vs simulator truth";
+  n = out.size();
+  recs_n = recs.size();
+  return worst;
+}
+
+// During a formation event the server measures against the moving slot, as swarm_sim does:
+// missions/formation_change.json up to 25 s (the line-to-ring change at 15-20 s).
+TEST(FormationMetrics, FollowsTheMovingSlotOfAnEvent) {
+  const core::Mission mission = Shortened("missions/formation_change.json", 25.0);
+  ASSERT_EQ(mission.events.size(), 1u);
+  std::size_t n = 0, recs = 0;
+  EXPECT_LT(WorstAgainstTruth(mission, n, recs), 1e-9) << "server error vs simulator truth";
+  EXPECT_EQ(n, recs);
+}
+
+// The slots of a "reference" or "world" mission turn with the reference trajectory's yaw or not
+// at all, not with the leader's: the server measures in the mission's frame (core::MissionFrameYaw).
+TEST(FormationMetrics, MeasuresInTheMissionsFormationFrame) {
+  for (const char* frame : {"reference", "world"}) {
+    nlohmann::json j = nlohmann::json::parse(ReadText("missions/paper_mission1.json"));
+    j.erase("$schema");
+    j["duration_s"] = 12.0;
+    j["steady_from_s"] = 6.0;
+    j["formation"]["frame"] = frame;
+    const core::Mission mission = core::ParseMissionText(j.dump());
+    std::size_t n = 0, recs = 0;
+    EXPECT_LT(WorstAgainstTruth(mission, n, recs), 1e-9) << frame;
+    EXPECT_EQ(n, recs) << frame;
+  }
 }
 
 TEST(FormationMetrics, RejectsDuplicatesNonFiniteAndStrangers) {

@@ -1,12 +1,11 @@
 // Live flight metrics of one mission from the state samples the server receives (MATH.md §9),
 // in the schema of swarm_sim's metrics.json (core::RunMetrics). The leader's error is its
 // tracking error p - p_ref; a follower's is its formation error against the *actual* leader:
-// p_F - p_slot, with p_slot = core::SlotOf(leader state at the follower's sample time, slot)
-// and the leader state interpolated between the leader's samples that bracket that time
-// (followers publish half a period after the leader). A follower sample therefore waits until
-// the leader's next sample arrives, or until `horizon_s` has passed without one (then the
-// leader state is extrapolated, or, with no leader sample near, the follower's own estimate
-// error_m is used).
+// p_F - p_slot, with p_slot = core::SlotOf(leader state at the follower's sample time, the
+// mission's formation frame at that time (core::MissionFrameYaw), slot) and the leader state interpolated between the
+// leader's samples that bracket that time (followers publish half a period after the leader). A follower sample
+// therefore waits until the leader's next sample arrives, or until `horizon_s` has passed without one (then the leader
+// state is extrapolated, or, with no leader sample near, the follower's own estimate error_m is used).
 #pragma once
 
 #include <cstdint>
@@ -22,6 +21,7 @@
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/metrics.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/trajectory.hpp"
 
 namespace swarm::server {
 
@@ -75,6 +75,7 @@ class FormationMetrics {
   void Record(const ProcessedSample& p);
 
   core::Mission mission_;
+  core::Trajectory traj_;  ///< the mission's reference (the "reference" formation frame)
   double horizon_s_;
   std::map<int, Agent> agents_;
   std::vector<core::ErrorMetrics> metrics_;
