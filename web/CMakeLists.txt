@@ -38,6 +38,7 @@ set(SWARM_WEB_SOURCES
   src/telemetry.ts
   src/trajectory.ts
   src/trajectoryform.ts
+  src/trails.ts
   ${PROJECT_SOURCE_DIR}/missions/paper_mission1.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission2.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission3.json

@@ -78,6 +78,7 @@ class Player {
   private slider: HTMLInputElement;
   private timeEl: HTMLElement;
   private loadEl: HTMLElement;
+  private shownT = '';
 
   constructor() {
     this.view = new MissionView('replay');
@@ -186,8 +187,13 @@ class Player {
   private advance(t: number): void {
     this.t = t;
     while (this.cursor < this.frames.length && this.frames[this.cursor].t_s <= t) this.view.push(this.frames[this.cursor++]);
-    this.slider.value = String(t);
-    this.timeEl.textContent = `${fmt(t, 1)} / ${fmt(this.duration, 1)} s`;
+    // The slider and the clock at 0.1 s steps: every animation frame would restyle the page.
+    const shown = fmt(t, 1);
+    if (shown !== this.shownT) {
+      this.shownT = shown;
+      this.slider.value = String(t);
+      this.timeEl.textContent = `${shown} / ${fmt(this.duration, 1)} s`;
+    }
     this.el.dataset.t = t.toFixed(3);
   }
 
@@ -367,9 +373,14 @@ export class HistoryPanel {
         { class: 'detail-times small-text' },
         `submitted ${when(m.created_at ?? (m as Any).created_ns)} · started ${when(m.started_at ?? (m as Any).start_at)} · ended ${when(m.ended_at ?? (m as Any).ended_ns)}`,
       ),
-      metrics,
+      agents.length ? h('div', { class: 'metrics-wrap' }, metrics) : metrics,
       this.player.el,
     );
+  }
+
+  /** The replay player's view, once a mission was opened (tests, benchmarks). */
+  replayView(): MissionView | null {
+    return this.player?.view ?? null;
   }
 
   dispose(): void {

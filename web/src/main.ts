@@ -89,7 +89,12 @@ window.swarmUi = {
   agents,
   history,
   scene: () => live.view.scene.debug(),
-  replayScene: () => (history as unknown as { player: { view: { scene: { debug(): unknown } } } | null }).player?.view.scene.debug() ?? null,
+  replayScene: () => history.replayView()?.scene.debug() ?? null,
+  /** The replay view's cheap counters (tests/browser/bench_ui_replay.mjs). */
+  replayCounters: () => {
+    const v = history.replayView();
+    return v ? { ...v.scene.counters(), plotMs: v.plotMs } : null;
+  },
 };
 
 // Read-only counters of the live view, cheap enough to poll every second while it draws

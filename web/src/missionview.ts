@@ -63,11 +63,13 @@ export class MissionView {
     this.agentSel.addEventListener('change', () => {
       this.plots[2].agent = Number(this.agentSel.value);
       this.plots[2].refresh(true);
+      this.scene.select(Number(this.agentSel.value));
     });
     this.timer = setInterval(() => {
       const t0 = performance.now();
       this.plots.forEach((p) => p.refresh());
-      this.plotMs += performance.now() - t0;
+      // uPlot draws in a microtask queued by setData: count it too.
+      queueMicrotask(() => (this.plotMs += performance.now() - t0));
     }, 250);
   }
 

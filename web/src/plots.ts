@@ -1,7 +1,8 @@
 // Time-series plots (uPlot) fed from a TelemetryStore: formation error of every follower,
 // the leader's tracking error, and one agent's control commands with its saturation
 // intervals shaded. Redrawn at most a few times per second, only when visible and when
-// the store changed.
+// the store changed. The error plots have a log-scale toggle: steady errors of millimetres
+// sit next to transients of metres.
 
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
@@ -9,6 +10,34 @@ import { agentColor, h } from './dom';
 import type { TelemetryStore } from './telemetry';
 
 type Kind = 'formation' | 'tracking' | 'commands';
+
+/**
+ * Above this many followers the formation plot draws their envelope (max, median, min of
+ * |e| at each time) instead of one line each: 199 lines are unreadable and cost the canvas
+ * more than the whole 3-D scene (tests/browser/bench_ui_replay.mjs).
+ */
+export const ENVELOPE_ABOVE = 24;
+
+/** Per time index: the max, median and min of the non-null values of `cols`. */
+export function envelope(cols: (number | null)[][], n: number): [(number | null)[], (number | null)[], (number | null)[]] {
+  const hi: (number | null)[] = new Array(n).fill(null);
+  const med: (number | null)[] = new Array(n).fill(null);
+  const lo: (number | null)[] = new Array(n).fill(null);
+  const buf = new Float64Array(cols.length);
+  for (let i = 0; i < n; ++i) {
+    let k = 0;
+    for (const c of cols) {
+      const v = c[i];
+      if (v !== null && v !== undefined) buf[k++] = v;
+    }
+    if (!k) continue;
+    const s = buf.subarray(0, k).sort();
+    lo[i] = s[0];
+    hi[i] = s[k - 1];
+    med[i] = k % 2 ? s[(k - 1) / 2] : (s[k / 2 - 1] + s[k / 2]) / 2;
+  }
+  return [hi, med, lo];
+}
 
 const AXIS = {
   stroke: '#8b949e',
@@ -25,6 +54,9 @@ export class Plot {
   private ro: ResizeObserver;
   /** The agent whose commands are shown (commands plot). */
   agent: number | null = null;
+  /** Logarithmic y axis (error plots). */
+  private log = false;
+  private logBox: HTMLInputElement | null = null;
 
   constructor(
     readonly kind: Kind,
@@ -33,7 +65,13 @@ export class Plot {
     private readonly leaderIndexOf: (id: number) => number,
   ) {
     this.body = h('div', { class: 'plot-body' });
-    this.el = h('div', { class: 'plot', id: `plot-${kind}`, 'data-points': '0' }, h('div', { class: 'plot-title' }, title), this.body);
+    const head = h('div', { class: 'plot-title' }, title);
+    if (kind !== 'commands') {
+      this.logBox = h('input', { type: 'checkbox', class: 'plot-log', 'aria-label': 'logarithmic error axis' });
+      this.logBox.addEventListener('change', () => this.setLog(this.logBox!.checked));
+      head.append(h('label', { class: 'inline plot-log-label' }, this.logBox, ' log'));
+    }
+    this.el = h('div', { class: 'plot', id: `plot-${kind}`, 'data-points': '0', 'data-scale': 'linear' }, head, this.body);
     this.ro = new ResizeObserver(() => this.resize());
     this.ro.observe(this.body);
     window.addEventListener('resize', () => this.resize());
@@ -76,6 +114,12 @@ export class Plot {
         { label: 'u4 [N·m]', stroke: '#ffa657', width: 1, scale: 'n' },
       );
       axes.push({ ...AXIS, scale: 'N', label: 'U1 [N]', labelSize: 14, size: 44 }, { ...AXIS, scale: 'n', side: 1, label: 'u2…u4', labelSize: 14, size: 44, grid: { show: false } });
+    } else if (this.enveloped(ids)) {
+      series.push(
+        { label: `max of ${ids.length}`, stroke: '#f85149', width: 1.25, value: (_u, v) => (v === null ? '–' : v.toFixed(3)) },
+        { label: 'median', stroke: '#58a6ff', width: 1.25, value: (_u, v) => (v === null ? '–' : v.toFixed(3)) },
+        { label: 'min', stroke: '#3fb950', width: 1.25, value: (_u, v) => (v === null ? '–' : v.toFixed(3)) },
+      );
     } else {
       for (const id of ids) {
         const lead = this.kind === 'tracking';
@@ -86,15 +130,21 @@ export class Plot {
           value: (_u, v) => (v === null ? '–' : v.toFixed(3)),
         });
       }
+    }
+    if (this.kind !== 'commands') {
       axes.push({ ...AXIS, label: '|e| [m]', labelSize: 14, size: 44 });
-      scales.y = { range: (_u, _lo, hi) => [0, Math.max(hi ?? 0, 0.05) * 1.08] };
+      scales.y = this.log
+        ? // Whole decades, at least 1 mm .. 10 cm (an empty plot still shows a useful range), at
+          // most down to 10 um.
+          { distr: 3, log: 10, range: (_u, lo, hi) => uPlot.rangeLog(Math.min(Math.max(lo ?? 1e-3, 1e-5), 1e-3), Math.max(hi ?? 0.1, 0.1), 10, true) }
+        : { range: (_u, _lo, hi) => [0, Math.max(hi ?? 0, 0.05) * 1.08] };
     }
     const opts: uPlot.Options = {
       ...this.size(),
       series,
       axes,
       scales,
-      legend: { show: ids.length <= 12 || this.kind === 'commands', live: false },
+      legend: { show: ids.length <= 12 || this.kind === 'commands' || this.enveloped(ids), live: false },
       cursor: { drag: { x: true, y: false } },
       hooks: this.kind === 'commands' ? { drawClear: [(u) => this.shadeSaturation(u)] } : {},
     };
@@ -110,7 +160,11 @@ export class Plot {
       const empty = t.map(() => null);
       return [t, ...(u ?? [empty, empty, empty, empty])] as uPlot.AlignedData;
     }
-    return [t, ...ids.map((id) => this.store.err.get(id) ?? t.map(() => null))] as uPlot.AlignedData;
+    let cols = ids.map((id) => this.store.err.get(id) ?? t.map(() => null));
+    if (this.enveloped(ids)) cols = envelope(cols, t.length);
+    // A log axis has no place for 0 (an exact hit): leave such samples out.
+    const pos = (c: (number | null)[]) => (c.some((v) => v !== null && v <= 0) ? c.map((v) => (v !== null && v <= 0 ? null : v)) : c);
+    return [t, ...(this.log ? cols.map(pos) : cols)] as uPlot.AlignedData;
   }
 
   /** Red bands where the shown agent's rotors or commands saturated. */
@@ -133,6 +187,26 @@ export class Plot {
     this.el.dataset.saturated = String(n);
   }
 
+  private enveloped(ids: number[]): boolean {
+    return this.kind === 'formation' && ids.length > ENVELOPE_ABOVE;
+  }
+
+  /** Switches the error axis between linear and logarithmic (rebuilds the plot). */
+  setLog(on: boolean): void {
+    if (this.kind === 'commands') return;
+    this.log = on;
+    if (this.logBox) this.logBox.checked = on;
+    this.el.dataset.scale = on ? 'log' : 'linear';
+    this.seriesKey = '';
+    this.refresh(true);
+  }
+
+  /** The y scale as drawn, for tests: its distribution (1 linear, 3 log) and value -> pixel. */
+  yScale(values: number[]): { distr: number; pos: number[] } | null {
+    if (!this.plot) return null;
+    return { distr: this.plot.scales.y?.distr ?? 1, pos: values.map((v) => this.plot!.valToPos(v, 'y')) };
+  }
+
   /** Redraws if the store changed; call from a timer. */
   refresh(force = false): void {
     if (!force && (this.store.version === this.seenVersion || !this.el.offsetParent)) return;
@@ -150,6 +224,7 @@ export class Plot {
     else for (const id of ids) points += this.store.points(id);
     this.el.dataset.points = String(points);
     this.el.dataset.series = String(ids.length);
+    this.el.dataset.envelope = String(this.enveloped(ids));
   }
 
   dispose(): void {

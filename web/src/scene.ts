@@ -1,8 +1,10 @@
 // The 3-D view of a mission (three.js, z up like the inertial frame E): each quadrotor as
 // an instanced X-frame with a heading nose, its trail, the leader's reference path, and
-// ghost markers on the followers' formation slots. Instanced meshes and preallocated trail
-// buffers keep 50 agents at one draw call per kind plus one per trail; rendering happens
-// only when something changed, at most ~30 frames per second, and only while visible.
+// ghost markers on the followers' formation slots, the highlighted agents (the one chosen in
+// the view, pairs closer than the minimum separation). Instanced meshes and one shared trail
+// buffer (trails.ts) keep 200 agents at a handful of draw calls; the label layer (DOM) is
+// skipped while labels are off; rendering happens only when something changed, at most ~30
+// frames per second, and only while visible.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -12,9 +14,11 @@ import { MAX_AGENTS, formationSlots, leaderId, missionDuration, slotWorld, type 
 import { samplePath } from './trajectory';
 import type { AgentTelemetry, Frame } from './telemetry';
 import { agentColor } from './dom';
+import { TrailSet } from './trails';
 
+/** Trail segments per agent: long for a few agents, short in a crowd (readable, bounded). */
 const TRAIL_POINTS = 600;
-const TRAIL_MIN_STEP_M = 0.02;
+const CROWD = 16;
 /** Drawn size of a quadrotor: larger than life (0.45 m) so that it reads at swarm scale. */
 const QUAD_SCALE = 1.6;
 
@@ -58,11 +62,13 @@ function softwareWebGL(): boolean {
   }
 }
 
-interface Trail {
-  line: THREE.Line;
-  pos: Float32Array;
-  count: number;
-  last: Vec3 | null;
+/** A pair of agents closer than the minimum separation (the server's `separation` event). */
+export interface SeparationPair {
+  a: number;
+  b: number;
+  distance_m: number;
+  limit_m: number;
+  t_s: number;
 }
 
 export interface SceneDebug {
@@ -72,6 +78,11 @@ export interface SceneDebug {
   ghosts: number;
   pathPoints: number;
   renders: number;
+  /** Draw calls of the last frame (renderer.info). */
+  drawCalls: number;
+  /** The highlighted agent (-1: none) and the pairs drawn as too close. */
+  selected: number;
+  separation: [number, number][];
 }
 
 export class SwarmScene {
@@ -85,10 +96,14 @@ export class SwarmScene {
   private ghosts: THREE.InstancedMesh;
   private pathLine: THREE.Line | null = null;
   private refMarker: THREE.Mesh;
-  private trails = new Map<number, Trail>();
+  private trails: TrailSet;
+  private marks: THREE.InstancedMesh;
+  private pairLines: THREE.LineSegments;
+  private pairs = new Map<string, SeparationPair>();
+  private selected = -1;
   private labelObjs = new Map<number, CSS2DObject>();
   private index = new Map<number, number>();
-  private slots: Slot[] = [];
+  private slots = new Map<number, Slot>();
   private leader = 0;
   private latest = new Map<number, AgentTelemetry>();
   private dirty = true;
@@ -164,7 +179,19 @@ export class SwarmScene {
       new THREE.MeshBasicMaterial({ color: 0xffc27a, transparent: true, opacity: 0.6 }),
     );
     this.refMarker.visible = false;
-    this.scene.add(this.quads, this.noses, this.ghosts, this.refMarker);
+    this.trails = new TrailSet(TRAIL_POINTS);
+    // Rings around highlighted agents: instance 0 the selected one (white), then the agents
+    // of pairs closer than the minimum separation (red).
+    const ring = new THREE.TorusGeometry(0.42, 0.035, 6, 24);
+    this.marks = new THREE.InstancedMesh(ring, new THREE.MeshBasicMaterial({ color: 0xffffff }), MAX_AGENTS);
+    this.marks.count = 0;
+    this.marks.frustumCulled = false;
+    const pairGeom = new THREE.BufferGeometry();
+    pairGeom.setAttribute('position', new THREE.BufferAttribute(new Float32Array(0), 3));
+    this.pairLines = new THREE.LineSegments(pairGeom, new THREE.LineBasicMaterial({ color: 0xff3b30, depthTest: false }));
+    this.pairLines.frustumCulled = false;
+    this.pairLines.renderOrder = 10;
+    this.scene.add(this.quads, this.noses, this.ghosts, this.refMarker, this.trails.lines, this.marks, this.pairLines);
 
     this.ro = new ResizeObserver(() => this.resize());
     this.ro.observe(container);
@@ -181,7 +208,21 @@ export class SwarmScene {
   setLabels(on: boolean): void {
     this.showLabels = on;
     for (const l of this.labelObjs.values()) l.visible = on;
+    // Off: the layer is not rendered at all (200 hidden labels still cost DOM writes).
+    this.labels.domElement.hidden = !on;
     this.dirty = true;
+  }
+
+  /** Highlights one agent (a white ring; -1: none). */
+  select(id: number): void {
+    this.selected = id;
+    this.updateMarks();
+  }
+
+  /** Sets the pairs currently closer than the minimum separation (red line and rings). */
+  setSeparation(pairs: SeparationPair[]): void {
+    this.pairs = new Map(pairs.map((p) => [`${Math.min(p.a, p.b)}-${Math.max(p.a, p.b)}`, p]));
+    this.updateMarks();
   }
 
   /** Starts a new mission: the reference path, the slots, empty trails. */
@@ -192,8 +233,10 @@ export class SwarmScene {
       this.pathLine.geometry.dispose();
       this.pathLine = null;
     }
-    this.slots = m ? formationSlots(m) : [];
+    this.slots = new Map((m ? formationSlots(m) : []).map((s) => [s.id, s]));
     this.leader = m ? leaderId(m) : 0;
+    const n = this.slots.size + 1;
+    if (this.trails.perAgent !== (n > CROWD ? TRAIL_POINTS / 6 : TRAIL_POINTS)) this.rebuildTrails(n);
     const pts = m ? samplePath(m.trajectory, missionDuration(m)) : [];
     this.pathPoints = pts.length;
     if (pts.length) {
@@ -204,21 +247,20 @@ export class SwarmScene {
       this.frameOn(pts);
     }
     // Agents in mission order get their colours before the first sample arrives.
-    if (m) for (const id of [this.leader, ...this.slots.map((s) => s.id)]) this.slotOf(id);
+    if (m) for (const id of [this.leader, ...this.slots.keys()]) this.slotOf(id);
     this.dirty = true;
   }
 
   /** Clears agents and trails (seek in a replay, new mission). */
   reset(): void {
-    for (const t of this.trails.values()) {
-      this.scene.remove(t.line);
-      t.line.geometry.dispose();
-    }
     for (const l of this.labelObjs.values()) {
       l.element.remove();
       this.scene.remove(l);
     }
     this.trails.clear();
+    this.pairs.clear();
+    this.marks.count = 0;
+    (this.pairLines.geometry as THREE.BufferGeometry).setDrawRange(0, 0);
     this.labelObjs.clear();
     this.index.clear();
     this.latest.clear();
@@ -231,14 +273,28 @@ export class SwarmScene {
     this.dirty = true;
   }
 
+  private rebuildTrails(agents: number): void {
+    this.scene.remove(this.trails.lines);
+    this.trails.dispose();
+    this.trails = new TrailSet(agents > CROWD ? TRAIL_POINTS / 6 : TRAIL_POINTS, agents);
+    this.scene.add(this.trails.lines);
+    for (const [id, i] of this.index) this.trails.add(id, i, this.colorOf(id, i));
+  }
+
+  private colorOf(id: number, i: number): THREE.Color {
+    const isLeader = id === this.leader;
+    return new THREE.Color(agentColor(isLeader ? 0 : i - 1, isLeader));
+  }
+
   private slotOf(id: number): number {
     let i = this.index.get(id);
     if (i !== undefined) return i;
     i = this.index.size;
+    // A crowd without a mission document (agents only): shorter trails from here on.
+    if (i === CROWD + 1 && this.trails.perAgent === TRAIL_POINTS) this.rebuildTrails(4 * CROWD);
     if (i >= MAX_AGENTS) return MAX_AGENTS - 1;
     this.index.set(id, i);
-    const isLeader = id === this.leader;
-    const color = new THREE.Color(agentColor(isLeader ? 0 : i - 1, isLeader));
+    const color = this.colorOf(id, i);
     this.quads.setColorAt(i, color);
     if (this.quads.instanceColor) this.quads.instanceColor.needsUpdate = true;
     this.quads.count = Math.max(this.quads.count, i + 1);
@@ -247,14 +303,7 @@ export class SwarmScene {
     this.tmp.updateMatrix();
     this.quads.setMatrixAt(i, this.tmp.matrix);
     this.noses.setMatrixAt(i, this.tmp.matrix);
-    const pos = new Float32Array(TRAIL_POINTS * 3);
-    const g = new THREE.BufferGeometry();
-    g.setAttribute('position', new THREE.BufferAttribute(pos, 3).setUsage(THREE.DynamicDrawUsage));
-    g.setDrawRange(0, 0);
-    const line = new THREE.Line(g, new THREE.LineBasicMaterial({ color, transparent: true, opacity: 0.75 }));
-    line.frustumCulled = false;
-    this.scene.add(line);
-    this.trails.set(id, { line, pos, count: 0, last: null });
+    this.trails.add(id, i, color);
     const div = document.createElement('div');
     div.className = 'agent-label';
     div.textContent = String(id);
@@ -281,36 +330,22 @@ export class SwarmScene {
       const label = this.labelObjs.get(a.id)!;
       label.position.set(a.p_m[0], a.p_m[1], a.p_m[2] + 0.45);
       label.element.classList.toggle('lost', a.status === 'lost');
-      if (withTrail) this.pushTrail(a.id, a.p_m);
+      if (withTrail) this.trails.push(a.id, a.p_m);
     }
     this.quads.instanceMatrix.needsUpdate = true;
     this.noses.instanceMatrix.needsUpdate = true;
     this.updateGhosts();
+    if (this.selected >= 0 || this.pairs.size) this.updateMarks();
     this.dirty = true;
-  }
-
-  private pushTrail(id: number, p: Vec3): void {
-    const t = this.trails.get(id)!;
-    if (t.last && Math.hypot(p[0] - t.last[0], p[1] - t.last[1], p[2] - t.last[2]) < TRAIL_MIN_STEP_M) return;
-    t.last = [p[0], p[1], p[2]];
-    // Shorter trails in a crowd keep the picture readable.
-    const cap = this.index.size > 16 ? TRAIL_POINTS / 6 : TRAIL_POINTS;
-    if (t.count >= cap) {
-      t.pos.copyWithin(0, 3 * (t.count - cap + 1), 3 * t.count);
-      t.count = cap - 1;
-    }
-    t.pos.set(t.last, t.count * 3);
-    t.count++;
-    const attr = t.line.geometry.getAttribute('position') as THREE.BufferAttribute;
-    attr.needsUpdate = true;
-    t.line.geometry.setDrawRange(0, t.count);
   }
 
   private updateGhosts(): void {
     // A slot is where the follower should be: the leader's position plus the slot offset
     // turned by the leader's yaw (MATH.md §7, (7.2)). After a promotion the slots belong
     // to a new leader: then the followers' own references (p_ref_m) stand in.
-    const leader = [...this.latest.values()].find((a) => a.role === 'leader') ?? this.latest.get(this.leader);
+    let leader: AgentTelemetry | undefined;
+    for (const a of this.latest.values()) if (a.role === 'leader') leader = leader ?? a;
+    leader = leader ?? this.latest.get(this.leader);
     let n = 0;
     const place = (p: Vec3) => {
       this.tmp.position.set(p[0], p[1], p[2]);
@@ -322,7 +357,7 @@ export class SwarmScene {
     const original = leader !== undefined && leader.id === this.leader;
     for (const a of this.latest.values()) {
       if (a === leader || a.role === 'leader') continue;
-      const s = original ? this.slots.find((x) => x.id === a.id) : undefined;
+      const s = original ? this.slots.get(a.id) : undefined;
       if (s && leader) place(slotWorld(leader.p_m, leader.euler_rad?.[2] ?? 0, s));
       else if (a.p_ref_m) place(a.p_ref_m);
     }
@@ -334,9 +369,50 @@ export class SwarmScene {
     }
   }
 
+  /** Rings on the selected agent and the agents of too-close pairs, lines between pairs. */
+  private updateMarks(): void {
+    let n = 0;
+    const white = new THREE.Color(0xffffff);
+    const red = new THREE.Color(0xff3b30);
+    const ring = (id: number, c: THREE.Color) => {
+      const a = this.latest.get(id);
+      if (!a) return;
+      this.tmp.position.set(a.p_m[0], a.p_m[1], a.p_m[2]);
+      this.tmp.rotation.set(0, 0, 0);
+      this.tmp.scale.setScalar(QUAD_SCALE * (c === red ? 1.15 : 1));
+      this.tmp.updateMatrix();
+      this.marks.setMatrixAt(n, this.tmp.matrix);
+      this.marks.setColorAt(n++, c);
+    };
+    if (this.selected >= 0) ring(this.selected, white);
+    const ids = new Set<number>();
+    for (const p of this.pairs.values()) ids.add(p.a).add(p.b);
+    for (const id of ids) ring(id, red);
+    this.marks.count = n;
+    this.marks.instanceMatrix.needsUpdate = true;
+    if (this.marks.instanceColor) this.marks.instanceColor.needsUpdate = true;
+    const g = this.pairLines.geometry as THREE.BufferGeometry;
+    let attr = g.getAttribute('position') as THREE.BufferAttribute;
+    if (attr.count < this.pairs.size * 2) {
+      attr = new THREE.BufferAttribute(new Float32Array(Math.max(16, this.pairs.size * 4) * 3), 3);
+      g.setAttribute('position', attr);
+    }
+    let k = 0;
+    for (const p of this.pairs.values()) {
+      const a = this.latest.get(p.a);
+      const b = this.latest.get(p.b);
+      if (!a || !b) continue;
+      attr.setXYZ(k++, a.p_m[0], a.p_m[1], a.p_m[2]);
+      attr.setXYZ(k++, b.p_m[0], b.p_m[1], b.p_m[2]);
+    }
+    attr.needsUpdate = true;
+    g.setDrawRange(0, k);
+    this.dirty = true;
+  }
+
   private frameOn(pts: Vec3[]): void {
     const box = new THREE.Box3().setFromPoints(pts.map((p) => new THREE.Vector3(...p)));
-    for (const s of this.slots) box.expandByPoint(new THREE.Vector3(s.start[0], s.start[1], s.start[2]));
+    for (const s of this.slots.values()) box.expandByPoint(new THREE.Vector3(s.start[0], s.start[1], s.start[2]));
     const c = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3()).length();
     const d = Math.max(size * 1.1, 8);
@@ -386,14 +462,14 @@ export class SwarmScene {
     }
     const t0 = performance.now();
     this.renderer?.render(this.scene, this.camera);
-    this.labels.render(this.scene, this.camera);
+    if (this.showLabels) this.labels.render(this.scene, this.camera);
     this.renderMs += performance.now() - t0;
     this.renders++;
   }
 
   /** Cheap counters (window.__swarmStats): frames applied, frames drawn, time in render calls [ms]. */
-  counters(): { frames: number; renders: number; renderMs: number } {
-    return { frames: this.frames, renders: this.renders, renderMs: this.renderMs };
+  counters(): { frames: number; renders: number; renderMs: number; drawCalls: number } {
+    return { frames: this.frames, renders: this.renders, renderMs: this.renderMs, drawCalls: this.renderer?.info.render.calls ?? 0 };
   }
 
   /** What is drawn, for tests and diagnostics (read back from the instance matrices). */
@@ -410,14 +486,26 @@ export class SwarmScene {
       agents.push({ id, p: [p.x, p.y, p.z], yaw: e.z });
     }
     const trailPoints: Record<number, number> = {};
-    for (const [id, t] of this.trails) trailPoints[id] = t.count;
-    return { agents, frames: this.frames, trailPoints, ghosts: this.ghosts.count, pathPoints: this.pathPoints, renders: this.renders };
+    for (const id of this.index.keys()) trailPoints[id] = this.trails.points(id);
+    const separation = [...this.pairs.values()].map((p): [number, number] => [p.a, p.b]);
+    return {
+      agents,
+      frames: this.frames,
+      trailPoints,
+      ghosts: this.ghosts.count,
+      pathPoints: this.pathPoints,
+      renders: this.renders,
+      drawCalls: this.renderer?.info.render.calls ?? 0,
+      selected: this.selected,
+      separation,
+    };
   }
 
   dispose(): void {
     cancelAnimationFrame(this.raf);
     this.ro.disconnect();
     this.controls?.dispose();
+    this.trails.dispose();
     this.renderer?.dispose();
   }
 }
