@@ -18,6 +18,9 @@ set(_browser_tests
   "browser_live_replay      test_live_replay.mjs    150"
   "browser_abort_invalid    test_abort_invalid.mjs  151"
   "browser_api_reference    test_api_reference.mjs  152"
+  "browser_plots_separation test_plots_separation.mjs 160"
+  # Needs POST /missions/{id}/formation on the server: enable once that is merged.
+  # "browser_formation_change test_formation_change.mjs 161"
 )
 foreach(_spec IN LISTS _browser_tests)
   string(REGEX REPLACE " +" ";" _spec "${_spec}")

@@ -39,6 +39,8 @@ set(SWARM_WEB_SOURCES
   src/trajectory.ts
   src/trajectoryform.ts
   src/trails.ts
+  src/separation.ts
+  src/formationchange.ts
   ${PROJECT_SOURCE_DIR}/missions/paper_mission1.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission2.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission3.json

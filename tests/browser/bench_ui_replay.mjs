@@ -2,7 +2,7 @@
 // UI drawing a recorded 200-agent mission. Two phases in one invocation:
 //   (a) record: a real swarm_server (loopback, free port, data dir) and --hosts real
 //       swarm_agent processes hosting the mission's agents between them (`--ids A-B`,
-//       docs/agents.md "Agent hosts") on the run's own DDS domain (default 160), under
+//       docs/agents.md "Agent hosts") on the run's own DDS domain (default 165), under
 //       normal scheduling, fly --mission (default missions/grid_200.json: 200 quadrotors in
 //       a grid preset) to its end through the real server; then the agents are stopped.
 //   (b) replay: Debian's headless Chromium (playwright-core, SwiftShader WebGL) opens the
@@ -15,7 +15,7 @@
 //
 //   node tests/browser/bench_ui_replay.mjs --server build/mission_server/swarm_server \
 //     --agent build/agent/swarm_agent --web-dir web/dist --web-src web --source . \
-//     [--mission missions/grid_200.json] [--hosts 4] [--domain 160] [--window-s 20] \
+//     [--mission missions/grid_200.json] [--hosts 4] [--domain 165] [--window-s 20] \
 //     [--speed 1] [--data-dir DIR]   # keep the server's data there; a finished mission in it
 //                                    # is replayed without recording again
 //     [--out FILE.json] [--artifacts DIR]
@@ -30,7 +30,7 @@ import path from 'node:path';
 import { api, atStop, launchBrowser, log, reapOnDeath, sleep, startProcess, stopAll, stopProcesses, tempDir, waitFor } from './harness.mjs';
 
 function parseBenchArgs(argv = process.argv.slice(2)) {
-  const o = { profile: '', mission: '', hosts: '4', domain: '160', 'window-s': '20', speed: '1', 'data-dir': '', out: '', artifacts: '', 'timeout-s': '900' };
+  const o = { profile: '', mission: '', hosts: '4', domain: '165', 'window-s': '20', speed: '1', 'data-dir': '', out: '', artifacts: '', 'timeout-s': '900' };
   for (let i = 0; i < argv.length; ++i) {
     const m = /^--([a-z-]+)$/.exec(argv[i]);
     if (!m || !(m[1] in o || ['server', 'agent', 'web-dir', 'web-src', 'source'].includes(m[1]))) throw new Error(`unexpected argument ${argv[i]}`);

@@ -6,6 +6,7 @@
 import { getMission, listMissions, logUrl, openStream, type MissionSummary, type StreamHandle } from './api';
 import { clear, fmt, h, statusBadge } from './dom';
 import { missionDoc } from './live';
+import { closestApproach } from './separation';
 import { MissionView } from './missionview';
 import { parseTelemetry, type Frame } from './telemetry';
 import type { JsonObject } from './mission';
@@ -373,6 +374,7 @@ export class HistoryPanel {
         { class: 'detail-times small-text' },
         `submitted ${when(m.created_at ?? (m as Any).created_ns)} · started ${when(m.started_at ?? (m as Any).start_at)} · ended ${when(m.ended_at ?? (m as Any).ended_ns)}`,
       ),
+      closestApproach(m.metrics) ? h('div', { class: 'separation-summary', id: 'history-separation' }, `Separation: ${closestApproach(m.metrics)}`) : '',
       agents.length ? h('div', { class: 'metrics-wrap' }, metrics) : metrics,
       this.player.el,
     );

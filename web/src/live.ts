@@ -1,11 +1,15 @@
 // The live view: one mission's telemetry stream (SSE) into a MissionView, its mission
-// time and status, and the abort button. Without a chosen mission it attaches to the
-// newest running one.
+// time and status, the abort button, the pairs closer than the minimum separation (the
+// stream's `separation` events: a red line and rings in the scene, a warning listing them)
+// and the formation change of a running mission. Without a chosen mission it attaches to
+// the newest running one.
 
 import { abortMission, getMission, listMissions, openStream, ApiError, type MissionSummary, type StreamHandle } from './api';
 import { h, statusBadge, fmt } from './dom';
+import { FormationChange } from './formationchange';
 import { MissionView } from './missionview';
-import { parseTelemetry } from './telemetry';
+import { SeparationPairs, closestApproach, pairText } from './separation';
+import { parseTelemetry, type SseEvent } from './telemetry';
 import { StreamStats } from './stats';
 import type { JsonObject } from './mission';
 
@@ -41,6 +45,10 @@ export class LiveView {
   private status = '';
   private poll: ReturnType<typeof setInterval>;
   private pinned = false;
+  private pairs = new SeparationPairs();
+  private sepEl: HTMLElement;
+  private closestEl: HTMLElement;
+  readonly formation = new FormationChange();
 
   constructor(root: HTMLElement) {
     this.view = new MissionView('live');
@@ -56,6 +64,8 @@ export class LiveView {
         void this.autoAttach();
       }
     });
+    this.sepEl = h('div', { id: 'live-separation', class: 'separation-warn', hidden: true, 'data-pairs': '0' });
+    this.closestEl = h('span', { id: 'live-closest', class: 'note' });
     this.abortBtn = h('button', { class: 'danger', id: 'abort-mission', disabled: true, onclick: () => void this.abort() }, 'Abort');
     this.el = h(
       'div',
@@ -72,6 +82,9 @@ export class LiveView {
         h('span', { class: 'spacer' }),
         h('label', { class: 'inline' }, 'Watch ', this.missionSel),
       ),
+      this.sepEl,
+      this.closestEl,
+      this.formation.el,
       this.view.el,
     );
     root.append(this.el);
@@ -88,6 +101,10 @@ export class LiveView {
     this.lastT = 0;
     this.status = '';
     this.stats.reset();
+    this.pairs.clear();
+    this.showPairs();
+    this.closestEl.textContent = '';
+    this.formation.setMission(null, null, 'pending');
     this.view.setMission(null);
     this.titleEl.textContent = id;
     this.setStatus('pending');
@@ -100,28 +117,7 @@ export class LiveView {
     this.stream = openStream(`/missions/${encodeURIComponent(id)}/telemetry`, {
       reconnect: true,
       onEvent: (e) => {
-        if (id !== this.missionId) return;
-        if (e.event === 'telemetry' || e.event === 'message') {
-          const t0 = performance.now();
-          const frames = parseTelemetry(e.data);
-          for (const f of frames) {
-            this.view.push(f);
-            this.lastT = f.t_s;
-          }
-          this.showTime();
-          this.stats.batch(e.id, frames[0]?.built_ns, Date.now(), performance.now() - t0);
-        } else if (e.event === 'status') {
-          try {
-            const s = JSON.parse(e.data);
-            if (typeof s.status === 'string') this.setStatus(s.status);
-            if (typeof s.t_s === 'number') this.lastT = Math.max(this.lastT, s.t_s);
-          } catch {
-            /* ignore malformed status */
-          }
-        } else if (e.event === 'end') {
-          this.stream?.close();
-          void this.refreshRecord();
-        }
+        if (id === this.missionId) this.handleEvent(e);
       },
       onError: (e) => {
         if (id !== this.missionId) return;
@@ -131,6 +127,45 @@ export class LiveView {
         if (id === this.missionId) this.noteEl.textContent = '';
       },
     });
+  }
+
+  /** One event of the mission's stream (also the page-side hook the browser tests feed). */
+  handleEvent(e: SseEvent): void {
+    if (e.event === 'telemetry' || e.event === 'message') {
+      const t0 = performance.now();
+      const frames = parseTelemetry(e.data);
+      for (const f of frames) {
+        this.view.push(f);
+        this.lastT = f.t_s;
+      }
+      this.showTime();
+      this.stats.batch(e.id, frames[0]?.built_ns, Date.now(), performance.now() - t0);
+    } else if (e.event === 'separation') {
+      if (this.pairs.apply(e.data, this.missionId)) this.showPairs();
+    } else if (e.event === 'status') {
+      try {
+        const s = JSON.parse(e.data);
+        if (typeof s.status === 'string') this.setStatus(s.status);
+        if (typeof s.t_s === 'number') this.lastT = Math.max(this.lastT, s.t_s);
+      } catch {
+        /* ignore malformed status */
+      }
+    } else if (e.event === 'end') {
+      this.stream?.close();
+      void this.refreshRecord();
+    }
+  }
+
+  private showPairs(): void {
+    const list = this.pairs.list();
+    this.view.scene.setSeparation(list);
+    this.sepEl.hidden = list.length === 0;
+    this.sepEl.dataset.pairs = String(list.length);
+    this.sepEl.replaceChildren(
+      h('b', {}, `Too close (${list.length}): `),
+      ...list.slice(0, 8).map((p) => h('span', { class: 'pair mono', 'data-pair': `${p.a}-${p.b}` }, pairText(p))),
+      list.length > 8 ? h('span', { class: 'note' }, ` and ${list.length - 8} more`) : '',
+    );
   }
 
   private async refreshRecord(): Promise<void> {
@@ -147,6 +182,9 @@ export class LiveView {
         this.titleEl.textContent = `${r.id}${r.name ? ' · ' + r.name : doc?.name ? ' · ' + doc.name : ''}`;
       }
       this.setStatus(r.status);
+      this.formation.setMission(r.id, missionDoc(r), r.status);
+      const ca = closestApproach(r.metrics);
+      this.closestEl.textContent = ca ? `Separation: ${ca}` : '';
       const mt = (r as JsonObject).mission_time_s;
       if (typeof mt === 'number' && this.view.store.frames === 0) this.lastT = Math.max(0, mt);
     } catch (e) {

@@ -83,6 +83,9 @@ export interface SceneDebug {
   /** The highlighted agent (-1: none) and the pairs drawn as too close. */
   selected: number;
   separation: [number, number][];
+  /** Rings drawn (selected agent + agents of too-close pairs) and pair lines' vertices. */
+  rings: number;
+  pairVertices: number;
 }
 
 export class SwarmScene {
@@ -498,6 +501,8 @@ export class SwarmScene {
       drawCalls: this.renderer?.info.render.calls ?? 0,
       selected: this.selected,
       separation,
+      rings: this.marks.count,
+      pairVertices: this.pairLines.geometry.drawRange.count,
     };
   }
 
