@@ -197,6 +197,7 @@ export class LiveView {
     this.status = s;
     this.statusEl.replaceChildren(statusBadge(s));
     this.abortBtn.disabled = !(s === 'pending' || s === 'running');
+    if (s !== 'running') this.formation.setMission(this.missionId, null, s);
     // A finished mission's stream ends after its replay; stop reconnecting to it.
     if (FINAL.has(s) && this.stream && this.view.store.frames > 0) {
       setTimeout(() => {
