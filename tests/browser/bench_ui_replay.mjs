@@ -269,8 +269,8 @@ async function main() {
       const { server, base } = await startServer(o, dataDir, logDir);
       procs.push(server);
       // A finished mission in a kept data dir (--data-dir) is replayed as it is.
-      const done = (await api(base, '/missions?status=completed&per_page=1')).body;
-      const prior = o['data-dir'] ? done?.items?.[0] : null;
+      const done = (await api(base, '/missions?status=completed&limit=1')).body;
+      const prior = o['data-dir'] ? (done?.items ?? done?.missions ?? (Array.isArray(done) ? done : []))[0] : null;
       const mid = prior ? prior.id : await record(o, base, logDir);
       if (prior) log(`replaying ${mid} recorded earlier in ${dataDir}`);
       const rec = (await api(base, `/missions/${mid}`)).body;

@@ -19,6 +19,9 @@ import { TrailSet } from './trails';
 /** Trail segments per agent: long for a few agents, short in a crowd (readable, bounded). */
 const TRAIL_POINTS = 600;
 const CROWD = 16;
+function trailLength(agents: number): number {
+  return agents > LOD_ABOVE ? 40 : agents > CROWD ? TRAIL_POINTS / 6 : TRAIL_POINTS;
+}
 /** Drawn size of a quadrotor: larger than life (0.45 m) so that it reads at swarm scale. */
 const QUAD_SCALE = 1.6;
 
@@ -41,8 +44,32 @@ function quadGeometry(): THREE.BufferGeometry {
   return mergeGeometries(parts)!;
 }
 
-function noseGeometry(): THREE.BufferGeometry {
-  const g = new THREE.ConeGeometry(0.045, 0.16, 8);
+/**
+ * The same X-frame for a crowd (more than LOD_ABOVE agents): flat arms and hexagonal rotor
+ * discs, about a sixth of the vertices. On a software WebGL (SwiftShader) the quadrotors'
+ * vertices are most of a 200-agent frame (tests/browser/bench_ui_replay.mjs).
+ */
+function crowdQuadGeometry(): THREE.BufferGeometry {
+  const arm = 0.23;
+  const parts: THREE.BufferGeometry[] = [];
+  for (const a of [Math.PI / 4, -Math.PI / 4]) {
+    const g = new THREE.PlaneGeometry(2 * arm, 0.03);
+    g.rotateZ(a);
+    parts.push(g);
+  }
+  for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
+    const g = new THREE.CircleGeometry(0.07, 6);
+    g.translate((x * arm) / Math.SQRT2, (y * arm) / Math.SQRT2, 0.012);
+    parts.push(g);
+  }
+  parts.push(new THREE.BoxGeometry(0.09, 0.07, 0.04));
+  return mergeGeometries(parts)!;
+}
+
+const LOD_ABOVE = 50;
+
+function noseGeometry(segments = 8): THREE.BufferGeometry {
+  const g = new THREE.ConeGeometry(0.045, 0.16, segments);
   g.rotateZ(-Math.PI / 2); // cone axis +y -> +x (the body's forward axis)
   g.translate(0.12, 0, 0.01);
   return g;
@@ -95,6 +122,10 @@ export class SwarmScene {
   private camera: THREE.PerspectiveCamera;
   private controls: OrbitControls | null = null;
   private quads: THREE.InstancedMesh;
+  private fullGeom = quadGeometry();
+  private crowdGeom = crowdQuadGeometry();
+  private fullNose = noseGeometry();
+  private crowdNose = noseGeometry(3);
   private noses: THREE.InstancedMesh;
   private ghosts: THREE.InstancedMesh;
   private pathLine: THREE.Line | null = null;
@@ -161,12 +192,13 @@ export class SwarmScene {
     this.scene.add(new THREE.AxesHelper(1));
 
     // Lambert shading and low-poly parts: cheap enough for software WebGL (SwiftShader).
-    const mat = new THREE.MeshLambertMaterial();
-    this.quads = new THREE.InstancedMesh(quadGeometry(), mat, MAX_AGENTS);
+    // Double-sided for the flat parts of the crowd geometry.
+    const mat = new THREE.MeshLambertMaterial({ side: THREE.DoubleSide });
+    this.quads = new THREE.InstancedMesh(this.fullGeom, mat, MAX_AGENTS);
     this.quads.count = 0;
     this.quads.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     this.quads.frustumCulled = false;
-    this.noses = new THREE.InstancedMesh(noseGeometry(), new THREE.MeshLambertMaterial({ color: 0xffffff, emissive: 0x333333 }), MAX_AGENTS);
+    this.noses = new THREE.InstancedMesh(this.fullNose, new THREE.MeshLambertMaterial({ color: 0xffffff, emissive: 0x333333 }), MAX_AGENTS);
     this.noses.count = 0;
     this.noses.frustumCulled = false;
     this.ghosts = new THREE.InstancedMesh(
@@ -239,7 +271,9 @@ export class SwarmScene {
     this.slots = new Map((m ? formationSlots(m) : []).map((s) => [s.id, s]));
     this.leader = m ? leaderId(m) : 0;
     const n = this.slots.size + 1;
-    if (this.trails.perAgent !== (n > CROWD ? TRAIL_POINTS / 6 : TRAIL_POINTS)) this.rebuildTrails(n);
+    this.quads.geometry = n > LOD_ABOVE ? this.crowdGeom : this.fullGeom;
+    this.noses.geometry = n > LOD_ABOVE ? this.crowdNose : this.fullNose;
+    if (this.trails.perAgent !== trailLength(n)) this.rebuildTrails(n);
     const pts = m ? samplePath(m.trajectory, missionDuration(m)) : [];
     this.pathPoints = pts.length;
     if (pts.length) {
@@ -279,7 +313,7 @@ export class SwarmScene {
   private rebuildTrails(agents: number): void {
     this.scene.remove(this.trails.lines);
     this.trails.dispose();
-    this.trails = new TrailSet(agents > CROWD ? TRAIL_POINTS / 6 : TRAIL_POINTS, agents);
+    this.trails = new TrailSet(trailLength(agents), agents);
     this.scene.add(this.trails.lines);
     for (const [id, i] of this.index) this.trails.add(id, i, this.colorOf(id, i));
   }
@@ -511,6 +545,7 @@ export class SwarmScene {
     this.ro.disconnect();
     this.controls?.dispose();
     this.trails.dispose();
+    for (const g of [this.fullGeom, this.crowdGeom, this.fullNose, this.crowdNose]) g.dispose();
     this.renderer?.dispose();
   }
 }
