@@ -1,5 +1,6 @@
-// Benchmark (not a test; docs/ui.md "50 agents", docs/benchmarks.md "Web UI"): the browser
+// Benchmark (not a test; docs/ui.md "200 agents", docs/benchmarks.md "Web UI"): the browser
 // UI's live view with N real agents at the default telemetry rate (25 Hz batches).
+// Many agents (200, in agent hosts) are measured from a recorded mission by bench_ui_replay.mjs.
 //
 // For each N (default 10, then 50, side by side in one invocation so that the ratio is
 // measured on the same machine at the same time): a real swarm_server (loopback, free port,

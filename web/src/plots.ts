@@ -7,7 +7,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { agentColor, h } from './dom';
-import type { TelemetryStore } from './telemetry';
+import { envelope, type TelemetryStore } from './telemetry';
 
 type Kind = 'formation' | 'tracking' | 'commands';
 
@@ -17,27 +17,6 @@ type Kind = 'formation' | 'tracking' | 'commands';
  * more than the whole 3-D scene (tests/browser/bench_ui_replay.mjs).
  */
 export const ENVELOPE_ABOVE = 24;
-
-/** Per time index: the max, median and min of the non-null values of `cols`. */
-export function envelope(cols: (number | null)[][], n: number): [(number | null)[], (number | null)[], (number | null)[]] {
-  const hi: (number | null)[] = new Array(n).fill(null);
-  const med: (number | null)[] = new Array(n).fill(null);
-  const lo: (number | null)[] = new Array(n).fill(null);
-  const buf = new Float64Array(cols.length);
-  for (let i = 0; i < n; ++i) {
-    let k = 0;
-    for (const c of cols) {
-      const v = c[i];
-      if (v !== null && v !== undefined) buf[k++] = v;
-    }
-    if (!k) continue;
-    const s = buf.subarray(0, k).sort();
-    lo[i] = s[0];
-    hi[i] = s[k - 1];
-    med[i] = k % 2 ? s[(k - 1) / 2] : (s[k / 2 - 1] + s[k / 2]) / 2;
-  }
-  return [hi, med, lo];
-}
 
 const AXIS = {
   stroke: '#8b949e',

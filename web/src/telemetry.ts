@@ -151,6 +151,28 @@ export function errorNorm(a: AgentTelemetry): number | null {
 
 type Col = (number | null)[];
 
+/** Per time index: the max, median and min of the non-null values of `cols`. */
+export function envelope(cols: (number | null)[][], n: number): [(number | null)[], (number | null)[], (number | null)[]] {
+  const hi: (number | null)[] = new Array(n).fill(null);
+  const med: (number | null)[] = new Array(n).fill(null);
+  const lo: (number | null)[] = new Array(n).fill(null);
+  const buf = new Float64Array(cols.length);
+  for (let i = 0; i < n; ++i) {
+    let k = 0;
+    for (const c of cols) {
+      const v = c[i];
+      if (v !== null && v !== undefined) buf[k++] = v;
+    }
+    if (!k) continue;
+    const s = buf.subarray(0, k).sort();
+    lo[i] = s[0];
+    hi[i] = s[k - 1];
+    med[i] = k % 2 ? s[(k - 1) / 2] : (s[k / 2 - 1] + s[k / 2]) / 2;
+  }
+  return [hi, med, lo];
+}
+
+
 /**
  * Column store for the plots: one shared time axis, per agent the error norm, the four
  * control inputs and the saturation flag. Bounded: past `maxPoints` samples it keeps every
