@@ -6,6 +6,7 @@
 import { getMission, listMissions, logUrl, openStream, type MissionSummary, type StreamHandle } from './api';
 import { clear, fmt, h, statusBadge } from './dom';
 import { missionDoc } from './live';
+import { closestApproach } from './separation';
 import { MissionView } from './missionview';
 import { parseTelemetry, type Frame } from './telemetry';
 import type { JsonObject } from './mission';
@@ -78,6 +79,7 @@ class Player {
   private slider: HTMLInputElement;
   private timeEl: HTMLElement;
   private loadEl: HTMLElement;
+  private shownT = '';
 
   constructor() {
     this.view = new MissionView('replay');
@@ -186,8 +188,13 @@ class Player {
   private advance(t: number): void {
     this.t = t;
     while (this.cursor < this.frames.length && this.frames[this.cursor].t_s <= t) this.view.push(this.frames[this.cursor++]);
-    this.slider.value = String(t);
-    this.timeEl.textContent = `${fmt(t, 1)} / ${fmt(this.duration, 1)} s`;
+    // The slider and the clock at 0.1 s steps: every animation frame would restyle the page.
+    const shown = fmt(t, 1);
+    if (shown !== this.shownT) {
+      this.shownT = shown;
+      this.slider.value = String(t);
+      this.timeEl.textContent = `${shown} / ${fmt(this.duration, 1)} s`;
+    }
     this.el.dataset.t = t.toFixed(3);
   }
 
@@ -367,9 +374,15 @@ export class HistoryPanel {
         { class: 'detail-times small-text' },
         `submitted ${when(m.created_at ?? (m as Any).created_ns)} · started ${when(m.started_at ?? (m as Any).start_at)} · ended ${when(m.ended_at ?? (m as Any).ended_ns)}`,
       ),
-      metrics,
+      closestApproach(m.metrics) ? h('div', { class: 'separation-summary', id: 'history-separation' }, `Separation: ${closestApproach(m.metrics)}`) : '',
+      agents.length ? h('div', { class: 'metrics-wrap' }, metrics) : metrics,
       this.player.el,
     );
+  }
+
+  /** The replay player's view, once a mission was opened (tests, benchmarks). */
+  replayView(): MissionView | null {
+    return this.player?.view ?? null;
   }
 
   dispose(): void {
