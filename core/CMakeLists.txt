@@ -24,6 +24,7 @@ add_library(swarm_core STATIC
   src/agent_core.cpp
   src/metrics.cpp
   src/separation.cpp
+  src/separation_monitor.cpp
   src/utf8.cpp
 )
 add_library(swarm::core ALIAS swarm_core)
