@@ -28,6 +28,8 @@ add_library(swarm_server_lib STATIC
   src/telemetry_hub.cpp
   src/telemetry_json.cpp
   src/formation_metrics.cpp
+  src/separation_watch.cpp
+  src/separation_events.cpp
   src/replay.cpp
   src/service.cpp
   src/mission_lifecycle.cpp

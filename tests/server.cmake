@@ -36,6 +36,12 @@ if(TARGET swarm::server)
     LIBS swarm::server_http)
   add_dependencies(test_server_sse swarm_server swarm_agent)
 
+  # The separation monitor over real DDS: fake agents written from the test (server/test_separation.cpp).
+  swarm_add_gtest(test_server_separation LABEL integration TIMEOUT 180
+    SOURCES server/test_separation.cpp
+    LIBS swarm::server_http)
+  add_dependencies(test_server_separation swarm_server)
+
   # HTTPS (--tls-cert/--tls-key) with a throwaway self-signed certificate (openssl command).
   swarm_add_gtest(test_server_tls LABEL integration TIMEOUT 120
     SOURCES server/test_tls.cpp

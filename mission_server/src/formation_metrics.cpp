@@ -23,7 +23,7 @@ bool Finite(const core::AgentSample& s) {
 }  // namespace
 
 FormationMetrics::FormationMetrics(const core::Mission& mission, double horizon_s)
-    : mission_(mission), horizon_s_(horizon_s) {
+    : mission_(mission), horizon_s_(horizon_s), separation_(mission) {
   const std::vector<int> ids = mission_.AgentIds();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     Agent a;
@@ -54,6 +54,7 @@ void FormationMetrics::Add(const core::AgentSample& s, std::int64_t stamp_ns, st
   Agent& a = agents_.at(s.agent_id);
   a.last_seq = std::max<std::int64_t>(a.last_seq, s.seq);
   newest_t_s_ = std::max(newest_t_s_, s.t_s);
+  separation_.Add(s);  // positions need no leader: at once, not when the error is known
   a.history.push_back(core::PointOf(s));
   while (!a.history.empty() && a.history.front().t_s < s.t_s - kHistory_s) a.history.pop_front();
 
@@ -128,6 +129,7 @@ void FormationMetrics::AddProcessed(const ProcessedSample& p) {
   if (it == agents_.end()) return;
   it->second.last_seq = std::max<std::int64_t>(it->second.last_seq, p.s.seq);
   newest_t_s_ = std::max(newest_t_s_, p.s.t_s);
+  separation_.Add(p.s, /*quiet=*/true);
   Record(p);
 }
 
@@ -155,6 +157,10 @@ core::RunMetrics FormationMetrics::Result(double wall_time_s) const {
   for (const auto& [id, a] : agents_) steps += static_cast<double>(std::max<std::int64_t>(0, a.last_seq));
   rm.agent_steps_per_s = wall_time_s > 0.0 ? steps / wall_time_s : 0.0;
   for (const auto& m : metrics_) rm.agents.push_back(m.Result());
+  rm.separation = separation_.Result();
+  for (std::size_t i = 0; i < rm.agents.size() && i < rm.separation->agent_min_m.size(); ++i) {
+    rm.agents[i].min_separation_m = rm.separation->agent_min_m[i];
+  }
   return rm;
 }
 

@@ -168,8 +168,10 @@ void HttpApi::Impl::ServeTelemetry(Ctx& c, bool mission) {
       s->speed = speed;
     }
   } else {
-    s = std::make_shared<SseSession>(opt, stopping, svc.options().sse_client_queue, "", "");
-    s->live = svc.OpenLiveTelemetry(last);
+    std::string first;
+    std::shared_ptr<Subscription> live = svc.OpenLiveTelemetry(last, &first);
+    s = std::make_shared<SseSession>(opt, stopping, svc.options().sse_client_queue, first, "");
+    s->live = live;
   }
   if (sse_clients.fetch_add(1) >= opt.max_sse_clients) {
     sse_clients.fetch_sub(1);

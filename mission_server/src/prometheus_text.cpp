@@ -1,5 +1,6 @@
 // MissionService: the service's metrics as Prometheus text (GET /metrics; the HTTP layer
 // appends its own).
+#include <cmath>
 #include <sstream>
 
 #include "prometheus_writer.hpp"
@@ -71,6 +72,19 @@ std::string MissionService::PrometheusText() {
     w.Metric("swarm_flightlog_bytes", "gauge", "Bytes written to the active mission's flight log.",
              active_->recorder->bytes_written());
   }
+  if (active_) {
+    const SeparationWatch& sep = active_->metrics->separation();
+    if (std::isfinite(sep.Result().min_m)) {
+      w.Metric("swarm_min_separation_m", "gauge",
+               "The active mission's closest approach so far: the smallest distance between two of its agents.",
+               sep.Result().min_m);
+    }
+    w.Metric("swarm_separation_pairs_below_min", "gauge",
+             "Pairs of the active mission's agents closer than its safety.min_separation_m now.", sep.Active().size());
+  }
+  w.Metric("swarm_separation_violations_total", "counter",
+           "Episodes of two agents closer than their mission's safety.min_separation_m (one per approach of a pair).",
+           separation_violations_);
   const StorageStatus st = Storage();
   std::uint64_t failures = 0;
   {

@@ -47,9 +47,11 @@ void LogReplayer::BuildNext() {
         a.error_m = r.state.true_error_m.value_or(s.error_m).norm();
         latest_[s.agent_id] = a;
       }
-    } else if (emit && r.event.kind == "mission_status" && !r.event.detail_json.empty()) {
+    } else if (emit && (r.event.kind == "mission_status" || r.event.kind == "separation") &&
+               !r.event.detail_json.empty()) {
       SseEvent e;
-      e.text = std::make_shared<const std::string>(SseText(0, "status", r.event.detail_json));
+      const char* name = r.event.kind == "separation" ? "separation" : "status";
+      e.text = std::make_shared<const std::string>(SseText(0, name, r.event.detail_json));
       out_.emplace_back(std::move(e), r.event.t_s);
     }
     pending_.erase(pending_.begin());

@@ -1,6 +1,6 @@
 // Private to mission_server/src: what the files of MissionService share (service.cpp,
 // mission_lifecycle.cpp, storage_guard.cpp, telemetry_streams.cpp, mission_requests.cpp,
-// json_views.cpp, prometheus_text.cpp): the time helpers and the worker's per-agent and
+// json_views.cpp, prometheus_text.cpp, separation_events.cpp): the time helpers and the worker's per-agent and
 // per-mission state.
 #pragma once
 
@@ -82,6 +82,7 @@ struct MissionService::Tracker {
   std::int64_t recover_deadline_real_ns = 0;
   bool got_sample = false;
   std::vector<ProcessedSample> scratch;
+  std::vector<core::SeparationEpisode> episodes;  ///< scratch of PublishSeparation
 
   [[nodiscard]] double MissionTime(std::int64_t real_ns) const {
     return service_detail::Seconds(real_ns - rec.start_ns);

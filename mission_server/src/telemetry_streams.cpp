@@ -82,6 +82,7 @@ MissionService::MissionTelemetry MissionService::OpenMissionTelemetry(const std:
     if (active_ && active_->rec.id == id) st = active_->rec.status;
     out.status_event = SseText(
         0, "status", StatusDetail(id, st, reason, now, rec->start_ns != 0 ? Seconds(now - rec->start_ns) : 0.0).dump());
+    out.status_event += SeparationEventsLocked(id);  // the pairs too close now
     return out;
   }
   // Finished (or about to be, with the stream already closed): replay the log.
@@ -93,7 +94,10 @@ MissionService::MissionTelemetry MissionService::OpenMissionTelemetry(const std:
   return out;
 }
 
-std::shared_ptr<Subscription> MissionService::OpenLiveTelemetry(std::optional<std::uint64_t> last_event_id) {
+std::shared_ptr<Subscription> MissionService::OpenLiveTelemetry(std::optional<std::uint64_t> last_event_id,
+                                                                std::string* first) {
+  std::lock_guard<std::mutex> lock(mu_);  // no separation event between the two
+  if (first != nullptr) *first = SeparationEventsLocked("");
   return live_.Subscribe(last_event_id);
 }
 

@@ -85,17 +85,16 @@ TEST(FormationMetrics, MatchesTheSimulatorsTruthErrorSampleForSample) {
     EXPECT_NEAR(a.max_m, b.max_m, 0.1 * b.max_m + 1e-3) << "agent " << id;
     EXPECT_GT(a.samples, 1000u);
   }
-  // Same JSON schema as metrics.json, except the closest approach ("separation", per agent
-  // "min_separation_m"), which only swarm_sim computes so far (issue 16 item 4: the server's part
-  // is still to do; core::SeparationMetrics is what it will feed).
+  // Same JSON schema as metrics.json, the closest approach ("separation", per agent
+  // "min_separation_m") included.
   const nlohmann::json jm = core::ToJson(mine), js = core::ToJson(res.metrics);
-  for (auto it = js.begin(); it != js.end(); ++it) {
-    if (it.key() != "separation") {
-      EXPECT_TRUE(jm.contains(it.key())) << it.key();
-    }
+  for (auto it = js.begin(); it != js.end(); ++it) EXPECT_TRUE(jm.contains(it.key())) << it.key();
+  ASSERT_TRUE(jm.contains("separation"));
+  for (auto it = js["separation"].begin(); it != js["separation"].end(); ++it) {
+    EXPECT_TRUE(jm["separation"].contains(it.key())) << it.key();
   }
-  EXPECT_EQ(jm["agents"][1].size() + 1, js["agents"][1].size());
-  EXPECT_TRUE(js["agents"][1].contains("min_separation_m"));
+  EXPECT_EQ(jm["agents"][1].size(), js["agents"][1].size());
+  EXPECT_TRUE(jm["agents"][1].contains("min_separation_m"));
 }
 
 // During a formation event the server measures against the moving slot, as swarm_sim does:
@@ -120,6 +119,25 @@ TEST(FormationMetrics, FollowsTheMovingSlotOfAnEvent) {
   for (const ProcessedSample& p : out) worst = std::max(worst, (p.error_m - truth.at({p.s.agent_id, p.s.t_s})).norm());
   EXPECT_EQ(out.size(), recs.size());
   EXPECT_LT(worst, 1e-9) << "server error vs simulator truth";
+  // The closest approach: leader and follower 1 on follower 1's path to the ring. The server
+  // sees every 10th of the simulator's steps, so the minimum agrees to a few millimetres.
+  const core::RunMetrics mine = fm.Result(25.0);
+  ASSERT_TRUE(mine.separation && res.metrics.separation);
+  const core::SeparationSummary& a = *mine.separation;
+  const core::SeparationSummary& b = *res.metrics.separation;
+  EXPECT_EQ(a.id_a, b.id_a);
+  EXPECT_EQ(a.id_b, b.id_b);
+  EXPECT_NEAR(a.min_m, b.min_m, 5e-3);
+  EXPECT_GE(a.min_m, b.min_m - 1e-9);  // a subset of the simulator's samples
+  EXPECT_NEAR(a.t_s, b.t_s, 0.05);
+  EXPECT_EQ(a.threshold_m, b.threshold_m);
+  EXPECT_EQ(a.time_below_min_s, b.time_below_min_s);
+  for (std::size_t i = 0; i < mine.agents.size(); ++i) {
+    const core::AgentMetrics& s = Of(res.metrics, mine.agents[i].id);
+    ASSERT_TRUE(mine.agents[i].min_separation_m && s.min_separation_m);
+    EXPECT_NEAR(*mine.agents[i].min_separation_m, *s.min_separation_m, 5e-3) << "agent " << s.id;
+  }
+  EXPECT_GT(fm.separation().evaluations(), 2400u);  // once per 10 ms of the 25 s
 }
 
 TEST(FormationMetrics, RejectsDuplicatesNonFiniteAndStrangers) {

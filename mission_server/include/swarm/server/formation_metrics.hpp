@@ -6,7 +6,8 @@
 // (followers publish half a period after the leader). A follower sample therefore waits until
 // the leader's next sample arrives, or until `horizon_s` has passed without one (then the
 // leader state is extrapolated, or, with no leader sample near, the follower's own estimate
-// error_m is used).
+// error_m is used). The closest approach between the agents (`separation`, per agent
+// `min_separation_m`) comes from a SeparationWatch fed with every accepted sample.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +23,7 @@
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/metrics.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/server/separation_watch.hpp"
 
 namespace swarm::server {
 
@@ -53,6 +55,10 @@ class FormationMetrics {
   /// Also feeds a sample whose error is already known (a recorded log being resumed).
   void AddProcessed(const ProcessedSample& p);
 
+  /// The separation episodes that started or ended since the last call (SeparationWatch).
+  void TakeSeparationEpisodes(std::vector<core::SeparationEpisode>& out) { separation_.TakeEpisodes(out); }
+  [[nodiscard]] const SeparationWatch& separation() const { return separation_; }
+
   /// Metrics so far. wall_time_s: mission wall time; agent_steps_per_s from the samples' seq.
   [[nodiscard]] core::RunMetrics Result(double wall_time_s) const;
   /// Mission time of the newest processed sample of each agent (absent: none yet).
@@ -78,6 +84,7 @@ class FormationMetrics {
   double horizon_s_;
   std::map<int, Agent> agents_;
   std::vector<core::ErrorMetrics> metrics_;
+  SeparationWatch separation_;
   std::map<int, double> progress_;
   double newest_t_s_ = -1e300;
   std::uint64_t processed_ = 0;

@@ -116,8 +116,11 @@ class MissionService {
     std::string status_event;            ///< SSE text of the current status, sent first
   };
   MissionTelemetry OpenMissionTelemetry(const std::string& id, std::optional<std::uint64_t> last_event_id);
-  /// The live stream of every agent.
-  std::shared_ptr<Subscription> OpenLiveTelemetry(std::optional<std::uint64_t> last_event_id);
+  /// The live stream of every agent. `first`, if given, receives the SSE text to send before
+  /// the stream's events: a `separation` event for each pair of the running mission closer
+  /// than its minimum now.
+  std::shared_ptr<Subscription> OpenLiveTelemetry(std::optional<std::uint64_t> last_event_id,
+                                                  std::string* first = nullptr);
   /// The flight log of a mission (throws ApiError 404 if none was recorded yet).
   std::filesystem::path LogFile(const std::string& id);
   [[nodiscard]] double batch_period_s() const { return 1.0 / opt_.batch_rate_hz; }
@@ -145,6 +148,11 @@ class MissionService {
   void EmitMissionBatches(std::int64_t real_ns);
   void EmitLiveBatch(std::int64_t real_ns, std::int64_t mono_ns);
   void Finish(MissionStatus st, const std::string& reason, std::int64_t real_ns);
+  /// Sends and records the separation episodes the mission's metrics found since the last call.
+  void PublishSeparation(Tracker& t, std::int64_t real_ns);
+  /// SSE text: a `separation` event for each pair of the active mission (of this one, unless
+  /// empty) in an episode now.
+  std::string SeparationEventsLocked(const std::string& mission_id) const;
   void PublishStatus(Tracker& t, MissionStatus st, const std::string& reason, std::int64_t real_ns);
   void Watch(int agent_id);
   bool AliveLocked(const AgentInfo& a, std::int64_t mono_ns) const;
@@ -217,6 +225,7 @@ class MissionService {
   std::uint64_t batches_ = 0;
   std::uint64_t dropped_clients_closed_ = 0;  ///< of streams already closed
   std::uint64_t missions_started_ = 0;
+  std::uint64_t separation_violations_ = 0;  ///< episodes of a pair closer than the minimum
 
   // Storage health (storage_mu_); deferred writes (mu_, the worker's).
   mutable std::mutex storage_mu_;

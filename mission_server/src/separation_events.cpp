@@ -1,0 +1,50 @@
+// MissionService: the `separation` events of the running mission (docs/api.md "Telemetry
+// (SSE)"): each episode of a pair closer than the mission's safety.min_separation_m, when it
+// starts and when it is cleared, on the mission's stream and the live stream, and in the
+// flight log (a replay sends them again).
+#include "service_internal.hpp"
+#include "swarm/server/service.hpp"
+
+namespace swarm::server {
+
+using nlohmann::json;
+using namespace service_detail;
+
+namespace {
+
+std::string SeparationJson(const std::string& mission_id, const core::SeparationEpisode& e, double limit_m) {
+  json d = {{"mission_id", mission_id},   {"a", e.id_a},        {"b", e.id_b},
+            {"distance_m", e.distance_m}, {"limit_m", limit_m}, {"t_s", e.t_s}};
+  if (e.cleared) d["cleared"] = true;
+  return d.dump();
+}
+
+}  // namespace
+
+void MissionService::PublishSeparation(Tracker& t, std::int64_t real_ns) {
+  t.episodes.clear();
+  t.metrics->TakeSeparationEpisodes(t.episodes);
+  const double limit = t.mission.safety.min_separation_m;
+  for (const core::SeparationEpisode& e : t.episodes) {
+    if (!e.cleared) ++separation_violations_;
+    const std::string data = SeparationJson(t.rec.id, e, limit);
+    if (t.recorder) t.recorder->Event(e.t_s, "separation", data);
+    SseEvent ev;
+    ev.text = std::make_shared<const std::string>(SseText(0, "separation", data));
+    ev.built_real_ns = real_ns;
+    if (t.stream) t.stream->Publish(ev);
+    live_.Publish(ev);
+  }
+}
+
+std::string MissionService::SeparationEventsLocked(const std::string& mission_id) const {
+  if (!active_ || (!mission_id.empty() && active_->rec.id != mission_id)) return "";
+  std::string out;
+  const double limit = active_->mission.safety.min_separation_m;
+  for (const core::SeparationEpisode& e : active_->metrics->separation().Active()) {
+    out += SseText(0, "separation", SeparationJson(active_->rec.id, e, limit));
+  }
+  return out;
+}
+
+}  // namespace swarm::server
