@@ -32,8 +32,8 @@ constexpr double kLeaderSilentAt_s = 4.5;  // agent 0 stops publishing; agent 1 
 /// The gap between agents 1 and 2 (along y): 2 m, down to 0.3 m over [2, 3] s, held to 4 s,
 /// back to 2 m at 5 s; then down to 0.4 m over [5.5, 6] s, held to 6.5 s, back at 7 s.
 double Gap(double t) {
-  const auto ramp = [](double t, double t0, double t1, double a, double b) {
-    return a + (b - a) * std::clamp((t - t0) / (t1 - t0), 0.0, 1.0);
+  const auto ramp = [](double x, double t0, double t1, double a, double b) {
+    return a + (b - a) * std::clamp((x - t0) / (t1 - t0), 0.0, 1.0);
   };
   if (t < 3.0) return ramp(t, 2.0, 3.0, 2.0, 0.3);
   if (t < 4.0) return 0.3;
