@@ -4,8 +4,8 @@
 // that agents 1 and 2 come within the mission's 0.5 m twice: before and after the leader
 // (agent 0) falls silent and agent 1 takes over as leader. Checked: the `separation` SSE
 // events of the mission's stream and of the live stream (one per approach, then `cleared`), a
-// late subscriber told of the pair too close now, /metrics during and after, and the
-// mission's `metrics.separation` and per agent `min_separation_m`.
+// late subscriber told of the pair too close now, /metrics during and after, the mission's
+// `metrics.separation` and per agent `min_separation_m`, and the events of its replay.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -87,10 +87,11 @@ class FakeSwarm {
   FakeSwarm& operator=(const FakeSwarm&) = delete;
 
  private:
+  // Samples on a fixed 10 ms grid of mission time, each at its time or, after a late wake on a
+  // loaded machine, in a burst: the server sees every period whatever the scheduling.
   void Run() {
     std::int64_t next_announce = 0;
-    std::uint32_t seq = 0;
-    std::int64_t next = RealNs();
+    std::int64_t k = 0;  // the next sample's index: t = k * 10 ms
     while (!stop_.load()) {
       std::uint64_t mid = 0;
       std::int64_t start = 0;
@@ -100,8 +101,8 @@ class FakeSwarm {
         start = start_ns_;
       }
       const std::int64_t now = RealNs();
-      const double t = mid != 0 ? static_cast<double>(now - start) * 1e-9 : -1.0;
-      const bool flying = mid != 0 && t >= 0.0 && t < kDuration_s;
+      const double t_now = mid != 0 ? static_cast<double>(now - start) * 1e-9 : -1.0;
+      const bool flying = mid != 0 && t_now >= 0.0 && t_now < kDuration_s;
       if (now >= next_announce) {
         for (int id = 0; id < 3; ++id) {
           dds::AgentHealth h;
@@ -116,14 +117,15 @@ class FakeSwarm {
         }
         next_announce = now + 200'000'000;
       }
-      if (flying) {
-        ++seq;
+      for (; mid != 0 && start + k * 10'000'000 <= now; ++k) {
+        const double t = static_cast<double>(k) * 0.01;
+        if (t >= kDuration_s) break;
         for (int id = 0; id < 3; ++id) {
           if (id == 0 && t >= kLeaderSilentAt_s) continue;
           const bool promoted = t >= kLeaderSilentAt_s;
           core::AgentSample s;
           s.agent_id = static_cast<std::uint16_t>(id);
-          s.seq = seq;
+          s.seq = static_cast<std::uint32_t>(k + 1);
           s.t_s = t;
           s.role = id == 0 || (id == 1 && promoted) ? core::AgentRole::kLeader : core::AgentRole::kFollower;
           s.status = core::AgentStatus::kFlying;
@@ -135,9 +137,7 @@ class FakeSwarm {
           states_[static_cast<std::size_t>(id)]->Write(msg);
         }
       }
-      next += 10'000'000;
-      const std::int64_t wait = next - RealNs();
-      if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   }
 
@@ -301,6 +301,16 @@ TEST(ServerSeparation, TwoAgentsCloserThanTheMinimumAreReportedOncePerApproach) 
     const int aid = a["id"];
     EXPECT_NEAR(a["min_separation_m"].get<double>(), aid == 0 ? 3.0 : 0.3, 1e-9) << a.dump();
   }
+  // The finished mission's replay sends the same events again, from its flight log.
+  std::vector<json> replayed;
+  ReadSse(
+      server, "/api/v1/missions/" + id + "/telemetry?speed=0",
+      [&](const SseEvent& e) {
+        if (e.event == "separation") replayed.push_back(json::parse(e.data));
+        return e.event != "end";
+      },
+      30.0);
+  EXPECT_EQ(json(replayed), json(ev));
   const std::string after = Get(*c, "/metrics").text;
   EXPECT_EQ(Scrape(after, "swarm_separation_violations_total"), 2.0);
   EXPECT_TRUE(std::isnan(Scrape(after, "swarm_min_separation_m")));  // no mission active

@@ -1,8 +1,9 @@
 // Replays a flight log as the same SSE events a live mission streams: batch k (id k) holds
 // every agent's latest sample at mission time <= k * period_s, so a client that saw batch
 // k live resumes the replay after it with Last-Event-ID: k. The log's mission status events
-// become `event: status`, its separation events `event: separation`. Records are reordered within a short window (the
-// server writes a follower's sample once its leader's next one arrived).
+// become `event: status`, its separation events `event: separation`. Records are reordered
+// within a short window (the server writes a follower's sample once its leader's next one
+// arrived).
 #pragma once
 
 #include <cstdint>
