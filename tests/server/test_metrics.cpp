@@ -85,24 +85,29 @@ TEST(FormationMetrics, MatchesTheSimulatorsTruthErrorSampleForSample) {
     EXPECT_NEAR(a.max_m, b.max_m, 0.1 * b.max_m + 1e-3) << "agent " << id;
     EXPECT_GT(a.samples, 1000u);
   }
-  // Same JSON schema as metrics.json, except the closest approach ("separation", per agent
-  // "min_separation_m"), which only swarm_sim computes so far (issue 16 item 4: the server's part
-  // is still to do; core::SeparationMetrics is what it will feed).
+  // Same JSON schema as metrics.json, the closest approach ("separation", per agent
+  // "min_separation_m") included.
   const nlohmann::json jm = core::ToJson(mine), js = core::ToJson(res.metrics);
-  for (auto it = js.begin(); it != js.end(); ++it) {
-    if (it.key() != "separation") {
-      EXPECT_TRUE(jm.contains(it.key())) << it.key();
-    }
+  for (auto it = js.begin(); it != js.end(); ++it) EXPECT_TRUE(jm.contains(it.key())) << it.key();
+  ASSERT_TRUE(jm.contains("separation"));
+  for (auto it = js["separation"].begin(); it != js["separation"].end(); ++it) {
+    EXPECT_TRUE(jm["separation"].contains(it.key())) << it.key();
   }
-  EXPECT_EQ(jm["agents"][1].size() + 1, js["agents"][1].size());
-  EXPECT_TRUE(js["agents"][1].contains("min_separation_m"));
+  EXPECT_EQ(jm["agents"][1].size(), js["agents"][1].size());
+  EXPECT_TRUE(jm["agents"][1].contains("min_separation_m"));
 }
 
-/// Feeds FormationMetrics a swarm_sim run of `mission` (followers first in each tick: their
-/// samples must wait for the leader's) and returns the worst difference between the server's
-/// formation error and the simulator's truth; `n` gets the samples processed and `recs` the
-/// samples fed.
-double WorstAgainstTruth(const core::Mission& mission, std::size_t& n, std::size_t& recs_n) {
+/// A swarm_sim run of a mission fed to FormationMetrics (followers first in each tick: their
+/// samples must wait for the leader's): the worst difference between the server's formation
+/// error and the simulator's truth, the samples processed and fed, and both metrics.
+struct AgainstTruth {
+  double worst = 0.0;
+  std::size_t processed = 0, fed = 0;
+  core::RunMetrics server, sim;
+  std::size_t separation_evaluations = 0;
+};
+
+AgainstTruth RunAgainstTruth(const core::Mission& mission) {
   const sim::SimResult res = sim::Simulation(mission, sim::SimOptions{}).Run();
   FormationMetrics fm(mission);
   std::vector<ProcessedSample> out;
@@ -116,11 +121,16 @@ double WorstAgainstTruth(const core::Mission& mission, std::size_t& n, std::size
     i = j;
   }
   fm.Flush(true, out);
-  double worst = 0.0;
-  for (const ProcessedSample& p : out) worst = std::max(worst, (p.error_m - truth.at({p.s.agent_id, p.s.t_s})).norm());
-  n = out.size();
-  recs_n = recs.size();
-  return worst;
+  AgainstTruth r;
+  for (const ProcessedSample& p : out) {
+    r.worst = std::max(r.worst, (p.error_m - truth.at({p.s.agent_id, p.s.t_s})).norm());
+  }
+  r.processed = out.size();
+  r.fed = recs.size();
+  r.server = fm.Result(mission.duration_s);
+  r.sim = res.metrics;
+  r.separation_evaluations = fm.separation().evaluations();
+  return r;
 }
 
 // During a formation event the server measures against the moving slot, as swarm_sim does:
@@ -128,9 +138,27 @@ double WorstAgainstTruth(const core::Mission& mission, std::size_t& n, std::size
 TEST(FormationMetrics, FollowsTheMovingSlotOfAnEvent) {
   const core::Mission mission = Shortened("missions/formation_change.json", 25.0);
   ASSERT_EQ(mission.events.size(), 1u);
-  std::size_t n = 0, recs = 0;
-  EXPECT_LT(WorstAgainstTruth(mission, n, recs), 1e-9) << "server error vs simulator truth";
-  EXPECT_EQ(n, recs);
+  const AgainstTruth r = RunAgainstTruth(mission);
+  EXPECT_EQ(r.processed, r.fed);
+  EXPECT_LT(r.worst, 1e-9) << "server error vs simulator truth";
+  // The closest approach: leader and follower 1 on follower 1's path to the ring. The server
+  // sees every 10th of the simulator's steps, so the minimum agrees to a few millimetres.
+  ASSERT_TRUE(r.server.separation && r.sim.separation);
+  const core::SeparationSummary& a = *r.server.separation;
+  const core::SeparationSummary& b = *r.sim.separation;
+  EXPECT_EQ(a.id_a, b.id_a);
+  EXPECT_EQ(a.id_b, b.id_b);
+  EXPECT_NEAR(a.min_m, b.min_m, 5e-3);
+  EXPECT_GE(a.min_m, b.min_m - 1e-9);  // a subset of the simulator's samples
+  EXPECT_NEAR(a.t_s, b.t_s, 0.05);
+  EXPECT_EQ(a.threshold_m, b.threshold_m);
+  EXPECT_EQ(a.time_below_min_s, b.time_below_min_s);
+  for (const core::AgentMetrics& m : r.server.agents) {
+    const core::AgentMetrics& s = Of(r.sim, m.id);
+    ASSERT_TRUE(m.min_separation_m && s.min_separation_m);
+    EXPECT_NEAR(*m.min_separation_m, *s.min_separation_m, 5e-3) << "agent " << s.id;
+  }
+  EXPECT_GT(r.separation_evaluations, 2400u);  // once per 10 ms of the 25 s
 }
 
 // The slots of a "reference" or "world" mission turn with the reference trajectory's yaw or not
@@ -142,10 +170,9 @@ TEST(FormationMetrics, MeasuresInTheMissionsFormationFrame) {
     j["duration_s"] = 12.0;
     j["steady_from_s"] = 6.0;
     j["formation"]["frame"] = frame;
-    const core::Mission mission = core::ParseMissionText(j.dump());
-    std::size_t n = 0, recs = 0;
-    EXPECT_LT(WorstAgainstTruth(mission, n, recs), 1e-9) << frame;
-    EXPECT_EQ(n, recs) << frame;
+    const AgainstTruth r = RunAgainstTruth(core::ParseMissionText(j.dump()));
+    EXPECT_LT(r.worst, 1e-9) << frame;
+    EXPECT_EQ(r.processed, r.fed) << frame;
   }
 }
 

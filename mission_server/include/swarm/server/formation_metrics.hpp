@@ -2,10 +2,13 @@
 // in the schema of swarm_sim's metrics.json (core::RunMetrics). The leader's error is its
 // tracking error p - p_ref; a follower's is its formation error against the *actual* leader:
 // p_F - p_slot, with p_slot = core::SlotOf(leader state at the follower's sample time, the
-// mission's formation frame at that time (core::MissionFrameYaw), slot) and the leader state interpolated between the
-// leader's samples that bracket that time (followers publish half a period after the leader). A follower sample
-// therefore waits until the leader's next sample arrives, or until `horizon_s` has passed without one (then the leader
-// state is extrapolated, or, with no leader sample near, the follower's own estimate error_m is used).
+// mission's formation frame at that time (core::MissionFrameYaw), slot) and the leader state
+// interpolated between the leader's samples that bracket that time (followers publish half a
+// period after the leader). A follower sample therefore waits until the leader's next sample
+// arrives, or until `horizon_s` has passed without one (then the leader state is extrapolated,
+// or, with no leader sample near, the follower's own estimate error_m is used). The closest
+// approach between the agents (`separation`, per agent `min_separation_m`) comes from a
+// SeparationWatch fed with every accepted sample.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +25,7 @@
 #include "swarm/core/metrics.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/core/trajectory.hpp"
+#include "swarm/server/separation_watch.hpp"
 
 namespace swarm::server {
 
@@ -53,6 +57,10 @@ class FormationMetrics {
   /// Also feeds a sample whose error is already known (a recorded log being resumed).
   void AddProcessed(const ProcessedSample& p);
 
+  /// The separation episodes that started or ended since the last call (SeparationWatch).
+  void TakeSeparationEpisodes(std::vector<core::SeparationEpisode>& out) { separation_.TakeEpisodes(out); }
+  [[nodiscard]] const SeparationWatch& separation() const { return separation_; }
+
   /// Metrics so far. wall_time_s: mission wall time; agent_steps_per_s from the samples' seq.
   [[nodiscard]] core::RunMetrics Result(double wall_time_s) const;
   /// Mission time of the newest processed sample of each agent (absent: none yet).
@@ -79,6 +87,7 @@ class FormationMetrics {
   double horizon_s_;
   std::map<int, Agent> agents_;
   std::vector<core::ErrorMetrics> metrics_;
+  SeparationWatch separation_;
   std::map<int, double> progress_;
   double newest_t_s_ = -1e300;
   std::uint64_t processed_ = 0;
