@@ -15,6 +15,7 @@ add_library(swarm_core STATIC
   src/mission_text_parser.cpp
   src/mission_to_json.cpp
   src/mission_events.cpp
+  src/mission_revision.cpp
   src/formation_change.cpp
   src/formation.cpp
   src/formation_presets.cpp

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "swarm/core/mission_revision.hpp"
+
 namespace swarm::core {
 
 std::string_view ToString(AgentRole r) {
@@ -107,8 +109,34 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJ
   t_ = 0.0;
   step_ = 0;
   yielded_to_ = -1;
+  revision_ = join.revision;
   supervisor_.StartMission(join.mission_id, join.joined_at_s, is_leader);
   supervisor_.Await(leader_id_, std::max(0.0, join.joined_at_s));
+}
+
+RevisionOutcome AgentCore::ApplyRevision(const Mission& m, std::uint32_t revision) {
+  RevisionOutcome out = RevisionOutcome::kApplied;
+  if (!mission_) {
+    out = RevisionOutcome::kNoMission;
+  } else if (revision <= revision_) {
+    out = RevisionOutcome::kStale;
+  } else if (!IsRevisionOf(m, *mission_)) {
+    out = RevisionOutcome::kMismatch;
+  }
+  if (out != RevisionOutcome::kApplied) {
+    ++revisions_rejected_;
+    return out;
+  }
+  mission_ = m;
+  revision_ = revision;
+  // The schedules over the new events (the past ones are unchanged, so the slot at t_ is too);
+  // a promoted follower keeps re-slotting on its current leader.
+  my_slot_.Reserve(m.events.size());
+  leader_slot_.Reserve(m.events.size());
+  if (mission_->SlotOf(id_) != nullptr) my_slot_.Assign(*mission_, id_);
+  const bool leader_has_slot = leader_id_ != mission_->leader_id && mission_->SlotOf(leader_id_) != nullptr;
+  leader_slot_.Assign(*mission_, leader_has_slot ? leader_id_ : -1);
+  return out;
 }
 
 void AgentCore::ClearMission() {

@@ -41,6 +41,15 @@ struct AgentConfig {
 struct MissionJoin {
   std::uint64_t mission_id = 0;  ///< the mission's id on the transport (0: none)
   double joined_at_s = 0.0;      ///< mission time at which it joined (> 0: late join, restart)
+  std::uint32_t revision = 0;    ///< the revision of the mission it joined with (0: as submitted)
+};
+
+/// What ApplyRevision did with a revision.
+enum class RevisionOutcome : std::uint8_t {
+  kApplied,
+  kStale,      ///< revision not higher than the one flown (ignored)
+  kMismatch,   ///< not the flown mission with events appended (ignored)
+  kNoMission,  ///< no mission flown (ignored)
 };
 
 class AgentCore {
@@ -55,6 +64,12 @@ class AgentCore {
   /// `join`: a late joiner awaits its leader's first sample from the time it joined, and a
   /// leader that joined late yields to one promoted meanwhile (LeaderSupervisor).
   void SetMission(const Mission& mission, bool place_at_start = true, const MissionJoin& join = {});
+  /// Takes a later revision of the mission it flies (ARCHITECTURE.md "Missions change in
+  /// flight"): `m` must be the flown mission with events appended (IsRevisionOf) and `revision`
+  /// higher than the flown one. Only the slot schedules change: mission time, plant state,
+  /// leader supervision, role and leader stay. Anything else is ignored and counted
+  /// (revisions_rejected). Not inside Step (it allocates).
+  RevisionOutcome ApplyRevision(const Mission& m, std::uint32_t revision);
   /// Drops the mission and hovers where it is.
   void ClearMission();
 
@@ -95,6 +110,9 @@ class AgentCore {
   [[nodiscard]] AgentRole role() const { return role_; }
   [[nodiscard]] AgentStatus status() const { return status_; }
   [[nodiscard]] int leader_id() const { return leader_id_; }
+  /// The revision of the mission flown (0: as submitted).
+  [[nodiscard]] std::uint32_t revision() const { return revision_; }
+  [[nodiscard]] std::uint32_t revisions_rejected() const { return revisions_rejected_; }
   [[nodiscard]] bool has_mission() const { return mission_.has_value(); }
   [[nodiscard]] const std::optional<Mission>& mission() const { return mission_; }
   [[nodiscard]] const PlantVector& plant_state() const { return x_; }
@@ -160,6 +178,8 @@ class AgentCore {
   bool leader_stale_ = false;
   int yielded_to_ = -1;
   std::array<std::uint32_t, 6> verdicts_{};
+  std::uint32_t revision_ = 0;
+  std::uint32_t revisions_rejected_ = 0;
 };
 
 }  // namespace swarm::core
