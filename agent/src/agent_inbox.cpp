@@ -73,7 +73,7 @@ void HostedAgent::Drain() {
 }
 
 void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
-  if (spec.mission_id() == mission_id_ && mission_id_ != 0) return;
+  if (spec.mission_id() == mission_id_ && mission_id_ != 0) return ApplyRevision(spec);
   MissionMessage m;
   try {
     m = host_.ParsedMission(spec);
@@ -104,7 +104,7 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   // A real-time agent joins at the mission time it is now: a late joiner awaits its leader
   // from then, and a late leader yields to one promoted meanwhile (core's LeaderSupervisor).
   core_->SetMission(m.mission, /*place_at_start=*/true,
-                    {m.mission_id, opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0});
+                    {m.mission_id, opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0, m.revision});
   losses_reported_ = 0;
   yield_reported_ = -1;
   {
@@ -130,11 +130,42 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   UpdateLeaderReader();
 }
 
+void HostedAgent::ApplyRevision(const idl::MissionSpec& spec) {
+  // The same mission again (a repeated sample) or a later revision of it: a formation change
+  // in flight (docs/missions.md "Revisions"). Only a higher revision changes anything.
+  if (!core_ || spec.revision() <= core_->revision()) return;
+  MissionMessage m;
+  try {
+    m = host_.ParsedMission(spec);
+  } catch (const core::MissionError& e) {
+    ++missions_rejected_;
+    last_error_ = e.what();
+    announce_now_ = true;
+    spdlog::error("agent {}: rejected revision {} of mission {} (path '{}', rule {}): {}", opt_.agent_id,
+                  spec.revision(), spec.mission_id(), e.path(), e.rule(), e.what());
+    return;
+  }
+  const core::RevisionOutcome r = core_->ApplyRevision(m.mission, m.revision);
+  if (r != core::RevisionOutcome::kApplied) {
+    ++missions_rejected_;
+    last_error_ = "revision " + std::to_string(m.revision) + " of mission " + std::to_string(m.mission_id) +
+                  " is not the flown mission with events appended";
+    spdlog::error("agent {}: {}; keeping revision {}", opt_.agent_id, last_error_, core_->revision());
+    return;
+  }
+  mission_ = std::move(m);
+  announce_now_ = true;
+  const core::FormationEvent& e = mission_->mission.events.back();
+  spdlog::info("agent {}: mission {} revision {}: formation change at {:.3f} s over {:.3f} s (now {:.3f} s)",
+               opt_.agent_id, mission_id_, core_->revision(), e.at_s, e.transition_s, core_->time_s());
+}
+
 const MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& spec) {
   // A host's agents get the same spec at once: one parse (a 200-agent mission takes
   // milliseconds to validate), not one per agent inside one loop iteration.
   if (!parsed_ || parsed_->spec.mission_id() != spec.mission_id() ||
-      parsed_->spec.start_time_ns() != spec.start_time_ns() || parsed_->spec.mission_json() != spec.mission_json()) {
+      parsed_->spec.start_time_ns() != spec.start_time_ns() || parsed_->spec.revision() != spec.revision() ||
+      parsed_->spec.mission_json() != spec.mission_json()) {
     parsed_.emplace();
     parsed_->spec = spec;
     try {

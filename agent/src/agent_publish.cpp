@@ -162,6 +162,7 @@ void HostedAgent::WriteStats() {
       {"leader_samples_malformed", leader_malformed_},
       {"leader_samples_other_mission", leader_other_mission_},
       {"leader_loss_events", loss_events_},
+      {"mission_revision", core_ ? core_->revision() : 0u},
       {"lockstep_frames", h.lockstep_frame},
       {"latency_us",
        {{"samples", lat.size()},

@@ -105,6 +105,7 @@ struct HostedAgent {
   // Inbox handling (control thread).
   void Drain();
   void ApplyMission(const idl::MissionSpec& spec);
+  void ApplyRevision(const idl::MissionSpec& spec);
   void ApplyCommand(const CommandMessage& c);
   void UpdateLeaderReader();
   void ReportLeaderLoss();

@@ -163,6 +163,7 @@ idl::MissionSpec ToIdl(const MissionMessage& m) {
   out.mission_id(m.mission_id);
   out.start_time_ns(m.start_time_ns);
   out.mission_json(core::ToJson(m.mission).dump());
+  out.revision(m.revision);
   return out;
 }
 
@@ -173,6 +174,7 @@ MissionMessage FromIdl(const idl::MissionSpec& in) {
   MissionMessage m;
   m.mission_id = in.mission_id();
   m.start_time_ns = in.start_time_ns();
+  m.revision = in.revision();
   m.mission = core::ParseMissionText(in.mission_json());
   return m;
 }

@@ -35,6 +35,7 @@ struct MissionMessage {
   std::uint64_t mission_id = 0;
   std::int64_t start_time_ns = 0;  ///< CLOCK_REALTIME of mission time 0
   core::Mission mission{};
+  std::uint32_t revision = 0;  ///< 0: as submitted (docs/missions.md "Revisions")
 };
 idl::MissionSpec ToIdl(const MissionMessage& m);
 /// Validates the document exactly as core does (ParseMissionText); throws core::MissionError
