@@ -34,6 +34,7 @@ add_library(swarm_server_lib STATIC
   src/storage_guard.cpp
   src/telemetry_streams.cpp
   src/mission_requests.cpp
+  src/mission_revisions.cpp
   src/json_views.cpp
   src/prometheus_text.cpp
   src/prometheus_writer.cpp

@@ -26,6 +26,12 @@ if(TARGET swarm::server)
     target_compile_definitions(test_server_missions PRIVATE SWARM_NODE_FOR_MCAP="${SWARM_NODE_FOR_MCAP}")
   endif()
 
+  # Formation changes in flight (mission revisions) with real agents.
+  swarm_add_gtest(test_server_revisions LABEL integration TIMEOUT 300
+    SOURCES server/test_revisions.cpp
+    LIBS swarm::server_http)
+  add_dependencies(test_server_revisions swarm_server swarm_agent)
+
   swarm_add_gtest(test_server_recovery LABEL integration TIMEOUT 400
     SOURCES server/test_recovery.cpp
     LIBS swarm::server_http)

@@ -38,6 +38,13 @@ FormationMetrics::FormationMetrics(const core::Mission& mission, double horizon_
   // SlotOf returned pointers into mission_.slots, which does not move from here on.
 }
 
+void FormationMetrics::ApplyRevision(const core::Mission& revised) {
+  mission_.events = revised.events;  // the slots (and the pointers into them) stay
+  for (auto& [id, a] : agents_) {
+    if (a.slot != nullptr) a.schedule = core::SlotSchedule(mission_, id);
+  }
+}
+
 SampleVerdict FormationMetrics::Check(const core::AgentSample& s) const {
   const auto it = agents_.find(s.agent_id);
   if (it == agents_.end()) return SampleVerdict::kUnknownAgent;

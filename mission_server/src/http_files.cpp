@@ -35,7 +35,8 @@ flightlog::McapExportOptions McapOptionsOf(const MissionRecord& rec, const std::
                          {"created_ns", std::to_string(rec.created_ns)},
                          {"start_ns", std::to_string(rec.start_ns)},
                          {"ended_ns", std::to_string(rec.ended_ns)},
-                         {"metrics_json", rec.metrics_json}}});
+                         {"metrics_json", rec.metrics_json},
+                         {"revision", std::to_string(rec.revision)}}});
   flightlog::mcap::StringMap changes;
   for (std::size_t i = 0; i < history.size(); ++i) {
     char key[24];

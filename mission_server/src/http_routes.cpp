@@ -13,6 +13,29 @@ using namespace http_detail;
 
 // ---- routing -----------------------------------------------------------------------------
 
+namespace {
+
+// A JSON body (Content-Type application/json) within the size limit: else 415 or 413.
+void RequireJsonBody(const Ctx& c, const std::string& what, std::size_t max_body_bytes) {
+  const std::string ct = c.req.get_header_value("Content-Type");
+  std::string media = ct.substr(0, ct.find(';'));
+  media.erase(media.find_last_not_of(" \t") + 1);
+  std::transform(media.begin(), media.end(), media.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  if (media != "application/json") {
+    throw ApiError(415, "unsupported_media_type",
+                   "the body must be " + what + " with Content-Type: application/json" +
+                       (ct.empty() ? std::string(" (no Content-Type given)") : ", found \"" + ct + "\""),
+                   "header.Content-Type");
+  }
+  if (c.body_too_large) {
+    throw ApiError(413, "payload_too_large", "the body is larger than " + std::to_string(max_body_bytes) + " bytes",
+                   "");
+  }
+}
+
+}  // namespace
+
 void HttpApi::Impl::AddRoutes() {
   // The one route table: Dispatch matches requests against it, GET /api/v1 lists its
   // paths, and tests/server/test_openapi.mjs checks those against docs/openapi.json.
@@ -58,21 +81,7 @@ void HttpApi::Impl::AddRoutes() {
   });
   add("POST", "/api/v1/missions", "/api/v1/missions", true, [this](Ctx& c) {
     AllowParams(c.req, {});
-    const std::string ct = c.req.get_header_value("Content-Type");
-    std::string media = ct.substr(0, ct.find(';'));
-    media.erase(media.find_last_not_of(" \t") + 1);
-    std::transform(media.begin(), media.end(), media.begin(),
-                   [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
-    if (media != "application/json") {
-      throw ApiError(415, "unsupported_media_type",
-                     "the body must be a JSON mission with Content-Type: application/json" +
-                         (ct.empty() ? std::string(" (no Content-Type given)") : ", found \"" + ct + "\""),
-                     "header.Content-Type");
-    }
-    if (c.body_too_large) {
-      throw ApiError(413, "payload_too_large",
-                     "the body is larger than " + std::to_string(opt.max_body_bytes) + " bytes", "");
-    }
+    RequireJsonBody(c, "a JSON mission", opt.max_body_bytes);
     const json r = svc.Submit(c.body);
     c.res.set_header("Location", "/api/v1/missions/" + r.at("id").get<std::string>());
     SendJson(c.res, 201, r);
@@ -103,16 +112,20 @@ void HttpApi::Impl::AddRoutes() {
     AllowParams(c.req, {});
     SendJson(c.res, 200, svc.Abort(c.m[1].str()));
   });
+  add("POST", "/api/v1/missions/" + id + "/formation", "/api/v1/missions/{id}/formation", true, [this](Ctx& c) {
+    AllowParams(c.req, {});
+    RequireJsonBody(c, "a JSON formation change", opt.max_body_bytes);
+    SendJson(c.res, 202, svc.ChangeFormation(c.m[1].str(), c.body));
+  });
   add("GET", "/api/v1/missions/" + id + "/telemetry", "/api/v1/missions/{id}/telemetry", false,
       [this](Ctx& c) { ServeTelemetry(c, true); });
   add("GET", "/api/v1/missions/" + id + "/log", "/api/v1/missions/{id}/log", false, [this](Ctx& c) { ServeLog(c); });
   // A malformed mission id is an unknown mission (not an unknown route).
-  for (const std::string suffix : {"", "/abort", "/telemetry", "/log"}) {
-    add(suffix == "/abort" ? "POST" : "GET", "/api/v1/missions/([^/]+)" + suffix, "/api/v1/missions/{id}" + suffix,
-        suffix == "/abort", [](Ctx& c) {
-          throw ApiError(404, "not_found", "no mission with id '" + c.m[1].str() + "' (ids look like m-000001)",
-                         "url.id");
-        });
+  for (const std::string suffix : {"", "/abort", "/formation", "/telemetry", "/log"}) {
+    const bool post = suffix == "/abort" || suffix == "/formation";
+    add(post ? "POST" : "GET", "/api/v1/missions/([^/]+)" + suffix, "/api/v1/missions/{id}" + suffix, post, [](Ctx& c) {
+      throw ApiError(404, "not_found", "no mission with id '" + c.m[1].str() + "' (ids look like m-000001)", "url.id");
+    });
   }
   add("GET", "/api/v1/agents", "/api/v1/agents", false, [this](Ctx& c) {
     AllowParams(c.req, {});

@@ -23,7 +23,8 @@ json MissionService::MissionJsonLocked(const MissionRecord& r) {
             {"created_at", Iso8601(r.created_ns)},
             {"start_at", r.start_ns != 0 ? json(Iso8601(r.start_ns)) : json(nullptr)},
             {"ended_at", r.ended_ns != 0 ? json(Iso8601(r.ended_ns)) : json(nullptr)},
-            {"dds_mission_id", r.dds_mission_id != 0 ? json(std::to_string(r.dds_mission_id)) : json(nullptr)}};
+            {"dds_mission_id", r.dds_mission_id != 0 ? json(std::to_string(r.dds_mission_id)) : json(nullptr)},
+            {"revision", r.revision}};
   return j;
 }
 
@@ -50,10 +51,20 @@ json MissionService::GetMission(const std::string& id) {
     history.push_back({{"status", ToString(c.status)}, {"at", Iso8601(c.at_ns)}, {"reason", c.reason}});
     if (c.status == MissionStatus::kRunning && started_at.empty()) started_at = Iso8601(c.at_ns);
   }
+  json revisions = json::array();  // the formation changes in flight (docs/missions.md "Revisions")
+  for (const RevisionRecord& r : registry_->Revisions(id)) {
+    json change = json::parse(r.change_json, nullptr, false);
+    if (change.is_discarded()) change = json::object();
+    change["revision"] = r.revision;
+    change["requested_at"] = Iso8601(r.at_ns);
+    change.erase("mission_id");
+    revisions.push_back(std::move(change));
+  }
   std::lock_guard<std::mutex> lock(mu_);
   j = MissionJsonLocked(*rec);
   j["started_at"] = started_at.empty() ? json(nullptr) : json(started_at);
   j["history"] = history;
+  j["revisions"] = revisions;
   try {
     j["mission"] = json::parse(rec->mission_json);
   } catch (const json::exception&) {

@@ -67,6 +67,7 @@ void MissionService::Recover() {
   t->msg.mission_id = rec.dds_mission_id;
   t->msg.start_time_ns = rec.start_ns;
   t->msg.mission = t->mission;
+  t->msg.revision = rec.revision;  // the stored mission_json is the latest revision
   last_dds_id_ = std::max(last_dds_id_, rec.dds_mission_id);
   t->metrics = std::make_unique<FormationMetrics>(t->mission);
   t->stream = std::make_shared<TelemetryStream>(opt_.sse_ring, opt_.sse_client_queue);

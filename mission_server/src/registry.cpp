@@ -60,7 +60,7 @@ namespace {
 
 // Migration i takes the database from version i to i + 1. Never edit one that has shipped:
 // append a new one and bump Registry::kSchemaVersion.
-constexpr std::array<const char*, 1> kMigrations{
+constexpr std::array<const char*, 2> kMigrations{
     R"sql(
 CREATE TABLE missions (
   seq            INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -85,12 +85,23 @@ CREATE TABLE status_history (
   reason      TEXT NOT NULL DEFAULT ''
 );
 CREATE INDEX history_by_mission ON status_history(mission_seq);
+)sql",
+    // 1 -> 2: mission revisions (formation changes in flight, docs/missions.md "Revisions").
+    R"sql(
+ALTER TABLE missions ADD COLUMN revision INTEGER NOT NULL DEFAULT 0;
+CREATE TABLE mission_revisions (
+  mission_seq INTEGER NOT NULL REFERENCES missions(seq),
+  revision    INTEGER NOT NULL,
+  at_ns       INTEGER NOT NULL,
+  change_json TEXT NOT NULL
+);
+CREATE INDEX revisions_by_mission ON mission_revisions(mission_seq);
 )sql"};
 static_assert(kMigrations.size() == Registry::kSchemaVersion);
 
 constexpr const char* kColumns =
     "seq, id, name, status, mission_json, agent_ids, duration_s, dds_mission_id, created_ns, start_ns, ended_ns, "
-    "reason, metrics_json";
+    "reason, metrics_json, revision";
 
 }  // namespace
 
@@ -221,6 +232,7 @@ struct Registry::Impl {
     r.ended_ns = s.Int(10);
     r.reason = s.Text(11);
     r.metrics_json = s.Text(12);
+    r.revision = static_cast<std::uint32_t>(s.Int(13));
     return r;
   }
 
@@ -353,6 +365,32 @@ Registry::Page Registry::List(std::optional<MissionStatus> status, std::int64_t 
     while (s.Step()) page.items.push_back(Impl::Row(s));
   }
   return page;
+}
+
+void Registry::AddRevision(const std::string& id, std::uint32_t revision, std::string_view mission_json,
+                           std::int64_t at_ns, std::string_view change_json) {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->Transaction([&] {
+    const std::int64_t seq = impl_->SeqOf(id);
+    {
+      Impl::Stmt s(*impl_, "UPDATE missions SET mission_json = ?, revision = ? WHERE seq = ?");
+      s.Bind(1, mission_json).Bind(2, std::int64_t{revision}).Bind(3, seq).Run();
+    }
+    Impl::Stmt r(*impl_,
+                 "INSERT INTO mission_revisions(mission_seq, revision, at_ns, change_json) VALUES (?, ?, ?, ?)");
+    r.Bind(1, seq).Bind(2, std::int64_t{revision}).Bind(3, at_ns).Bind(4, change_json).Run();
+  });
+}
+
+std::vector<RevisionRecord> Registry::Revisions(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<RevisionRecord> out;
+  Impl::Stmt s(*impl_,
+               "SELECT r.revision, r.at_ns, r.change_json FROM mission_revisions r JOIN missions m ON m.seq = "
+               "r.mission_seq WHERE m.id = ? ORDER BY r.rowid");
+  s.Bind(1, id);
+  while (s.Step()) out.push_back({static_cast<std::uint32_t>(s.Int(0)), s.Int(1), s.Text(2)});
+  return out;
 }
 
 std::vector<StatusChange> Registry::History(const std::string& id) const {

@@ -144,10 +144,12 @@ TEST_P(ConvertMission, RoundTripsThroughTheWire) {
   m.mission = core::ParseMissionText(ReadText(path));
   m.mission_id = 0x0123456789abcdefULL;
   m.start_time_ns = 1'700'000'000'123'456'789LL;
+  m.revision = 3;
   const idl::MissionSpec wire = ToIdl(m);
   const MissionMessage back = FromIdl(ThroughCdr<idl::MissionSpecPubSubType>(wire));
   EXPECT_EQ(back.mission_id, m.mission_id);
   EXPECT_EQ(back.start_time_ns, m.start_time_ns);
+  EXPECT_EQ(back.revision, 3u);
   EXPECT_TRUE(back.mission == m.mission);
 }
 

@@ -31,7 +31,7 @@ runTest('openapi', async (o) => {
   const source = JSON.parse(fs.readFileSync(path.join(docsDir, 'openapi.json'), 'utf8'));
   const missionSchema = JSON.parse(fs.readFileSync(path.join(docsDir, 'mission.schema.json'), 'utf8'));
   const swarm = await startSwarm(o, {
-    ids: [0],
+    ids: [0, 1],
     token: TOKEN,
     serverArgs: ['--heartbeat-s', '0.5', '--max-body-bytes', '65536', '--agent-timeout-s', '3', '--start-delay-s', '1'],
   });
@@ -171,6 +171,22 @@ runTest('openapi', async (o) => {
   const replay = await call('GET', `/api/v1/missions/${a}/telemetry?speed=0`, { sseMs: 30000, expect: 200 });
   assert(/event: end\ndata: \{[^\n]*"replay_finished"/.test(replay.text), 'the replay ends with event: end (replay_finished)');
   assert(/event: telemetry/.test(replay.text), 'the replay has telemetry batches');
+
+  // A formation change in flight (a mission with a follower): the errors, then one accepted.
+  const slots = (x, y) => ({ slots: [{ id: 1, offset_m: [x, y] }] });
+  const c = json(await post('/api/v1/missions', JSON.stringify(hover({ formation: slots(-2, 0) }, 12)))).id;
+  await post(`/api/v1/missions/${c}/formation`, JSON.stringify({ formation: slots(0, 2) })).then((r) => assert(r.status === 409, `formation change before it runs: 409, got ${r.status}`));
+  await waitFor(`mission ${c} to run`, async () => {
+    const r = await (await fetch(`${base}/api/v1/missions/${c}`)).json();
+    return r.status === 'running' && r.mission_time_s > 0.5;
+  }, { timeout: 30000, interval: 100 });
+  await post(`/api/v1/missions/${missingId}/formation`, JSON.stringify({ formation: slots(0, 2) })).then((r) => assert(r.status === 404, 'formation change of an unknown id: 404'));
+  await post(`/api/v1/missions/${c}/formation`, JSON.stringify({ formation: slots(0, 2) }), {}).then((r) => assert(r.status === 401, 'formation change without token: 401'));
+  await post(`/api/v1/missions/${c}/formation`, JSON.stringify({ formation: slots(0, 2), speed: 1 })).then((r) => assert(r.status === 422 && json(r).error.path === '/speed', `formation change with an unknown key: 422 at /speed, got ${r.status}`));
+  await post(`/api/v1/missions/${c}/formation`, JSON.stringify({ formation: slots(0, 2), at_s: 0.1 })).then((r) => assert(json(r).error.code === 'too_late', 'formation change in the past: too_late'));
+  const change = await post(`/api/v1/missions/${c}/formation`, JSON.stringify({ formation: slots(0, 2), transition_s: 4 }));
+  assert(change.status === 202 && json(change).revision === 1, `formation change: 202 revision 1, got ${change.status}: ${change.text.slice(0, 300)}`);
+  await call('GET', `/api/v1/missions/${c}`, { expect: 200 }).then((r) => assert(json(r).revision === 1, 'GET shows revision 1'));
 
   // Abort: a mission that waits (30 s) is aborted; again: 409; and the auth and id errors.
   const b = json(await post('/api/v1/missions', JSON.stringify(hover({}, 30)))).id;

@@ -124,6 +124,57 @@ TEST(Registry, RefusesADatabaseOfANewerSchema) {
   }
 }
 
+TEST(Registry, RevisionsReplaceTheMissionAndAreListed) {
+  Registry r(FreshDb("revisions"));
+  const MissionRecord a = r.Insert("alpha", R"({"events":[]})", {0, 1}, 10.0, 100);
+  EXPECT_EQ(a.revision, 0u);
+  r.AddRevision(a.id, 1, R"({"events":[1]})", 500, R"({"at_s":3})");
+  r.AddRevision(a.id, 2, R"({"events":[1,2]})", 600, R"({"at_s":6})");
+  const auto got = r.Get(a.id);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->revision, 2u);
+  EXPECT_EQ(got->mission_json, R"({"events":[1,2]})");
+  const auto revs = r.Revisions(a.id);
+  ASSERT_EQ(revs.size(), 2u);
+  EXPECT_EQ(revs[0].revision, 1u);
+  EXPECT_EQ(revs[0].at_ns, 500);
+  EXPECT_EQ(revs[1].change_json, R"({"at_s":6})");
+  EXPECT_TRUE(r.Revisions("m-000099").empty());
+  EXPECT_THROW(r.AddRevision("m-000099", 1, "{}", 1, "{}"), RegistryError);
+}
+
+TEST(Registry, MigratesAVersion1Database) {
+  // A database as a version-1 server left it: the missions table without the revision column.
+  const fs::path db = FreshDb("v1");
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+    const char* v1 = R"sql(
+CREATE TABLE schema_version (version INTEGER NOT NULL);
+INSERT INTO schema_version(version) VALUES (1);
+CREATE TABLE missions (seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT UNIQUE, name TEXT NOT NULL,
+  status TEXT NOT NULL, mission_json TEXT NOT NULL, agent_ids TEXT NOT NULL, duration_s REAL NOT NULL,
+  dds_mission_id INTEGER NOT NULL DEFAULT 0, created_ns INTEGER NOT NULL, start_ns INTEGER NOT NULL DEFAULT 0,
+  ended_ns INTEGER NOT NULL DEFAULT 0, reason TEXT NOT NULL DEFAULT '', metrics_json TEXT NOT NULL DEFAULT '');
+CREATE INDEX missions_by_status ON missions(status, seq);
+CREATE TABLE status_history (mission_seq INTEGER NOT NULL REFERENCES missions(seq), status TEXT NOT NULL,
+  at_ns INTEGER NOT NULL, reason TEXT NOT NULL DEFAULT '');
+CREATE INDEX history_by_mission ON status_history(mission_seq);
+INSERT INTO missions(id, name, status, mission_json, agent_ids, duration_s, created_ns)
+  VALUES ('m-000001', 'old', 'completed', '{}', '[0]', 5.0, 7);
+)sql";
+    ASSERT_EQ(sqlite3_exec(h, v1, nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(h);
+    sqlite3_close(h);
+  }
+  Registry r(db);
+  EXPECT_EQ(r.schema_version(), 2);
+  const auto got = r.Get("m-000001");
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->name, "old");
+  EXPECT_EQ(got->revision, 0u);
+  EXPECT_TRUE(r.Revisions("m-000001").empty());
+}
+
 TEST(Registry, StatusNames) {
   for (const MissionStatus s : kAllMissionStatuses) EXPECT_EQ(ParseMissionStatus(ToString(s)), s);
   EXPECT_FALSE(ParseMissionStatus("flying"));

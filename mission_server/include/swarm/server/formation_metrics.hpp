@@ -50,6 +50,9 @@ class FormationMetrics {
   /// Completes follower samples that waited longer than the horizon behind the newest
   /// sample time seen (or all of them with force).
   void Flush(bool force, std::vector<ProcessedSample>& out);
+  /// A later revision of the mission (its events appended, core::IsRevisionOf): the slot
+  /// schedules follow the new events from now on.
+  void ApplyRevision(const core::Mission& revised);
   /// Also feeds a sample whose error is already known (a recorded log being resumed).
   void AddProcessed(const ProcessedSample& p);
 

@@ -44,6 +44,16 @@ struct MissionRecord {
   std::int64_t ended_ns = 0;         ///< when it reached a final status; 0 before
   std::string reason;                ///< of the last status change
   std::string metrics_json;          ///< final metrics (metrics.json schema); "" until known
+  std::uint32_t revision = 0;        ///< of mission_json: 0 as submitted, +1 per formation change
+};
+
+/// A formation change in flight (docs/missions.md "Revisions"): the revision it made, when it
+/// was accepted, and the change as the API answered it (at_s, transition_s, assign, formation,
+/// assignment).
+struct RevisionRecord {
+  std::uint32_t revision = 0;
+  std::int64_t at_ns = 0;  ///< CLOCK_REALTIME of the request
+  std::string change_json;
 };
 
 struct StatusChange {
@@ -71,7 +81,7 @@ class RegistryError : public std::runtime_error {
 
 class Registry {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   /// Opens or creates the database file and migrates it to kSchemaVersion. Throws
   /// RegistryError (also for a database written by a newer server).
@@ -91,6 +101,11 @@ class Registry {
   void SetStatus(const std::string& id, MissionStatus s, std::int64_t at_ns, std::string_view reason,
                  std::optional<std::string_view> metrics_json = std::nullopt);
 
+  /// A new revision of a mission: its effective mission and the change, in one transaction.
+  void AddRevision(const std::string& id, std::uint32_t revision, std::string_view mission_json, std::int64_t at_ns,
+                   std::string_view change_json);
+  /// The mission's revisions after the first, oldest first.
+  [[nodiscard]] std::vector<RevisionRecord> Revisions(const std::string& id) const;
   [[nodiscard]] std::optional<MissionRecord> Get(const std::string& id) const;
   struct Page {
     std::vector<MissionRecord> items;  ///< newest first

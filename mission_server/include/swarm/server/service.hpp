@@ -103,6 +103,10 @@ class MissionService {
   nlohmann::json ListMissions(std::optional<MissionStatus> status, std::int64_t limit, std::int64_t offset);
   nlohmann::json GetMission(const std::string& id);
   nlohmann::json Abort(const std::string& id);
+  /// A formation change of the running mission (its next revision, docs/api.md): 202 body
+  /// {"mission_id", "revision", "at_s", "transition_s", "assign", "formation", "assignment"}.
+  /// 404 unknown, 409 not running or a timing conflict, 422 an invalid change.
+  nlohmann::json ChangeFormation(const std::string& id, std::string_view body);
   nlohmann::json Agents();
   nlohmann::json Health();
   /// Prometheus text of the service's metrics (the HTTP layer appends its own).
