@@ -81,10 +81,6 @@ TEST(ServerRevisions, AFormationChangeInFlightIsRevisionOne) {
   EXPECT_EQ(r.status, 422) << r.text;
   EXPECT_EQ(r.body["error"]["code"], "duplicate_id") << r.text;
   EXPECT_EQ(r.body["error"]["path"], "/formation/slots/1/id") << r.text;
-  r = PostJson(*c, path, Ring(0.5).dump(), kToken);
-  EXPECT_EQ(r.status, 409) << r.text;
-  EXPECT_EQ(r.body["error"]["code"], "too_late") << r.text;
-  EXPECT_EQ(r.body["error"]["path"], "/at_s") << r.text;
 
   // The change: at least 2 s from now, so that every agent has it before at_s.
   m = WaitMission(
@@ -93,6 +89,10 @@ TEST(ServerRevisions, AFormationChangeInFlightIsRevisionOne) {
   ASSERT_GE(now_s, 3.0);
   ASSERT_LT(now_s, 8.0) << "the machine is too slow for this timeline";
   const double at_s = std::ceil(now_s) + 2.0;
+  r = PostJson(*c, path, Ring(1.0).dump(), kToken);
+  EXPECT_EQ(r.status, 409) << r.text;
+  EXPECT_EQ(r.body["error"]["code"], "too_late") << r.text;
+  EXPECT_EQ(r.body["error"]["path"], "/at_s") << r.text;
   r = PostJson(*c, path, Ring(at_s).dump(), kToken);
   ASSERT_EQ(r.status, 202) << r.text;
   EXPECT_EQ(r.body["mission_id"], id);

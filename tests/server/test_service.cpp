@@ -356,9 +356,11 @@ TEST(MissionService, AFormationChangePublishesTheNextRevision) {
   const dds::MissionMessage m = *fake.Last();
   EXPECT_EQ(m.revision, 0u);
   std::thread leader([&] { FlyLeader(s, m, 0.0, 6.05); });
-  ASSERT_TRUE(WaitFor([&] { return StatusOf(s, id) == "running"; }, 5.0));
+  const bool running = WaitFor([&] { return s.GetMission(id).value("mission_time_s", 0.0) > 0.5; }, 5.0);
+  if (!running) leader.join();
+  ASSERT_TRUE(running);
   EXPECT_EQ(status_of("[1"), "422 invalid_json ");
-  EXPECT_EQ(status_of(R"({"formation": {"slots": [{"id": 1, "offset_m": [0, 2]}]}, "at_s": 0.01})"),
+  EXPECT_EQ(status_of(R"({"formation": {"slots": [{"id": 1, "offset_m": [0, 2]}]}, "at_s": 0.2})"),
             "409 too_late /at_s");
   EXPECT_EQ(status_of(R"({"formation": {"slots": [{"id": 1, "offset_m": [0, 0.1]}]}})"),
             "422 slots_too_close /formation");
@@ -368,21 +370,23 @@ TEST(MissionService, AFormationChangePublishesTheNextRevision) {
   EXPECT_EQ(r["revision"], 1);
   EXPECT_EQ(r["transition_s"], 2.0);
   EXPECT_EQ(r["assignment"], json::parse(R"([{"id": 1, "offset_m": [0.0, 2.0, 0.0]}])"));
-  ASSERT_EQ(fake.Count(), 2u);
+  EXPECT_EQ(fake.Count(), 2u);
   const dds::MissionMessage rev = *fake.Last();
   EXPECT_EQ(rev.mission_id, m.mission_id);
   EXPECT_EQ(rev.start_time_ns, m.start_time_ns);
   EXPECT_EQ(rev.revision, 1u);
-  ASSERT_EQ(rev.mission.events.size(), 1u);
-  EXPECT_EQ(rev.mission.events[0].at_s, r["at_s"].get<double>());
+  EXPECT_EQ(rev.mission.events.size(), 1u);
+  if (!rev.mission.events.empty()) {
+    EXPECT_EQ(rev.mission.events[0].at_s, r["at_s"].get<double>());
+  }
   EXPECT_EQ(status_of(change.dump()), "409 transition_in_progress /at_s");
   const json g = s.GetMission(id);
   EXPECT_EQ(g["revision"], 1);
-  ASSERT_EQ(g["revisions"].size(), 1u);
-  EXPECT_EQ(g["revisions"][0]["at_s"], r["at_s"]);
+  EXPECT_EQ(g["revisions"].size(), 1u);
+  EXPECT_EQ(g["revisions"].at(0)["at_s"], r["at_s"]);
   EXPECT_EQ(g["mission"]["events"].size(), 1u);
   leader.join();
-  ASSERT_TRUE(WaitFor([&] { return StatusOf(s, id) != "running"; }, 5.0));
+  EXPECT_TRUE(WaitFor([&] { return StatusOf(s, id) != "running"; }, 5.0));
   EXPECT_EQ(status_of(change.dump()).rfind("409 not_running", 0), 0u);
   EXPECT_EQ(s.GetMission(id)["revision"], 1);
   s.Stop();
