@@ -19,8 +19,7 @@ set(_browser_tests
   "browser_abort_invalid    test_abort_invalid.mjs  151"
   "browser_api_reference    test_api_reference.mjs  152"
   "browser_plots_separation test_plots_separation.mjs 160"
-  # Needs POST /missions/{id}/formation on the server: enable once that is merged.
-  # "browser_formation_change test_formation_change.mjs 161"
+  "browser_formation_change test_formation_change.mjs 161"
 )
 foreach(_spec IN LISTS _browser_tests)
   string(REGEX REPLACE " +" ";" _spec "${_spec}")
