@@ -189,7 +189,10 @@ async function replay(o, base, mid, artifacts) {
   await page.screenshot({ path: path.join(artifacts, 'replay.png') });
   const dts = [];
   for (let i = 1; i < ts.length; ++i) dts.push(ts[i] - ts[i - 1]);
-  // The scene draws at most every 33 ms (scene.ts): the interval between drawn frames.
+  // The frame time is measured by INIT's own requestAnimationFrame loop (every rAF delta,
+  // whether the scene drew in that frame or not): how soon the page gets its next frame. The
+  // scene draws on demand, at most every 33 ms (80 ms for a crowd on software WebGL,
+  // scene.ts): scene_fps and scene_interval_ms are the drawn frames.
   const renders = s1.renders - s0.renders;
   const spanS = (s1.now - s0.now) / 1000;
   const r = {

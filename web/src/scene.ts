@@ -3,8 +3,11 @@
 // ghost markers on the followers' formation slots, the highlighted agents (the one chosen in
 // the view, pairs closer than the minimum separation). Instanced meshes and one shared trail
 // buffer (trails.ts) keep 200 agents at a handful of draw calls; the label layer (DOM) is
-// skipped while labels are off; rendering happens only when something changed, at most ~30
-// frames per second, and only while visible.
+// skipped while labels are off; rendering happens only on demand (a telemetry or replay
+// frame, the camera, a resize, the selection), at most ~30 frames per second, and only while
+// visible. On a software WebGL (SwiftShader) a crowd is drawn at most every
+// SOFT_CROWD_INTERVAL_MS and at SOFT_CROWD_PIXEL_RATIO: there every drawn frame is CPU work that
+// holds up the page's next frame (docs/benchmarks.md "Web UI: 200 agents, replayed").
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -67,6 +70,11 @@ function crowdQuadGeometry(): THREE.BufferGeometry {
 }
 
 const LOD_ABOVE = 50;
+/** Shortest interval between drawn frames [ms]: normally, and for a crowd on software WebGL. */
+const RENDER_INTERVAL_MS = 33;
+const SOFT_CROWD_INTERVAL_MS = 80;
+/** Pixel ratio of a crowd on software WebGL (the canvas is scaled up by CSS). */
+const SOFT_CROWD_PIXEL_RATIO = 0.75;
 
 function noseGeometry(segments = 8): THREE.BufferGeometry {
   const g = new THREE.ConeGeometry(0.045, 0.16, segments);
@@ -142,6 +150,8 @@ export class SwarmScene {
   private latest = new Map<number, AgentTelemetry>();
   private dirty = true;
   private lastRender = 0;
+  private soft = false;
+  private minInterval = RENDER_INTERVAL_MS;
   private raf = 0;
   private frames = 0;
   private renders = 0;
@@ -160,9 +170,10 @@ export class SwarmScene {
     this.camera.position.set(-9, -12, 9);
     try {
       const soft = softwareWebGL();
+      this.soft = soft;
       this.renderer = new THREE.WebGLRenderer({ antialias: !soft, powerPreference: 'high-performance' });
       container.dataset.renderer = soft ? 'software' : 'gpu';
-      this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+      this.renderer.setPixelRatio(this.pixelRatio(false));
       this.renderer.setClearColor(0x0d1117);
       container.append(this.renderer.domElement);
       this.controls = new OrbitControls(this.camera, this.renderer.domElement);
@@ -271,6 +282,7 @@ export class SwarmScene {
     this.slots = new Map((m ? formationSlots(m) : []).map((s) => [s.id, s]));
     this.leader = m ? leaderId(m) : 0;
     const n = this.slots.size + 1;
+    this.setCrowd(n > LOD_ABOVE);
     this.quads.geometry = n > LOD_ABOVE ? this.crowdGeom : this.fullGeom;
     this.noses.geometry = n > LOD_ABOVE ? this.crowdNose : this.fullNose;
     if (this.trails.perAgent !== trailLength(n)) this.rebuildTrails(n);
@@ -286,6 +298,22 @@ export class SwarmScene {
     // Agents in mission order get their colours before the first sample arrives.
     if (m) for (const id of [this.leader, ...this.slots.keys()]) this.slotOf(id);
     this.dirty = true;
+  }
+
+  /** Pixels per CSS pixel: at most 1 on software WebGL (2 on a GPU), less for a crowd there. */
+  private pixelRatio(crowd: boolean): number {
+    const dpr = Math.min(window.devicePixelRatio || 1, this.soft ? 1 : 2);
+    return this.soft && crowd ? dpr * SOFT_CROWD_PIXEL_RATIO : dpr;
+  }
+
+  /** Draw rate and resolution for a crowd (more than LOD_ABOVE agents) or a few agents. */
+  private setCrowd(crowd: boolean): void {
+    this.minInterval = this.soft && crowd ? SOFT_CROWD_INTERVAL_MS : RENDER_INTERVAL_MS;
+    const r = this.pixelRatio(crowd);
+    if (this.renderer && this.renderer.getPixelRatio() !== r) {
+      this.renderer.setPixelRatio(r);
+      this.resize();
+    }
   }
 
   /** Clears agents and trails (seek in a replay, new mission). */
@@ -329,6 +357,7 @@ export class SwarmScene {
     i = this.index.size;
     // A crowd without a mission document (agents only): shorter trails from here on.
     if (i === CROWD + 1 && this.trails.perAgent === TRAIL_POINTS) this.rebuildTrails(4 * CROWD);
+    if (i === LOD_ABOVE + 1) this.setCrowd(true);
     if (i >= MAX_AGENTS) return MAX_AGENTS - 1;
     this.index.set(id, i);
     const color = this.colorOf(id, i);
@@ -482,7 +511,7 @@ export class SwarmScene {
 
   private loop(now: number): void {
     this.raf = requestAnimationFrame(this.loop);
-    if (!this.dirty || now - this.lastRender < 33 || !this.container.offsetParent) return;
+    if (!this.dirty || now - this.lastRender < this.minInterval || !this.container.offsetParent) return;
     this.lastRender = now;
     this.dirty = false;
     if (this.follow && this.controls) {
@@ -493,7 +522,9 @@ export class SwarmScene {
         if (delta.lengthSq() > 1e-8) {
           this.controls.target.add(delta);
           this.camera.position.add(delta);
-          this.dirty = true;
+          // Easing on towards the centroid: another frame only while the step is visible
+          // (1 cm); otherwise the next telemetry frame moves the camera on.
+          if (delta.lengthSq() > 1e-4) this.dirty = true;
         }
       }
     }
