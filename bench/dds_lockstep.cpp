@@ -5,6 +5,7 @@
 // Results and how to reproduce them: docs/benchmarks.md "DDS agents".
 //
 //   swarm_bench_dds_lockstep [--agents 1000] [--agents-per-process 100] [--duration-s 5] [--domain 93]
+//                            [--announce-period-s 1]   (30 for 1000 agents: docs/benchmarks.md)
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -36,11 +37,12 @@ int main(int argc, char** argv) {
   using namespace swarm;
   CLI::App app{"Lockstep at scale: N agents in hosts of K over DDS against swarm_sim"};
   int n = 1000, per = 100, domain = 93;
-  double duration_s = 5.0;
+  double duration_s = 5.0, announce_s = 1.0;
   app.add_option("--agents", n, "agents (leader + followers in a grid)")->check(CLI::Range(2, core::kMaxAgents));
   app.add_option("--agents-per-process", per, "agents per host")->check(CLI::Range(1, core::kMaxAgents));
   app.add_option("--duration-s", duration_s, "mission duration")->check(CLI::Range(1.0, 60.0));
   app.add_option("--domain", domain)->check(CLI::Range(0, 232));
+  app.add_option("--announce-period-s", announce_s, "the agents' --announce-period-s")->check(CLI::Range(0.1, 3600.0));
   CLI11_PARSE(app, argc, argv);
 
   const std::string dir = test::TestDir("bench_dds_lockstep_" + std::to_string(n) + "_d" + std::to_string(domain));
@@ -54,7 +56,8 @@ int main(int argc, char** argv) {
     const std::vector<int> chunk(
         ids.begin() + static_cast<std::ptrdiff_t>(i),
         ids.begin() + static_cast<std::ptrdiff_t>(std::min(ids.size(), i + static_cast<std::size_t>(per))));
-    swarm.StartHost(chunk, {"--mode", "lockstep", "--rt-priority", "0", "--announce-period-s", "1"});
+    swarm.StartHost(chunk,
+                    {"--mode", "lockstep", "--rt-priority", "0", "--announce-period-s", std::to_string(announce_s)});
   }
   const auto t_start = std::chrono::steady_clock::now();
   if (!watch.WaitFor([n](const auto& a) { return static_cast<int>(a.size()) >= n; }, 300)) {

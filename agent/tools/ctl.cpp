@@ -346,13 +346,18 @@ int RunClock(const Common& c, const ClockArgs& a) {
               static_cast<unsigned long long>(mission_id), ids.size(), frames, a.period_steps);
   std::fflush(stdout);
   // Every agent ready (holds this mission in lockstep mode) before frame 0.
+  // Progress once a second while waiting ("ready 734/1000"): a large swarm takes a while.
   const auto t_ready = Clock::now();
+  auto next_progress = t_ready + std::chrono::seconds(1);
   for (;;) {
     std::vector<int> missing;
+    std::size_t announced = 0, with_mission = 0;
     {
       std::lock_guard<std::mutex> lock(board.mu);
       for (int id : ids) {
         auto it = board.agents.find(id);
+        if (it != board.agents.end()) ++announced;
+        if (it != board.agents.end() && it->second.mission_id == mission_id) ++with_mission;
         if (it == board.agents.end() || it->second.mission_id != mission_id || !it->second.ready ||
             it->second.mode != dds::Mode::kLockstep) {
           missing.push_back(id);
@@ -360,6 +365,13 @@ int RunClock(const Common& c, const ClockArgs& a) {
       }
     }
     if (missing.empty()) break;
+    if (Clock::now() >= next_progress) {
+      next_progress += std::chrono::seconds(1);
+      std::printf("clock: ready %zu/%zu (announced %zu, with the mission %zu) after %.0f s\n",
+                  ids.size() - missing.size(), ids.size(), announced, with_mission,
+                  std::chrono::duration<double>(Clock::now() - t_ready).count());
+      std::fflush(stdout);
+    }
     if (g_stop.load()) return 1;
     if (timed_out(t_ready)) {
       std::string s;
@@ -372,7 +384,17 @@ int RunClock(const Common& c, const ClockArgs& a) {
     cv.wait_for(lock, std::chrono::milliseconds(50));
   }
   const auto t_run = Clock::now();
+  std::printf("clock: all %zu agents ready after %.1f s\n", ids.size(),
+              std::chrono::duration<double>(t_run - t_ready).count());
+  std::fflush(stdout);
+  next_progress = t_run + std::chrono::seconds(5);
   for (long long n = 0; n < frames; ++n) {
+    if (Clock::now() >= next_progress) {
+      next_progress += std::chrono::seconds(5);
+      std::printf("clock: frame %lld/%lld after %.0f s\n", n, frames,
+                  std::chrono::duration<double>(Clock::now() - t_run).count());
+      std::fflush(stdout);
+    }
     idl::ClockFrame f;
     f.mission_id(mission_id);
     f.frame(static_cast<std::uint64_t>(n));

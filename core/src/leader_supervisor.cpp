@@ -59,12 +59,7 @@ void LeaderSupervisor::OnLivelinessLost(double t_s) {
 void LeaderSupervisor::OnLivelinessRegained() { liveliness_lost_ = false; }
 
 bool LeaderSupervisor::OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads, double t_s) {
-  auto it = std::find_if(roster_.begin(), roster_.end(), [&](const Announce& a) { return a.id == agent_id; });
-  if (it == roster_.end()) {
-    roster_.push_back({agent_id, mission_id, leads, t_s});
-  } else {
-    *it = {agent_id, mission_id, leads, t_s};
-  }
+  roster_[agent_id] = {mission_id, leads, t_s};
   // The mission's leader restarted mid-mission (a late join as leader) while another agent
   // already leads it (promoted when this one was lost): two leaders must not fly the same
   // trajectory, so the late one yields (docs/reliability.md "A restarted ex-leader").
@@ -75,17 +70,13 @@ bool LeaderSupervisor::OnAnnounce(int agent_id, std::uint64_t mission_id, bool l
   return false;
 }
 
-void LeaderSupervisor::OnAgentGone(int agent_id) {
-  roster_.erase(std::remove_if(roster_.begin(), roster_.end(), [&](const Announce& a) { return a.id == agent_id; }),
-                roster_.end());
-}
+void LeaderSupervisor::OnAgentGone(int agent_id) { roster_.erase(agent_id); }
 
 bool LeaderSupervisor::LeaderAnnounces(double t_s) const {
-  for (const Announce& a : roster_) {
-    if (a.id != leader_id_) continue;
-    return t_s - a.t_s <= p_.first_sample_grace_s && (a.mission_id == 0 || a.mission_id == mission_id_);
-  }
-  return false;
+  const auto it = roster_.find(leader_id_);
+  if (it == roster_.end()) return false;
+  const Announce& a = it->second;
+  return t_s - a.t_s <= p_.first_sample_grace_s && (a.mission_id == 0 || a.mission_id == mission_id_);
 }
 
 LeaderSupervisor::Decision LeaderSupervisor::Evaluate(double t_s, bool has_sample, double last_sample_t_s) {

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string_view>
 #include <vector>
 
@@ -102,7 +103,6 @@ class LeaderSupervisor {
 
  private:
   struct Announce {
-    int id;
     std::uint64_t mission_id;
     bool leads;
     double t_s;
@@ -123,7 +123,9 @@ class LeaderSupervisor {
   std::uint32_t stale_episodes_ = 0;
   std::uint32_t losses_ = 0;
   LeaderLossEvent event_{};
-  std::vector<Announce> roster_;  ///< other agents' newest announce (changed outside Step only)
+  /// Other agents' newest announce, by id (changed outside Step only). A map: a host of K agents
+  /// in a swarm of N applies about N announces per period to each of its K cores.
+  std::map<int, Announce> roster_;
 };
 
 }  // namespace swarm::core
