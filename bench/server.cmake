@@ -14,3 +14,7 @@ swarm_add_server_bench(swarm_bench_server_sse server_sse.cpp)
 
 # Load: SSE clients + mission submissions at a fixed rate + live agents; server RSS over time.
 swarm_add_server_bench(swarm_bench_server_load server_load.cpp)
+
+# Ingest: N agents in hosts flying a grid mission submitted over REST, SSE clients on it;
+# states published against states in the flight log.
+swarm_add_server_bench(swarm_bench_server_ingest server_ingest.cpp)

@@ -1,0 +1,157 @@
+// Mission server ingest at scale: a real swarm_server, N real agents in hosts of K
+// (swarm_agent --ids, docs/agents.md "Agent hosts") flying a grid mission submitted over REST,
+// and C SSE clients on that mission's telemetry. Reports the states the agents published (their
+// own records, --record) against the states in the server's flight log
+// (GET /missions/{id}/log?format=csv), the SSE batch-to-client lag (receive - built_ns), and the
+// followers' steady formation RMS from the server's final metrics.
+// Results and how to reproduce them: docs/benchmarks.md "Mission server: ingest".
+//
+//   swarm_bench_server_ingest [--agents-per-process 50] [--clients 10] [--domain 126]
+//                             [--mission missions/grid_200.json] [--out FILE.json]
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "server_harness.hpp"
+#include "swarm/core/mission.hpp"
+#include "swarm/flightlog/csv.hpp"
+
+namespace {
+
+using namespace swarm::servertest;
+
+/// The (agent, seq) of every row of a sample CSV (agent record or flight log export).
+std::set<std::pair<int, std::uint32_t>> Keys(const std::string& text, const std::string& name,
+                                             bool mission_only = false) {
+  std::istringstream in(text);
+  std::set<std::pair<int, std::uint32_t>> out;
+  for (const auto& r : swarm::flightlog::ReadCsv(in, name)) {
+    if (mission_only && (!r.mission_id || *r.mission_id == 0)) continue;
+    out.insert({r.sample.agent_id, r.sample.seq});
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Ingest benchmark of swarm_server with agent hosts (docs/benchmarks.md \"Mission server: ingest\")"};
+  int per = 50, clients = 10, domain = 126;
+  std::string mission_file = Src("missions/grid_200.json"), out;
+  app.add_option("--agents-per-process", per, "agents per swarm_agent host")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app.add_option("--clients", clients, "SSE clients of the mission's telemetry")
+      ->check(CLI::Range(0, 200))
+      ->capture_default_str();
+  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--mission", mission_file, "mission to submit")->check(CLI::ExistingFile)->capture_default_str();
+  app.add_option("--out", out, "also write the results as JSON here");
+  CLI11_PARSE(app, argc, argv);
+
+  const std::string mission_text = ReadText(mission_file);
+  const swarm::core::Mission m = swarm::core::ParseMissionText(mission_text);
+  const std::vector<int> ids = m.AgentIds();
+  const std::string dir = TestDir("bench_ingest_" + std::to_string(ids.size()) + "_" + std::to_string(per));
+  Server server(dir, domain, {"--max-sse-clients", std::to_string(clients + 10)});
+  std::vector<std::unique_ptr<Proc>> hosts;
+  for (std::size_t i = 0; i < ids.size(); i += static_cast<std::size_t>(per)) {
+    std::string list;
+    for (std::size_t k = i; k < std::min(ids.size(), i + static_cast<std::size_t>(per)); ++k) {
+      list += (list.empty() ? "" : ",") + std::to_string(ids[k]);
+    }
+    const std::string pattern = dir + "/agent{id}";
+    hosts.push_back(std::make_unique<Proc>(
+        std::vector<std::string>{AgentBin(), "--ids", list, "--domain", std::to_string(domain), "--record",
+                                 pattern + ".csv", "--stats", pattern + ".json", "--rt-priority", "0",
+                                 "--announce-period-s", "1"},
+        dir + "/host" + std::to_string(ids[i]) + ".log"));
+  }
+  std::printf("%zu agents in %zu hosts of %d, %d SSE clients, domain %d ...\n", ids.size(), hosts.size(), per, clients,
+              domain);
+  std::fflush(stdout);
+  if (!WaitAgentsAlive(server, ids, 180.0)) {
+    std::fprintf(stderr, "agents did not come up; see %s\n", dir.c_str());
+    return 1;
+  }
+  auto c = server.Client(30.0);
+  const Reply sub = PostJson(*c, "/api/v1/missions", mission_text);
+  if (sub.status != 201) {
+    std::fprintf(stderr, "mission refused (%d): %s\n", sub.status, sub.text.c_str());
+    return 1;
+  }
+  const std::string id = sub.body["id"].get<std::string>();
+  const std::string path = "/api/v1/missions/" + id + "/telemetry";
+  SseLoadResult sse;
+  std::thread readers([&] { sse = RunSseLoad(server, path, clients, m.duration_s + 10.0); });
+  const json done = WaitMission(
+      server, id, [](const json& j) { return j["status"] != "pending" && j["status"] != "running"; },
+      m.duration_s + 180.0);
+  readers.join();
+  const json status_j = done.is_object() && done.contains("status") ? done["status"] : json("?");
+  const std::string status = status_j.is_string() ? status_j.get_ref<const std::string&>() : "?";
+  // The server's own counts (docs/server.md "Metrics"): received over DDS, and rejected.
+  std::vector<std::string> counters;
+  {
+    std::istringstream in(Get(*c, "/metrics").text);
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("swarm_samples_", 0) == 0) counters.push_back(line);
+    }
+  }
+  for (auto& h : hosts) h->Signal(SIGTERM);
+  for (auto& h : hosts) h->Stop(10.0);
+
+  // Published: every row of the agents' own records of the mission. Recorded: the flight log.
+  std::set<std::pair<int, std::uint32_t>> published;
+  for (int a : ids) {
+    const std::string f = dir + "/agent" + std::to_string(a) + ".csv";
+    for (const auto& k : Keys(ReadText(f), f, true)) published.insert(k);
+  }
+  const Reply log = Get(*c, "/api/v1/missions/" + id + "/log?format=csv");
+  const auto logged = log.status == 200 ? Keys(log.text, "flight log") : std::set<std::pair<int, std::uint32_t>>{};
+  std::size_t recorded = 0;
+  for (const auto& k : published) recorded += logged.count(k);
+  double worst_rms = 0.0, worst_max = 0.0;
+  int worst_id = -1;
+  if (done.contains("metrics") && done["metrics"].is_object()) {
+    for (const auto& a : done["metrics"]["agents"]) {
+      if (!a.contains("formation_rms_m") || !a["formation_rms_m"].is_number()) continue;
+      if (a["formation_rms_m"].get<double>() > worst_rms) {
+        worst_rms = a["formation_rms_m"].get<double>();
+        worst_id = a["id"].get<int>();
+      }
+      if (a.contains("formation_max_m") && a["formation_max_m"].is_number())
+        worst_max = std::max(worst_max, a["formation_max_m"].get<double>());
+    }
+  }
+  const double pct = published.empty() ? 0.0 : 100.0 * static_cast<double>(recorded) / static_cast<double>(published.size());
+  const json j = {{"agents", ids.size()},
+                  {"hosts", hosts.size()},
+                  {"clients", clients},
+                  {"mission", m.name},
+                  {"status", status},
+                  {"published", published.size()},
+                  {"flight_log_rows", logged.size()},
+                  {"recorded", recorded},
+                  {"recorded_pct", pct},
+                  {"sse_clients_in_order", sse.clients_in_order},
+                  {"sse_batches_per_client_min", sse.min_batches},
+                  {"sse_gaps", sse.gaps},
+                  {"sse_http_errors", sse.http_errors},
+                  {"batch_to_client_ms",
+                   {{"p50", Percentile(sse.fanout_latency_ms, 0.5)},
+                    {"p99", Percentile(sse.fanout_latency_ms, 0.99)},
+                    {"max", Percentile(sse.fanout_latency_ms, 1.0)},
+                    {"n", sse.fanout_latency_ms.size()}}},
+                  {"formation_rms_worst_mm", worst_rms * 1e3},
+                  {"formation_rms_worst_id", worst_id},
+                  {"formation_max_worst_mm", worst_max * 1e3},
+                  {"server_counters", counters}};
+  std::printf("%s\n", j.dump(2).c_str());
+  if (!out.empty()) std::ofstream(out) << j.dump(2) << "\n";
+  return status == "completed" && pct >= 99.9 ? 0 : 1;
+}
