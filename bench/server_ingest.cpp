@@ -41,7 +41,7 @@ std::set<std::pair<int, std::uint32_t>> Keys(const std::string& text, const std:
 int main(int argc, char** argv) {
   CLI::App app{"Ingest benchmark of swarm_server with agent hosts (docs/benchmarks.md \"Mission server: ingest\")"};
   int per = 50, clients = 10, domain = 126;
-  std::string mission_file = Src("missions/grid_200.json"), out;
+  std::string mission_file = Src("missions/grid_200.json"), out, server_profile;
   app.add_option("--agents-per-process", per, "agents per swarm_agent host")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
@@ -51,13 +51,16 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--mission", mission_file, "mission to submit")->check(CLI::ExistingFile)->capture_default_str();
   app.add_option("--out", out, "also write the results as JSON here");
+  app.add_option("--server-profile", server_profile, "the server's --profile (Fast DDS XML)")->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
 
   const std::string mission_text = ReadText(mission_file);
   const swarm::core::Mission m = swarm::core::ParseMissionText(mission_text);
   const std::vector<int> ids = m.AgentIds();
   const std::string dir = TestDir("bench_ingest_" + std::to_string(ids.size()) + "_" + std::to_string(per));
-  Server server(dir, domain, {"--max-sse-clients", std::to_string(clients + 10)});
+  std::vector<std::string> server_args = {"--max-sse-clients", std::to_string(clients + 10)};
+  if (!server_profile.empty()) server_args.insert(server_args.end(), {"--profile", server_profile});
+  Server server(dir, domain, server_args);
   std::vector<std::unique_ptr<Proc>> hosts;
   for (std::size_t i = 0; i < ids.size(); i += static_cast<std::size_t>(per)) {
     std::string list;
@@ -65,11 +68,11 @@ int main(int argc, char** argv) {
       list += (list.empty() ? "" : ",") + std::to_string(ids[k]);
     }
     const std::string pattern = dir + "/agent{id}";
-    hosts.push_back(std::make_unique<Proc>(
-        std::vector<std::string>{AgentBin(), "--ids", list, "--domain", std::to_string(domain), "--record",
-                                 pattern + ".csv", "--stats", pattern + ".json", "--rt-priority", "0",
-                                 "--announce-period-s", "1"},
-        dir + "/host" + std::to_string(ids[i]) + ".log"));
+    hosts.push_back(
+        std::make_unique<Proc>(std::vector<std::string>{AgentBin(), "--ids", list, "--domain", std::to_string(domain),
+                                                        "--record", pattern + ".csv", "--stats", pattern + ".json",
+                                                        "--rt-priority", "0", "--announce-period-s", "1"},
+                               dir + "/host" + std::to_string(ids[i]) + ".log"));
   }
   std::printf("%zu agents in %zu hosts of %d, %d SSE clients, domain %d ...\n", ids.size(), hosts.size(), per, clients,
               domain);
@@ -128,7 +131,8 @@ int main(int argc, char** argv) {
         worst_max = std::max(worst_max, a["formation_max_m"].get<double>());
     }
   }
-  const double pct = published.empty() ? 0.0 : 100.0 * static_cast<double>(recorded) / static_cast<double>(published.size());
+  const double pct =
+      published.empty() ? 0.0 : 100.0 * static_cast<double>(recorded) / static_cast<double>(published.size());
   const json j = {{"agents", ids.size()},
                   {"hosts", hosts.size()},
                   {"clients", clients},
