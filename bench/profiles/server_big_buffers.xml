@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- swarm_bench_server_ingest --server-profile: larger shared-memory and UDP receive buffers for the
+<!-- For swarm_bench_server_ingest (option server-profile): larger shared-memory and UDP receive buffers for the
      server (docs/benchmarks.md "Mission server: ingest at 200 agents"). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
