@@ -72,19 +72,24 @@ void HostedAgent::Drain() {
   }
 }
 
-void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
-  if (spec.mission_id() == mission_id_ && mission_id_ != 0) return ApplyRevision(spec);
-  MissionMessage m;
+std::optional<MissionMessage> HostedAgent::ParseOrReject(const idl::MissionSpec& spec, const std::string& what) {
   try {
-    m = host_.ParsedMission(spec);
+    return host_.ParsedMission(spec);
   } catch (const core::MissionError& e) {
     ++missions_rejected_;
     last_error_ = e.what();
     announce_now_ = true;
-    spdlog::error("agent {}: rejected mission {} (path '{}', rule {}): {}; keeping the current one", opt_.agent_id,
-                  spec.mission_id(), e.path(), e.rule(), e.what());
-    return;
+    spdlog::error("agent {}: rejected {} (path '{}', rule {}): {}; keeping the current one", opt_.agent_id, what,
+                  e.path(), e.rule(), e.what());
+    return std::nullopt;
   }
+}
+
+void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
+  if (spec.mission_id() == mission_id_ && mission_id_ != 0) return ApplyRevision(spec);
+  std::optional<MissionMessage> parsed = ParseOrReject(spec, "mission " + std::to_string(spec.mission_id()));
+  if (!parsed) return;
+  MissionMessage& m = *parsed;
   const auto ids = m.mission.AgentIds();
   if (std::find(ids.begin(), ids.end(), opt_.agent_id) == ids.end()) {
     spdlog::info("agent {}: not in mission '{}' ({}); idle", opt_.agent_id, m.mission.name, m.mission_id);
@@ -134,17 +139,10 @@ void HostedAgent::ApplyRevision(const idl::MissionSpec& spec) {
   // The same mission again (a repeated sample) or a later revision of it: a formation change
   // in flight (docs/missions.md "Revisions"). Only a higher revision changes anything.
   if (!core_ || spec.revision() <= core_->revision()) return;
-  MissionMessage m;
-  try {
-    m = host_.ParsedMission(spec);
-  } catch (const core::MissionError& e) {
-    ++missions_rejected_;
-    last_error_ = e.what();
-    announce_now_ = true;
-    spdlog::error("agent {}: rejected revision {} of mission {} (path '{}', rule {}): {}", opt_.agent_id,
-                  spec.revision(), spec.mission_id(), e.path(), e.rule(), e.what());
-    return;
-  }
+  std::optional<MissionMessage> parsed = ParseOrReject(
+      spec, "revision " + std::to_string(spec.revision()) + " of mission " + std::to_string(spec.mission_id()));
+  if (!parsed) return;
+  MissionMessage& m = *parsed;
   const core::RevisionOutcome r = core_->ApplyRevision(m.mission, m.revision);
   if (r != core::RevisionOutcome::kApplied) {
     ++missions_rejected_;

@@ -106,6 +106,9 @@ struct HostedAgent {
   void Drain();
   void ApplyMission(const idl::MissionSpec& spec);
   void ApplyRevision(const idl::MissionSpec& spec);
+  /// The host's parse of `spec`; a mission core rejects is counted, announced and logged as
+  /// `what` ("mission 12", "revision 2 of mission 12"), and nothing is returned.
+  std::optional<MissionMessage> ParseOrReject(const idl::MissionSpec& spec, const std::string& what);
   void ApplyCommand(const CommandMessage& c);
   void UpdateLeaderReader();
   void ReportLeaderLoss();

@@ -195,6 +195,17 @@ struct ErrorSample {
   double error_m;
 };
 
+/// The rows of one DDS mission in an agent's record (before it, a late or restarted agent
+/// idled); none without a record.
+inline std::vector<dds::RecordRow> MissionRows(const std::string& csv, std::uint64_t mission_id) {
+  std::vector<dds::RecordRow> out;
+  if (!std::filesystem::exists(csv)) return out;
+  for (const auto& r : dds::ReadRecord(csv)) {
+    if (r.mission_id == mission_id) out.push_back(r);
+  }
+  return out;
+}
+
 /// A follower's true formation error against the leader's recorded state, at every follower
 /// sample inside the leader's record. offset/dz: the follower's slot relative to `L`.
 inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow>& F,

@@ -227,10 +227,7 @@ TEST(AgentLateJoiner, FollowerStarted5sLateGetsTheMissionAndConverges) {
   ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 25.0, 40, mid));
   swarm.StopAll(5.0);
   const auto L = dds::ReadRecord(swarm.Record(0));
-  std::vector<dds::RecordRow> F;  // the mission's samples (before it, the agent idled)
-  for (const auto& row : dds::ReadRecord(swarm.Record(2))) {
-    if (row.mission_id == mid) F.push_back(row);
-  }
+  const auto F = MissionRows(swarm.Record(2), mid);
   ASSERT_FALSE(F.empty());
   EXPECT_GE(F.front().s.t_s, 4.9) << "the late joiner flew from mission time 0?";
   const core::SlotSpec* slot = m.SlotOf(2);

@@ -145,10 +145,7 @@ TEST(AgentHosts, AHostStartedLateJoinsTheMissionWithAllItsAgents) {
   swarm.StopAll(5.0);
   const auto L = dds::ReadRecord(swarm.Record(0));
   for (int id : {2, 3, 4}) {
-    std::vector<dds::RecordRow> F;  // the mission's samples (before it, the agent idled)
-    for (const auto& row : dds::ReadRecord(swarm.Record(id))) {
-      if (row.mission_id == mid) F.push_back(row);
-    }
+    const auto F = MissionRows(swarm.Record(id), mid);
     ASSERT_FALSE(F.empty()) << "agent " << id;
     EXPECT_GE(F.front().s.t_s, 4.9) << "agent " << id << " flew from mission time 0?";
     const core::SlotSpec* slot = m.SlotOf(id);

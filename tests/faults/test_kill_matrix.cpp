@@ -76,16 +76,6 @@ std::string CaseName(const testing::TestParamInfo<Case>& i) {
   return std::string(Name(i.param.victim)) + "Killed" + Name(i.param.phase);
 }
 
-/// Rows of one DDS mission from an agent's record (a restarted agent idles before it).
-std::vector<dds::RecordRow> MissionRows(const std::string& csv, std::uint64_t mission_id) {
-  std::vector<dds::RecordRow> out;
-  if (!std::filesystem::exists(csv)) return out;
-  for (const auto& r : dds::ReadRecord(csv)) {
-    if (r.mission_id == mission_id) out.push_back(r);
-  }
-  return out;
-}
-
 std::vector<dds::RecordRow> Concat(std::vector<dds::RecordRow> a, const std::vector<dds::RecordRow>& b) {
   a.insert(a.end(), b.begin(), b.end());
   std::sort(a.begin(), a.end(), [](const auto& x, const auto& y) { return x.s.t_s < y.s.t_s; });
@@ -348,8 +338,8 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   // Formation at the end, against the actual leader's record.
   std::map<int, std::vector<dds::RecordRow>> rows;
   for (int id : ids) {
-    rows[id] = MissionRows(record(id, 0), dds_mid);
-    if (was_killed(id)) rows[id] = Concat(rows[id], MissionRows(record(id, 1), dds_mid));
+    rows[id] = at::MissionRows(record(id, 0), dds_mid);
+    if (was_killed(id)) rows[id] = Concat(rows[id], at::MissionRows(record(id, 1), dds_mid));
   }
   struct Check {
     int id;
@@ -380,7 +370,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
       // the restarted follower had no sample of the mission at the end. Its log is printed
       // below with the others'.
       std::printf("restarted agent %d: %zu mission rows in its second record\n", k.id,
-                  MissionRows(record(k.id, 1), dds_mid).size());
+                  at::MissionRows(record(k.id, 1), dds_mid).size());
     }
     ASSERT_GT(end.size(), 200U) << "agent " << k.id << ": too few samples at the end";
     EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";
@@ -390,7 +380,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     // case, its restarted co-hosted follower.
     for (int id : killed) {
       const json s = stat(id, 1);
-      const auto E = MissionRows(record(id, 1), dds_mid);
+      const auto E = at::MissionRows(record(id, 1), dds_mid);
       double dmin = 1e9;
       for (const auto& r : E) {
         const auto l = at::LeaderAt(rows[new_leader], r.s.t_s);
