@@ -2,6 +2,7 @@
 // the running mission's effective document, validated by ParseMission.
 #include "swarm/core/mission_revision.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <nlohmann/json.hpp>
@@ -68,12 +69,32 @@ Mission ReviseFormation(const Mission& running, const json& request, double now_
   if (running.slots.empty()) Conflict("", "no_followers", "the mission has no followers to re-arrange");
   const double earliest =
       running.events.empty() ? 0.0 : running.events.back().at_s + running.events.back().transition_s;
-  double at_s = 0.0;
-  if (const auto it = request.find("at_s"); it != request.end()) {
-    if (!it->is_number() || !std::isfinite(it->get<double>())) {
-      Reject("/at_s", "wrong_type", "expected a number (mission time in s), found " + mission_detail::Describe(*it));
+  const auto at_it = request.find("at_s");
+  if (at_it != request.end() && (!at_it->is_number() || !std::isfinite(at_it->get<double>()))) {
+    Reject("/at_s", "wrong_type", "expected a number (mission time in s), found " + mission_detail::Describe(*at_it));
+  }
+  const double at_s = at_it != request.end() ? at_it->get<double>() : std::ceil((now_s + 1.0) * 1000.0) / 1000.0;
+  // The effective mission with the change as one more event at `t`.
+  const auto with_event = [&](double t) {
+    json doc = ToJson(running);
+    json event = {{"at_s", t}, {"formation", request.at("formation")}};
+    for (const char* key : {"transition_s", "assign"}) {
+      if (const auto it = request.find(key); it != request.end()) event[key] = *it;
     }
-    at_s = it->get<double>();
+    doc["events"].push_back(std::move(event));
+    return doc;
+  };
+  const std::string event_path = "/events/" + std::to_string(running.events.size());
+  // Bad input is named first (422), whatever the timing: the change is validated as if it
+  // started at the first time it could.
+  if (const double probe_s = std::max(at_s, earliest); probe_s < running.duration_s) {
+    try {
+      (void)ParseMission(with_event(probe_s));
+    } catch (const MissionError& e) {
+      Rethrow(e, event_path);
+    }
+  }
+  if (at_it != request.end()) {
     if (at_s <= now_s) {
       Conflict("/at_s", "too_late",
                "at_s = " + Num(at_s) + " s is not later than the mission time now (" + Approx(now_s) + " s)");
@@ -82,28 +103,18 @@ Mission ReviseFormation(const Mission& running, const json& request, double now_
       Conflict("/at_s", "transition_in_progress",
                "at_s = " + Num(at_s) + " s is before the previous formation change ends (at " + Num(earliest) + " s)");
     }
-  } else {
-    at_s = std::ceil((now_s + 1.0) * 1000.0) / 1000.0;
-    if (at_s < earliest) {
-      Conflict("/at_s", "transition_in_progress",
-               "a formation change is in transition until t = " + Num(earliest) + " s (now " + Approx(now_s) +
-                   " s); change again from then on, or give an at_s >= " + Num(earliest));
-    }
+  } else if (at_s < earliest) {
+    Conflict("/at_s", "transition_in_progress",
+             "a formation change is in transition until t = " + Num(earliest) + " s (now " + Approx(now_s) +
+                 " s); change again from then on, or give an at_s >= " + Num(earliest));
   }
   if (at_s >= running.duration_s) {
     Conflict("/at_s", "mission_ending",
              "the change would start at " + Num(at_s) +
                  " s, not before the end of the mission (duration_s = " + Num(running.duration_s) + " s)");
   }
-  json doc = ToJson(running);
-  json event = {{"at_s", at_s}, {"formation", request.at("formation")}};
-  for (const char* key : {"transition_s", "assign"}) {
-    if (const auto it = request.find(key); it != request.end()) event[key] = *it;
-  }
-  doc["events"].push_back(std::move(event));
-  const std::string event_path = "/events/" + std::to_string(doc["events"].size() - 1);
   try {
-    return ParseMission(doc);
+    return ParseMission(with_event(at_s));
   } catch (const MissionError& e) {
     Rethrow(e, event_path);
   }

@@ -151,6 +151,21 @@ TEST(MissionRevision, TimingConflictsSayWhy) {
   EXPECT_EQ(e.rule, "mission_ending");
 }
 
+TEST(MissionRevision, BadInputIsNamedBeforeATimingConflict) {
+  // During a transition, a change with a bad spacing is a bad request (its path), not "wait".
+  const Mission changing = ParseMission(WithEvent());  // in transition from 15 to 20 s
+  json r = Ring(0);
+  r.erase("at_s");
+  r["formation"]["spacing_m"] = -1;
+  Error e = ErrorOf(r, 16, changing);
+  EXPECT_EQ(e.kind, "invalid") << e.message;
+  EXPECT_EQ(e.path, "/formation/spacing_m") << e.message;
+  r["at_s"] = 10;  // too late as well: still the bad spacing first
+  e = ErrorOf(r, 16, changing);
+  EXPECT_EQ(e.kind, "invalid") << e.message;
+  EXPECT_EQ(e.path, "/formation/spacing_m") << e.message;
+}
+
 // The five agents of a mission in one process, each follower fed the leader's sample every
 // step; returns every sample of every agent.
 struct Swarm {

@@ -14,9 +14,15 @@ import { deepCopy, type JsonObject } from './mission';
 // eslint-disable-next-line @typescript-eslint/no-explicit-any
 type Any = any;
 
-/** The request body (docs/api.md "Change the formation"). */
+/** Keys of a mission's formation that hold for the whole mission, not per change. */
+const MISSION_WIDE = ['law', 'frame', 'gains'];
+
+/** The request body (docs/api.md "Change the formation in flight"): the form's formation
+ *  without the mission-wide keys the editor's form also carries. */
 export function formationRequest(doc: JsonObject, transitionS: number, assign: string, atS: number | null): JsonObject {
-  const body: JsonObject = { formation: deepCopy(doc.formation ?? {}), transition_s: transitionS, assign };
+  const formation = deepCopy(isObj(doc.formation) ? doc.formation : {}) as JsonObject;
+  for (const k of MISSION_WIDE) delete formation[k];
+  const body: JsonObject = { formation, transition_s: transitionS, assign };
   if (atS !== null) body.at_s = atS;
   return body;
 }
