@@ -1,14 +1,15 @@
 // Browser test: changing a running mission's formation from the live view
 // (POST /missions/{id}/formation, docs/api.md), against a real swarm_server and three real
 // swarm_agent processes flying paper mission 1 (docs/ui.md "Browser tests").
-// Needs the server's formation endpoint; tests/browser.cmake lists it commented out until
-// that is merged (ctest name browser_formation_change, DDS domain 161).
+// ctest name browser_formation_change, DDS domain 161.
 //   1. the "Change formation" panel appears for the running mission, starting from its
 //      formation; pick a line preset 3 m apart, transition 2 s, assignment by id; submit:
-//      the 202 answer is shown (revision, time, the assignment of agents 1 and 2);
+//      the 202 answer is shown (revision, time, the assignment of agents 1 and 2), and the
+//      live bar names the revision (the stream's `revision` event);
 //   2. an invalid formation (spacing -1 m) is answered 422 and the error is shown on the
 //      spacing field (its path);
-//   3. after the mission ends the panel is hidden; a direct POST answers 409.
+//   3. after the mission ends the panel is hidden; a direct POST answers 409;
+//   4. History lists the mission's revision.
 import fs from 'node:fs';
 import path from 'node:path';
 import { api, assert, launchBrowser, log, runTest, screenshot, startSwarm, waitFor } from './harness.mjs';
@@ -42,6 +43,8 @@ runTest('browser_formation_change', async (o, { track }) => {
   log(`answer: ${text}`);
   assert(/revision \d+/.test(text) && /over 2\.0 s/.test(text) && /assignment ids/.test(text), `the 202 answer shown: ${text}`);
   assert(/\b1: \(/.test(text) && /\b2: \(/.test(text), `the assignment of 1 and 2: ${text}`);
+  // The live bar names the revision (SSE event `revision`), and the slot ghosts follow it.
+  await waitFor('the revision in the live bar', async () => /Formation revision \d+: 2 slots from t = /.test((await page.textContent('#live-revision')) ?? ''), { timeout: 10000 });
   await screenshot(o, page, '01_formation_changed');
 
   // 2. An invalid spacing: 422 on its field.
@@ -62,5 +65,15 @@ runTest('browser_formation_change', async (o, { track }) => {
     body: JSON.stringify({ formation: { preset: 'line', spacing_m: 2, count: 2 }, transition_s: 2, assign: 'ids' }),
   });
   assert(late.status === 409, `409 after the end, got ${late.status}`);
+
+  // 4. History lists the revision.
+  await page.click('#tabs a[data-tab="history"]');
+  const row = `#history-body tr[data-mission="${id}"]`;
+  await waitFor('the mission in the history', async () => (await page.getAttribute(row, 'data-status')) === 'completed');
+  await page.click(row);
+  await page.waitForSelector('#history-revisions', { timeout: 10000 });
+  const revs = await page.textContent('#history-revisions');
+  log(`history: ${revs}`);
+  assert(/Formation revision 1: 2 slots from t = /.test(revs), `the revision in the history: ${revs}`);
   assert(!errors.length, `no page errors: ${errors.join('; ')}`);
 });

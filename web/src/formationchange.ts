@@ -14,6 +14,14 @@ import { deepCopy, type JsonObject } from './mission';
 // eslint-disable-next-line @typescript-eslint/no-explicit-any
 type Any = any;
 
+/** One revision of a mission (a 202 answer or an entry of the mission's `revisions`), in words. */
+export function revisionText(r: JsonObject): string {
+  const n = (v: unknown) => (typeof v === 'number' && Number.isFinite(v) ? v.toFixed(1) : '–');
+  const f = isObj(r.formation) ? r.formation : {};
+  const shape = typeof f.preset === 'string' ? f.preset : Array.isArray(f.slots) ? `${f.slots.length} slots` : 'formation';
+  return `Formation revision ${r.revision ?? '–'}: ${shape} from t = ${n(r.at_s)} s over ${n(r.transition_s)} s (${r.assign ?? 'optimal'})`;
+}
+
 /** Keys of a mission's formation that hold for the whole mission, not per change. */
 const MISSION_WIDE = ['law', 'frame', 'gains'];
 

@@ -3,6 +3,7 @@
 // through the telemetry endpoint; the player buffers the frames and plays, pauses and
 // seeks locally).
 
+import { revisionText } from './formationchange';
 import { getMission, listMissions, logUrl, openStream, type MissionSummary, type StreamHandle } from './api';
 import { clear, fmt, h, statusBadge } from './dom';
 import { missionDoc } from './live';
@@ -375,6 +376,13 @@ export class HistoryPanel {
         `submitted ${when(m.created_at ?? (m as Any).created_ns)} · started ${when(m.started_at ?? (m as Any).start_at)} · ended ${when(m.ended_at ?? (m as Any).ended_ns)}`,
       ),
       closestApproach(m.metrics) ? h('div', { class: 'separation-summary', id: 'history-separation' }, `Separation: ${closestApproach(m.metrics)}`) : '',
+      Array.isArray((m as Any).revisions) && (m as Any).revisions.length
+        ? h(
+            'div',
+            { class: 'revisions small-text', id: 'history-revisions', 'data-count': String((m as Any).revisions.length) },
+            ...((m as Any).revisions as JsonObject[]).map((r) => h('div', {}, revisionText(r))),
+          )
+        : '',
       agents.length ? h('div', { class: 'metrics-wrap' }, metrics) : metrics,
       this.player.el,
     );

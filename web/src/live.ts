@@ -6,7 +6,7 @@
 
 import { abortMission, getMission, listMissions, openStream, ApiError, type MissionSummary, type StreamHandle } from './api';
 import { h, statusBadge, fmt } from './dom';
-import { FormationChange } from './formationchange';
+import { FormationChange, revisionText } from './formationchange';
 import { MissionView } from './missionview';
 import { SeparationPairs, closestApproach, pairText } from './separation';
 import { parseTelemetry, type SseEvent } from './telemetry';
@@ -48,6 +48,7 @@ export class LiveView {
   private pairs = new SeparationPairs();
   private sepEl: HTMLElement;
   private closestEl: HTMLElement;
+  private revisionEl: HTMLElement;
   readonly formation = new FormationChange();
 
   constructor(root: HTMLElement) {
@@ -66,6 +67,7 @@ export class LiveView {
     });
     this.sepEl = h('div', { id: 'live-separation', class: 'separation-warn', hidden: true, 'data-pairs': '0' });
     this.closestEl = h('span', { id: 'live-closest', class: 'note' });
+    this.revisionEl = h('span', { id: 'live-revision', class: 'note' });
     this.abortBtn = h('button', { class: 'danger', id: 'abort-mission', disabled: true, onclick: () => void this.abort() }, 'Abort');
     this.el = h(
       'div',
@@ -84,6 +86,7 @@ export class LiveView {
       ),
       this.sepEl,
       this.closestEl,
+      this.revisionEl,
       this.formation.el,
       this.view.el,
     );
@@ -104,6 +107,7 @@ export class LiveView {
     this.pairs.clear();
     this.showPairs();
     this.closestEl.textContent = '';
+    this.revisionEl.textContent = '';
     this.formation.setMission(null, null, 'pending');
     this.view.setMission(null);
     this.titleEl.textContent = id;
@@ -142,6 +146,19 @@ export class LiveView {
       this.stats.batch(e.id, frames[0]?.built_ns, Date.now(), performance.now() - t0);
     } else if (e.event === 'separation') {
       if (this.pairs.apply(e.data, this.missionId)) this.showPairs();
+    } else if (e.event === 'revision') {
+      // A formation change in flight (docs/api.md "Change the formation in flight").
+      try {
+        const r = JSON.parse(e.data);
+        if (r.mission_id === undefined || r.mission_id === this.missionId) {
+          this.revisionEl.textContent = revisionText(r);
+          this.revisionEl.dataset.revision = String(r.revision ?? '');
+          this.view.scene.setSlotsMoving();
+          void this.refreshRecord();
+        }
+      } catch {
+        /* ignore a malformed revision */
+      }
     } else if (e.event === 'status') {
       try {
         const s = JSON.parse(e.data);
@@ -183,6 +200,11 @@ export class LiveView {
       }
       this.setStatus(r.status);
       this.formation.setMission(r.id, missionDoc(r), r.status);
+      const revs = (r as JsonObject).revisions;
+      if (Array.isArray(revs) && revs.length) {
+        this.revisionEl.textContent = revisionText(revs[revs.length - 1] as JsonObject);
+        this.revisionEl.dataset.revision = String((revs[revs.length - 1] as JsonObject).revision ?? '');
+      }
       const ca = closestApproach(r.metrics);
       this.closestEl.textContent = ca ? `Separation: ${ca}` : '';
       const mt = (r as JsonObject).mission_time_s;

@@ -146,6 +146,9 @@ export class SwarmScene {
   private labelObjs = new Map<number, CSS2DObject>();
   private index = new Map<number, number>();
   private slots = new Map<number, Slot>();
+  /** The formation moves (events, or a revision in flight): the slot ghosts follow each
+   *  follower's own reference instead of the mission's fixed slots. */
+  private movingSlots = false;
   private leader = 0;
   private latest = new Map<number, AgentTelemetry>();
   private dirty = true;
@@ -271,6 +274,13 @@ export class SwarmScene {
     this.updateMarks();
   }
 
+  /** The running mission's formation changes in flight (a revision): from now on the slot
+   *  ghosts follow the followers' references (which fly the moving slots). */
+  setSlotsMoving(): void {
+    this.movingSlots = true;
+    this.dirty = true;
+  }
+
   /** Starts a new mission: the reference path, the slots, empty trails. */
   setMission(m: JsonObject | null): void {
     this.reset();
@@ -280,6 +290,7 @@ export class SwarmScene {
       this.pathLine = null;
     }
     this.slots = new Map((m ? formationSlots(m) : []).map((s) => [s.id, s]));
+    this.movingSlots = Array.isArray(m?.events) && m.events.length > 0;
     this.leader = m ? leaderId(m) : 0;
     const n = this.slots.size + 1;
     this.setCrowd(n > LOD_ABOVE);
@@ -408,7 +419,8 @@ export class SwarmScene {
   private updateGhosts(): void {
     // A slot is where the follower should be: the leader's position plus the slot offset
     // turned by the leader's yaw (MATH.md §7, (7.2)). After a promotion the slots belong
-    // to a new leader: then the followers' own references (p_ref_m) stand in.
+    // to a new leader, and during formation changes the slots move: then the followers' own
+    // references (p_ref_m) stand in.
     let leader: AgentTelemetry | undefined;
     for (const a of this.latest.values()) if (a.role === 'leader') leader = leader ?? a;
     leader = leader ?? this.latest.get(this.leader);
@@ -423,7 +435,7 @@ export class SwarmScene {
     const original = leader !== undefined && leader.id === this.leader;
     for (const a of this.latest.values()) {
       if (a === leader || a.role === 'leader') continue;
-      const s = original ? this.slots.get(a.id) : undefined;
+      const s = original && !this.movingSlots ? this.slots.get(a.id) : undefined;
       if (s && leader) place(slotWorld(leader.p_m, leader.euler_rad?.[2] ?? 0, s));
       else if (a.p_ref_m) place(a.p_ref_m);
     }
