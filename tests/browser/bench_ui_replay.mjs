@@ -27,7 +27,7 @@
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { api, atStop, launchBrowser, log, reapOnDeath, sleep, startProcess, stopAll, stopProcesses, tempDir, waitFor } from './harness.mjs';
+import { api, atStop, launchBrowser, log, reapOnDeath, sleep, startProcess, startServer, stopAll, stopProcesses, tempDir, waitFor } from './harness.mjs';
 
 function parseBenchArgs(argv = process.argv.slice(2)) {
   const o = { profile: '', mission: '', hosts: '4', domain: '165', 'window-s': '20', speed: '1', 'data-dir': '', out: '', artifacts: '', 'timeout-s': '900' };
@@ -74,20 +74,8 @@ function hostLists(ids, n) {
   return out;
 }
 
-async function startServer(o, dataDir, logDir) {
-  const portFile = path.join(logDir, 'port');
-  fs.rmSync(portFile, { force: true });
-  const args = ['--bind', '127.0.0.1', '--port', '0', '--port-file', portFile, '--data-dir', dataDir,
-    '--domain', String(o.domain), '--web-dir', o['web-dir'], '--log-level', 'warn', '--start-delay-s', '25'];
-  const server = startProcess('swarm_server', o.server, args, logDir, { SWARM_SERVER_TOKEN: undefined });
-  const port = await waitFor('the server\'s port file', () => {
-    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
-    const t = fs.existsSync(portFile) ? fs.readFileSync(portFile, 'utf8').trim() : '';
-    return /^\d+$/.test(t) ? Number(t) : null;
-  }, { timeout: 30000, interval: 100 });
-  const base = `http://127.0.0.1:${port}`;
-  await waitFor('/api/v1/health', async () => (await api(base, '/health')).status === 200, { timeout: 30000 });
-  return { server, base };
+function startBenchServer(o, dataDir, logDir) {
+  return startServer(o, { dataDir, logDir, serverArgs: ['--log-level', 'warn', '--start-delay-s', '25'] });
 }
 
 const FINAL = ['completed', 'aborted', 'failed', 'interrupted'];
@@ -269,7 +257,7 @@ async function main() {
   atStop(() => stopProcesses(procs, [], 8000));
   try {
     await Promise.race([(async () => {
-      const { server, base } = await startServer(o, dataDir, logDir);
+      const { server, base } = await startBenchServer(o, dataDir, logDir);
       procs.push(server);
       // A finished mission in a kept data dir (--data-dir) is replayed as it is.
       const done = (await api(base, '/missions?status=completed&limit=1')).body;

@@ -183,6 +183,30 @@ export async function api(base, p, opts = {}) {
   return { status: res.status, body };
 }
 
+/** A real swarm_server on a free loopback port (--port 0, reported in --port-file: no race)
+ *  with its data in dataDir; resolves once /api/v1/health answers. */
+export async function startServer(o, { dataDir, logDir, token = '', serverArgs = [] }) {
+  const portFile = path.join(dataDir, 'port');
+  fs.rmSync(portFile, { force: true });
+  const args = ['--bind', '127.0.0.1', '--port', '0', '--port-file', portFile, '--data-dir', dataDir,
+    '--domain', String(o.domain), '--web-dir', o['web-dir'], ...serverArgs];
+  if (token) args.push('--token', token);
+  // A token in the caller's environment must not leak into an open-server test.
+  const env = { SWARM_SERVER_TOKEN: undefined };
+  const server = startProcess('swarm_server', o.server, args, logDir, env);
+  const port = await waitFor('the server\'s port file', () => {
+    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
+    const t = fs.existsSync(portFile) ? fs.readFileSync(portFile, 'utf8').trim() : '';
+    return /^\d+$/.test(t) ? Number(t) : null;
+  }, { timeout: 30000, interval: 100 });
+  const base = `http://127.0.0.1:${port}`;
+  await waitFor('the server to answer /api/v1/health', async () => {
+    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
+    return (await api(base, '/health')).status === 200;
+  }, { timeout: 30000 });
+  return { server, base, port };
+}
+
 /**
  * A swarm: agents `ids` on `domain`, a server on a free port with a temp data dir.
  * Returns {base, port, dataDir, logDir, agents}.
@@ -200,24 +224,7 @@ export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = 
       { reaper: !sharedReaper }),
   );
   if (sharedReaper) reapOnDeath(agents);
-  // --port 0: the server picks a free port and writes it to --port-file (no race).
-  const portFile = path.join(dataDir, 'port');
-  const args = ['--bind', '127.0.0.1', '--port', '0', '--port-file', portFile, '--data-dir', dataDir,
-    '--domain', String(o.domain), '--web-dir', o['web-dir'], ...serverArgs];
-  if (token) args.push('--token', token);
-  // A token in the caller's environment must not leak into an open-server test.
-  const env = { SWARM_SERVER_TOKEN: undefined };
-  const server = startProcess('swarm_server', o.server, args, logDir, env);
-  const port = await waitFor('the server\'s port file', () => {
-    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
-    const t = fs.existsSync(portFile) ? fs.readFileSync(portFile, 'utf8').trim() : '';
-    return /^\d+$/.test(t) ? Number(t) : null;
-  }, { timeout: 30000, interval: 100 });
-  const base = `http://127.0.0.1:${port}`;
-  await waitFor('the server to answer /api/v1/health', async () => {
-    if (server.exited) throw new Error(`swarm_server exited (${server.code}); see ${server.logFile}`);
-    return (await api(base, '/health')).status === 200;
-  }, { timeout: 30000 });
+  const { server, base, port } = await startServer(o, { dataDir, logDir, token, serverArgs });
   await waitFor(`agents ${ids.join(', ')} in /api/v1/agents`, async () => {
     const dead = agents.find((a) => a.exited);
     if (dead) throw new Error(`${dead.name} exited (${dead.code}); see ${dead.logFile}`);

@@ -10,7 +10,7 @@
 import { ApiError, submitMission, type MissionSummary } from './api';
 import { h, clear, debounce } from './dom';
 import { bestField, parseErrorBody } from './errorpath';
-import { FormFields, errorHolder, hideError, type FormHost } from './formfields';
+import { FormFields, errorHolder, hideError, showFieldError, type FormHost } from './formfields';
 import { MISSION_PRESETS, deepCopy, geometryWarnings, presetMission, type JsonObject } from './mission';
 import { parseMissionText } from './missionedit';
 import { missionForm } from './missionform';
@@ -174,11 +174,7 @@ export class Editor {
       const el = els.filter((e) => e.dataset.path === target).pop()!;
       const holder = errorHolder(el);
       if (holder) {
-        const box = holder.querySelector<HTMLElement>(':scope > .field-error')!;
-        box.textContent = text;
-        box.hidden = false;
-        box.dataset.errorPath = path ?? '';
-        holder.classList.add('has-error');
+        showFieldError(holder, text, path);
         // Open collapsed parents so the message is visible.
         for (let p: HTMLElement | null = holder; p; p = p.parentElement) if (p instanceof HTMLDetailsElement) p.open = true;
         holder.scrollIntoView({ block: 'center', behavior: 'smooth' });

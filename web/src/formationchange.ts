@@ -8,7 +8,7 @@ import { ApiError, postJson } from './api';
 import { clear, fmt, h } from './dom';
 import { bestField, parseErrorBody } from './errorpath';
 import { formationSection } from './formationform';
-import { FormFields, errorHolder, hideError, isObj, type FormHost } from './formfields';
+import { FormFields, errorHolder, hideError, isObj, showFieldError, type FormHost } from './formfields';
 import { deepCopy, type JsonObject } from './mission';
 
 // eslint-disable-next-line @typescript-eslint/no-explicit-any
@@ -113,13 +113,7 @@ export class FormationChange {
     const target = path ? bestField(path, els.map((e) => e.dataset.path!)) : null;
     const el = target !== null ? els.filter((e) => e.dataset.path === target).pop() : undefined;
     const holder = el ? errorHolder(el) : null;
-    if (holder) {
-      const box = holder.querySelector<HTMLElement>(':scope > .field-error')!;
-      box.textContent = text;
-      box.hidden = false;
-      box.dataset.errorPath = path ?? '';
-      holder.classList.add('has-error');
-    }
+    if (holder) showFieldError(holder, text, path);
     this.result.replaceChildren(h('div', { class: 'error-box', id: 'fc-error', 'data-path': path ?? '', 'data-code': code }, path ? `${path}: ${text}` : text));
   }
 

@@ -194,6 +194,15 @@ export function errorHolder(el: HTMLElement): HTMLElement | null {
   return null;
 }
 
+/** Shows `text` in the `.field-error` box of `holder` (see errorHolder), for the error's `path`. */
+export function showFieldError(holder: HTMLElement, text: string, path: string | undefined): void {
+  const box = holder.querySelector<HTMLElement>(':scope > .field-error')!;
+  box.textContent = text;
+  box.hidden = false;
+  box.dataset.errorPath = path ?? '';
+  holder.classList.add('has-error');
+}
+
 export function hideError(el: HTMLElement): void {
   const box = el.classList.contains('field-error') ? el : el.querySelector<HTMLElement>(':scope > .field-error');
   if (!box) return;
