@@ -4,10 +4,13 @@
 // own records, --record) against the states in the server's flight log
 // (GET /missions/{id}/log?format=csv), the SSE batch-to-client lag (receive - built_ns), and the
 // followers' steady formation RMS from the server's final metrics.
+// "Published": the rows of the mission's span (t 0..duration, what the flight log covers).
 // Results and how to reproduce them: docs/benchmarks.md "Mission server: ingest".
 //
 //   swarm_bench_server_ingest [--agents-per-process 50] [--clients 10] [--domain 126]
 //                             [--mission missions/grid_200.json] [--out FILE.json]
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
@@ -25,15 +28,66 @@ namespace {
 using namespace swarm::servertest;
 
 /// The (agent, seq) of every row of a sample CSV (agent record or flight log export).
+/// `mission_span_s` > 0: only rows of a mission at mission time 0..span, the span the flight
+/// log records (an agent keeps the mission's id for a moment after its end); `after` counts
+/// the rows of the mission past it.
 std::set<std::pair<int, std::uint32_t>> Keys(const std::string& text, const std::string& name,
-                                             bool mission_only = false) {
+                                             double mission_span_s = 0.0, std::size_t* after = nullptr) {
   std::istringstream in(text);
   std::set<std::pair<int, std::uint32_t>> out;
   for (const auto& r : swarm::flightlog::ReadCsv(in, name)) {
-    if (mission_only && (!r.mission_id || *r.mission_id == 0)) continue;
+    if (mission_span_s > 0.0) {
+      if (!r.mission_id || *r.mission_id == 0 || r.sample.t_s < 0.0) continue;
+      if (r.sample.t_s > mission_span_s + 1e-9) {
+        if (after != nullptr) ++*after;
+        continue;
+      }
+    }
     out.insert({r.sample.agent_id, r.sample.seq});
   }
   return out;
+}
+
+/// CPU seconds (user + system) a running process has used so far, from /proc/PID/stat.
+double ProcessCpuSeconds(int pid) {
+  const std::string text = ReadText("/proc/" + std::to_string(pid) + "/stat");
+  const auto close = text.rfind(')');  // the command name may hold spaces
+  if (close == std::string::npos) return 0.0;
+  std::istringstream in(text.substr(close + 2));
+  std::string field;
+  double utime = 0.0, stime = 0.0;
+  for (int i = 3; i <= 15 && in >> field; ++i) {  // fields 14 and 15: utime, stime (ticks)
+    if (i == 14) utime = std::stod(field);
+    if (i == 15) stime = std::stod(field);
+  }
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+/// Sums of the hosts' publisher counters over every agent's --stats file (docs/agents.md).
+struct PublisherCounts {
+  std::uint64_t writes = 0, superseded = 0, failed = 0;
+  double write_max_ms = 0.0, host_loop_max_ms = 0.0, host_cpu_s = 0.0, wall_s = 0.0;
+};
+
+PublisherCounts ReadPublisherCounts(const std::string& dir, const std::vector<int>& ids, std::size_t per_host) {
+  PublisherCounts c;
+  std::vector<double> host_cpu((ids.size() + per_host - 1) / per_host, 0.0);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    std::ifstream f(dir + "/agent" + std::to_string(ids[i]) + ".json");
+    if (!f) continue;
+    const json j = json::parse(f, nullptr, false);
+    if (!j.is_object()) continue;
+    c.writes += j.value("state_writes", 0ULL);
+    c.superseded += j.value("state_samples_superseded", 0ULL);
+    c.failed += j.value("state_write_failed", 0ULL);
+    c.write_max_ms = std::max(c.write_max_ms, j.value("state_write_max_ms", 0.0));
+    c.host_loop_max_ms = std::max(c.host_loop_max_ms, j.value("host_loop_work_max_ms", 0.0));
+    c.wall_s = std::max(c.wall_s, j.value("wall_s", 0.0));
+    // Every agent of a host reports the host's CPU, each when it wrote its file: the last.
+    host_cpu[i / per_host] = std::max(host_cpu[i / per_host], j.value("host_cpu_s", 0.0));
+  }
+  for (const double s : host_cpu) c.host_cpu_s += s;
+  return c;
 }
 
 }  // namespace
@@ -98,6 +152,7 @@ int main(int argc, char** argv) {
   const json status_j = done.is_object() && done.contains("status") ? done["status"] : json("?");
   const std::string status = status_j.is_string() ? status_j.get_ref<const std::string&>() : "?";
   // The server's own counts (docs/server.md "Metrics"): received over DDS, and rejected.
+  const double server_cpu_s = ProcessCpuSeconds(server.pid());
   std::vector<std::string> counters;
   {
     std::istringstream in(Get(*c, "/metrics").text);
@@ -110,10 +165,12 @@ int main(int argc, char** argv) {
 
   // Published: every row of the agents' own records of the mission. Recorded: the flight log.
   std::set<std::pair<int, std::uint32_t>> published;
+  std::size_t after_end = 0;
   for (int a : ids) {
     const std::string f = dir + "/agent" + std::to_string(a) + ".csv";
-    for (const auto& k : Keys(ReadText(f), f, true)) published.insert(k);
+    for (const auto& k : Keys(ReadText(f), f, m.duration_s, &after_end)) published.insert(k);
   }
+  const PublisherCounts pubc = ReadPublisherCounts(dir, ids, static_cast<std::size_t>(per));
   const Reply log = Get(*c, "/api/v1/missions/" + id + "/log?format=csv");
   const auto logged = log.status == 200 ? Keys(log.text, "flight log") : std::set<std::pair<int, std::uint32_t>>{};
   std::size_t recorded = 0;
@@ -139,6 +196,17 @@ int main(int argc, char** argv) {
                   {"mission", m.name},
                   {"status", status},
                   {"published", published.size()},
+                  {"published_after_end", after_end},
+                  // The hosts' publisher threads over their whole life (idle time included):
+                  // samples written to DDS, and samples dropped from a full queue before.
+                  {"hosts_publisher",
+                   {{"state_writes", pubc.writes},
+                    {"superseded", pubc.superseded},
+                    {"write_failed", pubc.failed},
+                    {"write_max_ms", pubc.write_max_ms},
+                    {"loop_work_max_ms", pubc.host_loop_max_ms},
+                    {"cpu_s", pubc.host_cpu_s},
+                    {"wall_s", pubc.wall_s}}},
                   {"flight_log_rows", logged.size()},
                   {"recorded", recorded},
                   {"recorded_pct", pct},
@@ -154,6 +222,7 @@ int main(int argc, char** argv) {
                   {"formation_rms_worst_mm", worst_rms * 1e3},
                   {"formation_rms_worst_id", worst_id},
                   {"formation_max_worst_mm", worst_max * 1e3},
+                  {"server_cpu_s", server_cpu_s},
                   {"server_counters", counters}};
   std::printf("%s\n", j.dump(2).c_str());
   if (!out.empty()) std::ofstream(out) << j.dump(2) << "\n";

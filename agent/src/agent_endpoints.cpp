@@ -196,7 +196,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     // asynchronous announce writer's write() takes the writer's lock that its sending
     // thread holds while a send blocks.
     publisher_ = std::make_unique<StatePublisher>(
-        period_ns_, agents_.size(),
+        period_ns_, agents_.size(), static_cast<std::size_t>(o.publish_queue),
         [this](std::size_t slot, idl::AgentState& s) {
           HostedAgent& a = *agents_[slot];
           const bool ok = a.state_writer_->Write(s);

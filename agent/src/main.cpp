@@ -143,6 +143,11 @@ int AgentMain(int argc, char** argv) {
   app.add_option("--announce-period-s", o.announce_period_s, "health announce period [s]")
       ->check(CLI::Range(0.05, 60.0))
       ->capture_default_str();
+  app.add_option("--publish-queue", o.publish_queue,
+                 "real time: state samples per agent that may wait for the publisher thread (the oldest is "
+                 "dropped beyond; 1: latest sample wins)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   app.add_option("--lockstep-timeout-s", o.lockstep_timeout_s, "lockstep: max wait for the leader's sample [s]")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();

@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <netdb.h>
@@ -288,6 +289,13 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     disc.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
     disc.m_DiscoveryServers.clear();
     disc.m_DiscoveryServers.push_back(server);
+  }
+  if (o.shm_port_queue > 0 && qos.transport().use_builtin_transports && qos.transport().user_transports.empty()) {
+    auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+    shm->port_queue_capacity(o.shm_port_queue);
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.push_back(shm);
+    qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
   }
   // Without the shared-memory transport (udp_only.xml) data-sharing is switched off too:
   // both need /dev/shm, which the profile says is not there.

@@ -11,13 +11,30 @@
 
 namespace swarm::dds {
 
-StatePublisher::StatePublisher(std::int64_t period_ns, std::size_t slots, StateSink state, AnnounceSink announce)
+namespace {
+
+std::size_t CheckedDepth(std::size_t depth) {
+  if (depth == 0) throw std::invalid_argument("StatePublisher: state_depth must be at least 1");
+  return depth;
+}
+
+}  // namespace
+
+StatePublisher::StatePublisher(std::int64_t period_ns, std::size_t slots, std::size_t state_depth, StateSink state,
+                               AnnounceSink announce)
     : period_ns_(period_ns),
+      state_depth_(CheckedDepth(state_depth)),
       state_sink_(std::move(state)),
       announce_sink_(std::move(announce)),
-      slots_(slots),
+      slots_(MakeSlots(slots, state_depth_)),
       thread_([this] { Loop(); }) {
   work_.reserve(slots);
+}
+
+std::vector<StatePublisher::Slot> StatePublisher::MakeSlots(std::size_t slots, std::size_t depth) {
+  std::vector<Slot> v(slots);
+  for (Slot& s : v) s.states.resize(depth);
+  return v;
 }
 
 StatePublisher::~StatePublisher() { Stop(); }
@@ -33,9 +50,13 @@ void StatePublisher::Queue(std::size_t slot, Slot& s, bool wake) {
 void StatePublisher::OfferState(std::size_t slot, const idl::AgentState& st, bool wake) {
   std::lock_guard<std::mutex> lock(mu_);
   Slot& s = slots_.at(slot);
-  if (s.state_full) ++s.stats.state_superseded;
-  s.state = st;
-  s.state_full = true;
+  if (s.count == state_depth_) {  // full: the oldest waiting sample goes
+    ++s.stats.state_superseded;
+    s.head = (s.head + 1) % state_depth_;
+    --s.count;
+  }
+  s.states[(s.head + s.count) % state_depth_] = st;
+  ++s.count;
   Queue(slot, s, wake);
 }
 
@@ -68,14 +89,21 @@ void StatePublisher::Loop() {
   pthread_setname_np(pthread_self(), "swarm-publish");  // for per-thread profiles (top -H)
   // The thread's own copies: the loop may refill a slot while a write is under way.
   struct Taken {
-    std::size_t slot;
-    bool has_state, has_announce;
-    idl::AgentState state;
+    std::size_t slot = 0;
+    std::size_t states = 0;  // how many of `state` are taken
+    bool has_announce = false;
+    std::vector<idl::AgentState> state;
+    std::vector<std::int64_t> state_ns;  // each write's duration
+    std::vector<char> state_ok;          // and whether DDS took it
     idl::AgentAnnounce announce;
-    std::int64_t state_ns = 0, announce_ns = 0;
-    bool state_ok = true;
+    std::int64_t announce_ns = 0;
   };
   std::vector<Taken> taken(slots_.size());
+  for (Taken& t : taken) {
+    t.state.resize(state_depth_);
+    t.state_ns.resize(state_depth_);
+    t.state_ok.resize(state_depth_);
+  }
   std::vector<std::size_t> work;
   work.reserve(slots_.size());
   std::unique_lock<std::mutex> lock(mu_);
@@ -87,20 +115,23 @@ void StatePublisher::Loop() {
       Slot& s = slots_[work[k]];
       Taken& t = taken[k];
       t.slot = work[k];
-      t.has_state = std::exchange(s.state_full, false);
+      t.states = s.count;
+      for (std::size_t i = 0; i < s.count; ++i) t.state[i] = s.states[(s.head + i) % state_depth_];
+      s.head = 0;
+      s.count = 0;
       t.has_announce = std::exchange(s.announce_full, false);
       s.queued = false;
-      if (t.has_state) t.state = s.state;
       if (t.has_announce) t.announce = s.announce;
     }
     lock.unlock();
-    // The states first: they are what followers steer by.
+    // The states first, oldest first: they are what followers steer by.
     for (std::size_t k = 0; k < work.size(); ++k) {
       Taken& t = taken[k];
-      if (!t.has_state) continue;
-      const std::int64_t t0 = MonoNs();
-      t.state_ok = state_sink_(t.slot, t.state);
-      t.state_ns = MonoNs() - t0;
+      for (std::size_t i = 0; i < t.states; ++i) {
+        const std::int64_t t0 = MonoNs();
+        t.state_ok[i] = state_sink_(t.slot, t.state[i]) ? 1 : 0;
+        t.state_ns[i] = MonoNs() - t0;
+      }
     }
     for (std::size_t k = 0; k < work.size(); ++k) {
       Taken& t = taken[k];
@@ -113,12 +144,13 @@ void StatePublisher::Loop() {
     for (std::size_t k = 0; k < work.size(); ++k) {
       const Taken& t = taken[k];
       Stats& st = slots_[t.slot].stats;
-      if (t.has_state) {
+      for (std::size_t i = 0; i < t.states; ++i) {
+        const std::int64_t ns = t.state_ns[i];
         ++st.state_written;
-        if (!t.state_ok) ++st.state_write_failed;
-        if (t.state_ns > period_ns_) ++st.state_write_slow;
-        st.state_write_max_ns = std::max(st.state_write_max_ns, t.state_ns);
-        st.state_write_sum_ns += t.state_ns;
+        if (t.state_ok[i] == 0) ++st.state_write_failed;
+        if (ns > period_ns_) ++st.state_write_slow;
+        st.state_write_max_ns = std::max(st.state_write_max_ns, ns);
+        st.state_write_sum_ns += ns;
       }
       if (t.has_announce) {
         ++st.announce_written;

@@ -24,6 +24,9 @@ DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sin
     : sink_(sink), bind_announces_(bind_announces) {
   dds::ParticipantOptions o = options;
   if (o.name.empty() || o.name == "swarm") o.name = "swarm_server";
+  // The server reads every agent's state: 20,000 samples/s at 200 agents. A port queue of
+  // 16384 messages rides out 0.8 s of a held-up receive thread (docs/server.md "DDS").
+  if (o.shm_port_queue == 0) o.shm_port_queue = kStatePortQueue;
   participant_ = std::make_unique<dds::Participant>(o);
   auto incompatible = [this](const char* what) {
     return [this, what](std::string_view policy) {

@@ -1,5 +1,6 @@
-// StatePublisher: the hand-off between the real-time loop and its publisher thread (latest
-// sample wins, nothing queues, the offering thread never waits on a write).
+// StatePublisher: the hand-off between the real-time loop and its publisher thread (a bounded
+// queue per agent, the newest sample always written, the offering thread never waits on a
+// write).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -59,7 +60,7 @@ idl::AgentState Sample(std::uint32_t seq) {
 TEST(StatePublisher, WritesEachSampleOfferedAfterThePreviousWasWritten) {
   GatedSink sink;
   StatePublisher pub(
-      10'000'000, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      10'000'000, 1, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
       [](std::size_t, idl::AgentAnnounce&) { return true; });
   for (std::uint32_t i = 1; i <= 5; ++i) {
     pub.OfferState(0, Sample(i));
@@ -78,7 +79,7 @@ TEST(StatePublisher, ABlockedWriteNeitherBlocksTheOfferNorQueuesTheLatestWins) {
   sink.hold = true;
   const std::int64_t period_ns = 1'000'000;  // 1 ms: the held write is slow
   StatePublisher pub(
-      period_ns, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      period_ns, 1, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
       [](std::size_t, idl::AgentAnnounce&) { return true; });
   pub.OfferState(0, Sample(1));
   sink.WaitInWrite();
@@ -98,12 +99,51 @@ TEST(StatePublisher, ABlockedWriteNeitherBlocksTheOfferNorQueuesTheLatestWins) {
   EXPECT_GE(st.state_write_max_ns, 5'000'000);
 }
 
+TEST(StatePublisher, ADeeperQueueWritesEverySampleOfAShortStallAndDropsTheOldestOfALongOne) {
+  GatedSink sink;
+  sink.hold = true;
+  StatePublisher pub(
+      1'000'000, 1, 4, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      [](std::size_t, idl::AgentAnnounce&) { return true; });
+  pub.OfferState(0, Sample(1));
+  sink.WaitInWrite();
+  // A stall of three periods: every sample offered meanwhile waits and is written, in order.
+  for (std::uint32_t i = 2; i <= 4; ++i) pub.OfferState(0, Sample(i));
+  EXPECT_EQ(pub.stats(0).state_superseded, 0u);
+  sink.Release();
+  sink.WaitWritten(4);
+  EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 2, 3, 4}));
+  // A long stall: the queue holds the 4 newest, the oldest go (counted), nothing blocks.
+  {
+    std::lock_guard<std::mutex> lock(sink.mu);
+    sink.hold = true;
+  }
+  pub.OfferState(0, Sample(5));
+  sink.WaitInWrite();
+  for (std::uint32_t i = 6; i <= 20; ++i) pub.OfferState(0, Sample(i));
+  EXPECT_EQ(pub.stats(0).state_superseded, 11u);  // 6..16 dropped, 17..20 wait
+  sink.Release();
+  sink.WaitWritten(9);
+  pub.Stop();
+  EXPECT_EQ(sink.written, (std::vector<std::uint32_t>{1, 2, 3, 4, 5, 17, 18, 19, 20}));
+  const auto st = pub.stats(0);
+  EXPECT_EQ(st.state_written, 9u);
+  EXPECT_EQ(st.state_superseded, 11u);
+}
+
+TEST(StatePublisher, ADepthOfZeroIsRefused) {
+  EXPECT_THROW(StatePublisher(
+                   1'000'000, 1, 0, [](std::size_t, idl::AgentState&) { return true; },
+                   [](std::size_t, idl::AgentAnnounce&) { return true; }),
+               std::invalid_argument);
+}
+
 TEST(StatePublisher, StopWritesWhatTheSlotsHoldThenJoins) {
   GatedSink sink;
   sink.hold = true;
   std::vector<std::uint64_t> announces;
   StatePublisher pub(
-      10'000'000, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
+      10'000'000, 1, 1, [&](std::size_t, idl::AgentState& s) { return sink.Write(s); },
       [&](std::size_t, idl::AgentAnnounce& a) {
         announces.push_back(a.steps());  // publisher thread only; read after Stop() joined it
         return false;
@@ -131,7 +171,7 @@ TEST(StatePublisher, CountsRefusedWrites) {
   std::condition_variable cv;
   int calls = 0;
   StatePublisher pub(
-      10'000'000, 1,
+      10'000'000, 1, 1,
       [&](std::size_t, idl::AgentState&) {
         std::lock_guard<std::mutex> lock(mu);
         ++calls;
@@ -154,7 +194,7 @@ TEST(StatePublisher, OneThreadServesEverySlotAndDeferredOffersWaitForWake) {
   std::condition_variable cv;
   std::vector<std::pair<std::size_t, std::uint32_t>> written;
   StatePublisher pub(
-      10'000'000, 3,
+      10'000'000, 3, 1,
       [&](std::size_t slot, idl::AgentState& s) {
         std::lock_guard<std::mutex> lock(mu);
         written.emplace_back(slot, s.seq());

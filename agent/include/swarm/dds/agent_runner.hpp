@@ -33,6 +33,10 @@ struct AgentOptions {
   int lease_periods = 50;
   core::Vec3 start_m = core::Vec3::Zero();  ///< where an agent without mission hovers
   double announce_period_s = 1.0;
+  /// Real time: state samples of one agent that may wait for the publisher thread; when more
+  /// arrive the oldest is dropped (docs/agents.md "The real-time loop"). 4: a publisher thread
+  /// delayed up to 3 periods by a busy CPU still writes every sample.
+  int publish_queue = 4;
   /// A follower with no leader sample at all (mission start, after a promotion, late join)
   /// declares its leader lost after this long. Covers endpoint matching.
   double first_sample_grace_s = 3.0;

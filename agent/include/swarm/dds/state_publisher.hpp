@@ -1,6 +1,6 @@
-// The real-time agents' publisher thread: the control loop hands each agent's newest state
-// sample and announce to it and never waits on a DDS write (docs/agents.md "The real-time
-// loop"). One thread serves every agent of a host, one slot pair per agent.
+// The real-time agents' publisher thread: the control loop hands each agent's state samples
+// and announce to it and never waits on a DDS write (docs/agents.md "The real-time loop").
+// One thread serves every agent of a host, one slot per agent.
 #pragma once
 
 #include <condition_variable>
@@ -15,12 +15,14 @@
 
 namespace swarm::dds {
 
-/// One state slot and one announce slot per agent, latest sample wins: Offer* copies the
-/// sample into its slot under a mutex (no allocation for AgentState, a fixed-size type),
-/// which the publisher thread writes. A sample still in its slot when the next one is offered
-/// is replaced and counted as superseded; nothing queues. Offers wake the thread unless told
-/// not to (a host offers all of its agents' samples, then calls Wake() once). Stop() writes
-/// what is still in the slots, then joins.
+/// Per agent, a bounded queue of state samples (`state_depth` of them) and one announce slot:
+/// Offer* copies the sample in under a mutex (no allocation: the queue's storage is made up
+/// front and AgentState is a fixed-size type), and the publisher thread writes them, oldest
+/// first. When an agent's queue is full the oldest waiting sample is dropped and counted as
+/// superseded, so the newest sample is always written and nothing queues without bound; with
+/// depth 1 the latest sample wins. A new announce replaces one still waiting (superseded).
+/// Offers wake the thread unless told not to (a host offers all of its agents' samples, then
+/// calls Wake() once). Stop() writes what is still queued, then joins.
 class StatePublisher {
  public:
   /// Writes one sample of agent slot `slot`; false if DDS refused it. Publisher thread only.
@@ -39,8 +41,10 @@ class StatePublisher {
     std::int64_t announce_write_max_ns = 0;
   };
 
-  /// `period_ns`: the publish period (a write longer than it is slow); `slots`: agents served.
-  StatePublisher(std::int64_t period_ns, std::size_t slots, StateSink state, AnnounceSink announce);
+  /// `period_ns`: the publish period (a write longer than it is slow); `slots`: agents served;
+  /// `state_depth` (>= 1): state samples an agent may have waiting.
+  StatePublisher(std::int64_t period_ns, std::size_t slots, std::size_t state_depth, StateSink state,
+                 AnnounceSink announce);
   ~StatePublisher();
   StatePublisher(const StatePublisher&) = delete;
   StatePublisher& operator=(const StatePublisher&) = delete;
@@ -55,16 +59,19 @@ class StatePublisher {
 
  private:
   struct Slot {
-    idl::AgentState state{};
+    std::vector<idl::AgentState> states;  ///< a ring of state_depth_ samples
+    std::size_t head = 0, count = 0;      ///< the oldest waiting sample, and how many wait
     idl::AgentAnnounce announce{};
-    bool state_full = false, announce_full = false, queued = false;
+    bool announce_full = false, queued = false;
     Stats stats;
   };
+  static std::vector<Slot> MakeSlots(std::size_t slots, std::size_t depth);
   /// Marks `s` as holding something to write (once in the work list) and maybe wakes the thread.
   void Queue(std::size_t slot, Slot& s, bool wake);
   void Loop();
 
   const std::int64_t period_ns_;
+  const std::size_t state_depth_;
   StateSink state_sink_;
   AnnounceSink announce_sink_;
   mutable std::mutex mu_;

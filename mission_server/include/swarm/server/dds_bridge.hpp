@@ -16,6 +16,8 @@ namespace swarm::server {
 
 /// XML profile names the server looks up (fallback: the code defaults below).
 inline constexpr std::string_view kProfileServerStateReader = "server_state_reader";
+/// The server participant's shared-memory port queue, in messages (ParticipantOptions).
+inline constexpr std::uint32_t kStatePortQueue = 16384;
 
 class DdsBridge : public Transport {
  public:
