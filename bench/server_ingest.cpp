@@ -9,6 +9,9 @@
 //
 //   swarm_bench_server_ingest [--agents-per-process 50] [--clients 10] [--domain 126]
 //                             [--mission missions/grid_200.json] [--out FILE.json]
+//                             [--publish-queue N] [--server-profile FILE.xml]
+// Exits 1 unless the targets hold: completed, >= 99.9 % recorded, SSE p99 <= 100 ms, every
+// follower's steady RMS <= 10 mm.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -94,7 +97,7 @@ PublisherCounts ReadPublisherCounts(const std::string& dir, const std::vector<in
 
 int main(int argc, char** argv) {
   CLI::App app{"Ingest benchmark of swarm_server with agent hosts (docs/benchmarks.md \"Mission server: ingest\")"};
-  int per = 50, clients = 10, domain = 126;
+  int per = 50, clients = 10, domain = 126, publish_queue = 0;
   std::string mission_file = Src("missions/grid_200.json"), out, server_profile;
   app.add_option("--agents-per-process", per, "agents per swarm_agent host")
       ->check(CLI::Range(1, 1024))
@@ -105,6 +108,8 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--mission", mission_file, "mission to submit")->check(CLI::ExistingFile)->capture_default_str();
   app.add_option("--out", out, "also write the results as JSON here");
+  app.add_option("--publish-queue", publish_queue, "the hosts' --publish-queue (0: their default)")
+      ->check(CLI::Range(0, 64));
   app.add_option("--server-profile", server_profile, "the server's --profile (Fast DDS XML)")->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
 
@@ -122,11 +127,21 @@ int main(int argc, char** argv) {
       list += (list.empty() ? "" : ",") + std::to_string(ids[k]);
     }
     const std::string pattern = dir + "/agent{id}";
-    hosts.push_back(
-        std::make_unique<Proc>(std::vector<std::string>{AgentBin(), "--ids", list, "--domain", std::to_string(domain),
-                                                        "--record", pattern + ".csv", "--stats", pattern + ".json",
-                                                        "--rt-priority", "0", "--announce-period-s", "1"},
-                               dir + "/host" + std::to_string(ids[i]) + ".log"));
+    std::vector<std::string> cmd{AgentBin(),
+                                 "--ids",
+                                 list,
+                                 "--domain",
+                                 std::to_string(domain),
+                                 "--record",
+                                 pattern + ".csv",
+                                 "--stats",
+                                 pattern + ".json",
+                                 "--rt-priority",
+                                 "0",
+                                 "--announce-period-s",
+                                 "1"};
+    if (publish_queue > 0) cmd.insert(cmd.end(), {"--publish-queue", std::to_string(publish_queue)});
+    hosts.push_back(std::make_unique<Proc>(cmd, dir + "/host" + std::to_string(ids[i]) + ".log"));
   }
   std::printf("%zu agents in %zu hosts of %d, %d SSE clients, domain %d ...\n", ids.size(), hosts.size(), per, clients,
               domain);
@@ -226,5 +241,13 @@ int main(int argc, char** argv) {
                   {"server_counters", counters}};
   std::printf("%s\n", j.dump(2).c_str());
   if (!out.empty()) std::ofstream(out) << j.dump(2) << "\n";
-  return status == "completed" && pct >= 99.9 ? 0 : 1;
+  // The targets (docs/benchmarks.md): each one missed is named.
+  std::vector<std::string> missed;
+  if (status != "completed") missed.push_back("the mission is " + status + ", not completed");
+  if (pct < 99.9) missed.push_back("recorded " + std::to_string(pct) + " % < 99.9 %");
+  if (clients > 0 && Percentile(sse.fanout_latency_ms, 0.99) > 100.0) missed.push_back("SSE batch lag p99 > 100 ms");
+  if (worst_id < 0 || worst_rms > 0.010)
+    missed.push_back("a follower's steady formation RMS > 10 mm (or none measured)");
+  for (const auto& w : missed) std::fprintf(stderr, "target missed: %s\n", w.c_str());
+  return missed.empty() ? 0 : 1;
 }

@@ -290,12 +290,15 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     disc.m_DiscoveryServers.clear();
     disc.m_DiscoveryServers.push_back(server);
   }
-  if (o.shm_port_queue > 0 && qos.transport().use_builtin_transports && qos.transport().user_transports.empty()) {
+  if ((o.shm_port_queue > 0 || o.udp_receive_buffer_bytes > 0) && qos.transport().use_builtin_transports &&
+      qos.transport().user_transports.empty()) {
     auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
-    shm->port_queue_capacity(o.shm_port_queue);
+    if (o.shm_port_queue > 0) shm->port_queue_capacity(o.shm_port_queue);
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->receiveBufferSize = o.udp_receive_buffer_bytes;
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.push_back(shm);
-    qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+    qos.transport().user_transports.push_back(udp);
   }
   // Without the shared-memory transport (udp_only.xml) data-sharing is switched off too:
   // both need /dev/shm, which the profile says is not there.

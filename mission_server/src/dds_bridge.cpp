@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <fstream>
+
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/qos.hpp"
 #include "swarm/server/time_util.hpp"
@@ -20,13 +22,31 @@ dds::ReaderQos DdsBridge::ServerStateReaderQos() {
   return q;
 }
 
+namespace {
+
+/// The kernel's cap on a socket's receive buffer (net.core.rmem_max), or 0 if unknown.
+std::uint64_t KernelReceiveBufferMax() {
+  std::ifstream in("/proc/sys/net/core/rmem_max");
+  std::uint64_t v = 0;
+  return in >> v ? v : 0;
+}
+
+}  // namespace
+
 DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sink, bool bind_announces)
     : sink_(sink), bind_announces_(bind_announces) {
   dds::ParticipantOptions o = options;
   if (o.name.empty() || o.name == "swarm") o.name = "swarm_server";
-  // The server reads every agent's state: 20,000 samples/s at 200 agents. A port queue of
-  // 16384 messages rides out 0.8 s of a held-up receive thread (docs/server.md "DDS").
+  // The server reads every agent's state: 20,000 samples/s at 200 agents. These buffers ride
+  // out a receive thread held up for a moment on a busy CPU (docs/server.md "How a mission flies").
   if (o.shm_port_queue == 0) o.shm_port_queue = kStatePortQueue;
+  if (o.udp_receive_buffer_bytes == 0) o.udp_receive_buffer_bytes = kStateUdpReceiveBuffer;
+  if (const std::uint64_t cap = KernelReceiveBufferMax(); cap != 0 && cap < o.udp_receive_buffer_bytes) {
+    spdlog::warn(
+        "DDS: the kernel caps UDP receive buffers at {} bytes (net.core.rmem_max), below the {} the server asks "
+        "for; with many agents it may lose state samples (sysctl -w net.core.rmem_max={})",
+        cap, o.udp_receive_buffer_bytes, o.udp_receive_buffer_bytes);
+  }
   participant_ = std::make_unique<dds::Participant>(o);
   auto incompatible = [this](const char* what) {
     return [this, what](std::string_view policy) {

@@ -79,12 +79,16 @@ struct ParticipantOptions {
   /// DDS Security: builtin PKI-DH authentication, Access-Permissions and AES-GCM-GMAC with
   /// these files (checked first: a bad file is a DdsError naming it). Empty: no security.
   std::optional<SecurityFiles> security;
-  /// The shared-memory listening port's queue, in messages (Fast DDS's default: 512), for a
-  /// participant that reads many writers: 512 messages are 25 ms of 200 agents at 100 Hz, and
-  /// a reader's receive thread held up longer on a busy CPU loses what overflows. 0: Fast DDS's
-  /// default. Applies only when the profile does not set the participant's transports (the
-  /// builtin UDPv4 and shared-memory transports are then configured in code, the same pair).
+  /// Receive buffers of a participant that reads many writers (the server: 200 agents at
+  /// 100 Hz are 20,000 samples/s, and a receive thread held up on a busy CPU loses what
+  /// overflows): the shared-memory listening port's queue in messages (Fast DDS's default: 512,
+  /// 25 ms of that), and the UDP sockets' receive buffer in bytes (the kernel's default,
+  /// net.core.rmem_default, 208 KiB here: 15 ms of it; the kernel caps the request at
+  /// net.core.rmem_max). 0: Fast DDS's default. They apply only when the profile does not set
+  /// the participant's transports (the builtin pair, UDPv4 and shared memory, is then made in
+  /// code with these sizes).
   std::uint32_t shm_port_queue = 0;
+  std::uint32_t udp_receive_buffer_bytes = 0;
 };
 
 /// Parses "HOST:PORT" (HOST a name or dotted IPv4 address) into an IPv4 address and port.

@@ -16,8 +16,10 @@ namespace swarm::server {
 
 /// XML profile names the server looks up (fallback: the code defaults below).
 inline constexpr std::string_view kProfileServerStateReader = "server_state_reader";
-/// The server participant's shared-memory port queue, in messages (ParticipantOptions).
+/// The server participant's receive buffers (ParticipantOptions): its shared-memory port
+/// queue in messages, and its UDP sockets' receive buffer in bytes.
 inline constexpr std::uint32_t kStatePortQueue = 16384;
+inline constexpr std::uint32_t kStateUdpReceiveBuffer = 4U << 20;
 
 class DdsBridge : public Transport {
  public:
