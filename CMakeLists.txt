@@ -15,6 +15,19 @@ option(SWARM_BUILD_DDS "Build the Fast DDS agent and the mission server" ON)
 option(SWARM_BUILD_TESTS "Build the tests" ON)
 option(SWARM_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(SWARM_FUZZ "Build the libFuzzer harnesses (clang)" OFF)
+# Build time (scripts/test.sh turns both on; docs/testing.md "Build"): line tables only (-g1:
+# file and line in backtraces and sanitizer reports, no variables; a quarter less compile
+# time than -g), and the test programs' own code at -O1 (the libraries and programs they test
+# keep the build type's flags; the benchmarks too).
+set(SWARM_DEBUG_INFO "full" CACHE STRING "Debug information of RelWithDebInfo and Debug builds: full (-g) or lines (-g1)")
+set_property(CACHE SWARM_DEBUG_INFO PROPERTY STRINGS full lines)
+if(NOT SWARM_DEBUG_INFO MATCHES "^(full|lines)$")
+  message(FATAL_ERROR "SWARM_DEBUG_INFO must be full or lines, not '${SWARM_DEBUG_INFO}'")
+endif()
+if(SWARM_DEBUG_INFO STREQUAL "lines")
+  add_compile_options($<$<CONFIG:RelWithDebInfo,Debug>:-g1>)
+endif()
+option(SWARM_TESTS_O1 "Compile the test programs' own code at -O1 (faster to build)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SwarmWarnings)

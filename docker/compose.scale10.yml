@@ -25,7 +25,8 @@ x-agent: &agent
 services:
   discovery:
     <<: *image
-    command: ["fast-discovery-server", "-i", "0", "-l", "0.0.0.0", "-p", "11811"]
+    command: ["fast-discovery-server", "-i", "0", "-l", "0.0.0.0", "-p", "11811",
+              "-x", "swarm_ds@/opt/quadswarm/share/quadswarm/profiles/discovery_server.xml"]
     healthcheck:
       test: ["CMD-SHELL", "kill -0 1"]
       interval: 10s

@@ -3,13 +3,21 @@
 # on a copy of its committed seed corpus (fuzz/corpus/<name>; fuzz_mcap: fuzz/corpus/flightlog).
 # Fails on any finding.
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 60)
+#   scripts/fuzz.sh --build-only            configure and build the harnesses, run nothing
+#                                           (scripts/test.sh builds them beside its tests)
 # Harnesses: fuzz_mission (mission parser and validator), fuzz_flightlog (flight-log reader),
 # fuzz_mcap (the MCAP export of fuzzed flight logs),
 # fuzz_convert (IDL <-> core conversions and the DDS type support; SWARM_FUZZ_DDS=OFF skips
 # it and the Fast DDS generated code). SWARM_FUZZ_BUILD_DIR: build dir (default build-fuzz).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build_only=0
+if [[ ${1:-} == --build-only ]]; then
+  build_only=1
+  shift
+fi
 seconds="${1:-60}"
+[[ $seconds =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: SECONDS_PER_HARNESS must be a positive integer, not '$seconds'" >&2; exit 2; }
 build="${SWARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSWARM_FUZZ=ON -DSWARM_SANITIZE=address,undefined,fuzzer-no-link \
@@ -18,6 +26,10 @@ CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Re
 harnesses=(fuzz_mission fuzz_flightlog fuzz_mcap)
 [[ -n "$(grep -l fuzz_convert "$build/build.ninja" 2>/dev/null)" ]] && harnesses+=(fuzz_convert)
 cmake --build "$build" -j "${SWARM_JOBS:-$(nproc)}" --target "${harnesses[@]}"
+if ((build_only)); then
+  echo "fuzz: built ${harnesses[*]}"
+  exit 0
+fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 status=0

@@ -17,7 +17,7 @@ if [[ -n "${SWARM_DISCOVERY:-}" ]]; then ds=(--discovery-server "$SWARM_DISCOVER
 
 case "${1:-}" in
   discovery)
-    exec fast-discovery-server -i 0 -l 0.0.0.0 -p "${2:-11811}" ;;
+    exec fast-discovery-server -i 0 -l 0.0.0.0 -p "${2:-11811}" -x "swarm_ds@$root/agent/profiles/discovery_server.xml" ;;
   server)
     : "${SWARM_SERVER_TOKEN:?set SWARM_SERVER_TOKEN: the server listens on every interface}"
     exec "$build/mission_server/swarm_server" --bind 0.0.0.0 --port "${SWARM_PORT:-8080}" \

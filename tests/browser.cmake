@@ -36,6 +36,8 @@ foreach(_spec IN LISTS _browser_tests)
             --artifacts ${CMAKE_CURRENT_BINARY_DIR}/browser/${_name}
             --domain ${_domain}
             --timeout-s 360)
-  # One at a time: each flies a real swarm and renders WebGL on the CPU (SwiftShader).
-  set_tests_properties(${_name} PROPERTIES LABELS browser TIMEOUT 420 RESOURCE_LOCK swarm_browser)
+  # One at a time (each flies a real swarm and renders WebGL on the CPU, SwiftShader), beside
+  # a light test at most.
+  set_tests_properties(${_name} PROPERTIES LABELS browser TIMEOUT 420 RESOURCE_LOCK swarm_browser
+                       RESOURCE_GROUPS cpu:${SWARM_COST_BROWSER})
 endforeach()

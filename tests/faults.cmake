@@ -28,13 +28,15 @@ if(TARGET swarm::server_http AND TARGET swarm::dds)
       set(case ${victim}Killed${phase})
       add_test(NAME KillMatrix.${case}
                COMMAND test_kill_matrix --gtest_filter=Faults/KillMatrix.SurvivorsCopeAndTheVictimRejoins/${case})
-      set_tests_properties(KillMatrix.${case} PROPERTIES LABELS "integration;faults" TIMEOUT 150 RUN_SERIAL TRUE)
+      set_tests_properties(KillMatrix.${case} PROPERTIES LABELS "integration;faults" TIMEOUT 150
+                                              RESOURCE_GROUPS cpu:${SWARM_COST_ALONE} RESOURCE_LOCK fastdds_shm)
     endforeach()
   endforeach()
   # The agent-host row: a host of the leader and follower 1, killed steady.
   add_test(NAME KillMatrix.HostKilledSteady
            COMMAND test_kill_matrix --gtest_filter=Faults/KillMatrix.SurvivorsCopeAndTheVictimRejoins/HostKilledSteady)
-  set_tests_properties(KillMatrix.HostKilledSteady PROPERTIES LABELS "integration;faults" TIMEOUT 150 RUN_SERIAL TRUE)
+  set_tests_properties(KillMatrix.HostKilledSteady PROPERTIES LABELS "integration;faults" TIMEOUT 150
+                                              RESOURCE_GROUPS cpu:${SWARM_COST_ALONE} RESOURCE_LOCK fastdds_shm)
 endif()
 
 # Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise). The bound
@@ -50,6 +52,7 @@ if(TARGET swarm_server AND TARGET swarm_agent AND TARGET swarm_formation_error)
     add_test(NAME netimpair_${scenario}
              COMMAND ${PROJECT_SOURCE_DIR}/tests/faults/test_netimpair.sh ${PROJECT_BINARY_DIR} ${scenario})
     set_tests_properties(netimpair_${scenario} PROPERTIES LABELS "integration;faults" TIMEOUT 240
-                         RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${netimpair_env_${scenario}}")
+                         RESOURCE_GROUPS cpu:${SWARM_COST_ALONE} SKIP_RETURN_CODE 77
+                         ENVIRONMENT "${netimpair_env_${scenario}}")
   endforeach()
 endif()

@@ -21,4 +21,4 @@ add_test(NAME server_openapi
           --artifacts ${CMAKE_CURRENT_BINARY_DIR}/openapi
           --domain 231
           --timeout-s 150)
-set_tests_properties(server_openapi PROPERTIES LABELS integration TIMEOUT 180)
+set_tests_properties(server_openapi PROPERTIES LABELS integration TIMEOUT 180 RESOURCE_GROUPS cpu:${SWARM_COST_LIGHT})

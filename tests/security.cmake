@@ -14,12 +14,13 @@ if(TARGET swarm::dds AND TARGET swarm::simlib AND TARGET swarm::server_http)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/make_pki.sh ${SWARM_SECURITY_PKI_DIR} --agents 0-4 --host host0=0-1 --extra-ca)
   add_test(NAME SecurityPki.Remove COMMAND ${CMAKE_COMMAND} -E rm -rf ${SWARM_SECURITY_PKI_DIR})
   set_tests_properties(SecurityPki.Create PROPERTIES FIXTURES_SETUP security_pki LABELS "integration;security"
-                                                     TIMEOUT 300)
-  set_tests_properties(SecurityPki.Remove PROPERTIES FIXTURES_CLEANUP security_pki LABELS "integration;security")
+                                                     TIMEOUT 300 RESOURCE_GROUPS cpu:${SWARM_COST_LIGHT})
+  set_tests_properties(SecurityPki.Remove PROPERTIES FIXTURES_CLEANUP security_pki LABELS "integration;security"
+                                                     RESOURCE_GROUPS cpu:1)
   # Two labels: gtest_discover_tests flattens a list given in PROPERTIES, so they are set by
   # an include file that ctest runs after the discovered tests are added.
   gtest_discover_tests(test_security
-    PROPERTIES TIMEOUT 240 FIXTURES_REQUIRED security_pki
+    PROPERTIES TIMEOUT 240 FIXTURES_REQUIRED security_pki RESOURCE_GROUPS cpu:${SWARM_COST_LIGHT}
     TEST_LIST swarm_security_tests DISCOVERY_TIMEOUT 60)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/security_labels.cmake
        "set_tests_properties(\${swarm_security_tests} PROPERTIES LABELS \"integration;security\")\n")

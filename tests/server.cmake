@@ -11,12 +11,12 @@ if(TARGET swarm::server)
             server/test_service.cpp
     LIBS swarm::server swarm::simlib SQLite::SQLite3)
 
-  swarm_add_gtest(test_server_api LABEL integration TIMEOUT 300
+  swarm_add_gtest(test_server_api LABEL integration TIMEOUT 300 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_api.cpp
     LIBS swarm::server_http)
   add_dependencies(test_server_api swarm_server swarm_agent)
 
-  swarm_add_gtest(test_server_missions LABEL integration TIMEOUT 600
+  swarm_add_gtest(test_server_missions LABEL integration TIMEOUT 600 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_missions.cpp
     LIBS swarm::server_http swarm::simlib)
   add_dependencies(test_server_missions swarm_server swarm_agent)
@@ -27,12 +27,12 @@ if(TARGET swarm::server)
   endif()
 
   # Formation changes in flight (mission revisions) with real agents.
-  swarm_add_gtest(test_server_revisions LABEL integration TIMEOUT 300
+  swarm_add_gtest(test_server_revisions LABEL integration TIMEOUT 300 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_revisions.cpp
     LIBS swarm::server_http)
   add_dependencies(test_server_revisions swarm_server swarm_agent)
 
-  swarm_add_gtest(test_server_recovery LABEL integration TIMEOUT 400
+  swarm_add_gtest(test_server_recovery LABEL integration TIMEOUT 400 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_recovery.cpp
     LIBS swarm::server_http)
   add_dependencies(test_server_recovery swarm_server swarm_agent)
@@ -43,13 +43,13 @@ if(TARGET swarm::server)
   add_dependencies(test_server_sse swarm_server swarm_agent)
 
   # The separation monitor over real DDS: fake agents written from the test (server/test_separation.cpp).
-  swarm_add_gtest(test_server_separation LABEL integration TIMEOUT 180
+  swarm_add_gtest(test_server_separation LABEL integration TIMEOUT 180 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_separation.cpp
     LIBS swarm::server_http)
   add_dependencies(test_server_separation swarm_server)
 
   # HTTPS (--tls-cert/--tls-key) with a throwaway self-signed certificate (openssl command).
-  swarm_add_gtest(test_server_tls LABEL integration TIMEOUT 120
+  swarm_add_gtest(test_server_tls LABEL integration TIMEOUT 120 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_tls.cpp
     LIBS swarm::server_http)
   add_dependencies(test_server_tls swarm_server)
@@ -65,7 +65,8 @@ if(TARGET swarm::server)
   add_dependencies(test_server_storage_faults swarm_server swarm_agent)
   add_test(NAME ServerStorageFaults COMMAND test_server_storage_faults)
   set_tests_properties(ServerStorageFaults PROPERTIES LABELS "faults;integration" TIMEOUT 400
-                                                      SKIP_RETURN_CODE 77)
+                                                      SKIP_RETURN_CODE 77
+                                                      RESOURCE_GROUPS "cpu:${SWARM_COST_LIGHT},dds_domain:1")
 endif()
 
 # Black-box HTTP fuzz of a live swarm_server (fuzz/http_fuzz.cpp; docs/reliability.md "Bad

@@ -74,7 +74,7 @@ TEST(AgentHosts, EveryAgentOfAHostOfMoreThanTenAnnouncesItself) {
 TEST(AgentHosts, AKilledHostLosesAllItsAgentsAndPromotionSkipsThem) {
   // Paper mission 3 (leader 0, followers 1-4), promote on leader loss. Agents 0 and 1 share a
   // host, which is killed at t = 8 s: 2 is the first survivor in promotion order.
-  const int domain = 60;
+  const int domain = 69;
   Swarm swarm(domain, TestDir("hosts_kill"));
   Watcher watch(domain);
   const std::string file = MissionVariant("missions/paper_mission3.json", swarm.dir(), "mission.json",

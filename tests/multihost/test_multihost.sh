@@ -25,6 +25,7 @@ source "$root/tests/common/mission_api.sh"
 P="smh$$"
 TOKEN="multihost-test-token"
 PROFILE="$root/agent/profiles/udp_only.xml"
+DS_PROFILE="swarm_ds@$root/agent/profiles/discovery_server.xml"
 work="$(mktemp -d)"
 # spawn HOST LOG cmd...: run cmd in host HOST's namespace in the background (netns.sh).
 spawn() {
@@ -56,7 +57,7 @@ netns_setup "$P" "$net" 4
 start_swarm() {  # $1: ds|multicast, $2: domain
   local mode=$1 domain=$2 ds=() i
   if [[ $mode == ds ]]; then
-    spawn 1 "$work/ds-$domain.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811
+    spawn 1 "$work/ds-$domain.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811 -x "$DS_PROFILE"
     ds_pid=${NETNS_PIDS[-1]}
     ds=(--discovery-server "$srv_ip:11811")
   fi
@@ -91,7 +92,7 @@ check_formation() {  # $1 mission id, $2 follower ids (JSON array): steady forma
     >/dev/null || fail "formation bound not met for followers $2"
 }
 
-# 1. Discovery Server, killed (SIGKILL) mid-mission and restarted 2 s later: the swarm flies on
+# 1. Discovery Server, killed (SIGKILL) mid-mission and restarted 5 s later: the swarm flies on
 # (data goes between the participants, not through the server), and after the restart a
 # newcomer is discovered through it (agent 3, a second process on host 2).
 start_swarm ds 61
@@ -99,8 +100,11 @@ id=$(submit)
 sleep 10  # mission start delay + a few seconds of flight
 kill -KILL "$ds_pid"
 echo "multihost: ds: discovery server killed (pid $ds_pid) while mission $id flies"
-sleep 2
-spawn 1 "$work/ds-61-restarted.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811
+# Restarted once its clients have dropped it (its lease is 2 s, agent/profiles/discovery_server.xml):
+# a server back sooner, with the same GUID prefix, meets the clients' state of the dead one,
+# which discards what the new process sends, and the newcomer below would never be relayed.
+sleep 5
+spawn 1 "$work/ds-61-restarted.log" fast-discovery-server -i 0 -l "$srv_ip" -p 11811 -x "$DS_PROFILE"
 echo "multihost: ds: discovery server restarted"
 st=$(api_wait_final "$id" 90)
 [[ $st == completed ]] || fail "ds: mission $id ended $st after the discovery server's restart"

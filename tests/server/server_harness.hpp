@@ -102,7 +102,21 @@ inline int ParticipantsOn(int domain, double wait_s) {
 /// or of several, e.g. CI next to a developer's build, rarely share one) and `offset` (0-4)
 /// the domain in it. A domain on which other participants are heard is skipped for the next
 /// group. SWARM_TEST_DOMAIN_GROUP forces a group.
+///
+/// Under ctest (scripts/test.sh) the domain is the one ctest allocated to this test: the
+/// resource `dds_domain` of tests/resources.json (domains 170-229, one test each at a time;
+/// environment CTEST_RESOURCE_GROUP_0_DDS_DOMAIN = "id:N,slots:1"), so two tests of one run
+/// never share a domain, whatever their processes' ids. It too is skipped if others are heard
+/// on it (another build tree's run).
 inline int TestDomain(int offset) {
+  if (const char* r = std::getenv("CTEST_RESOURCE_GROUP_0_DDS_DOMAIN"); r != nullptr) {
+    const std::string v(r);
+    if (v.rfind("id:", 0) == 0) {
+      const int d = std::atoi(v.c_str() + 3);
+      if (d > 0 && ParticipantsOn(d, 1.0) == 0) return d;
+      std::fprintf(stderr, "DDS domain %d (allocated by ctest) is in use; trying another\n", d);
+    }
+  }
   constexpr int kBase = 100, kGroups = 26, kWidth = 5;
   // The process id too: ctest -j runs the tests of one build in parallel, and two that probed
   // the same empty domain at the same moment would both take it.

@@ -1,5 +1,6 @@
-// The three paper missions submitted over HTTP to a real swarm_server, flown by five real
-// swarm_agent processes (own DDS domain, TestDomain(1)), as specified (30 s each). Each completes, with
+// The three paper missions submitted over HTTP to a real swarm_server, flown by its real
+// swarm_agent processes (one case per mission, each on its own DDS domain, TestDomain(1)), as
+// specified (30 s each). Each completes, with
 // metrics (computed by the server from the samples it receives, formation error against the
 // actual leader) meeting the DDS agents issue's bounds: every follower's steady formation
 // RMS <= 20 mm and <= 2x the in-process ideal (swarm_sim with the default delivery model).
@@ -107,17 +108,22 @@ std::vector<std::string> CheckBounds(const json& m, const std::string& file, boo
   return missed;
 }
 
-TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
-  const std::string dir = TestDir("paper_missions");
+// One case per mission (each its own server, agents and DDS domain), so that ctest flies the
+// three side by side.
+class ServerMissions : public ::testing::TestWithParam<int> {};
+
+TEST_P(ServerMissions, ThePaperMissionCompletesWithinTheBounds) {
+  const std::string file = "paper_mission" + std::to_string(GetParam()) + ".json";
+  const std::string dir = TestDir("paper_mission" + std::to_string(GetParam()));
   const int domain = TestDomain(1);
   Server server(dir, domain);
   Agents agents(dir, domain);
-  for (int id = 0; id < 5; ++id) agents.Start(id);
-  ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2, 3, 4}, 30.0)) << "agents not alive; see " << dir;
+  const std::vector<int> ids = core::ParseMissionText(ReadText(Src("missions/" + file))).AgentIds();
+  for (int id : ids) agents.Start(id);
+  ASSERT_TRUE(WaitAgentsAlive(server, ids, 30.0)) << "agents not alive; see " << dir;
   auto c = server.Client();
 
-  for (const std::string file : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json"}) {
-    SCOPED_TRACE(file);
+  {
     // A whole-machine stall on this shared 2-core VM can make followers declare a live
     // leader lost (docs/agents.md "Known limits"), or hold their estimate for a while (a
     // leader-deadline miss). A flight whose agents report a leader loss, whose samples did
@@ -249,6 +255,9 @@ TEST(ServerMissions, ThePaperMissionsCompleteWithinTheBounds) {
   const Reply metrics = Get(*c, "/metrics");
   EXPECT_EQ(metrics.text.find("swarm_missions{status=\"completed\"} 0"), std::string::npos);
 }
+
+INSTANTIATE_TEST_SUITE_P(Paper, ServerMissions, ::testing::Values(1, 2, 3),
+                         [](const ::testing::TestParamInfo<int>& i) { return "Mission" + std::to_string(i.param); });
 
 }  // namespace
 }  // namespace swarm::servertest
