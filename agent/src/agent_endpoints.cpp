@@ -168,15 +168,23 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
       },
       nev);
   // Other one-agent processes leaving (participant removed, or its lease expired) are marked
-  // lost, so that a promotion skips them.
+  // lost, so that a promotion skips them. Discovered ones are reported too: a follower that
+  // has heard nothing else of its leader yet waits longer while the leader's participant is
+  // alive (core's LeaderSupervisor, discovered_wait_s). A restarted agent's new participant
+  // may be discovered before the killed one is dropped: counted, so that it stays discovered.
   participant_->OnParticipantChange([this](const std::string& name, bool alive) {
     constexpr std::string_view kPrefix = "swarm_agent_";
-    if (alive || name.rfind(kPrefix, 0) != 0) return;
+    if (name.rfind(kPrefix, 0) != 0) return;
     const int id = std::atoi(name.c_str() + kPrefix.size());
     std::lock_guard<std::mutex> lock(mu_);
+    int& n = participants_alive_[id];
+    n = std::max(0, n + (alive ? 1 : -1));
     for (auto& h : agents_) {
-      if (h->opt_.agent_id != id) h->in_.lost_agents.push_back(id);
+      if (h->opt_.agent_id == id) continue;
+      if (!alive) h->in_.lost_agents.push_back(id);
+      if (n > 0) h->in_.discovered_agents.push_back(id);
     }
+    if (n == 0) participants_alive_.erase(id);
   });
   if (lockstep) {
     EndpointEvents kev;

@@ -14,6 +14,7 @@ void HostedAgent::Drain() {
   std::optional<idl::MissionSpec> mission;
   std::deque<CommandMessage> commands;
   std::vector<int> lost;
+  std::vector<int> discovered;
   std::vector<Event> events;
   std::vector<std::pair<int, Announced>> announces;
   {
@@ -22,6 +23,7 @@ void HostedAgent::Drain() {
     mission.swap(in_.mission);
     commands.swap(in_.commands);
     lost.swap(in_.lost_agents);
+    discovered.swap(in_.discovered_agents);
     events.swap(in_.events);
     leader_received_ = in_.leader_received;
     leader_malformed_ = in_.leader_malformed;
@@ -50,6 +52,7 @@ void HostedAgent::Drain() {
       core_->MarkAgentLost(id);
     }
   }
+  for (int id : discovered) core_->OnAgentDiscovered(id);  // after the losses: still alive
   // The transport's signals for core's leader supervision (docs/agents.md "Leader loss").
   for (const auto& [id, a] : announces) {
     core_->OnAgentProcess(id, a.process);
@@ -117,6 +120,9 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
     for (const auto& [id, a] : in_.announced) {
       core_->OnAgentProcess(id, a.process);
       core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
+    }
+    for (const auto& [id, n] : host_.participants_alive_) {
+      if (id != opt_.agent_id) core_->OnAgentDiscovered(id);
     }
   }
   mission_id_ = m.mission_id;

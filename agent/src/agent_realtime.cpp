@@ -60,6 +60,12 @@ void HostedAgent::StepTo(double t_target_s) {
           "for its state topic to match",
           opt_.agent_id, core_->leader_id(), core_->time_s());
     }
+    if (flying_follower && core_->supervisor().waiting_on_discovered_leader() && log_waiting_()) {
+      spdlog::warn(
+          "agent {}: no sample nor announce of leader {} {:.1f} s into the mission, but its participant is "
+          "alive: waiting for endpoint discovery (at most {:.0f} s past the grace)",
+          opt_.agent_id, core_->leader_id(), core_->time_s(), core_->supervisor().params().discovered_wait_s);
+    }
     if (current_leader_.load() != (core_->role() == AgentRole::kFollower ? core_->leader_id() : -1)) {
       UpdateLeaderReader();
     }

@@ -60,6 +60,7 @@ core::AgentConfig HostedAgent::ConfigFor(const core::Mission* /*m*/) const {
     cfg.supervision.deadline_s = timing_.deadline_s();
     cfg.supervision.lease_s = timing_.lease_s();
     cfg.supervision.first_sample_grace_s = opt_.first_sample_grace_s;
+    cfg.supervision.discovered_wait_s = opt_.discovered_wait_s;
     cfg.supervision.publish_period_s = timing_.publish_period_s;
   }
   return cfg;

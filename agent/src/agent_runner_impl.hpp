@@ -165,6 +165,9 @@ struct HostedAgent {
     std::uint64_t leader_overflow = 0;
     std::uint32_t dds_deadline_missed = 0;
     std::vector<int> lost_agents;
+    /// Standalone agents whose participant was discovered (or is still alive after another
+    /// one of the same id was dropped) since the last Drain (AgentCore::OnAgentDiscovered).
+    std::vector<int> discovered_agents;
     /// Other agents' newest announce (replayed to the core of a new mission) and the announces
     /// received since the last Drain (forwarded to core: AgentCore::OnAgentAnnounced).
     std::map<int, Announced> announced;
@@ -262,6 +265,9 @@ struct AgentRunner::Impl {
   std::condition_variable cv_;
   std::vector<Event> events_;                                               ///< the shared endpoints' events (mu_)
   std::map<eprosima::fastrtps::rtps::InstanceHandle_t, int> announce_ids_;  // (mu_)
+  /// Live participants of standalone agents (named swarm_agent_<id>), by agent id: a restarted
+  /// agent's new participant can be discovered before the killed one is dropped (mu_).
+  std::map<int, int> participants_alive_;
 
   /// Fixed once constructed (the listeners iterate it). Destroyed after every reader.
   std::vector<std::unique_ptr<HostedAgent>> agents_;

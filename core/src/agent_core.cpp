@@ -167,6 +167,10 @@ void AgentCore::MarkAgentLost(int agent_id) {
   supervisor_.OnAgentGone(agent_id);
 }
 
+void AgentCore::OnAgentDiscovered(int agent_id) {
+  if (agent_id != id_) supervisor_.OnAgentDiscovered(agent_id);
+}
+
 void AgentCore::OnLeaderSampleReceived(int leader_id, double sample_t_s, double t_s) {
   if (role_ == AgentRole::kFollower && leader_id == leader_id_) supervisor_.OnSampleReceived(sample_t_s, t_s);
 }

@@ -40,6 +40,7 @@ void LeaderSupervisor::Await(int leader_id, double t_s) {
   liveliness_lost_ = false;
   holding_ = false;
   waiting_announced_ = false;
+  waiting_discovered_ = false;
 }
 
 void LeaderSupervisor::OnSampleReceived(double sample_t_s, double t_s) {
@@ -70,7 +71,21 @@ bool LeaderSupervisor::OnAnnounce(int agent_id, std::uint64_t mission_id, bool l
   return false;
 }
 
-void LeaderSupervisor::OnAgentGone(int agent_id) { roster_.erase(agent_id); }
+void LeaderSupervisor::OnAgentGone(int agent_id) {
+  roster_.erase(agent_id);
+  discovered_.erase(agent_id);
+}
+
+void LeaderSupervisor::OnAgentDiscovered(int agent_id) { discovered_.insert(agent_id); }
+
+bool LeaderSupervisor::LeaderDiscovered(double t_s) const {
+  if (discovered_.count(leader_id_) == 0) return false;
+  if (t_s - waiting_since_t_ > p_.first_sample_grace_s + p_.discovered_wait_s + kEps_s) return false;
+  // A recent announce for another mission: it is alive but not flying this one.
+  const auto it = roster_.find(leader_id_);
+  return it == roster_.end() || t_s - it->second.t_s > p_.first_sample_grace_s || it->second.mission_id == 0 ||
+         it->second.mission_id == mission_id_;
+}
 
 bool LeaderSupervisor::LeaderAnnounces(double t_s) const {
   const auto it = roster_.find(leader_id_);
@@ -88,6 +103,7 @@ LeaderSupervisor::Decision LeaderSupervisor::Evaluate(double t_s, bool has_sampl
   // costs a short hold instead of the mission.
   LeaderLossCause cause = LeaderLossCause::kNone;
   waiting_announced_ = false;
+  waiting_discovered_ = false;
   if (has_sample) {
     const double age = t_s - last_sample_t_s;
     const bool expired = age > p_.deadline_s + p_.lease_s + kEps_s;
@@ -116,6 +132,14 @@ LeaderSupervisor::Decision LeaderSupervisor::Evaluate(double t_s, bool has_sampl
     // discovery is repaired at the heartbeat period, seconds on a lossy link): keep waiting.
     if (LeaderAnnounces(t_s)) {
       waiting_announced_ = true;
+      return Decision::kAwaitFirst;
+    }
+    // Neither samples nor announces, but its participant is discovered and alive: endpoint
+    // discovery between the two may still be repairing a loss (both topics match through it).
+    // A leader that died is dropped when its lease expires (OnAgentGone), and the loss is
+    // committed then; a live one that never sends is bounded by discovered_wait_s.
+    if (LeaderDiscovered(t_s)) {
+      waiting_discovered_ = true;
       return Decision::kAwaitFirst;
     }
     cause = LeaderLossCause::kNoFirstSample;

@@ -110,6 +110,52 @@ TEST(LeaderSupervisor, FirstSampleGraceIsExtendedWhileTheLeaderAnnouncesItself) 
   EXPECT_EQ(l.Evaluate(15.8, false, 0.0), D::kAwaitFirst);
 }
 
+// The netimpair_loss30 flake (docs/reliability.md): under 30 % loss the endpoint discovery
+// between the leader and one follower stayed unrepaired for seconds, so that follower got
+// neither the leader's samples nor its announces, while the leader's participant was
+// discovered and alive all along; at the grace (3 s) it declared its live leader lost.
+TEST(LeaderSupervisor, FirstSampleGraceIsExtendedWhileTheLeadersParticipantIsDiscovered) {
+  LeaderSupervisionParams p = Agent();
+  p.discovered_wait_s = 10.0;
+  LeaderSupervisor s = Following(p);
+  s.OnAgentDiscovered(0);
+  EXPECT_EQ(s.Evaluate(3.001, false, 0.0), D::kAwaitFirst);  // before: kCommit (timeout)
+  EXPECT_TRUE(s.waiting_on_discovered_leader());
+  EXPECT_FALSE(s.waiting_on_announced_leader());
+  EXPECT_EQ(s.Evaluate(7.0, false, 0.0), D::kAwaitFirst);
+  EXPECT_EQ(s.Evaluate(7.01, true, 7.0), D::kFollow);  // endpoint discovery repaired
+  EXPECT_FALSE(s.waiting_on_discovered_leader());
+  EXPECT_EQ(s.losses(), 0U);
+
+  // Bounded: a live participant that never sends is lost at grace + discovered_wait_s.
+  LeaderSupervisor b = Following(p);
+  b.OnAgentDiscovered(0);
+  EXPECT_EQ(b.Evaluate(13.0, false, 0.0), D::kAwaitFirst);
+  EXPECT_EQ(b.Evaluate(13.001, false, 0.0), D::kCommit);
+  EXPECT_EQ(b.event().cause, LeaderLossCause::kNoFirstSample);
+
+  // A leader that died is dropped at its lease: lost from then (past the grace).
+  LeaderSupervisor g = Following(p);
+  g.OnAgentDiscovered(0);
+  EXPECT_EQ(g.Evaluate(3.5, false, 0.0), D::kAwaitFirst);
+  g.OnAgentGone(0);
+  EXPECT_EQ(g.Evaluate(3.51, false, 0.0), D::kCommit);
+
+  // Alive, but announcing another mission: not waited for past the grace.
+  LeaderSupervisor o = Following(p);
+  o.OnAgentDiscovered(0);
+  o.OnAnnounce(0, 8, false, 2.9);
+  EXPECT_EQ(o.Evaluate(3.1, false, 0.0), D::kCommit);
+
+  // Other agents' participants do not count, and the default (the simulator) waits for none.
+  LeaderSupervisor x = Following(p);
+  x.OnAgentDiscovered(2);
+  EXPECT_EQ(x.Evaluate(3.001, false, 0.0), D::kCommit);
+  LeaderSupervisor d = Following(Agent());
+  d.OnAgentDiscovered(0);
+  EXPECT_EQ(d.Evaluate(3.001, false, 0.0), D::kCommit);
+}
+
 TEST(LeaderSupervisor, ALateLeaderYieldsToOneLeadingItsMission) {
   LeaderSupervisor s(Agent());
   s.StartMission(7, 9.5, true);

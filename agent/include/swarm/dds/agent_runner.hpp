@@ -40,6 +40,10 @@ struct AgentOptions {
   /// A follower with no leader sample at all (mission start, after a promotion, late join)
   /// declares its leader lost after this long. Covers endpoint matching.
   double first_sample_grace_s = 3.0;
+  /// Past that grace, with no announce of the leader either, how much longer it waits while
+  /// the leader's participant is discovered and alive (endpoint discovery still repairing a
+  /// loss; docs/agents.md "Leader loss"). A leader that died is dropped at its lease first.
+  double discovered_wait_s = 10.0;
   double lockstep_timeout_s = 30.0;  ///< waiting for a frame or the leader's sample
   /// CSV of every published sample (record.hpp) and JSON written at exit (counters, latency,
   /// CPU). With several agents the path must hold "{id}", replaced by each agent's id.

@@ -92,6 +92,9 @@ class AgentCore {
   void OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
   /// Marks another agent as gone, so that promotion skips it (and it no longer announces).
   void MarkAgentLost(int agent_id);
+  /// Another agent's participant is discovered and alive (until MarkAgentLost): a leader not
+  /// heard from yet is awaited longer (LeaderSupervisionParams::discovered_wait_s).
+  void OnAgentDiscovered(int agent_id);
   /// Which process another agent runs in (any key that tells processes apart; the DDS agent
   /// uses its participant's GUID prefix). Agents of one process share its fate: a committed
   /// loss of the leader marks every mission agent of the leader's process lost too, before

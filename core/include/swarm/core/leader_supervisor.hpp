@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string_view>
 #include <vector>
 
@@ -25,6 +26,12 @@ struct LeaderSupervisionParams {
   /// before committing the loss, unless the leader announces itself (for this mission or none)
   /// within the grace.
   double first_sample_grace_s = 5.0;
+  /// Past the grace, with neither a sample nor a fresh announce of the leader: how much longer
+  /// the follower keeps waiting while the transport reports the leader's participant discovered
+  /// and alive (its lease not expired). Discovery of participants does not depend on endpoint
+  /// discovery, which under heavy loss can take seconds to repair for the leader's state and
+  /// announce writers at once. 0: not at all (the simulator, which has no discovery).
+  double discovered_wait_s = 0.0;
   /// The leader's publish period: with liveliness lost, a sample older than 1.5 periods is
   /// not fresh (the next one is overdue).
   double publish_period_s = 0.001;
@@ -85,6 +92,8 @@ class LeaderSupervisor {
   bool OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
   /// Another agent is gone (its participant left): it no longer announces itself.
   void OnAgentGone(int agent_id);
+  /// Another agent's participant is discovered and alive (until OnAgentGone).
+  void OnAgentDiscovered(int agent_id);
 
   /// The decision at control step t, after this step's sample was offered to the estimator.
   Decision Evaluate(double t_s, bool has_sample, double last_sample_t_s);
@@ -94,6 +103,9 @@ class LeaderSupervisor {
   /// True while the follower keeps waiting for a first sample past the grace because its
   /// leader announces itself (the transport may log it).
   [[nodiscard]] bool waiting_on_announced_leader() const { return waiting_announced_; }
+  /// True while it keeps waiting past the grace, without announces, because the leader's
+  /// participant is discovered (params().discovered_wait_s).
+  [[nodiscard]] bool waiting_on_discovered_leader() const { return waiting_discovered_; }
   /// Times the estimate went older than the deadline (holds, resumed or committed).
   [[nodiscard]] std::uint32_t stale_episodes() const { return stale_episodes_; }
   [[nodiscard]] bool late_leader() const { return late_; }
@@ -108,6 +120,7 @@ class LeaderSupervisor {
     double t_s;
   };
   [[nodiscard]] bool LeaderAnnounces(double t_s) const;
+  [[nodiscard]] bool LeaderDiscovered(double t_s) const;
 
   LeaderSupervisionParams p_;
   std::uint64_t mission_id_ = 0;
@@ -120,12 +133,15 @@ class LeaderSupervisor {
   bool holding_ = false;
   double hold_since_t_ = 0.0;
   bool waiting_announced_ = false;
+  bool waiting_discovered_ = false;
   std::uint32_t stale_episodes_ = 0;
   std::uint32_t losses_ = 0;
   LeaderLossEvent event_{};
   /// Other agents' newest announce, by id (changed outside Step only). A map: a host of K agents
   /// in a swarm of N applies about N announces per period to each of its K cores.
   std::map<int, Announce> roster_;
+  /// Agents whose participant is discovered and alive (changed outside Step only).
+  std::set<int> discovered_;
 };
 
 }  // namespace swarm::core
