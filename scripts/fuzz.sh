@@ -4,7 +4,9 @@
 # Fails on any finding.
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 60)
 #   scripts/fuzz.sh --build-only            configure and build the harnesses, run nothing
-#                                           (scripts/test.sh builds them beside its tests)
+#   scripts/fuzz.sh --runs N                each harness for N inputs instead (at most 600 s):
+#                                           the same amount of fuzzing at any CPU share
+#                                           (scripts/test.sh runs them beside its tests)
 # Harnesses: fuzz_mission (mission parser and validator), fuzz_flightlog (flight-log reader),
 # fuzz_mcap (the MCAP export of fuzzed flight logs),
 # fuzz_convert (IDL <-> core conversions and the DDS type support; SWARM_FUZZ_DDS=OFF skips
@@ -12,12 +14,18 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_only=0
-if [[ ${1:-} == --build-only ]]; then
-  build_only=1
-  shift
-fi
+runs=""
+case "${1:-}" in
+  --build-only) build_only=1; shift ;;
+  --runs)
+    runs="${2:-}"
+    [[ $runs =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: --runs needs a positive integer, not '$runs'" >&2; exit 2; }
+    shift 2 ;;
+esac
 seconds="${1:-60}"
 [[ $seconds =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: SECONDS_PER_HARNESS must be a positive integer, not '$seconds'" >&2; exit 2; }
+bound=(-max_total_time="$seconds")
+[[ -n $runs ]] && bound=(-runs="$runs" -max_total_time=600)
 build="${SWARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSWARM_FUZZ=ON -DSWARM_SANITIZE=address,undefined,fuzzer-no-link \
@@ -39,9 +47,9 @@ for h in "${harnesses[@]}"; do
   [[ $h == fuzz_mcap ]] && seeds=flightlog  # flight logs in, MCAP out
   mkdir -p "$work/$name"
   cp -r "$root/fuzz/corpus/$seeds/." "$work/$name/" 2>/dev/null || true
-  echo "fuzz: $h for ${seconds}s (seed corpus: fuzz/corpus/$seeds)"
+  echo "fuzz: $h for ${runs:+$runs inputs}${runs:-${seconds}s} (seed corpus: fuzz/corpus/$seeds)"
   if ! UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
-      "$build/fuzz/$h" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \
+      "$build/fuzz/$h" "${bound[@]}" -rss_limit_mb=2048 -timeout=10 \
       -artifact_prefix="$work/$name-" -print_final_stats=1 "$work/$name" >"$work/$h.log" 2>&1; then
     echo "fuzz: $h FOUND A PROBLEM:"; tail -50 "$work/$h.log"; status=1
     mkdir -p "$root/fuzz-artifacts" && cp "$work/$name-"* "$root/fuzz-artifacts/" 2>/dev/null || true

@@ -49,11 +49,14 @@ cd "$SWARM_BUILD_DIR"
 #     too; `scripts/test.sh -L faults` runs only them.
 #   pass 1, meanwhile in the background at idle priority (SCHED_IDLE: it runs only on CPU that
 #     pass 2 leaves idle, and a test process of pass 2 that wakes up takes the core at once):
-#     the unit, closed-loop and regression tests, two at a time, then the fuzzers' build.
+#     the unit, closed-loop and regression tests, two at a time; then the libFuzzer harnesses
+#     (clang, ASan, UBSan) are built and run, each for SWARM_FUZZ_RUNS inputs (20000; a count,
+#     not a time, so that the fuzzing is the same at any CPU share; about 20 s of a whole core
+#     each). The IDL <-> core conversions (fuzz_convert) included; the black-box HTTP fuzz of a
+#     live server is a ctest (label faults).
 #   pass 3, when both are done: the container tests (label containers: the image builds, which
 #     take both cores, and the compose demos), alone; `-L containers` runs only them
 #     (docs/deployment.md).
-# The fuzzers run last, at normal priority.
 have_clang=0
 command -v clang++ >/dev/null 2>&1 && have_clang=1
 set -m  # the background pass in its own process group: stopped as a whole on an early exit
@@ -63,8 +66,8 @@ set -m  # the background pass in its own process group: stopped as a whole on an
     -LE "integration|browser|containers" "$@" >"$logs/pass1.log" 2>&1
   echo $? >"$logs/pass1.rc"
   if ((have_clang)); then
-    chrt --idle 0 bash "$root/scripts/fuzz.sh" --build-only >"$logs/fuzz-build.log" 2>&1
-    echo $? >"$logs/fuzz-build.rc"
+    chrt --idle 0 bash "$root/scripts/fuzz.sh" --runs "${SWARM_FUZZ_RUNS:-20000}" >"$logs/fuzz.log" 2>&1
+    echo $? >"$logs/fuzz.rc"
   fi
 ) &
 bg_pid=$!
@@ -80,33 +83,32 @@ set +e
 multiprocess "$logs/pass2.log" "integration|browser" -LE containers "$@"
 rc2=$?
 phase "pass 2"
-echo "test: waiting for pass 1 (unit, closed-loop, regression tests; $logs/pass1.log)"
-wait "$bg_pid"
-bg_pid=""
+# Pass 1 ends before the image builds take both cores (some unit tests run threads on a real
+# clock); the fuzzers may go on beside pass 3.
+if [[ ! -e $logs/pass1.rc ]]; then
+  echo "test: waiting for pass 1 (unit, closed-loop, regression tests; $logs/pass1.log)"
+  while [[ ! -e $logs/pass1.rc ]] && kill -0 "$bg_pid" 2>/dev/null; do sleep 1; done
+fi
 phase "pass 1 (after pass 2)"
 cat "$logs/pass1.log"
-rc1=$(cat "$logs/pass1.rc")
 multiprocess "$logs/pass3.log" containers "$@"
 rc3=$?
 phase "pass 3"
-set -e
-if ((rc1 != 0 || rc2 != 0 || rc3 != 0)); then
-  echo "test: FAILED: pass 1 (unit tests) exit $rc1, pass 2 (multi-process tests) exit $rc2," \
-    "pass 3 (containers) exit $rc3" >&2
-  exit 1
-fi
-
-# libFuzzer harnesses (clang, ASan, UBSan), bounded: SWARM_FUZZ_SECONDS per harness, the
-# IDL <-> core conversions (fuzz_convert, needs the DDS types) included. The black-box HTTP
-# fuzz of a live server is a ctest (label faults) and ran in the first pass above.
+echo "test: waiting for the fuzzers ($logs/fuzz.log)"
+wait "$bg_pid"
+bg_pid=""
+phase "fuzz (after pass 3)"
+rc1=$(cat "$logs/pass1.rc" 2>/dev/null || echo 1)
+rcf=0
 if ((have_clang)); then
-  if [[ $(cat "$logs/fuzz-build.rc") != 0 ]]; then
-    cat "$logs/fuzz-build.log"
-    echo "test: FAILED: the fuzzers' build" >&2
-    exit 1
-  fi
-  bash "$root/scripts/fuzz.sh" "${SWARM_FUZZ_SECONDS:-20}"
+  cat "$logs/fuzz.log"
+  rcf=$(cat "$logs/fuzz.rc" 2>/dev/null || echo 1)
 else
   echo "test: clang++ not found, fuzzers skipped"
 fi
-phase fuzz
+set -e
+if ((rc1 != 0 || rc2 != 0 || rc3 != 0 || rcf != 0)); then
+  echo "test: FAILED: pass 1 (unit tests) exit $rc1, pass 2 (multi-process tests) exit $rc2," \
+    "pass 3 (containers) exit $rc3, fuzzers exit $rcf" >&2
+  exit 1
+fi

@@ -5,6 +5,9 @@
 // Domains 87-89 (test_security.cpp: 80-86).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <mutex>
+
 #include "security_harness.hpp"
 
 namespace swarm::test {
@@ -46,10 +49,38 @@ TEST(SecureHosts, HostIdentityFliesMission1WithAStandaloneAgent) {
 TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
   const int domain = 88;
   const std::string dir = TestDir("secure_host_refused");
+  // What the subscriber's participant saw come and go, and its handshakes: the positive control
+  // below waits on these events and, if it fails, says which stage did not happen. Declared
+  // before the participant, so that its callbacks never outlive them.
+  struct Seen {
+    std::mutex mu;
+    std::vector<std::string> alive, gone;
+    int authorized = 0, refused = 0;
+  } seen;
   auto ro = SecureOptions("server");
   ro.domain_id = domain;
   ro.name = "state_reader";
   dds::Participant reader(ro);
+  reader.OnParticipantChange([&seen](const std::string& name, bool alive) {
+    std::lock_guard<std::mutex> lock(seen.mu);
+    (alive ? seen.alive : seen.gone).push_back(name);
+  });
+  reader.OnAuthentication([&seen](const std::string&, bool ok) {
+    std::lock_guard<std::mutex> lock(seen.mu);
+    ++(ok ? seen.authorized : seen.refused);
+  });
+  auto count = [&seen](const std::vector<std::string> Seen::*list, const std::string& name) {
+    std::lock_guard<std::mutex> lock(seen.mu);
+    const auto& v = seen.*list;
+    return std::count(v.begin(), v.end(), name);
+  };
+  auto wait_until = [](auto done, double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!done() && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return done();
+  };
   const dds::StateTiming timing{};  // the agents' defaults: QoS that would match theirs
   Counting<idl::AgentState> s2(reader, dds::StateTopic(2), dds::StateReaderQos(dds::Mode::kRealtime, timing));
   Counting<idl::AgentState> s0(reader, dds::StateTopic(0), dds::StateReaderQos(dds::Mode::kRealtime, timing));
@@ -90,8 +121,33 @@ TEST(SecureHosts, HostCannotWriteTheStateOfAnAgentItsIdentityDoesNotGrant) {
     }
   }
   // Positive controls (before the modified binary below: they show that this subscriber
-  // matches and receives what is granted).
+  // matches and receives what is granted). First the refused host and host0_in_test are gone
+  // from the subscriber's view (a clean exit removes a participant at once; otherwise its
+  // 3 s lease): the next host has the same identity and a new participant.
+  auto seen_now = [&](const std::string& name) { return count(&Seen::alive, name) > count(&Seen::gone, name); };
+  EXPECT_TRUE(wait_until([&] { return !seen_now("swarm_host_0_2") && !seen_now("host0_in_test"); }, 10))
+      << "the refused host or host0_in_test still seen by the subscriber";
+  const int authorized_before = [&] {
+    std::lock_guard<std::mutex> lock(seen.mu);
+    return seen.authorized;
+  }();
   swarm.StartHost({0, 1}, SecureArgs("host0"));
+  // Which stage of the match did not happen, if it fails: discovery, the handshake, or SEDP.
+  const bool discovered = wait_until([&] { return count(&Seen::alive, "swarm_host_0_1") > 0; }, 30);
+  const bool authorized = wait_until(
+      [&] {
+        std::lock_guard<std::mutex> lock(seen.mu);
+        return seen.authorized > authorized_before;
+      },
+      30);
+  const bool matched = wait_until([&] { return s0.r->matched() > 0; }, 30);
+  const int refused = [&] {
+    std::lock_guard<std::mutex> lock(seen.mu);
+    return seen.refused;
+  }();
+  EXPECT_TRUE(discovered && authorized && matched)
+      << "the host of 0-1 under host0: participant discovered " << discovered << ", authenticated " << authorized
+      << " (refused handshakes " << refused << "), state writer of agent 0 matched " << matched;
   auto wait_for = [](const std::atomic<int>& n, int at_least, double timeout_s) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (n.load() < at_least && std::chrono::steady_clock::now() < until) {
