@@ -25,7 +25,11 @@ esac
 seconds="${1:-60}"
 [[ $seconds =~ ^[1-9][0-9]*$ ]] || { echo "fuzz: SECONDS_PER_HARNESS must be a positive integer, not '$seconds'" >&2; exit 2; }
 bound=(-max_total_time="$seconds")
-[[ -n $runs ]] && bound=(-runs="$runs" -max_total_time=600)
+what="${seconds}s"
+if [[ -n $runs ]]; then
+  bound=(-runs="$runs" -max_total_time=600)
+  what="$runs inputs"
+fi
 build="${SWARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSWARM_FUZZ=ON -DSWARM_SANITIZE=address,undefined,fuzzer-no-link \
@@ -47,7 +51,7 @@ for h in "${harnesses[@]}"; do
   [[ $h == fuzz_mcap ]] && seeds=flightlog  # flight logs in, MCAP out
   mkdir -p "$work/$name"
   cp -r "$root/fuzz/corpus/$seeds/." "$work/$name/" 2>/dev/null || true
-  echo "fuzz: $h for ${runs:+$runs inputs}${runs:-${seconds}s} (seed corpus: fuzz/corpus/$seeds)"
+  echo "fuzz: $h for $what (seed corpus: fuzz/corpus/$seeds)"
   if ! UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
       "$build/fuzz/$h" "${bound[@]}" -rss_limit_mb=2048 -timeout=10 \
       -artifact_prefix="$work/$name-" -print_final_stats=1 "$work/$name" >"$work/$h.log" 2>&1; then

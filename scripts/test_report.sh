@@ -55,12 +55,13 @@ first_attempts() {
   fi
 }
 
-# "<test>\t<slots>" for every test of the build tree (its RESOURCE_GROUPS, cpu slots summed).
+# "<test>\t<slots>" for every test of the build tree (its RESOURCE_GROUPS, cpu slots summed;
+# a parameterized gtest case's name without the "  # GetParam() = ..." ctest keeps).
 costs() {
   [[ -f $build/CTestTestfile.cmake ]] || return 0
   (cd "$build" && ctest --show-only=json-v1 2>/dev/null) | jq -r '
-    .tests[] | [.name, ([.properties[]? | select(.name == "RESOURCE_GROUPS") | .value[]
-                 | (.requirements // [])[] | .slots] | add // 0)] | @tsv' 2>/dev/null || true
+    .tests[] | [(.name | sub("  #.*$"; "")), ([.properties[]? | select(.name == "RESOURCE_GROUPS") | .value[]
+                 | (.requirements // [])[] | select(.[".type"] == "cpu") | .slots] | add // 0)] | @tsv' 2>/dev/null || true
 }
 
 slowest() {
