@@ -73,7 +73,7 @@ slowest() {
   echo "| test | time (s) | pass | CPU (fifths of a core) | what it waits for |"
   echo "|---|---:|---|---:|---|"
   results "$@" | awk -F'\t' '{ t[$2] = $4; l[$2] = $1 } END { for (k in t) printf "%s\t%s\t%s\n", k, t[k], l[k] }' |
-    sort -t$'\t' -k2,2 -rn | head -"$n" |
+    sort -t$'\t' -k2,2 -rn | awk -v n="$n" 'NR <= n' |
     awk -F'\t' -v waits="$waits" -v costs=<(costs) '
       BEGIN {
         while ((getline line < waits) > 0) { if (line ~ /^#/ || line == "") continue; split(line, p, "\t"); w[p[1]] = p[2] }
