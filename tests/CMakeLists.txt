@@ -9,30 +9,27 @@ endif()
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# CPU costs. scripts/test.sh runs the multi-process tests (labels integration, browser,
-# containers) side by side as far as the machine has room: ctest's resource allocation with
-# tests/resources.json, which gives this 2-core machine 10 "cpu" slots, a fifth of a core each.
-# Every such test asks for the slots it may take at its busiest, with room for the jitter a
-# real-time flight tolerates:
+# CPU costs. scripts/test.sh runs the multi-process tests (labels integration, browser) side
+# by side as far as the machine has room: ctest's resource allocation with tests/resources.json,
+# which gives this 2-core machine 10 "cpu" slots, a fifth of a core each. Every such test asks
+# for the slots it may take at its busiest, with room for the jitter a real-time flight
+# tolerates (docs/testing.md "CPU costs"):
 #   light (3):  a few agent processes and a server, or a test process with fake agents (each
 #               agent ~3 % of a core at 100 Hz): three fly at once
-#   browser (5): Chromium rendering WebGL on the CPU (SwiftShader) beside its swarm
+#   heavy (5):  Chromium rendering WebGL on the CPU (SwiftShader) beside its swarm, lockstep runs
+#               (as fast as the CPU allows), the 50-client SSE load, the demo, the namespace hosts
 #   alone (10): containers (image builds), fault tests that measure timing (kill -9 matrix,
-#               network impairment), tests of dozens of agents: nothing else runs beside them
+#               network impairment): nothing else runs beside them
 # Tests that ask for nothing (the unit tests of the first pass) are not limited by slots.
 set(SWARM_COST_LIGHT 3)
-set(SWARM_COST_BROWSER 5)
+set(SWARM_COST_HEAVY 5)
 set(SWARM_COST_ALONE 10)
-# swarm_test_cost(COST TEST...): the ctest RESOURCE_GROUPS of these tests.
-function(swarm_test_cost cost)
-  set_tests_properties(${ARGN} PROPERTIES RESOURCE_GROUPS "cpu:${cost}")
-endfunction()
 
 # swarm_add_gtest(NAME LABEL label [COST slots] [DDS_DOMAIN] [TIMEOUT s] SOURCES ... LIBS ...):
 # a gtest binary whose cases are discovered as ctest tests; COST (multi-process tests: light,
-# browser or alone above) is given to every case. A binary whose cases differ has no COST: its
-# cases get theirs in tests/test_costs.cmake.in. DDS_DOMAIN: each case also takes a DDS domain of its own from ctest (the resource
-# dds_domain; tests/server/server_harness.hpp TestDomain).
+# heavy or alone above) is given to every case. A binary whose cases differ has no COST: its
+# cases get theirs in tests/test_costs.cmake.in. DDS_DOMAIN: each case also takes a DDS domain
+# of its own from ctest (the resource dds_domain; tests/server/server_harness.hpp TestDomain).
 function(swarm_add_gtest name)
   cmake_parse_arguments(T "DDS_DOMAIN" "LABEL;TIMEOUT;COST" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})

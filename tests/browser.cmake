@@ -39,5 +39,5 @@ foreach(_spec IN LISTS _browser_tests)
   # One at a time (each flies a real swarm and renders WebGL on the CPU, SwiftShader), beside
   # a light test at most.
   set_tests_properties(${_name} PROPERTIES LABELS browser TIMEOUT 420 RESOURCE_LOCK swarm_browser
-                       RESOURCE_GROUPS cpu:${SWARM_COST_BROWSER})
+                       RESOURCE_GROUPS cpu:${SWARM_COST_HEAVY})
 endforeach()
