@@ -126,7 +126,7 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
   const bool done = watch.WaitMissionTime(m.AgentIds(), duration_s + 0.3, duration_s + 60, mid);
   swarm.StopAll(10.0);
 
-  const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
+  const auto L = agent::ReadRecord(swarm.Record(m.leader_id));
   double cpu_sum = 0, cpu_max = 0, worst_rms = 0, loop_max_ms = 0;
   std::uint64_t wakes = 0, overruns = 0, misses = 0, dds_missed = 0, losses = 0;
   std::vector<double> p50, p99;
@@ -148,7 +148,8 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
     p99.push_back(st["latency_us"]["p99"].get<double>());
     const core::SlotSpec* slot = m.SlotOf(id);
     // In the mission's frame ("reference": the slot turns with the reference yaw).
-    const auto e = test::FormationErrors(dds::ReadRecord(swarm.Record(id)), L, m, *slot, m.steady_from_s, m.duration_s);
+    const auto e =
+        test::FormationErrors(agent::ReadRecord(swarm.Record(id)), L, m, *slot, m.steady_from_s, m.duration_s);
     worst_rms = std::max(worst_rms, e.empty() ? 1e9 : test::Rms(e));
   }
   std::sort(p50.begin(), p50.end());

@@ -32,6 +32,7 @@ COPY cmake cmake
 COPY core core
 COPY idl idl
 COPY sim sim
+COPY dds dds
 COPY agent agent
 COPY mission_server mission_server
 COPY web web

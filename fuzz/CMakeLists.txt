@@ -21,16 +21,15 @@ target_link_libraries(fuzz_flightlog PRIVATE swarm::flightlog swarm::warnings)
 swarm_add_fuzzer(fuzz_mcap fuzz_mcap.cpp)
 target_link_libraries(fuzz_mcap PRIVATE swarm::flightlog swarm::warnings)
 
-# The IDL <-> core conversions: convert.cpp and the generated types only (not the whole
-# swarm::dds library, whose agent runner and participant code the harness never calls, so the
-# sanitized build stays small). The generated (de)serializers are instrumented too, for ASan
-# and for libFuzzer's coverage feedback.
-if(TARGET swarm::idl)
-  swarm_add_fuzzer(fuzz_convert fuzz_convert.cpp ${PROJECT_SOURCE_DIR}/agent/src/convert.cpp)
-  target_include_directories(fuzz_convert PRIVATE ${PROJECT_SOURCE_DIR}/agent/include)
-  target_link_libraries(fuzz_convert PRIVATE swarm::core swarm::idl nlohmann_json::nlohmann_json
-                                             swarm::warnings)
+# The IDL <-> core conversions of swarm::dds (dds/src/convert.cpp), and the generated types.
+# swarm::dds is instrumented like every library of a sanitized build (swarm::warnings); the
+# generated (de)serializers of swarm::idl are instrumented here too, for ASan and for
+# libFuzzer's coverage feedback. No agent code is linked.
+if(TARGET swarm::dds)
+  swarm_add_fuzzer(fuzz_convert fuzz_convert.cpp)
+  target_link_libraries(fuzz_convert PRIVATE swarm::dds nlohmann_json::nlohmann_json swarm::warnings)
   if(SWARM_SANITIZE)
     target_compile_options(swarm_idl PRIVATE -fsanitize=${SWARM_SANITIZE} -fno-omit-frame-pointer)
   endif()
+  swarm_check_link_closure(fuzz_convert "swarm_agent|swarm::agent")
 endif()

@@ -1,4 +1,4 @@
-// Fuzzes the IDL <-> core conversions (agent/src/convert.cpp) with what a hostile or broken
+// Fuzzes the IDL <-> core conversions (dds/src/convert.cpp) with what a hostile or broken
 // peer can put on the wire. The first byte picks a target; the rest is either a CDR payload
 // (encapsulation header + body, as a DataReader hands it to the type's deserialize) of one of
 // the generated DDS types, or raw bytes that fill a core-side struct field by field.
@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "swarm/dds/convert.hpp"
-#include "swarm/dds/participant.hpp"
+#include "swarm/dds/endpoint.hpp"
 
 namespace {
 

@@ -79,5 +79,6 @@ target_compile_definitions(swarm_server PRIVATE SWARM_VERSION="${PROJECT_VERSION
 install(TARGETS swarm_server RUNTIME DESTINATION bin)
 
 # The server records and exports flight logs with swarm::flightlog alone: the in-process
-# simulator (swarm::simlib) is not part of it.
-swarm_check_link_closure(swarm_server "swarm_sim_lib|simlib")
+# simulator (swarm::simlib) is not part of it. It speaks DDS through swarm::dds: no agent code
+# (the runner, its publisher, its record) is part of it either.
+swarm_check_link_closure(swarm_server "swarm_sim_lib|simlib|swarm_agent|swarm::agent")

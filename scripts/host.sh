@@ -11,13 +11,13 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${SWARM_BUILD_DIR:-$root/build}"
 domain="${SWARM_DOMAIN:-0}"
-profile="$root/agent/profiles/udp_only.xml"
+profile="$root/dds/profiles/udp_only.xml"
 ds=()
 if [[ -n "${SWARM_DISCOVERY:-}" ]]; then ds=(--discovery-server "$SWARM_DISCOVERY"); fi
 
 case "${1:-}" in
   discovery)
-    exec fast-discovery-server -i 0 -l 0.0.0.0 -p "${2:-11811}" -x "swarm_ds@$root/agent/profiles/discovery_server.xml" ;;
+    exec fast-discovery-server -i 0 -l 0.0.0.0 -p "${2:-11811}" -x "swarm_ds@$root/dds/profiles/discovery_server.xml" ;;
   server)
     : "${SWARM_SERVER_TOKEN:?set SWARM_SERVER_TOKEN: the server listens on every interface}"
     exec "$build/mission_server/swarm_server" --bind 0.0.0.0 --port "${SWARM_PORT:-8080}" \

@@ -8,7 +8,7 @@
 #     -n N        followers to start (default: every slot of the mission, in slot order)
 #     -d DOMAIN   DDS domain id (default 0)
 #     -r HZ       state publish rate (default 100)
-#     -p FILE     Fast DDS XML profile for every process (e.g. agent/profiles/udp_only.xml)
+#     -p FILE     Fast DDS XML profile for every process (e.g. dds/profiles/udp_only.xml)
 #     -s HOST:PORT  use a Fast DDS Discovery Server (start one with: fastdds discovery -i 0 -l HOST -p PORT)
 #     -S PKI_DIR  DDS Security with this PKI (scripts/make_pki.sh; agents as agent<id>, swarm_ctl as ctl)
 #     -b DIR      build directory with agent/swarm_agent and agent/swarm_ctl (default: build)

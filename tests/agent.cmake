@@ -3,16 +3,16 @@
 if(TARGET swarm::dds)
   swarm_add_gtest(test_agent_convert LABEL unit
     SOURCES agent/test_convert.cpp
-    LIBS swarm::dds)
+    LIBS swarm::dds swarm::agent_record)
   swarm_add_gtest(test_agent_publisher LABEL unit
     SOURCES agent/test_state_publisher.cpp agent/test_id_list.cpp
-    LIBS swarm::dds)
+    LIBS swarm::agent)
 
   if(TARGET swarm::simlib)
     swarm_add_gtest(test_agent_integration LABEL integration TIMEOUT 240
       SOURCES agent/test_realtime.cpp agent/test_lockstep.cpp agent/test_faults.cpp
               agent/test_leader_kill_prediction.cpp agent/test_hosts.cpp
-      LIBS swarm::dds swarm::simlib)
+      LIBS swarm::dds swarm::agent_record swarm::simlib)
     add_dependencies(test_agent_integration swarm_agent swarm_ctl)
   endif()
 endif()

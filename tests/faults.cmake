@@ -10,14 +10,14 @@ target_link_libraries(swarm_netimpair PRIVATE swarm::warnings)
 if(TARGET swarm::dds)
   # Formation error of a follower from the agents' CSV records (for the shell tests).
   add_executable(swarm_formation_error faults/formation_error.cpp)
-  target_link_libraries(swarm_formation_error PRIVATE swarm::dds swarm::warnings)
+  target_link_libraries(swarm_formation_error PRIVATE swarm::dds swarm::agent_record swarm::warnings)
   target_compile_definitions(swarm_formation_error PRIVATE
     SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 endif()
 
 if(TARGET swarm::server_http AND TARGET swarm::dds)
   add_executable(test_kill_matrix faults/test_kill_matrix.cpp)
-  target_link_libraries(test_kill_matrix PRIVATE swarm::server_http swarm::dds GTest::gtest GTest::gtest_main
+  target_link_libraries(test_kill_matrix PRIVATE swarm::server_http swarm::dds swarm::agent_record GTest::gtest GTest::gtest_main
                                                  swarm::warnings)
   target_compile_definitions(test_kill_matrix PRIVATE
     SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")

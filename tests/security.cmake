@@ -4,7 +4,7 @@
 if(TARGET swarm::dds AND TARGET swarm::simlib AND TARGET swarm::server_http)
   set(SWARM_SECURITY_PKI_DIR ${PROJECT_BINARY_DIR}/test-security-pki)
   add_executable(test_security security/test_security.cpp security/test_security_hosts.cpp)
-  target_link_libraries(test_security PRIVATE swarm::dds swarm::simlib swarm::server_http GTest::gtest GTest::gtest_main swarm::warnings)
+  target_link_libraries(test_security PRIVATE swarm::dds swarm::agent_record swarm::simlib swarm::server_http GTest::gtest GTest::gtest_main swarm::warnings)
   target_compile_definitions(test_security PRIVATE
     SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}"
     SWARM_SECURITY_PKI_DIR="${SWARM_SECURITY_PKI_DIR}")

@@ -5,7 +5,7 @@
 
 #include "agent_runner_impl.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 namespace {
 
@@ -34,36 +34,37 @@ HostedAgent::HostedAgent(Host& host, const AgentOptions& o, std::size_t slot)
   in_.latency_ns.reserve(1 << 16);
   core_.emplace(o.agent_id, o.start_m, ConfigFor(nullptr));
   if (!o.record_path.empty()) recorder_.emplace(o.record_path);
-  EndpointEvents wev;
+  dds::EndpointEvents wev;
   wev.on_incompatible_qos = [this](std::string_view policy) {
     std::lock_guard<std::mutex> lock(in_.mu);
     ++in_.qos_incompatible;
     in_.events.push_back(Warn("incompatible QoS on own state writer: policy " + std::string(policy)));
   };
-  const bool lockstep = o.mode == Mode::kLockstep;
-  state_writer_ = std::make_unique<Writer<idl::AgentState>>(
-      *host.participant_, StateTopic(o.agent_id), lockstep ? kProfileStateWriterLockstep : kProfileStateWriter,
-      StateWriterQos(o.mode, timing_), wev);
+  const bool lockstep = o.mode == dds::Mode::kLockstep;
+  state_writer_ = std::make_unique<dds::Writer<idl::AgentState>>(
+      *host.participant_, dds::StateTopic(o.agent_id),
+      lockstep ? dds::kProfileStateWriterLockstep : dds::kProfileStateWriter, dds::StateWriterQos(o.mode, timing_),
+      wev);
 }
 
 AgentRunner::Impl::Impl(const AgentOptions& o)
     : opt_(o),
       ids_(HostedIds(o)),
       period_ns_(static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz))),
-      boot_mono_ns_(MonoNs()),
+      boot_mono_ns_(dds::MonoNs()),
       boot_cpu_s_(detail::CpuSeconds()) {
   Validate(o);
   timing_.publish_period_s = static_cast<double>(period_ns_) * 1e-9;
   timing_.deadline_periods = o.deadline_periods;
   timing_.lease_periods = o.lease_periods;
 
-  ParticipantOptions po = o.dds;
+  dds::ParticipantOptions po = o.dds;
   // A one-agent process keeps the name peers know it by (swarm_agent_<id>: its loss marks the
   // agent lost at once); a host's agents are marked lost by their announce instances.
   po.name = ids_.size() == 1 ? "swarm_agent_" + std::to_string(ids_.front())
                              : "swarm_host_" + std::to_string(ids_.front()) + "_" + std::to_string(ids_.back());
-  participant_ = std::make_unique<Participant>(po);
-  const bool lockstep = o.mode == Mode::kLockstep;
+  participant_ = std::make_unique<dds::Participant>(po);
+  const bool lockstep = o.mode == dds::Mode::kLockstep;
 
   // An incompatible QoS on a shared endpoint concerns every hosted agent.
   auto incompatible = [this](const char* what) {
@@ -74,16 +75,16 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
           HostedAgent::Warn(std::string("incompatible QoS on ") + what + ": policy " + std::string(policy)));
     };
   };
-  EndpointEvents aev;
+  dds::EndpointEvents aev;
   aev.on_incompatible_qos = incompatible("announce writer");
   // One announce writer, one instance (keyed by agent id) per hosted agent.
-  announce_writer_ = std::make_unique<Writer<idl::AgentAnnounce>>(*participant_, std::string(kAnnounceTopic),
-                                                                  kProfileAnnounceWriter, AnnounceWriterQos(), aev);
+  announce_writer_ = std::make_unique<dds::Writer<idl::AgentAnnounce>>(
+      *participant_, std::string(dds::kAnnounceTopic), dds::kProfileAnnounceWriter, dds::AnnounceWriterQos(), aev);
   if (lockstep) {
-    EndpointEvents xev;
+    dds::EndpointEvents xev;
     xev.on_incompatible_qos = incompatible("clock ack writer");
-    ack_writer_ = std::make_unique<Writer<idl::ClockAck>>(*participant_, std::string(kClockAckTopic),
-                                                          kProfileClockAckWriter, ClockAckWriterQos(), xev);
+    ack_writer_ = std::make_unique<dds::Writer<idl::ClockAck>>(
+        *participant_, std::string(dds::kClockAckTopic), dds::kProfileClockAckWriter, dds::ClockAckWriterQos(), xev);
   }
   // The agents (each with its own state writer) exist before any reader: listeners iterate them.
   std::vector<std::unique_ptr<HostedAgent>> agents;
@@ -100,7 +101,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     agents_ = std::move(agents);
   }
 
-  EndpointEvents mev;
+  dds::EndpointEvents mev;
   mev.on_incompatible_qos = incompatible("mission reader");
   // Logged: a late joiner that never gets the mission is told apart from one whose mission
   // reader never matched a writer (docs/reliability.md "Limits of these tests").
@@ -108,10 +109,10 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     std::lock_guard<std::mutex> lock(mu_);
     events_.push_back(HostedAgent::Info(std::string(matched ? "mission reader matched the writer of participant "
                                                             : "mission reader lost the writer of participant ") +
-                                        PrefixText(w.guidPrefix)));
+                                        dds::PrefixText(w.guidPrefix)));
   };
-  mission_reader_ = std::make_unique<Reader<idl::MissionSpec>>(
-      *participant_, std::string(kMissionTopic), kProfileMissionReader, MissionReaderQos(),
+  mission_reader_ = std::make_unique<dds::Reader<idl::MissionSpec>>(
+      *participant_, std::string(dds::kMissionTopic), dds::kProfileMissionReader, dds::MissionReaderQos(),
       [this](const idl::MissionSpec& m, const eprosima::fastdds::dds::SampleInfo& info) {
         if (!info.valid_data) return;
         std::lock_guard<std::mutex> lock(mu_);
@@ -119,14 +120,14 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         cv_.notify_all();
       },
       mev);
-  EndpointEvents cev;
+  dds::EndpointEvents cev;
   cev.on_incompatible_qos = incompatible("command reader");
-  command_reader_ = std::make_unique<Reader<idl::Command>>(
-      *participant_, std::string(kCommandTopic), kProfileCommandReader, CommandReaderQos(),
+  command_reader_ = std::make_unique<dds::Reader<idl::Command>>(
+      *participant_, std::string(dds::kCommandTopic), dds::kProfileCommandReader, dds::CommandReaderQos(),
       [this](const idl::Command& c, const eprosima::fastdds::dds::SampleInfo& info) {
         if (!info.valid_data) return;
         std::lock_guard<std::mutex> lock(mu_);
-        if (auto m = FromIdl(c)) {
+        if (auto m = dds::FromIdl(c)) {
           for (auto& a : agents_) a->in_.commands.push_back(*m);
         } else {
           events_.push_back(HostedAgent::Warn("ignored a command with an unknown kind"));
@@ -138,15 +139,15 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
   // the first contact between two participants happen on the asynchronous announce writer:
   // Fast DDS's shared-memory transport health-checks a port on first use, which can block
   // the sending thread for up to a third of a second, and the state writer must not be it.
-  EndpointEvents nev;
+  dds::EndpointEvents nev;
   nev.on_incompatible_qos = incompatible("announce reader");
-  announce_reader_ = std::make_unique<Reader<idl::AgentAnnounce>>(
-      *participant_, std::string(kAnnounceTopic), kProfileAnnounceReader, AnnounceReaderQos(),
+  announce_reader_ = std::make_unique<dds::Reader<idl::AgentAnnounce>>(
+      *participant_, std::string(dds::kAnnounceTopic), dds::kProfileAnnounceReader, dds::AnnounceReaderQos(),
       [this](const idl::AgentAnnounce& a, const eprosima::fastdds::dds::SampleInfo& info) {
         std::lock_guard<std::mutex> lock(mu_);
         if (info.valid_data) {
           announce_ids_[info.instance_handle] = a.agent_id();
-          const detail::Announced n{MonoNs(), a.mission_id(),
+          const detail::Announced n{dds::MonoNs(), a.mission_id(),
                                     a.role() == idl::ROLE_LEADER && a.status() == idl::STATUS_FLYING,
                                     ProcessKey(info.publication_handle)};
           for (auto& h : agents_) {
@@ -187,10 +188,10 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     if (n == 0) participants_alive_.erase(id);
   });
   if (lockstep) {
-    EndpointEvents kev;
+    dds::EndpointEvents kev;
     kev.on_incompatible_qos = incompatible("clock reader");
-    clock_reader_ = std::make_unique<Reader<idl::ClockFrame>>(
-        *participant_, std::string(kClockTopic), kProfileClockReader, ClockReaderQos(),
+    clock_reader_ = std::make_unique<dds::Reader<idl::ClockFrame>>(
+        *participant_, std::string(dds::kClockTopic), dds::kProfileClockReader, dds::ClockReaderQos(),
         [this](const idl::ClockFrame& f, const eprosima::fastdds::dds::SampleInfo& info) {
           if (!info.valid_data) return;
           std::lock_guard<std::mutex> lock(mu_);
@@ -216,8 +217,9 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
   io_thread_ = std::thread([this] { IoLoop(); });
   const std::string ids_text = ids_.size() > 1 ? " (" + std::to_string(ids_.size()) + " agents)" : "";
   spdlog::info("{} up{}: participant {}{}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",
-               Label(), ids_text, PrefixText(participant_->raw()->guid().guidPrefix), ParticipantIdText(*participant_),
-               o.dds.domain_id, ToString(o.mode), o.rate_hz, timing_.deadline_s() * 1e3, timing_.lease_s() * 1e3,
+               Label(), ids_text, dds::PrefixText(participant_->raw()->guid().guidPrefix),
+               dds::ParticipantIdText(*participant_), o.dds.domain_id, dds::ToString(o.mode), o.rate_hz,
+               timing_.deadline_s() * 1e3, timing_.lease_s() * 1e3,
                o.dds.profile_file.empty() ? "" : ", profile " + o.dds.profile_file,
                o.dds.discovery_server.empty() ? "" : ", discovery server " + o.dds.discovery_server);
 }
@@ -254,4 +256,4 @@ void AgentRunner::Impl::LogEvents() {
   for (const Event& e : events) spdlog::log(e.level, "{}: {}", Label(), e.text);
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -5,14 +5,14 @@
 
 #include "agent_runner_impl.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 using core::AgentRole;
 using detail::kMaxPendingLeaderSamples;
 
 void HostedAgent::Drain() {
   std::optional<idl::MissionSpec> mission;
-  std::deque<CommandMessage> commands;
+  std::deque<dds::CommandMessage> commands;
   std::vector<int> lost;
   std::vector<int> discovered;
   std::vector<Event> events;
@@ -35,8 +35,8 @@ void HostedAgent::Drain() {
         if (pending_.size() >= kMaxPendingLeaderSamples) pending_.pop_front();
         pending_.push_back(m);
         // Received: proves the leader alive, also before core's step reaches its time.
-        if (opt_.mode == Mode::kRealtime)
-          core_->OnLeaderSampleReceived(current_leader_.load(), m.s.t_s, MissionTime(MonoNs()));
+        if (opt_.mode == dds::Mode::kRealtime)
+          core_->OnLeaderSampleReceived(current_leader_.load(), m.s.t_s, MissionTime(dds::MonoNs()));
       } else {
         ++leader_other_mission_;
       }
@@ -45,7 +45,7 @@ void HostedAgent::Drain() {
   }
   for (const Event& e : events) spdlog::log(e.level, "agent {}: {}", opt_.agent_id, e.text);
   if (mission) ApplyMission(*mission);
-  for (const CommandMessage& c : commands) ApplyCommand(c);
+  for (const dds::CommandMessage& c : commands) ApplyCommand(c);
   for (int id : lost) {
     if (core_ && core_->has_mission() && reported_lost_.insert({mission_id_, id}).second) {
       spdlog::warn("agent {}: agent {} left (its participant is gone)", opt_.agent_id, id);
@@ -58,7 +58,7 @@ void HostedAgent::Drain() {
     core_->OnAgentProcess(id, a.process);
     core_->OnAgentAnnounced(id, a.mission_id, a.leads, MissionTime(a.mono_ns));
   }
-  if (opt_.mode == Mode::kRealtime && current_leader_.load() >= 0) {
+  if (opt_.mode == dds::Mode::kRealtime && current_leader_.load() >= 0) {
     // Liveliness of the leader's state topic, lost with no sample received since.
     const std::uint64_t lost_at = liveliness_lost_at_.load();
     if (lost_at == kNoLivelinessLoss) {
@@ -75,7 +75,7 @@ void HostedAgent::Drain() {
   }
 }
 
-std::optional<MissionMessage> HostedAgent::ParseOrReject(const idl::MissionSpec& spec, const std::string& what) {
+std::optional<dds::MissionMessage> HostedAgent::ParseOrReject(const idl::MissionSpec& spec, const std::string& what) {
   try {
     return host_.ParsedMission(spec);
   } catch (const core::MissionError& e) {
@@ -90,9 +90,9 @@ std::optional<MissionMessage> HostedAgent::ParseOrReject(const idl::MissionSpec&
 
 void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   if (spec.mission_id() == mission_id_ && mission_id_ != 0) return ApplyRevision(spec);
-  std::optional<MissionMessage> parsed = ParseOrReject(spec, "mission " + std::to_string(spec.mission_id()));
+  std::optional<dds::MissionMessage> parsed = ParseOrReject(spec, "mission " + std::to_string(spec.mission_id()));
   if (!parsed) return;
-  MissionMessage& m = *parsed;
+  dds::MissionMessage& m = *parsed;
   const auto ids = m.mission.AgentIds();
   if (std::find(ids.begin(), ids.end(), opt_.agent_id) == ids.end()) {
     spdlog::info("agent {}: not in mission '{}' ({}); idle", opt_.agent_id, m.mission.name, m.mission_id);
@@ -105,14 +105,14 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   }
   for (std::size_t i = 0; i < 6; ++i) verdicts_total_[i] += core_->verdict_counts()[i];
   deadline_misses_before_ += core_->leader_stale_episodes();
-  const std::int64_t now_mono = MonoNs();
-  mono0_ns_ = now_mono + (m.start_time_ns - RealNs());
+  const std::int64_t now_mono = dds::MonoNs();
+  mono0_ns_ = now_mono + (m.start_time_ns - dds::RealNs());
   const double t_now = MissionTime(now_mono);
   core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
   // A real-time agent joins at the mission time it is now: a late joiner awaits its leader
   // from then, and a late leader yields to one promoted meanwhile (core's LeaderSupervisor).
   core_->SetMission(m.mission, /*place_at_start=*/true,
-                    {m.mission_id, opt_.mode == Mode::kRealtime ? std::max(0.0, t_now) : 0.0, m.revision});
+                    {m.mission_id, opt_.mode == dds::Mode::kRealtime ? std::max(0.0, t_now) : 0.0, m.revision});
   losses_reported_ = 0;
   yield_reported_ = -1;
   {
@@ -134,9 +134,9 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   spdlog::info("agent {}: mission '{}' ({}) as {}{}, start {}", opt_.agent_id, mission_->mission.name, mission_id_,
                core::ToString(core_->role()),
                core_->role() == AgentRole::kFollower ? " of agent " + std::to_string(core_->leader_id()) : "",
-               opt_.mode == Mode::kLockstep ? std::string("on the lockstep clock")
-                                            : (t_now < 0 ? "in " : "") + std::to_string(std::abs(t_now)) +
-                                                  (t_now < 0 ? " s" : " s ago (late join)"));
+               opt_.mode == dds::Mode::kLockstep ? std::string("on the lockstep clock")
+                                                 : (t_now < 0 ? "in " : "") + std::to_string(std::abs(t_now)) +
+                                                       (t_now < 0 ? " s" : " s ago (late join)"));
   current_leader_.store(-2);  // force a reader update (and clear queued samples)
   UpdateLeaderReader();
 }
@@ -145,10 +145,10 @@ void HostedAgent::ApplyRevision(const idl::MissionSpec& spec) {
   // The same mission again (a repeated sample) or a later revision of it: a formation change
   // in flight (docs/missions.md "Revisions"). Only a higher revision changes anything.
   if (!core_ || spec.revision() <= core_->revision()) return;
-  std::optional<MissionMessage> parsed = ParseOrReject(
+  std::optional<dds::MissionMessage> parsed = ParseOrReject(
       spec, "revision " + std::to_string(spec.revision()) + " of mission " + std::to_string(spec.mission_id()));
   if (!parsed) return;
-  MissionMessage& m = *parsed;
+  dds::MissionMessage& m = *parsed;
   const core::RevisionOutcome r = core_->ApplyRevision(m.mission, m.revision);
   if (r != core::RevisionOutcome::kApplied) {
     ++missions_rejected_;
@@ -164,7 +164,7 @@ void HostedAgent::ApplyRevision(const idl::MissionSpec& spec) {
                opt_.agent_id, mission_id_, core_->revision(), e.at_s, e.transition_s, core_->time_s());
 }
 
-const MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& spec) {
+const dds::MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& spec) {
   // A host's agents get the same spec at once: one parse (a 200-agent mission takes
   // milliseconds to validate), not one per agent inside one loop iteration.
   if (!parsed_ || parsed_->spec.mission_id() != spec.mission_id() ||
@@ -173,7 +173,7 @@ const MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& s
     parsed_.emplace();
     parsed_->spec = spec;
     try {
-      parsed_->mission = FromIdl(spec);
+      parsed_->mission = dds::FromIdl(spec);
     } catch (const core::MissionError& e) {
       parsed_->error = e;
     }
@@ -182,8 +182,8 @@ const MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& s
   return *parsed_->mission;
 }
 
-void HostedAgent::ApplyCommand(const CommandMessage& c) {
-  if (c.kind == CommandKind::kPromote) {
+void HostedAgent::ApplyCommand(const dds::CommandMessage& c) {
+  if (c.kind == dds::CommandKind::kPromote) {
     if (!core_->has_mission()) return;
     spdlog::warn("agent {}: command promote: agent {} leads", opt_.agent_id, c.target_id);
     core_->PromoteLeader(c.target_id);
@@ -192,8 +192,8 @@ void HostedAgent::ApplyCommand(const CommandMessage& c) {
     return;
   }
   if (c.target_id != -1 && c.target_id != opt_.agent_id) return;
-  spdlog::warn("agent {}: command {}", opt_.agent_id, ToString(c.kind));
-  if (c.kind == CommandKind::kLand) {
+  spdlog::warn("agent {}: command {}", opt_.agent_id, dds::ToString(c.kind));
+  if (c.kind == dds::CommandKind::kLand) {
     core_->CommandLand();
   } else {
     core_->CommandHover();  // abort and hover: hold where it is
@@ -222,4 +222,4 @@ void HostedAgent::ReportLeaderLoss() {
   announce_now_ = true;
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

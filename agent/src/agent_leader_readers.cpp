@@ -6,7 +6,7 @@
 
 #include "agent_runner_impl.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 using core::AgentRole;
 using detail::kMaxPendingLeaderSamples;
@@ -25,7 +25,7 @@ void HostedAgent::UpdateLeaderReader() {
   if (want < 0) return;
   if (host_.HasLeaderReader(want)) {
     std::lock_guard<std::mutex> lock(in_.mu);
-    in_.events.push_back(Info("following agent " + std::to_string(want) + " on " + StateTopic(want)));
+    in_.events.push_back(Info("following agent " + std::to_string(want) + " on " + dds::StateTopic(want)));
     return;
   }
   // Creating a reader sends discovery data to every participant, and Fast DDS's shared-memory
@@ -59,7 +59,7 @@ void HostedAgent::OnLeaderSampleLocked(const idl::AgentState& st, const std::opt
 }
 
 void HostedAgent::OnLeaderLiveliness(int alive) {
-  if (alive == 0) liveliness_lost_mono_.store(MonoNs());
+  if (alive == 0) liveliness_lost_mono_.store(dds::MonoNs());
   liveliness_lost_at_.store(alive == 0 ? leader_received_total_.load() : kNoLivelinessLoss);
 }
 
@@ -104,7 +104,7 @@ void AgentRunner::Impl::IoLoop() {
 }
 
 void AgentRunner::Impl::CreateLeaderReader(int want) {
-  EndpointEvents ev;
+  dds::EndpointEvents ev;
   ev.on_incompatible_qos = [this, want](std::string_view policy) {
     std::lock_guard<std::mutex> lock(mu_);
     for (auto& a : agents_) {
@@ -124,15 +124,15 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
       if (a->current_leader_.load() == want) a->OnLeaderLiveliness(alive);
     }
   };
-  const bool lockstep = opt_.mode == Mode::kLockstep;
-  const std::int64_t t0 = MonoNs();
-  leader_readers_[want] = std::make_unique<Reader<idl::AgentState>>(
-      *participant_, StateTopic(want), lockstep ? kProfileStateReaderLockstep : kProfileStateReader,
-      StateReaderQos(opt_.mode, timing_),
+  const bool lockstep = opt_.mode == dds::Mode::kLockstep;
+  const std::int64_t t0 = dds::MonoNs();
+  leader_readers_[want] = std::make_unique<dds::Reader<idl::AgentState>>(
+      *participant_, dds::StateTopic(want), lockstep ? dds::kProfileStateReaderLockstep : dds::kProfileStateReader,
+      dds::StateReaderQos(opt_.mode, timing_),
       [this, want, lockstep](const idl::AgentState& st, const eprosima::fastdds::dds::SampleInfo& info) {
         if (!info.valid_data) return;
-        const std::int64_t recv = RealNs();
-        const auto s = FromIdl(st);  // once, for every follower of this leader
+        const std::int64_t recv = dds::RealNs();
+        const auto s = dds::FromIdl(st);  // once, for every follower of this leader
         std::lock_guard<std::mutex> lock(mu_);
         bool any = false;
         for (auto& a : agents_) {
@@ -143,15 +143,15 @@ void AgentRunner::Impl::CreateLeaderReader(int want) {
         if (any) cv_.notify_all();
       },
       ev);
-  const std::int64_t ms = (MonoNs() - t0) / 1'000'000;
+  const std::int64_t ms = (dds::MonoNs() - t0) / 1'000'000;
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& a : agents_) {
     if (a->current_leader_.load() != want) continue;
     a->in_.events.push_back(
-        HostedAgent::Info("following agent " + std::to_string(want) + " on " + StateTopic(want) +
+        HostedAgent::Info("following agent " + std::to_string(want) + " on " + dds::StateTopic(want) +
                           (ms > 5 ? " (creating the reader took " + std::to_string(ms) + " ms)" : "")));
   }
   cv_.notify_all();
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

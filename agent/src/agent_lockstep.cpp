@@ -4,7 +4,7 @@
 
 #include "agent_runner_impl.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 using core::AgentRole;
 
@@ -23,7 +23,7 @@ void HostedAgent::LockstepPoll() {
     ready_ = true;
     announce_now_ = true;
   }
-  if (announce_now_ || MonoNs() - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
+  if (announce_now_ || dds::MonoNs() - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
     Announce();
   }
 }
@@ -55,7 +55,7 @@ HostedAgent::Frame HostedAgent::LockstepFrame(std::int64_t& waiting_since_ns) {
       }
     }
     if (!leader) {
-      const std::int64_t now = MonoNs();
+      const std::int64_t now = dds::MonoNs();
       if (waiting_since_ns == 0) waiting_since_ns = now;
       if (static_cast<double>(now - waiting_since_ns) * 1e-9 > opt_.lockstep_timeout_s) {
         spdlog::error("agent {}: no sample of step {} from leader {} within {:.0f} s", opt_.agent_id, want,
@@ -79,7 +79,7 @@ HostedAgent::Frame HostedAgent::LockstepFrame(std::int64_t& waiting_since_ns) {
   ack.frame(frame_);
   host_.ack_writer_->Write(ack);
   ++frame_;
-  if (MonoNs() - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) Announce();
+  if (dds::MonoNs() - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) Announce();
   return Frame::kRan;
 }
 
@@ -127,4 +127,4 @@ int AgentRunner::Impl::RunLockstep(const std::atomic<bool>& stop) {
   return kExitOk;
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

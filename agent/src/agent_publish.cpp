@@ -13,7 +13,7 @@
 #define SWARM_VERSION "0.0.0"
 #endif
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 using core::AgentRole;
 
@@ -39,9 +39,9 @@ std::string HostName() {
 }  // namespace
 
 void HostedAgent::Publish(const AgentSample& s) {
-  const std::int64_t stamp = RealNs();
-  ToIdl(s, mission_id_, stamp, out_state_);
-  const std::int64_t t0 = MonoNs();
+  const std::int64_t stamp = dds::RealNs();
+  dds::ToIdl(s, mission_id_, stamp, out_state_);
+  const std::int64_t t0 = dds::MonoNs();
   // Real time: handed to the publisher thread (latest sample wins), `stamp` is the hand-off.
   // Lockstep writes synchronously on the loop thread: the frame's sample is written before
   // its ack, exactly as the lockstep equivalence with swarm_sim was established.
@@ -50,12 +50,12 @@ void HostedAgent::Publish(const AgentSample& s) {
   } else if (!state_writer_->Write(out_state_) && log_write_fail_()) {
     spdlog::warn("agent {}: state write failed", opt_.agent_id);
   }
-  write_ns_ += MonoNs() - t0;
+  write_ns_ += dds::MonoNs() - t0;
   if (recorder_) recorder_->Add(s, mission_id_, stamp);
 }
 
-AgentHealth HostedAgent::Health() const {
-  AgentHealth h;
+dds::AgentHealth HostedAgent::Health() const {
+  dds::AgentHealth h;
   h.agent_id = opt_.agent_id;
   h.host = HostName();
   h.pid = static_cast<int>(getpid());
@@ -71,9 +71,10 @@ AgentHealth HostedAgent::Health() const {
   h.status = core_->status();
   h.leader_id = core_->role() == AgentRole::kFollower ? core_->leader_id() : -1;
   h.mission_id = mission_id_;
-  h.mission_time_s =
-      opt_.mode == Mode::kRealtime && mission_ ? static_cast<double>(MonoNs() - mono0_ns_) * 1e-9 : core_->time_s();
-  h.stamp_ns = RealNs();
+  h.mission_time_s = opt_.mode == dds::Mode::kRealtime && mission_
+                         ? static_cast<double>(dds::MonoNs() - mono0_ns_) * 1e-9
+                         : core_->time_s();
+  h.stamp_ns = dds::RealNs();
   h.ready = ready_;
   h.lockstep_frame = frame_;
   h.steps = steps_;
@@ -100,20 +101,20 @@ AgentHealth HostedAgent::Health() const {
 }
 
 void HostedAgent::Announce() {
-  idl::AgentAnnounce a = ToIdl(Health());
+  idl::AgentAnnounce a = dds::ToIdl(Health());
   if (host_.publisher_) {
     host_.publisher_->OfferAnnounce(slot_, a, /*wake=*/false);
   } else {
     host_.announce_writer_->Write(a);
   }
-  last_announce_ns_ = MonoNs();
+  last_announce_ns_ = dds::MonoNs();
   announce_now_ = false;
   if (recorder_) recorder_->Flush();
 }
 
 void HostedAgent::WriteStats() {
   if (opt_.stats_path.empty()) return;
-  const AgentHealth h = Health();
+  const dds::AgentHealth h = Health();
   std::vector<std::int64_t> lat;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
@@ -126,13 +127,13 @@ void HostedAgent::WriteStats() {
         std::min<double>(static_cast<double>(lat.size() - 1), std::floor(p * static_cast<double>(lat.size()))));
     return static_cast<double>(lat[i]) * 1e-3;
   };
-  const double wall = static_cast<double>(MonoNs() - host_.boot_mono_ns_) * 1e-9;
+  const double wall = static_cast<double>(dds::MonoNs() - host_.boot_mono_ns_) * 1e-9;
   const StatePublisher::Stats p = host_.publisher_ ? host_.publisher_->stats(slot_) : StatePublisher::Stats{};
   const double host_cpu_s = detail::CpuSeconds() - host_.boot_cpu_s_;
   const auto hosted = static_cast<double>(host_.agents_.size());
   nlohmann::json j = {
       {"agent_id", h.agent_id},
-      {"mode", ToString(h.mode)},
+      {"mode", dds::ToString(h.mode)},
       {"role", core::ToString(h.role)},
       {"status", core::ToString(h.status)},
       {"leader_id", h.leader_id},
@@ -171,10 +172,10 @@ void HostedAgent::WriteStats() {
         {"p99", pct(0.99)},
         {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
   };
-  AddHealthCounters(j, h);
+  dds::AddHealthCounters(j, h);
   std::ofstream out(opt_.stats_path);
   out << j.dump(2) << "\n";
   if (!out) spdlog::error("agent {}: cannot write stats '{}'", opt_.agent_id, opt_.stats_path);
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

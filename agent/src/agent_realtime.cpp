@@ -8,7 +8,7 @@
 
 #include "agent_runner_impl.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 using core::AgentRole;
 using core::AgentSample;
@@ -105,15 +105,15 @@ std::int64_t HostedAgent::RealtimeWake(std::int64_t due, std::int64_t now, bool&
     if (may_wait && WaitForLeaderCatchUp(static_cast<double>(now - mono0_ns_) * 1e-9)) may_wait = false;
   }
   Drain();
-  const std::int64_t t_drained = MonoNs();
+  const std::int64_t t_drained = dds::MonoNs();
   const double t_target = static_cast<double>(now - mono0_ns_) * 1e-9;
   write_ns_ = 0;
   if (t_target >= 0.0) StepTo(t_target);
-  const std::int64_t t_stepped = MonoNs();
+  const std::int64_t t_stepped = dds::MonoNs();
   if (announce_now_ || now - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
     Announce();
   }
-  const std::int64_t t_done = MonoNs();
+  const std::int64_t t_done = dds::MonoNs();
   const std::int64_t work = t_done - now;
   work_max_ns_ = std::max(work_max_ns_, work);
   work_sum_ns_ += work;
@@ -137,22 +137,22 @@ std::int64_t HostedAgent::RealtimeWake(std::int64_t due, std::int64_t now, bool&
 int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
   // Each agent keeps its own wake grid (leaders on the period, followers half a period later);
   // the host sleeps until the earliest and wakes every agent that is due.
-  std::vector<std::int64_t> next(agents_.size(), MonoNs());
+  std::vector<std::int64_t> next(agents_.size(), dds::MonoNs());
   while (!stop.load()) {
     SleepUntil(*std::min_element(next.begin(), next.end()), stop);
     if (stop.load()) break;
-    const std::int64_t t0 = MonoNs();
+    const std::int64_t t0 = dds::MonoNs();
     ++host_wakes_;
     LogEvents();
     bool may_wait = true;
     for (std::size_t i = 0; i < agents_.size(); ++i) {
-      const std::int64_t now = MonoNs();
+      const std::int64_t now = dds::MonoNs();
       if (next[i] <= now) next[i] = agents_[i]->RealtimeWake(next[i], now, may_wait);
     }
     publisher_->Wake();  // one wake for every sample handed over in this iteration
-    host_work_max_ns_ = std::max(host_work_max_ns_, MonoNs() - t0);
+    host_work_max_ns_ = std::max(host_work_max_ns_, dds::MonoNs() - t0);
   }
   return kExitOk;
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

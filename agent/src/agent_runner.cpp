@@ -5,9 +5,9 @@
 #include <stdexcept>
 
 #include "agent_runner_impl.hpp"
-#include "swarm/dds/id_list.hpp"
+#include "swarm/agent/id_list.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 std::vector<int> HostedIds(const AgentOptions& o) {
   return o.agent_ids.empty() ? std::vector<int>{o.agent_id} : o.agent_ids;
@@ -54,7 +54,7 @@ void Validate(const AgentOptions& o) {
 
 core::AgentConfig HostedAgent::ConfigFor(const core::Mission* /*m*/) const {
   core::AgentConfig cfg;  // lockstep: exactly the in-process sim's defaults
-  if (opt_.mode == Mode::kRealtime) {
+  if (opt_.mode == dds::Mode::kRealtime) {
     // core's LeaderSupervisor owns the rule (docs/agents.md "Leader loss"); it gets the state
     // topic's deadline and lease (the QoS the readers request) and this runner's signals.
     cfg.supervision.deadline_s = timing_.deadline_s();
@@ -78,7 +78,7 @@ std::string AgentRunner::Impl::Label() const {
 }
 
 int AgentRunner::Impl::Run(const std::atomic<bool>& stop) {
-  const int rc = opt_.mode == Mode::kLockstep ? RunLockstep(stop) : RunRealtime(stop);
+  const int rc = opt_.mode == dds::Mode::kLockstep ? RunLockstep(stop) : RunRealtime(stop);
   if (ids_.size() > 1) {
     spdlog::info("{}: stopping after {} wakes, longest loop iteration {:.2f} ms", Label(), host_wakes_,
                  static_cast<double>(host_work_max_ns_) * 1e-6);
@@ -92,4 +92,4 @@ AgentRunner::AgentRunner(const AgentOptions& options) : impl_(std::make_unique<I
 AgentRunner::~AgentRunner() = default;
 int AgentRunner::Run(const std::atomic<bool>& stop) { return impl_->Run(stop); }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -29,14 +29,15 @@
 #include <utility>
 #include <vector>
 
+#include "swarm/agent/agent_runner.hpp"
+#include "swarm/agent/record.hpp"
+#include "swarm/agent/state_publisher.hpp"
 #include "swarm/core/agent_core.hpp"
-#include "swarm/dds/agent_runner.hpp"
 #include "swarm/dds/clock.hpp"
 #include "swarm/dds/convert.hpp"
-#include "swarm/dds/record.hpp"
-#include "swarm/dds/state_publisher.hpp"
+#include "swarm/dds/endpoint.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 namespace detail {
 
 using core::AgentSample;
@@ -49,7 +50,7 @@ class RateLimit {
  public:
   explicit RateLimit(double period_s) : period_ns_(static_cast<std::int64_t>(period_s * 1e9)) {}
   bool operator()() {
-    const std::int64_t now = MonoNs();
+    const std::int64_t now = dds::MonoNs();
     if (now - last_ns_ < period_ns_) {
       ++suppressed_;
       return false;
@@ -108,8 +109,8 @@ struct HostedAgent {
   void ApplyRevision(const idl::MissionSpec& spec);
   /// The host's parse of `spec`; a mission core rejects is counted, announced and logged as
   /// `what` ("mission 12", "revision 2 of mission 12"), and nothing is returned.
-  std::optional<MissionMessage> ParseOrReject(const idl::MissionSpec& spec, const std::string& what);
-  void ApplyCommand(const CommandMessage& c);
+  std::optional<dds::MissionMessage> ParseOrReject(const idl::MissionSpec& spec, const std::string& what);
+  void ApplyCommand(const dds::CommandMessage& c);
   void UpdateLeaderReader();
   void ReportLeaderLoss();
   [[nodiscard]] double MissionTime(std::int64_t mono_ns) const {
@@ -132,7 +133,7 @@ struct HostedAgent {
   Frame LockstepFrame(std::int64_t& waiting_since_ns);
   bool FrameDueLocked() const;  // host mutex held
   void Announce();
-  AgentHealth Health() const;
+  dds::AgentHealth Health() const;
   void Finish();  ///< logs the totals and writes the stats file
   void WriteStats();
   core::AgentConfig ConfigFor(const core::Mission* m) const;
@@ -140,7 +141,7 @@ struct HostedAgent {
   Host& host_;
   AgentOptions opt_;
   std::size_t slot_;  ///< index in the host (its publisher slot)
-  StateTiming timing_;
+  dds::StateTiming timing_;
   std::int64_t period_ns_;
 
   // ---- inbox: written by DDS listener threads, read by the control thread ----
@@ -156,7 +157,7 @@ struct HostedAgent {
     std::mutex& mu;               ///< the host's: one lock for every hosted agent's inbox
     std::condition_variable& cv;  ///< the host's
     std::optional<idl::MissionSpec> mission;
-    std::deque<CommandMessage> commands;
+    std::deque<dds::CommandMessage> commands;
     std::deque<LeaderMsg> leader;
     std::map<std::uint64_t, LeaderMsg> lockstep_samples;  // by seq (lockstep mode)
     std::optional<idl::ClockFrame> clock;
@@ -187,7 +188,7 @@ struct HostedAgent {
 
   // ---- control-thread state ----
   std::optional<core::AgentCore> core_;
-  std::optional<MissionMessage> mission_;
+  std::optional<dds::MissionMessage> mission_;
   std::uint64_t mission_id_ = 0;
   std::int64_t mono0_ns_ = 0;          ///< monotonic time of mission time 0 (idle: boot)
   std::int64_t phase_ns_ = 0;          ///< wake offset (followers wake half a period after the leader)
@@ -220,7 +221,7 @@ struct HostedAgent {
 
   /// Its own state topic's writer (the host's participant; destroyed by the host after its
   /// publisher thread stopped).
-  std::unique_ptr<Writer<idl::AgentState>> state_writer_;
+  std::unique_ptr<dds::Writer<idl::AgentState>> state_writer_;
 };
 
 /// The host: the process's participant, the endpoints its agents share, one control loop.
@@ -242,19 +243,19 @@ struct AgentRunner::Impl {
   void LogEvents();                       ///< the host's own events (control thread)
   /// The mission in `spec`, parsed and validated once for all hosted agents (control thread);
   /// throws core::MissionError as FromIdl does, every time it is asked for that spec.
-  const MissionMessage& ParsedMission(const idl::MissionSpec& spec);
+  const dds::MissionMessage& ParsedMission(const idl::MissionSpec& spec);
   [[nodiscard]] std::string Label() const;  ///< "agent 3" or "host of agents 0-49"
 
   AgentOptions opt_;
   std::vector<int> ids_;  ///< hosted agent ids, ascending
-  StateTiming timing_;
+  dds::StateTiming timing_;
   std::int64_t period_ns_;
   std::int64_t boot_mono_ns_;
   double boot_cpu_s_;
   std::int64_t host_work_max_ns_ = 0;  ///< longest loop iteration over all of its agents
   struct ParsedSpec {
     idl::MissionSpec spec;
-    std::optional<MissionMessage> mission;
+    std::optional<dds::MissionMessage> mission;
     std::optional<core::MissionError> error;
   };
   std::optional<ParsedSpec> parsed_;  ///< the last spec ParsedMission parsed
@@ -273,17 +274,17 @@ struct AgentRunner::Impl {
   std::vector<std::unique_ptr<HostedAgent>> agents_;
 
   // ---- DDS (destroyed in ~Impl: readers, then the agents' writers, then the participant) ----
-  std::unique_ptr<Participant> participant_;
-  std::unique_ptr<Writer<idl::AgentAnnounce>> announce_writer_;
-  std::unique_ptr<Writer<idl::ClockAck>> ack_writer_;
-  std::unique_ptr<Reader<idl::MissionSpec>> mission_reader_;
-  std::unique_ptr<Reader<idl::AgentAnnounce>> announce_reader_;
-  std::unique_ptr<Reader<idl::Command>> command_reader_;
-  std::unique_ptr<Reader<idl::ClockFrame>> clock_reader_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<idl::AgentAnnounce>> announce_writer_;
+  std::unique_ptr<dds::Writer<idl::ClockAck>> ack_writer_;
+  std::unique_ptr<dds::Reader<idl::MissionSpec>> mission_reader_;
+  std::unique_ptr<dds::Reader<idl::AgentAnnounce>> announce_reader_;
+  std::unique_ptr<dds::Reader<idl::Command>> command_reader_;
+  std::unique_ptr<dds::Reader<idl::ClockFrame>> clock_reader_;
   /// Leader state readers by agent id, one per leader for all of the host's followers. Kept
   /// until shutdown (a promotion adds one) so that no listener is deleted while it may run;
   /// listeners hand samples only to agents that follow that leader now.
-  std::map<int, std::unique_ptr<Reader<idl::AgentState>>> leader_readers_;  // io thread only
+  std::map<int, std::unique_ptr<dds::Reader<idl::AgentState>>> leader_readers_;  // io thread only
   /// Real-time mode: writes the states and announces off the control thread (lockstep writes
   /// them on it).
   std::unique_ptr<StatePublisher> publisher_;
@@ -297,4 +298,4 @@ struct AgentRunner::Impl {
   std::thread io_thread_;
 };
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

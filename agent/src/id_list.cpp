@@ -1,11 +1,11 @@
-// Agent id lists (swarm/dds/id_list.hpp).
-#include "swarm/dds/id_list.hpp"
+// Agent id lists (swarm/agent/id_list.hpp).
+#include "swarm/agent/id_list.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <stdexcept>
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 namespace {
 
@@ -63,4 +63,4 @@ std::string IdListText(const std::vector<int>& ids) {
   return out;
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -23,10 +23,10 @@
 #include <string>
 #include <thread>
 
+#include "swarm/agent/agent_runner.hpp"
+#include "swarm/agent/id_list.hpp"
 #include "swarm/core/mission.hpp"
-#include "swarm/dds/agent_runner.hpp"
 #include "swarm/dds/cli.hpp"
-#include "swarm/dds/id_list.hpp"
 
 namespace {
 
@@ -108,7 +108,7 @@ namespace swarm {
 
 int AgentMain(int argc, char** argv) {
   CLI::App app{"swarm_agent: one quadrotor (plant + NTST-SMC via core's AgentCore) over Fast DDS"};
-  dds::AgentOptions o;
+  agent::AgentOptions o;
   std::string mode = "realtime";
   std::string level = "info";
   std::vector<double> start{0.0, 0.0, 0.0};
@@ -172,7 +172,7 @@ int AgentMain(int argc, char** argv) {
   if (id_opt->count() == 0 && ids_opt->count() == 0) return usage_error("give --id N or --ids LIST");
   if (ids_opt->count() != 0) {
     try {
-      o.agent_ids = dds::ParseIdList(ids_text, static_cast<std::size_t>(core::kMaxAgents));
+      o.agent_ids = agent::ParseIdList(ids_text, static_cast<std::size_t>(core::kMaxAgents));
     } catch (const std::invalid_argument& e) {
       return usage_error(std::string("--ids: ") + e.what());
     }
@@ -203,7 +203,7 @@ int AgentMain(int argc, char** argv) {
     }
   }
   try {
-    dds::AgentRunner runner(o);
+    agent::AgentRunner runner(o);
     std::optional<RtWatchdog> watchdog;
     if (rt_priority > 0 && sched_getscheduler(0) == SCHED_FIFO) watchdog.emplace(o.agent_id, rt_priority);
     return runner.Run(g_stop);

@@ -1,10 +1,10 @@
-#include "swarm/dds/record.hpp"
+#include "swarm/agent/record.hpp"
 
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 SampleRecorder::SampleRecorder(const std::string& path) : out_(path, std::ios::binary | std::ios::trunc) {
   if (!out_) {
@@ -39,4 +39,4 @@ std::vector<RecordRow> ReadRecord(const std::string& path) {
   return rows;
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -1,5 +1,5 @@
-// The publisher thread of the real-time agents (swarm/dds/state_publisher.hpp).
-#include "swarm/dds/state_publisher.hpp"
+// The publisher thread of the real-time agents (swarm/agent/state_publisher.hpp).
+#include "swarm/agent/state_publisher.hpp"
 
 #include <pthread.h>
 
@@ -9,7 +9,7 @@
 
 #include "swarm/dds/clock.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 namespace {
 
@@ -128,17 +128,17 @@ void StatePublisher::Loop() {
     for (std::size_t k = 0; k < work.size(); ++k) {
       Taken& t = taken[k];
       for (std::size_t i = 0; i < t.states; ++i) {
-        const std::int64_t t0 = MonoNs();
+        const std::int64_t t0 = dds::MonoNs();
         t.state_ok[i] = state_sink_(t.slot, t.state[i]) ? 1 : 0;
-        t.state_ns[i] = MonoNs() - t0;
+        t.state_ns[i] = dds::MonoNs() - t0;
       }
     }
     for (std::size_t k = 0; k < work.size(); ++k) {
       Taken& t = taken[k];
       if (!t.has_announce) continue;
-      const std::int64_t t0 = MonoNs();
+      const std::int64_t t0 = dds::MonoNs();
       announce_sink_(t.slot, t.announce);
-      t.announce_ns = MonoNs() - t0;
+      t.announce_ns = dds::MonoNs() - t0;
     }
     lock.lock();
     for (std::size_t k = 0; k < work.size(); ++k) {
@@ -161,4 +161,4 @@ void StatePublisher::Loop() {
   }
 }
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -35,8 +35,8 @@
 #include "swarm/dds/cli.hpp"
 #include "swarm/dds/clock.hpp"
 #include "swarm/dds/convert.hpp"
+#include "swarm/dds/endpoint.hpp"
 #include "swarm/dds/health_json.hpp"
-#include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
 
 namespace swarm {

@@ -31,14 +31,14 @@
 #include <vector>
 
 #include "../common/child_process.hpp"
+#include "swarm/agent/record.hpp"
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/core/mission_frame.hpp"
 #include "swarm/core/trajectory.hpp"
 #include "swarm/dds/convert.hpp"
-#include "swarm/dds/participant.hpp"
-#include "swarm/dds/record.hpp"
+#include "swarm/dds/endpoint.hpp"
 
 namespace swarm::test {
 
@@ -179,9 +179,9 @@ inline std::string MissionVariant(const std::string& base_rel, const std::string
 }
 
 /// The leader's recorded state at time t, interpolated between the bracketing samples.
-inline std::optional<core::LeaderEstimate> LeaderAt(const std::vector<dds::RecordRow>& L, double t) {
+inline std::optional<core::LeaderEstimate> LeaderAt(const std::vector<agent::RecordRow>& L, double t) {
   if (L.empty() || t < L.front().s.t_s || t > L.back().s.t_s) return std::nullopt;
-  auto it = std::lower_bound(L.begin(), L.end(), t, [](const dds::RecordRow& r, double x) { return r.s.t_s < x; });
+  auto it = std::lower_bound(L.begin(), L.end(), t, [](const agent::RecordRow& r, double x) { return r.s.t_s < x; });
   if (it == L.begin()) ++it;
   if (it == L.end()) return std::nullopt;
   const auto& b = it->s;
@@ -197,10 +197,10 @@ struct ErrorSample {
 
 /// The rows of one DDS mission in an agent's record (before it, a late or restarted agent
 /// idled); none without a record.
-inline std::vector<dds::RecordRow> MissionRows(const std::string& csv, std::uint64_t mission_id) {
-  std::vector<dds::RecordRow> out;
+inline std::vector<agent::RecordRow> MissionRows(const std::string& csv, std::uint64_t mission_id) {
+  std::vector<agent::RecordRow> out;
   if (!std::filesystem::exists(csv)) return out;
-  for (const auto& r : dds::ReadRecord(csv)) {
+  for (const auto& r : agent::ReadRecord(csv)) {
     if (r.mission_id == mission_id) out.push_back(r);
   }
   return out;
@@ -208,8 +208,8 @@ inline std::vector<dds::RecordRow> MissionRows(const std::string& csv, std::uint
 
 /// A follower's true formation error against the leader's recorded state, at every follower
 /// sample inside the leader's record. offset/dz: the follower's slot relative to `L`.
-inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow>& F,
-                                                const std::vector<dds::RecordRow>& L, const core::Vec2& offset_m,
+inline std::vector<ErrorSample> FormationErrors(const std::vector<agent::RecordRow>& F,
+                                                const std::vector<agent::RecordRow>& L, const core::Vec2& offset_m,
                                                 double dz_m, double t_from = -1e9, double t_to = 1e9) {
   std::vector<ErrorSample> out;
   for (const auto& r : F) {
@@ -225,8 +225,8 @@ inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow
 /// The same in the mission's formation frame (MATH.md §7 "The formation frame"): for the
 /// `reference` frame the slot turns with the reference trajectory's yaw, not the leader's.
 /// Fixed slots only (a mission without events).
-inline std::vector<ErrorSample> FormationErrors(const std::vector<dds::RecordRow>& F,
-                                                const std::vector<dds::RecordRow>& L, const core::Mission& m,
+inline std::vector<ErrorSample> FormationErrors(const std::vector<agent::RecordRow>& F,
+                                                const std::vector<agent::RecordRow>& L, const core::Mission& m,
                                                 const core::SlotSpec& slot, double t_from = -1e9, double t_to = 1e9) {
   const core::Trajectory traj(m.trajectory);
   std::vector<ErrorSample> out;

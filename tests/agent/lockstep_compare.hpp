@@ -39,7 +39,7 @@ inline std::map<int, AgentComparison> CompareLockstepWithSim(const core::Mission
   std::map<int, AgentComparison> out;
   for (int id : m.AgentIds()) {
     AgentComparison& c = out[id];
-    const auto rows = dds::ReadRecord(swarm.Record(id));
+    const auto rows = agent::ReadRecord(swarm.Record(id));
     c.rows = rows.size();
     for (const auto& row : rows) {
       auto it = by_key.find({id, row.s.seq});

@@ -14,11 +14,11 @@
 #include <sstream>
 #include <vector>
 
+#include "swarm/agent/record.hpp"
 #include "swarm/dds/convert.hpp"
+#include "swarm/dds/endpoint.hpp"
 #include "swarm/dds/health_json.hpp"
-#include "swarm/dds/participant.hpp"
 #include "swarm/dds/qos.hpp"
-#include "swarm/dds/record.hpp"
 #include "swarm/idl/swarmPubSubTypes.h"
 
 namespace swarm::dds {
@@ -238,13 +238,13 @@ TEST(Record, CsvRoundTripIsExact) {
   std::mt19937_64 rng(7);
   std::vector<core::AgentSample> in;
   {
-    SampleRecorder rec(path);
+    agent::SampleRecorder rec(path);
     for (int i = 0; i < 50; ++i) {
       in.push_back(RandomSample(rng));
       rec.Add(in.back(), 0xfedcba9876543210ULL, 1'800'000'000'000'000'001LL + i);
     }
   }
-  const auto rows = ReadRecord(path);
+  const auto rows = agent::ReadRecord(path);
   ASSERT_EQ(rows.size(), in.size());
   for (std::size_t i = 0; i < in.size(); ++i) {
     EXPECT_TRUE(SameSample(rows[i].s, in[i])) << i;

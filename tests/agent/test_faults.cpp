@@ -92,8 +92,8 @@ TEST(AgentLeaderLoss, PromoteReformsOnTheNextFollower) {
   EXPECT_EQ(s2["role"], "follower");
   EXPECT_EQ(s2["leader_id"], 1);
   const double t_loss = ev[1].value("t_s", r.kill_t_s);
-  const auto L = dds::ReadRecord(r.swarm->Record(1));
-  const auto F = dds::ReadRecord(r.swarm->Record(2));
+  const auto L = agent::ReadRecord(r.swarm->Record(1));
+  const auto F = agent::ReadRecord(r.swarm->Record(2));
   const core::SlotSpec* a = r.mission.SlotOf(1);
   const core::SlotSpec* b = r.mission.SlotOf(2);
   const auto e = FormationErrors(F, L, b->offset_m - a->offset_m, b->dz_m - a->dz_m, t_loss + 10.0);
@@ -108,7 +108,7 @@ TEST(AgentLeaderLoss, HoverHoldsWhereTheFollowersWere) {
   for (int id : {1, 2}) {
     const auto st = ReadJson(r.swarm->Stats(id));
     EXPECT_EQ(st["status"], "hovering") << "agent " << id;
-    const auto rows = dds::ReadRecord(r.swarm->Record(id));
+    const auto rows = agent::ReadRecord(r.swarm->Record(id));
     ASSERT_FALSE(rows.empty());
     // From the first step that stopped following the silent leader.
     const double t_loss = ev[static_cast<std::size_t>(id - 1)].value("hold_t_s", r.kill_t_s);
@@ -133,7 +133,7 @@ TEST(AgentLeaderLoss, LandBringsTheFollowersDown) {
   for (int id : {1, 2}) {
     const auto st = ReadJson(r.swarm->Stats(id));
     EXPECT_EQ(st["status"], "landed") << "agent " << id;
-    const auto rows = dds::ReadRecord(r.swarm->Record(id));
+    const auto rows = agent::ReadRecord(r.swarm->Record(id));
     ASSERT_FALSE(rows.empty());
     EXPECT_LT(rows.back().s.p_W.z(), 0.10) << "agent " << id;
   }
@@ -226,7 +226,7 @@ TEST(AgentLateJoiner, FollowerStarted5sLateGetsTheMissionAndConverges) {
       << "the late joiner did not get the mission (transient-local)";
   ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2}, 25.0, 40, mid));
   swarm.StopAll(5.0);
-  const auto L = dds::ReadRecord(swarm.Record(0));
+  const auto L = agent::ReadRecord(swarm.Record(0));
   const auto F = MissionRows(swarm.Record(2), mid);
   ASSERT_FALSE(F.empty());
   EXPECT_GE(F.front().s.t_s, 4.9) << "the late joiner flew from mission time 0?";
@@ -293,7 +293,7 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
   }
   swarm.StopAll(5.0);
   const double tilt_max = core::CommandLimits{}.tilt_max_rad;
-  const auto L = dds::ReadRecord(swarm.Record(0));
+  const auto L = agent::ReadRecord(swarm.Record(0));
   for (const auto& slot : m.slots) {
     const auto st = ReadJson(swarm.Stats(slot.id));
     std::printf("agent %d rejected: non-finite %d, implausible %d, out-of-order %d; accepted %d\n", slot.id,
@@ -305,7 +305,7 @@ TEST(AgentRogue, NonFiniteAndJumpingLeaderStatesAreRejected) {
     for (const auto& ev : st["leader_loss_events"]) {  // the leader stops first at the end
       EXPECT_GT(ev["t_s"].get<double>(), 14.0) << "agent " << slot.id << " lost its leader under attack";
     }
-    const auto rows = dds::ReadRecord(swarm.Record(slot.id));
+    const auto rows = agent::ReadRecord(swarm.Record(slot.id));
     ASSERT_FALSE(rows.empty());
     for (const auto& r : rows) {
       ASSERT_TRUE(r.s.euler_cmd_rad.allFinite()) << "t=" << r.s.t_s;

@@ -30,10 +30,10 @@ void FlyMixed(int domain, const std::string& name, const std::vector<int>& hoste
   EXPECT_GE(swarm.StopAll(5.0), 0.0) << "a process had to be killed";
   for (const auto& [id, rc] : swarm.exit_codes()) EXPECT_EQ(rc, 0) << "process of agent " << id;
 
-  const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
+  const auto L = agent::ReadRecord(swarm.Record(m.leader_id));
   for (const auto& slot : m.slots) {
-    const auto e = FormationErrors(dds::ReadRecord(swarm.Record(slot.id)), L, slot.offset_m, slot.dz_m, m.steady_from_s,
-                                   m.duration_s);
+    const auto e = FormationErrors(agent::ReadRecord(swarm.Record(slot.id)), L, slot.offset_m, slot.dz_m,
+                                   m.steady_from_s, m.duration_s);
     ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
     const auto st = ReadJson(swarm.Stats(slot.id));
     std::printf("agent %d (%s): steady RMS %.2f mm, max %.2f mm, deadline misses %llu, host loop max %.2f ms\n",
@@ -96,13 +96,13 @@ TEST(AgentHosts, AKilledHostLosesAllItsAgentsAndPromotionSkipsThem) {
       << "the survivors did not promote agent 2";
   ASSERT_TRUE(watch.WaitMissionTime({2, 3, 4}, m.duration_s + 0.3, 30, mid)) << "the survivors did not finish";
   swarm.StopAll(5.0);
-  const auto R2 = dds::ReadRecord(swarm.Record(2));
+  const auto R2 = agent::ReadRecord(swarm.Record(2));
   const core::SlotSpec* s2 = m.SlotOf(2);
   for (int id : {3, 4}) {
     const auto st = ReadJson(swarm.Stats(id));
     EXPECT_EQ(st["leader_id"], 2) << "agent " << id;
     const core::SlotSpec* s = m.SlotOf(id);
-    const auto end = FormationErrors(dds::ReadRecord(swarm.Record(id)), R2, s->offset_m - s2->offset_m,
+    const auto end = FormationErrors(agent::ReadRecord(swarm.Record(id)), R2, s->offset_m - s2->offset_m,
                                      s->dz_m - s2->dz_m, m.duration_s - 4.0, m.duration_s);
     ASSERT_GT(end.size(), 200U) << "agent " << id;
     std::printf("agent %d behind the promoted agent 2: end error max %.1f mm\n", id, MaxOf(end) * 1e3);
@@ -143,7 +143,7 @@ TEST(AgentHosts, AHostStartedLateJoinsTheMissionWithAllItsAgents) {
       << "the late host's agents did not get the mission (transient-local)";
   ASSERT_TRUE(watch.WaitMissionTime({0, 1, 2, 3, 4}, m.duration_s + 0.3, 60, mid)) << "mission did not run to its end";
   swarm.StopAll(5.0);
-  const auto L = dds::ReadRecord(swarm.Record(0));
+  const auto L = agent::ReadRecord(swarm.Record(0));
   for (int id : {2, 3, 4}) {
     const auto F = MissionRows(swarm.Record(id), mid);
     ASSERT_FALSE(F.empty()) << "agent " << id;

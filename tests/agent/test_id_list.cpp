@@ -3,10 +3,10 @@
 
 #include <stdexcept>
 
-#include "swarm/dds/agent_runner.hpp"
-#include "swarm/dds/id_list.hpp"
+#include "swarm/agent/agent_runner.hpp"
+#include "swarm/agent/id_list.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 namespace {
 
 std::string ErrorOf(const std::string& text, std::size_t max_ids = 1024) {
@@ -86,4 +86,4 @@ TEST(AgentHostOptions, PathsTakeTheAgentIdAndAHostNeedsThem) {
 }
 
 }  // namespace
-}  // namespace swarm::dds
+}  // namespace swarm::agent

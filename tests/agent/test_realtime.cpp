@@ -48,9 +48,9 @@ TEST(AgentRealtime, PaperMission1ThreeProcessesHoldTheFormation) {
   for (const auto& f : LeftoverShm(shm)) ADD_FAILURE() << "left behind: " << f;
 
   // Formation: steady-state RMS against the leader's recorded truth (MATH.md §9 window).
-  const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
+  const auto L = agent::ReadRecord(swarm.Record(m.leader_id));
   for (const auto& slot : m.slots) {
-    const auto F = dds::ReadRecord(swarm.Record(slot.id));
+    const auto F = agent::ReadRecord(swarm.Record(slot.id));
     const auto e = FormationErrors(F, L, slot.offset_m, slot.dz_m, m.steady_from_s, m.duration_s);
     ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
     const double rms = Rms(e), ideal = IdealRms(m, slot.id);
@@ -183,7 +183,7 @@ TEST(AgentDiscovery, DiscoveryServerClients) {
 TEST(AgentDiscovery, UdpOnlyProfileUsesNoSharedMemory) {
   const int domain = 53;
   Swarm swarm(domain, TestDir("udp_only"));
-  const std::string profile = std::string(SWARM_BINARY_DIR) + "/agent/profiles/udp_only.xml";
+  const std::string profile = std::string(SWARM_BINARY_DIR) + "/dds/profiles/udp_only.xml";
   const std::vector<std::string> prof = {"--profile", profile};
   swarm.StartAgent(0, prof);
   swarm.StartAgent(1, prof);

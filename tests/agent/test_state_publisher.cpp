@@ -11,9 +11,9 @@
 #include <utility>
 #include <vector>
 
-#include "swarm/dds/state_publisher.hpp"
+#include "swarm/agent/state_publisher.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 namespace {
 
 using namespace std::chrono_literals;
@@ -226,4 +226,4 @@ TEST(StatePublisher, OneThreadServesEverySlotAndDeferredOffersWaitForWake) {
 }
 
 }  // namespace
-}  // namespace swarm::dds
+}  // namespace swarm::agent

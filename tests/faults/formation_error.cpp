@@ -12,7 +12,7 @@
 
 int main(int argc, char** argv) {
   namespace core = swarm::core;
-  namespace dds = swarm::dds;
+  namespace agent = swarm::agent;
   namespace test = swarm::test;
   if (argc != 5 && argc != 7) {
     std::fprintf(stderr,
@@ -21,14 +21,14 @@ int main(int argc, char** argv) {
   }
   try {
     const core::Mission m = core::ParseMissionText(test::ReadText(argv[1]));
-    const auto L_all = dds::ReadRecord(argv[2]);
-    const auto F_all = dds::ReadRecord(argv[3]);
+    const auto L_all = agent::ReadRecord(argv[2]);
+    const auto F_all = agent::ReadRecord(argv[3]);
     const int id = std::atoi(argv[4]);
     const double from = argc == 7 ? std::atof(argv[5]) : -1e9;
     const double to = argc == 7 ? std::atof(argv[6]) : 1e9;
     if (L_all.empty()) throw std::runtime_error("empty leader record");
     const std::uint64_t mid = L_all.back().mission_id;
-    std::vector<dds::RecordRow> L, F;
+    std::vector<agent::RecordRow> L, F;
     for (const auto& r : L_all) {
       if (r.mission_id == mid) L.push_back(r);
     }

@@ -76,7 +76,7 @@ std::string CaseName(const testing::TestParamInfo<Case>& i) {
   return std::string(Name(i.param.victim)) + "Killed" + Name(i.param.phase);
 }
 
-std::vector<dds::RecordRow> Concat(std::vector<dds::RecordRow> a, const std::vector<dds::RecordRow>& b) {
+std::vector<agent::RecordRow> Concat(std::vector<agent::RecordRow> a, const std::vector<agent::RecordRow>& b) {
   a.insert(a.end(), b.begin(), b.end());
   std::sort(a.begin(), a.end(), [](const auto& x, const auto& y) { return x.s.t_s < y.s.t_s; });
   return a;
@@ -336,14 +336,14 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   }
 
   // Formation at the end, against the actual leader's record.
-  std::map<int, std::vector<dds::RecordRow>> rows;
+  std::map<int, std::vector<agent::RecordRow>> rows;
   for (int id : ids) {
     rows[id] = at::MissionRows(record(id, 0), dds_mid);
     if (was_killed(id)) rows[id] = Concat(rows[id], at::MissionRows(record(id, 1), dds_mid));
   }
   struct Check {
     int id;
-    const std::vector<dds::RecordRow>* leader;
+    const std::vector<agent::RecordRow>* leader;
     core::Vec2 offset;
     double dz;
   };

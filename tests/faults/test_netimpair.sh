@@ -51,7 +51,7 @@ read -r -a agent_args <<<"${SWARM_FAULTS_AGENT_ARGS:-}"
 
 P="sfi$$"
 TOKEN="netimpair-test-token"
-PROFILE="$root/agent/profiles/udp_only.xml"
+PROFILE="$root/dds/profiles/udp_only.xml"
 DOMAIN=40
 work="$(mktemp -d /tmp/swarm-netimpair.XXXXXX)"
 out_dir="$build/test-faults-runs"

@@ -24,8 +24,8 @@ source "$root/tests/common/mission_api.sh"
 
 P="smh$$"
 TOKEN="multihost-test-token"
-PROFILE="$root/agent/profiles/udp_only.xml"
-DS_PROFILE="swarm_ds@$root/agent/profiles/discovery_server.xml"
+PROFILE="$root/dds/profiles/udp_only.xml"
+DS_PROFILE="swarm_ds@$root/dds/profiles/discovery_server.xml"
 work="$(mktemp -d)"
 # spawn HOST LOG cmd...: run cmd in host HOST's namespace in the background (netns.sh).
 spawn() {
@@ -100,7 +100,7 @@ id=$(submit)
 sleep 10  # mission start delay + a few seconds of flight
 kill -KILL "$ds_pid"
 echo "multihost: ds: discovery server killed (pid $ds_pid) while mission $id flies"
-# Restarted once its clients have dropped it (its lease is 2 s, agent/profiles/discovery_server.xml):
+# Restarted once its clients have dropped it (its lease is 2 s, dds/profiles/discovery_server.xml):
 # a server back sooner, with the same GUID prefix, meets the clients' state of the dead one,
 # which discards what the new process sends, and the newcomer below would never be relayed.
 sleep 5

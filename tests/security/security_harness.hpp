@@ -143,9 +143,9 @@ inline int WriteWithoutAccessControl(int domain, const std::string& identity, co
 /// formation RMS within 2x the in-process ideal and <= 20 mm, no leader loss in flight (the
 /// bounds of AgentRealtime.PaperMission1ThreeProcessesHoldTheFormation).
 inline void ExpectMission1Formation(Swarm& swarm, const core::Mission& m, const char* what) {
-  const auto L = dds::ReadRecord(swarm.Record(m.leader_id));
+  const auto L = agent::ReadRecord(swarm.Record(m.leader_id));
   for (const auto& slot : m.slots) {
-    const auto F = dds::ReadRecord(swarm.Record(slot.id));
+    const auto F = agent::ReadRecord(swarm.Record(slot.id));
     const auto e = FormationErrors(F, L, slot.offset_m, slot.dz_m, m.steady_from_s, m.duration_s);
     ASSERT_GT(e.size(), 1000U) << "agent " << slot.id;
     const double rms = Rms(e), ideal = IdealRms(m, slot.id);

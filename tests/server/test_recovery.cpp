@@ -12,7 +12,7 @@
 #include "flightlog_summary.hpp"
 #include "server_harness.hpp"
 #include "swarm/dds/convert.hpp"
-#include "swarm/dds/participant.hpp"
+#include "swarm/dds/endpoint.hpp"
 #include "swarm/dds/qos.hpp"
 
 namespace swarm::servertest {

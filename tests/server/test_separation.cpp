@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "swarm/dds/convert.hpp"
-#include "swarm/dds/participant.hpp"
+#include "swarm/dds/endpoint.hpp"
 #include "swarm/dds/qos.hpp"
 // The harness last (httplib.h; server_harness.hpp).
 #include "server_harness.hpp"

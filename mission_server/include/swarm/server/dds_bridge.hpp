@@ -9,7 +9,7 @@
 #include <mutex>
 #include <set>
 
-#include "swarm/dds/participant.hpp"
+#include "swarm/dds/endpoint.hpp"
 #include "swarm/server/service.hpp"
 
 namespace swarm::server {

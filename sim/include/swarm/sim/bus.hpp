@@ -17,7 +17,7 @@ struct DeliveryModel {
   double loss_probability = 0.0;
   std::uint64_t seed = 1;
   /// How long after its last delivered sample a killed agent's peers see it gone (its DDS
-  /// participant's lease, agent/src/participant.cpp): promotion skips it from then on.
+  /// participant's lease, dds/src/participant.cpp): promotion skips it from then on.
   double participant_lease_s = 3.0;
   /// How often every live agent announces itself (swarm_agent --announce-period-s).
   double announce_period_s = 1.0;

@@ -15,13 +15,13 @@
 #include "swarm/dds/health.hpp"
 #include "swarm/dds/participant.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 struct AgentOptions {
   int agent_id = 0;  ///< the agent of a one-agent process (agent_ids empty)
   /// The agents this process hosts, ascending and unique; empty: agent_id alone.
   std::vector<int> agent_ids;
-  Mode mode = Mode::kRealtime;
+  dds::Mode mode = dds::Mode::kRealtime;
   double rate_hz = 100.0;  ///< state publish rate = loop wake rate (real time)
   /// Leader deadline, in publish periods: a follower whose leader estimate is older holds where
   /// it is (docs/agents.md "Leader loss").
@@ -49,7 +49,7 @@ struct AgentOptions {
   /// CPU). With several agents the path must hold "{id}", replaced by each agent's id.
   std::string record_path;
   std::string stats_path;
-  ParticipantOptions dds{};
+  dds::ParticipantOptions dds{};
 };
 
 /// Exit codes of Run().
@@ -83,4 +83,4 @@ std::vector<int> HostedIds(const AgentOptions& o);
 /// `path` with every "{id}" replaced by `agent_id`.
 std::string PathForAgent(const std::string& path, int agent_id);
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -13,7 +13,7 @@
 
 #include "swarm/idl/swarm.h"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 /// Per agent, a bounded queue of state samples (`state_depth` of them) and one announce slot:
 /// Offer* copies the sample in under a mutex (no allocation: the queue's storage is made up
@@ -82,4 +82,4 @@ class StatePublisher {
   std::thread thread_;  // last: starts after everything above is constructed
 };
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

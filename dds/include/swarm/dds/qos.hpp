@@ -20,7 +20,7 @@ inline constexpr std::string_view kCommandTopic = "swarm/command";
 inline constexpr std::string_view kClockTopic = "swarm/clock";
 inline constexpr std::string_view kClockAckTopic = "swarm/clock_ack";
 
-// XML profile names (agent/profiles/*.xml).
+// XML profile names (dds/profiles/*.xml).
 inline constexpr std::string_view kProfileParticipant = "swarm_participant";
 inline constexpr std::string_view kProfileStateWriter = "state_writer";
 inline constexpr std::string_view kProfileStateReader = "state_reader";

@@ -40,7 +40,7 @@ struct SecurityFlags {
 inline void AddParticipantFlags(CLI::App& app, ParticipantOptions& dds, SecurityFlags& sec,
                                 const std::string& identity_help = "") {
   app.add_option("--domain", dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-  app.add_option("--profile", dds.profile_file, "Fast DDS XML profiles file (agent/profiles/*.xml)")
+  app.add_option("--profile", dds.profile_file, "Fast DDS XML profiles file (dds/profiles/*.xml)")
       ->check(CLI::ExistingFile);
   app.add_option("--discovery-server", dds.discovery_server,
                  "HOST:PORT of a Fast DDS Discovery Server (fastdds discovery -i ID -l HOST -p PORT)");

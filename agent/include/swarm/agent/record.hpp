@@ -13,7 +13,7 @@
 #include "swarm/core/agent_sample.hpp"
 #include "swarm/flightlog/csv.hpp"
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 struct RecordRow {
   core::AgentSample s{};
@@ -40,4 +40,4 @@ class SampleRecorder {
 /// truncated last line (the agent killed mid-write) is dropped.
 std::vector<RecordRow> ReadRecord(const std::string& path);
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace swarm::dds {
+namespace swarm::agent {
 
 /// Parses a comma-separated list of ids and inclusive ranges ("0,5,10-19") into ascending,
 /// unique ids in [0, 65535]. Throws std::invalid_argument naming the bad part: an empty item,
@@ -15,4 +15,4 @@ std::vector<int> ParseIdList(const std::string& text, std::size_t max_ids);
 /// The shortest text ParseIdList reads back as `ids` (ascending, unique): "0-49", "0,5,10-19".
 std::string IdListText(const std::vector<int>& ids);
 
-}  // namespace swarm::dds
+}  // namespace swarm::agent
