@@ -42,10 +42,12 @@ endif()
 # Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise). The bound
 # is the follower's max formation error over t = 10..19.5 s (measured values and why the
 # delay scenario needs a longer deadline: docs/reliability.md "Faults"). loss30 also bounds
-# every agent's worst loop iteration at 2 publish periods (FAULTS_LOOP_PERIODS).
+# every agent's worst loop iteration at 2 publish periods (FAULTS_LOOP_PERIODS), and gives the
+# mission a 12 s start delay (FAULTS_START_DELAY_S): endpoint discovery under 30 % loss can
+# take longer than the default 5 s (docs/reliability.md "Faults").
 if(TARGET swarm_server AND TARGET swarm_agent AND TARGET swarm_formation_error)
   set(netimpair_env_loss10 "FAULTS_BOUND_MM=60")
-  set(netimpair_env_loss30 "FAULTS_BOUND_MM=100;FAULTS_LOOP_PERIODS=2")
+  set(netimpair_env_loss30 "FAULTS_BOUND_MM=100;FAULTS_LOOP_PERIODS=2;FAULTS_START_DELAY_S=12")
   set(netimpair_env_delay20 "FAULTS_BOUND_MM=60;SWARM_FAULTS_AGENT_ARGS=--deadline-periods 6")
   set(netimpair_env_partition "FAULTS_BOUND_MM=60")
   foreach(scenario loss10 loss30 delay20 partition)

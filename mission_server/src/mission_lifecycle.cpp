@@ -347,13 +347,21 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
         break;
       case Tracker::Phase::kRunning: {
         const auto& prog = t.metrics->progress();
+        // The last sample an agent publishes within the mission is at duration - period. An
+        // agent whose newest is one period before that may have lost its last one (best
+        // effort): it is not behind. Once the duration has passed, the last samples are
+        // waited for up to kLastSampleWait_s (a late delivery, a receive thread held up on a
+        // busy CPU); an agent that only lost its last sample costs that much.
         std::vector<int> behind;
+        bool all_last = true;
         for (const int id : t.rec.agent_ids) {
           auto it = prog.find(id);
-          // The last sample an agent publishes within the mission is at duration - period.
-          if (it == prog.end() || it->second < t.mission.duration_s - 2.0 * opt_.log_period_s) behind.push_back(id);
+          const double newest = it == prog.end() ? -1e300 : it->second;
+          if (newest < t.mission.duration_s - 2.0 * opt_.log_period_s) behind.push_back(id);
+          if (newest < t.mission.duration_s - 1.5 * opt_.log_period_s) all_last = false;
         }
-        if (t_now >= t.mission.duration_s && behind.empty()) {
+        if (t_now >= t.mission.duration_s && behind.empty() &&
+            (all_last || t_now >= t.mission.duration_s + kLastSampleWait_s)) {
           // Every batch of the mission's duration goes out before the stream closes.
           EmitMissionBatches(std::max(real_ns, t.rec.start_ns + Ns(t.mission.duration_s + kBatchSlack_s)));
           Finish(MissionStatus::kCompleted, "", real_ns);

@@ -31,7 +31,8 @@ namespace service_detail {
 using nlohmann::json;
 
 constexpr std::int64_t kNsPerS = 1'000'000'000;
-constexpr double kBatchSlack_s = 0.01;  // a batch waits this long past its window for late samples
+constexpr double kBatchSlack_s = 0.01;      // a batch waits this long past its window for late samples
+constexpr double kLastSampleWait_s = 0.25;  // past the duration: how long an agent's last sample is waited for
 
 inline std::int64_t Ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
 inline double Seconds(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }

@@ -23,6 +23,8 @@
 # FAULTS_BOUND_MM: the formation bound checked (default 60 mm).
 # FAULTS_LOOP_PERIODS: the bound on every agent's worst loop iteration, in publish periods
 # (default none: reported, not checked).
+# FAULTS_START_DELAY_S: the server's --start-delay-s (default 5): time for the mission and the
+# followers' state readers to be matched before the start.
 # FAULTS_KEEP=1 keeps the work dir.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -92,7 +94,7 @@ control() {  # control "isolate 0" ...: new switch settings (loss/delay stay)
 }
 
 netns_spawn "$P-h1" "$work/server.log" "$build/mission_server/swarm_server" --bind "$srv_ip" --port 8080 --token "$TOKEN" \
-  --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data" --agent-timeout-s 1.5 --start-delay-s 5
+  --domain "$DOMAIN" --profile "$PROFILE" --data-dir "$work/data" --agent-timeout-s 1.5 --start-delay-s "${FAULTS_START_DELAY_S:-5}"
 srv_pid=${NETNS_PIDS[-1]}
 for i in 0 1 2; do
   netns_spawn "$P-h$((i + 2))" "$work/agent$i.log" "$build/agent/swarm_agent" --id "$i" --domain "$DOMAIN" \
