@@ -42,6 +42,7 @@ enable_testing()
 
 add_subdirectory(core)
 add_subdirectory(idl)
+add_subdirectory(util)
 add_subdirectory(sim)
 if(SWARM_BUILD_DDS)
   add_subdirectory(dds)

@@ -25,11 +25,10 @@ add_library(swarm_agent_lib STATIC
 add_library(swarm::agent ALIAS swarm_agent_lib)
 target_include_directories(swarm_agent_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarm_agent_lib PUBLIC swarm::dds swarm::agent_record swarm::core swarm::idl Threads::Threads
-                                      PRIVATE nlohmann_json::nlohmann_json spdlog::spdlog swarm::warnings)
-target_compile_definitions(swarm_agent_lib PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
+                                      PRIVATE swarm::util nlohmann_json::nlohmann_json spdlog::spdlog swarm::warnings)
 
 add_executable(swarm_agent src/main.cpp)
-target_link_libraries(swarm_agent PRIVATE swarm::agent CLI11::CLI11 swarm::warnings)
+target_link_libraries(swarm_agent PRIVATE swarm::agent swarm::util CLI11::CLI11 swarm::warnings)
 
 add_executable(swarm_ctl tools/ctl.cpp)
 target_link_libraries(swarm_ctl PRIVATE swarm::dds CLI11::CLI11 nlohmann_json::nlohmann_json swarm::warnings)

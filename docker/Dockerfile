@@ -31,6 +31,7 @@ COPY CMakeLists.txt ./
 COPY cmake cmake
 COPY core core
 COPY idl idl
+COPY util util
 COPY sim sim
 COPY dds dds
 COPY agent agent

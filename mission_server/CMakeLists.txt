@@ -50,9 +50,8 @@ add_library(swarm_server_lib STATIC
 add_library(swarm::server ALIAS swarm_server_lib)
 target_include_directories(swarm_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarm_server_lib
-  PUBLIC swarm::core swarm::flightlog swarm::dds nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC swarm::core swarm::flightlog swarm::dds swarm::util nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE SQLite::SQLite3 spdlog::spdlog swarm::warnings)
-target_compile_definitions(swarm_server_lib PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
 add_library(swarm_server_http STATIC
   src/http_api.cpp
@@ -69,12 +68,10 @@ add_library(swarm::server_http ALIAS swarm_server_http)
 target_link_libraries(swarm_server_http
   PUBLIC swarm::server PkgConfig::HTTPLIB OpenSSL::SSL OpenSSL::Crypto
   PRIVATE spdlog::spdlog swarm::warnings)
-target_compile_definitions(swarm_server_http PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
 add_executable(swarm_server src/main.cpp)
 target_link_libraries(swarm_server PRIVATE swarm::server_http CLI11::CLI11 spdlog::spdlog swarm::warnings)
-target_compile_definitions(swarm_server PRIVATE SWARM_VERSION="${PROJECT_VERSION}"
-                                                SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(swarm_server PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 install(TARGETS swarm_server RUNTIME DESTINATION bin)
 

@@ -17,7 +17,7 @@ command -v clang-format >/dev/null 2>&1 || {
 
 # The tracked C++ sources; outside a git checkout (an image's copy of the tree), the same
 # folders by name. Generated code lives in the build directory and is never listed.
-dirs=(core dds agent sim mission_server idl tests bench fuzz)
+dirs=(core util dds agent sim mission_server idl tests bench fuzz)
 if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
   mapfile -t files < <(git ls-files -- "${dirs[@]/%//*.cpp}" "${dirs[@]/%//*.hpp}" "${dirs[@]/%//*.h}")
 else

@@ -2,7 +2,6 @@
 add_library(swarm_sim_lib STATIC
   src/bus.cpp
   src/simulation.cpp
-  src/atomic_write.cpp
   src/svg.cpp
   src/plot_figure.cpp
   src/plots.cpp
@@ -13,8 +12,7 @@ add_library(swarm_sim_lib STATIC
 )
 add_library(swarm::simlib ALIAS swarm_sim_lib)
 target_include_directories(swarm_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(swarm_sim_lib PUBLIC swarm::core swarm::flightlog PRIVATE swarm::warnings)
+target_link_libraries(swarm_sim_lib PUBLIC swarm::core swarm::flightlog PRIVATE swarm::util swarm::warnings)
 
 add_executable(swarm_sim src/main.cpp src/progress.cpp)
-target_link_libraries(swarm_sim PRIVATE swarm::simlib CLI11::CLI11 swarm::warnings)
-target_compile_definitions(swarm_sim PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(swarm_sim PRIVATE swarm::simlib swarm::util CLI11::CLI11 swarm::warnings)

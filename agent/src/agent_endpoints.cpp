@@ -4,6 +4,7 @@
 #include <string_view>
 
 #include "agent_runner_impl.hpp"
+#include "swarm/util/process.hpp"
 
 namespace swarm::agent {
 
@@ -52,7 +53,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
       ids_(HostedIds(o)),
       period_ns_(static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz))),
       boot_mono_ns_(dds::MonoNs()),
-      boot_cpu_s_(detail::CpuSeconds()) {
+      boot_cpu_s_(util::ProcessCpuSeconds()) {
   Validate(o);
   timing_.publish_period_s = static_cast<double>(period_ns_) * 1e-9;
   timing_.deadline_periods = o.deadline_periods;

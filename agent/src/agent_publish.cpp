@@ -8,25 +8,12 @@
 
 #include "agent_runner_impl.hpp"
 #include "swarm/dds/health_json.hpp"
-
-#ifndef SWARM_VERSION
-#define SWARM_VERSION "0.0.0"
-#endif
+#include "swarm/util/process.hpp"
+#include "swarm/util/version.hpp"
 
 namespace swarm::agent {
 
 using core::AgentRole;
-
-namespace detail {
-
-double CpuSeconds() {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  auto s = [](const timeval& tv) { return static_cast<double>(tv.tv_sec) + static_cast<double>(tv.tv_usec) * 1e-6; };
-  return s(ru.ru_utime) + s(ru.ru_stime);
-}
-
-}  // namespace detail
 
 namespace {
 
@@ -59,7 +46,7 @@ dds::AgentHealth HostedAgent::Health() const {
   h.agent_id = opt_.agent_id;
   h.host = HostName();
   h.pid = static_cast<int>(getpid());
-  h.version = SWARM_VERSION;
+  h.version = kVersion;
   if (mission_) {
     const auto& c = mission_->mission.controller;
     h.controller = std::string(core::ToString(c.type)) + "/" + std::string(core::ToString(c.switching)) + "/" +
@@ -129,7 +116,7 @@ void HostedAgent::WriteStats() {
   };
   const double wall = static_cast<double>(dds::MonoNs() - host_.boot_mono_ns_) * 1e-9;
   const StatePublisher::Stats p = host_.publisher_ ? host_.publisher_->stats(slot_) : StatePublisher::Stats{};
-  const double host_cpu_s = detail::CpuSeconds() - host_.boot_cpu_s_;
+  const double host_cpu_s = util::ProcessCpuSeconds() - host_.boot_cpu_s_;
   const auto hosted = static_cast<double>(host_.agents_.size());
   nlohmann::json j = {
       {"agent_id", h.agent_id},

@@ -42,10 +42,7 @@ namespace detail {
 
 using core::AgentSample;
 
-/// CPU time of this process (user + system), seconds.
-double CpuSeconds();
-
-/// Log at most once per period per limiter (STYLE.md: logging rate-limited in the loop).
+/// Log at most once per period per limiter (docs/STYLE.md 16).
 class RateLimit {
  public:
   explicit RateLimit(double period_s) : period_ns_(static_cast<std::int64_t>(period_s * 1e9)) {}

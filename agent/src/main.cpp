@@ -27,6 +27,7 @@
 #include "swarm/agent/id_list.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/dds/cli.hpp"
+#include "swarm/util/process.hpp"
 
 namespace {
 
@@ -61,22 +62,16 @@ class RtWatchdog {
   RtWatchdog& operator=(const RtWatchdog&) = delete;
 
  private:
-  static double CpuSeconds() {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-  }
-
   void Run(int rt_priority) {
     sched_param sp{};
     sp.sched_priority = std::min(rt_priority + 1, 99);
     pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);  // runs even when the others spin
     constexpr auto kPeriod = std::chrono::milliseconds(100);
-    double last = CpuSeconds();
+    double last = swarm::util::ProcessCpuSeconds();
     int hot = 0;
     std::unique_lock<std::mutex> lock(mu_);
     while (!cv_.wait_for(lock, kPeriod, [this] { return stop_; })) {
-      const double now = CpuSeconds();
+      const double now = swarm::util::ProcessCpuSeconds();
       hot = (now - last > 0.07) ? hot + 1 : 0;
       last = now;
       if (hot < 3) continue;

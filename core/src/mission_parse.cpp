@@ -1,6 +1,6 @@
 // Mission format version 1: parsing, validation, presets, effective JSON. docs/missions.md
 // documents every key; docs/mission.schema.json is the schema (kept in sync by a test through
-// MissionKeys). Bad input throws MissionError naming the JSON path (STYLE.md 6, 8).
+// MissionKeys). Bad input throws MissionError naming the JSON path (docs/STYLE.md 6, 8).
 // This file: ParseMission, the top level (version, name, description, times, leader,
 // controller, wind, uncertainty); the larger sections are in mission_sections.cpp.
 #include <algorithm>

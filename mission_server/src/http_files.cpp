@@ -24,7 +24,7 @@ namespace {
 /// The registry's mission record and status history as MCAP metadata, and its start time.
 flightlog::McapExportOptions McapOptionsOf(const MissionRecord& rec, const std::vector<StatusChange>& history) {
   flightlog::McapExportOptions o;
-  o.library = std::string("swarm_server ") + SWARM_VERSION;
+  o.library = std::string("swarm_server ") + kVersion;
   if (rec.start_ns > 0) o.start_unix_ns = rec.start_ns;
   o.metadata.push_back({"swarm.mission",
                         {{"id", rec.id},
@@ -121,7 +121,7 @@ void HttpApi::Impl::ServeStatic(Ctx& c) {
   }
   if (path == "/" || path == "/index.html") {
     c.res.status = 200;
-    c.res.set_content(FallbackIndexHtml(SWARM_VERSION), "text/html; charset=utf-8");
+    c.res.set_content(FallbackIndexHtml(kVersion), "text/html; charset=utf-8");
     return;
   }
   throw ApiError(404, "not_found", "no such path: " + path, "url");

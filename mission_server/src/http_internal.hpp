@@ -24,13 +24,10 @@
 #include "swarm/server/api_error.hpp"
 #include "swarm/server/http_api.hpp"
 #include "swarm/server/service.hpp"
+#include "swarm/util/version.hpp"
 // httplib.h after everything else: the <resolv.h> it includes defines a macro `_res`, a
 // parameter name in Eigen's headers (which the swarm headers include).
 #include <httplib.h>
-
-#ifndef SWARM_VERSION
-#define SWARM_VERSION "0.0.0"
-#endif
 
 namespace swarm::server {
 

@@ -55,7 +55,7 @@ void HttpApi::Impl::AddRoutes() {
     SendJson(
         c.res, 200,
         {{"name", "swarm_server"},
-         {"version", SWARM_VERSION},
+         {"version", kVersion},
          {"endpoints", endpoints},
          {"openapi", "/api/v1/openapi.json"},
          {"auth", opt.token.empty() ? "none" : (opt.auth_reads ? "bearer (all endpoints)" : "bearer (mutating)")}});

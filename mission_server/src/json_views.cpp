@@ -165,7 +165,7 @@ json MissionService::Health() {
     (AliveLocked(*a, mono) ? alive : lost)++;
   }
   std::string status = "ok";
-  json j = {{"version", SWARM_VERSION},
+  json j = {{"version", kVersion},
             {"uptime_s", Seconds(mono - boot_mono_ns_)},
             {"dds",
              {{"domain_id", opt_.domain_id},

@@ -18,10 +18,9 @@
 #include "swarm/server/dds_bridge.hpp"
 #include "swarm/server/http_api.hpp"
 #include "swarm/server/service.hpp"
+#include "swarm/util/atomic_file.hpp"
+#include "swarm/util/version.hpp"
 
-#ifndef SWARM_VERSION
-#define SWARM_VERSION "0.0.0"
-#endif
 #ifndef SWARM_SOURCE_DIR
 #define SWARM_SOURCE_DIR ""
 #endif
@@ -47,20 +46,10 @@ std::string DefaultWebDir() {
   return "";
 }
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  fs::rename(tmp, path);
-}
-
 }  // namespace
 
 int ServerMain(int argc, char** argv) {
-  CLI::App app{"swarm_server " SWARM_VERSION
+  CLI::App app{std::string("swarm_server ") + kVersion +
                ": the mission server. Takes JSON missions over HTTP (/api/v1), hands them to the agents over DDS, "
                "records every mission's telemetry (SQLite registry + protobuf flight logs) and streams it "
                "(Server-Sent Events). Reference: docs/server.md, docs/api.md."};
@@ -140,7 +129,7 @@ int ServerMain(int argc, char** argv) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   app.add_flag("--no-dds", no_dds, "run without DDS (registry, replay and API only; no mission can be flown)");
-  app.set_version_flag("--version", SWARM_VERSION);
+  app.set_version_flag("--version", kVersion);
   if (auto rc = dds::ParseCommandLine(app, argc, argv)) return *rc;
   if (!token_file.empty()) {
     std::ifstream in(token_file);
@@ -193,13 +182,13 @@ int ServerMain(int argc, char** argv) {
     api = std::make_unique<server::HttpApi>(*service, http);
     const int port = api->Bind();
     service->Start();
-    if (!port_file.empty()) WriteFileAtomically(port_file, std::to_string(port) + "\n");
+    if (!port_file.empty()) util::WriteFileAtomically(port_file, std::to_string(port) + "\n");
     const std::string host = http.bind == "0.0.0.0" ? "127.0.0.1" : http.bind;
     const char* scheme = http.tls_cert.empty() ? "http" : "https";
     std::printf(
         "swarm_server %s: listening on %s://%s:%d (API %s://%s:%d/api/v1), data dir %s, DDS %s, auth %s, "
         "web %s\n",
-        SWARM_VERSION, scheme, http.bind.c_str(), port, scheme, host.c_str(), port, fs::absolute(data_dir).c_str(),
+        kVersion, scheme, http.bind.c_str(), port, scheme, host.c_str(), port, fs::absolute(data_dir).c_str(),
         no_dds ? "off"
                : ("domain " + std::to_string(dds.domain_id) +
                   (dds.security ? " (DDS Security, identity " + security.identity + ")" : std::string()))

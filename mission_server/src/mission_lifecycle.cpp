@@ -22,7 +22,7 @@ flightlog::Header LogHeaderOf(const MissionRecord& rec, std::int64_t start_ns, c
   h.dt_s = 0.001;
   h.log_period_s = opt.log_period_s;
   h.agent_ids = rec.agent_ids;
-  h.producer = opt.producer + " " + SWARM_VERSION;
+  h.producer = opt.producer + " " + kVersion;
   h.start_unix_ns = start_ns;
   return h;
 }

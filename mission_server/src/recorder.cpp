@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "swarm/server/time_util.hpp"
+#include "swarm/util/atomic_file.hpp"
 
 namespace swarm::server {
 
@@ -27,17 +28,17 @@ std::unique_ptr<MissionRecorder> MissionRecorder::Resume(const fs::path& file, c
   std::error_code ec;
   if (!fs::exists(file, ec)) return std::make_unique<MissionRecorder>(file, fallback, flush_period_s);
   std::unique_ptr<MissionRecorder> r(new MissionRecorder(file, flush_period_s));
-  fs::path tmp = file;
-  tmp += ".tmp";
+  flightlog::Reader in(file);
+  flightlog::Header h;
   try {
-    flightlog::Reader in(file);
-    flightlog::Header h;
-    try {
-      h = in.ReadHeader();
-    } catch (const flightlog::FlightLogError& e) {
-      spdlog::warn("recorder: {}: unreadable header ({}); starting a new log", file.string(), e.what());
-      return std::make_unique<MissionRecorder>(file, fallback, flush_period_s);
-    }
+    h = in.ReadHeader();
+  } catch (const flightlog::FlightLogError& e) {
+    spdlog::warn("recorder: {}: unreadable header ({}); starting a new log", file.string(), e.what());
+    return std::make_unique<MissionRecorder>(file, fallback, flush_period_s);
+  }
+  // The records read back are written to a new log that replaces the old one; the writer
+  // stays open on it and the mission's next records follow.
+  util::ReplaceAtomically(file, [&](const fs::path& tmp) {
     r->writer_ = std::make_unique<flightlog::Writer>(tmp);
     r->writer_->WriteHeader(h);
     flightlog::Record rec;
@@ -58,11 +59,7 @@ std::unique_ptr<MissionRecorder> MissionRecorder::Resume(const fs::path& file, c
                    r->records_);
     }
     r->writer_->Flush();
-    fs::rename(tmp, file);
-  } catch (...) {
-    fs::remove(tmp, ec);
-    throw;
-  }
+  });
   return r;
 }
 

@@ -19,10 +19,7 @@
 #include "swarm/server/service.hpp"
 #include "swarm/server/telemetry_json.hpp"
 #include "swarm/server/time_util.hpp"
-
-#ifndef SWARM_VERSION
-#define SWARM_VERSION "0.0.0"
-#endif
+#include "swarm/util/version.hpp"
 
 namespace swarm::server {
 

@@ -5,21 +5,18 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
-#include <system_error>
 
-#include "atomic_write.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/flightlog/flightlog.hpp"
 #include "swarm/sim/outputs.hpp"
+#include "swarm/util/atomic_file.hpp"
 
 namespace swarm::sim {
 
-using namespace detail;
+namespace fs = std::filesystem;
 
 void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file, std::string_view producer) {
-  EnsureParent(file);
-  const fs::path tmp = TempPath(file);
-  try {
+  util::ReplaceAtomically(file, [&](const fs::path& tmp) {
     flightlog::Writer w(tmp);
     flightlog::Header h;
     h.mission_json = core::ToJson(rec.mission).dump();
@@ -41,17 +38,12 @@ void WriteFlightLogFile(const FlightRecording& rec, const fs::path& file, std::s
       w.Write(r.s, &r.true_error_m);
     }
     w.Close();
-    fs::rename(tmp, file);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
+  });
 }
 
 flightlog::McapExportResult WriteMcapFile(const fs::path& log, const fs::path& file) {
   flightlog::McapExportResult result;
-  WriteAtomically(file, [&](std::ostream& out) { result = flightlog::WriteMcap(log, out); });
+  util::WriteAtomically(file, [&](std::ostream& out) { result = flightlog::WriteMcap(log, out); });
   return result;
 }
 

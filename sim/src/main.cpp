@@ -24,14 +24,13 @@
 #include "swarm/sim/experiments.hpp"
 #include "swarm/sim/outputs.hpp"
 #include "swarm/sim/simulation.hpp"
+#include "swarm/util/atomic_file.hpp"
+#include "swarm/util/version.hpp"
 
 namespace fs = std::filesystem;
 using namespace swarm;
 
 namespace {
-
-// project(VERSION) in the top-level CMakeLists.txt, as for swarm_agent and swarm_server.
-constexpr const char* kVersion = SWARM_VERSION;
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -43,19 +42,6 @@ std::string ReadFile(const fs::path& p) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-/// Writes text atomically: a temporary file in the same directory, then rename.
-void WriteText(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("write failed: '" + tmp.string() + "'");
-  }
-  fs::rename(tmp, p);
 }
 
 core::Mission LoadMission(const fs::path& p) {
@@ -177,9 +163,9 @@ int CmdRun(const RunArgs& a) {
   };
   for (const auto& k : opt.kills) config["kills"].push_back({{"agent_id", k.agent_id}, {"t_s", k.t_s}});
 
-  WriteText(out / "mission.json", core::ToJson(m).dump(2) + "\n");
-  WriteText(out / "config.json", config.dump(2) + "\n");
-  WriteText(out / "metrics.json", core::ToJson(r.metrics).dump(2) + "\n");
+  util::WriteFileAtomically(out / "mission.json", core::ToJson(m).dump(2) + "\n");
+  util::WriteFileAtomically(out / "config.json", config.dump(2) + "\n");
+  util::WriteFileAtomically(out / "metrics.json", core::ToJson(r.metrics).dump(2) + "\n");
   sim::WriteTelemetryCsv(r.recording, out / "telemetry.csv");
   sim::WriteFlightLogFile(r.recording, out / "flight.swarmlog");
   sim::WriteMcapFile(out / "flight.swarmlog", out / "flight.mcap");
@@ -219,9 +205,9 @@ void WriteExperiment(const std::string& out, const std::string& stem, const std:
   std::printf("%s", table.c_str());
   if (out.empty()) return;
   MakeOutDir(out);
-  WriteText(fs::path(out) / (stem + ".md"), table);
-  WriteText(fs::path(out) / (stem + ".csv"), sim::FormatCsv(rows));
-  WriteText(fs::path(out) / (stem + ".json"), sim::ToJson(rows).dump(2) + "\n");
+  util::WriteFileAtomically(fs::path(out) / (stem + ".md"), table);
+  util::WriteFileAtomically(fs::path(out) / (stem + ".csv"), sim::FormatCsv(rows));
+  util::WriteFileAtomically(fs::path(out) / (stem + ".json"), sim::ToJson(rows).dump(2) + "\n");
   std::printf("written: %s/%s.{md,csv,json}\n", fs::absolute(out).string().c_str(), stem.c_str());
 }
 

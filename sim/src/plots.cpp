@@ -10,12 +10,14 @@
 #include <utility>
 #include <vector>
 
-#include "atomic_write.hpp"
 #include "plot_figure.hpp"
 #include "svg.hpp"
 #include "swarm/sim/outputs.hpp"
+#include "swarm/util/atomic_file.hpp"
 
 namespace swarm::sim {
+
+namespace fs = std::filesystem;
 
 namespace detail {
 
@@ -187,8 +189,8 @@ std::vector<std::string> WritePlots(const FlightRecording& rec, const fs::path& 
   };
   std::vector<std::string> names;
   for (const auto& [name, text] : files) {
-    WriteAtomically(dir / name,
-                    [&](std::ostream& out) { out.write(text.data(), static_cast<std::streamsize>(text.size())); });
+    util::WriteAtomically(
+        dir / name, [&](std::ostream& out) { out.write(text.data(), static_cast<std::streamsize>(text.size())); });
     names.push_back(name);
   }
   return names;

@@ -1,16 +1,17 @@
 // The telemetry CSV (WriteTelemetryCsv): swarm::flightlog's CSV of agent samples.
+#include <filesystem>
 #include <ostream>
 
-#include "atomic_write.hpp"
 #include "swarm/flightlog/csv.hpp"
 #include "swarm/sim/outputs.hpp"
+#include "swarm/util/atomic_file.hpp"
 
 namespace swarm::sim {
 
-using namespace detail;
+namespace fs = std::filesystem;
 
 void WriteTelemetryCsv(const FlightRecording& rec, const fs::path& file) {
-  WriteAtomically(file, [&](std::ostream& out) {
+  util::WriteAtomically(file, [&](std::ostream& out) {
     flightlog::CsvWriter w(out);
     flightlog::CsvRow row;
     for (const TelemetryRecord& r : rec.records) {

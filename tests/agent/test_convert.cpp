@@ -1,4 +1,4 @@
-// IDL <-> core conversions (STYLE.md practice 9: free functions with round-trip tests), the
+// IDL <-> core conversions (docs/STYLE.md 9: free functions with round-trip tests), the
 // CDR wire format of the generated types, and the CSV record. Exact equality throughout:
 // conversions copy doubles, nothing may change a bit.
 #include <fastdds/rtps/common/SerializedPayload.h>

@@ -1,4 +1,4 @@
-// No heap allocation inside AgentCore::Step (STYLE.md practice 7). Global operator new is
+// No heap allocation inside AgentCore::Step (docs/STYLE.md 7). Global operator new is
 // replaced in this test binary and counts while armed.
 #include <gtest/gtest.h>
 

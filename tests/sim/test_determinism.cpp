@@ -1,4 +1,4 @@
-// Same mission and seed give identical results (STYLE.md practice 10): every logged double
+// Same mission and seed give identical results (docs/STYLE.md 10): every logged double
 // is bit-identical between two runs, and so are the result files.
 #include <gtest/gtest.h>
 

@@ -49,7 +49,7 @@ struct ControllerConfig {
 /// Gains for all six axes from a gain set (MATH.md §6), scaled for the sweep.
 std::array<AxisGains, kNumAxes> MakeGains(const ControllerConfig& cfg);
 
-/// Validates gains once (STYLE.md 2); throws std::invalid_argument naming the axis and gain.
+/// Validates gains once (docs/STYLE.md 2); throws std::invalid_argument naming the axis and gain.
 void ValidateGains(ControllerType type, const std::array<AxisGains, kNumAxes>& gains);
 
 struct AxisDebug {

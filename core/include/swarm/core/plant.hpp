@@ -1,5 +1,5 @@
 // The 16-state Newton-Euler quadrotor plant and its RK4 integrator. MATH.md §1-2.
-// The derivative is a pure function; integration is a separate, named step (STYLE.md 3).
+// The derivative is a pure function; integration is a separate, named step (docs/STYLE.md 3).
 #pragma once
 
 #include <Eigen/Core>

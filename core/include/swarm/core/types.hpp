@@ -1,4 +1,4 @@
-// Fixed-size Eigen aliases used on the control path (STYLE.md practice 7: no heap in the loop).
+// Fixed-size Eigen aliases used on the control path (docs/STYLE.md 7: no heap in the loop).
 #pragma once
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 // Conversions between the DDS wire types (idl/dds/swarm.idl) and the core types, as free
-// functions at the edge (STYLE.md practice 9). Round-trip tests: tests/agent/test_convert.cpp.
+// functions at the edge (docs/STYLE.md 9). Round-trip tests: tests/agent/test_convert.cpp.
 #pragma once
 
 #include <cstdint>

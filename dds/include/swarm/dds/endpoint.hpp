@@ -18,7 +18,7 @@
 namespace swarm::dds {
 
 /// Status callbacks of an endpoint. They run on DDS threads: they may only copy, count or
-/// enqueue (STYLE.md: listeners only enqueue).
+/// enqueue (docs/STYLE.md 15).
 struct EndpointEvents {
   std::function<void(int current_count)> on_matched;
   /// Readers: a remote writer matched (`matched` true) or went away; its GUID (the first 12
