@@ -103,7 +103,7 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
     UpdateLeaderReader();
     return;
   }
-  for (std::size_t i = 0; i < 6; ++i) verdicts_total_[i] += core_->verdict_counts()[i];
+  for (std::size_t i = 0; i < verdicts_total_.size(); ++i) verdicts_total_[i] += core_->verdict_counts()[i];
   deadline_misses_before_ += core_->leader_stale_episodes();
   const std::int64_t now_mono = dds::MonoNs();
   mono0_ns_ = now_mono + (m.start_time_ns - dds::RealNs());

@@ -13,6 +13,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -209,7 +210,8 @@ struct HostedAgent {
   std::uint32_t leader_losses_ = 0, missions_rejected_ = 0, qos_incompatible_ = 0;
   std::string leader_loss_cause_, last_error_;
   nlohmann::json loss_events_ = nlohmann::json::array();
-  std::uint64_t verdicts_total_[6] = {};  // of earlier missions (core resets its counts)
+  std::array<std::uint64_t, core::kEstimatorVerdictCount>
+      verdicts_total_{};  // of earlier missions (core resets its counts)
   std::atomic<bool> count_dds_deadline_{false};
   RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0}, log_waiting_{5.0};
   std::int64_t write_ns_ = 0;     ///< time spent handing the state over (lockstep: writing it) this wake

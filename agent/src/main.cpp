@@ -1,7 +1,5 @@
-// swarm_agent: one quadrotor as its own process, or a host of many (docs/agents.md).
-//   swarm_agent --id 1 | --ids 1-49,60 [--domain 0] [--rate-hz 100] [--mode realtime|lockstep]
-//               [--profile FILE.xml] [--discovery-server HOST:PORT] [--log-level info]
-//               [--security-dir PKI_DIR [--security-identity agent<id>]]
+// swarm_agent: one quadrotor as its own process, or a host of many (docs/agents.md; every
+// flag with its default: swarm_agent --help).
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>

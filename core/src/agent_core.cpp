@@ -303,13 +303,8 @@ FlightReference AgentCore::ComputeReference(const AgentSample* leader) {
   if (role_ == AgentRole::kLeader && (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone)) {
     const double T = mission_->duration_s;
     if (t_ >= T) status_ = AgentStatus::kDone;
-    const TrajectoryPoint tp = ReferenceAt(t_);
-    ref.p_W = tp.p_W + traj_offset_W_;
-    ref.v_W = tp.v_W;
-    ref.a_W = tp.a_W;
-    ref.yaw_rad = tp.yaw_rad;  // MATH.md §4: psi_d = 0 for the leader (every trajectory type)
-    ref.yaw_rate_rad_s = tp.yaw_rate_rad_s;
-    ref.yaw_accel_rad_s2 = tp.yaw_accel_rad_s2;
+    ref = ReferenceAt(t_);  // MATH.md §4: psi_d = 0 for the leader (every trajectory type)
+    ref.p_W += traj_offset_W_;
     return ref;
   }
   // Holding: idle, hovering, landing, landed.

@@ -4,15 +4,13 @@
 #include <stdexcept>
 #include <string>
 
-#include "mission_format.hpp"  // the enum name tables of the mission format
-
 namespace swarm::core {
 
-std::string_view ToString(ControllerType t) { return NameOf(mission_detail::kControllerTypes, t); }
+std::string_view ToString(ControllerType t) { return NameOf(kControllerTypeNames, t); }
 
-std::string_view ToString(Switching s) { return NameOf(mission_detail::kSwitchings, s); }
+std::string_view ToString(Switching s) { return NameOf(kSwitchingNames, s); }
 
-std::string_view ToString(GainSet g) { return NameOf(mission_detail::kGainSets, g); }
+std::string_view ToString(GainSet g) { return NameOf(kGainSetNames, g); }
 
 namespace {
 

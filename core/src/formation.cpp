@@ -27,7 +27,7 @@ FrameYaw FrameYawOf(FormationFrame frame, const LeaderEstimate& L, const Traject
   return {};
 }
 
-SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec2& lam, double dz) {
+SlotKinematics SlotKinematicsOf(const LeaderEstimate& L, const FrameYaw& f, const Vec2& lam, double dz) {
   // MATH.md §7 "The formation frame": p_slot = p_L + R(psi_f) lambda^d;
   // p_slot_dot = p_L_dot + w_f R S lambda^d; p_slot_ddot = p_ddot_L,d + (w_f_dot R S - w_f^2 R) lambda^d.
   const Mat2 R = Rot2(f.yaw_rad);
@@ -43,11 +43,11 @@ SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec2& la
   return k;
 }
 
-SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec3& off, const Vec3& rate,
-                      const Vec3& accel) {
+SlotKinematics SlotKinematicsOf(const LeaderEstimate& L, const FrameYaw& f, const Vec3& off, const Vec3& rate,
+                                const Vec3& accel) {
   // MATH.md §7 "Formation changes": with lambda^d(t), p_slot_dot gains R lambda^d_dot and
   // p_slot_ddot gains 2 w_f R S lambda^d_dot + R lambda^d_ddot; z gains dz_dot, dz_ddot.
-  SlotKinematics k = SlotOf(L, f, Vec2(off.x(), off.y()), off.z());
+  SlotKinematics k = SlotKinematicsOf(L, f, Vec2(off.x(), off.y()), off.z());
   const Mat2 R = Rot2(f.yaw_rad);
   const Vec2 Rr = R * rate.head<2>();
   const Vec2 Ra = R * accel.head<2>();
@@ -57,8 +57,8 @@ SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& f, const Vec3& of
   return k;
 }
 
-SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
-  return SlotOf(L, FrameYawOf(FormationFrame::kLeader, L, {}), lam, dz);
+SlotKinematics SlotKinematicsOf(const LeaderEstimate& L, const Vec2& lam, double dz) {
+  return SlotKinematicsOf(L, FrameYawOf(FormationFrame::kLeader, L, {}), lam, dz);
 }
 
 FormationLaw::FormationLaw(FormationLawType type, const FormationGains& gains, const Vec2& offset_m, double dz_m)
@@ -106,7 +106,7 @@ FlightReference FormationLaw::Update(const LeaderEstimate& L, double dt_s) {
 }
 
 FlightReference FormationLaw::Update(const LeaderEstimate& L, const FrameYaw& f, double dt_s) {
-  const SlotKinematics slot = SlotOf(L, f, Vec3(offset_.x(), offset_.y(), dz_), rate_, accel_);
+  const SlotKinematics slot = SlotKinematicsOf(L, f, Vec3(offset_.x(), offset_.y(), dz_), rate_, accel_);
   slot_ = slot;
   FlightReference ref;
   if (type_ == FormationLawType::kSlot) {

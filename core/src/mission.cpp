@@ -15,12 +15,12 @@
 
 namespace swarm::core {
 
-std::string_view ToString(LeaderLossPolicy p) { return NameOf(mission_detail::kPolicies, p); }
+std::string_view ToString(LeaderLossPolicy p) { return NameOf(kLeaderLossPolicyNames, p); }
 
-std::string_view ToString(FormationLawType f) { return NameOf(mission_detail::kLaws, f); }
+std::string_view ToString(FormationLawType f) { return NameOf(kFormationLawNames, f); }
 
-std::string_view ToString(FormationFrame f) { return NameOf(mission_detail::kFrames, f); }
-std::string_view ToString(FormationAssign a) { return NameOf(mission_detail::kAssigns, a); }
+std::string_view ToString(FormationFrame f) { return NameOf(kFormationFrameNames, f); }
+std::string_view ToString(FormationAssign a) { return NameOf(kFormationAssignNames, a); }
 
 MissionError::MissionError(std::string path, std::string rule, const std::string& message)
     : std::runtime_error(message), path_(std::move(path)), rule_(std::move(rule)) {}

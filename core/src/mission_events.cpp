@@ -52,7 +52,7 @@ FormationEvent ParseEvent(const json& j, const std::string& path, const Mission&
          "events must be in time order and start after the previous transition ends (at " + Num(earliest_s) +
              " s); found " + Num(e.at_s));
   }
-  o.Enum("assign", e.assign, kAssigns);
+  o.Enum("assign", e.assign, kFormationAssignNames);
   std::optional<double> transition;
   if (const json* t = o.Get("transition_s"))
     transition = ReadNumber(*t, o.PathOf("transition_s"), {0.0, kMaxDuration_s});

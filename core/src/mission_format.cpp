@@ -19,7 +19,7 @@ struct NamedKeys {
   std::string_view name;
   Keys keys;
 };
-const std::array<NamedKeys, 25> kObjects = {{
+const auto kObjects = std::to_array<NamedKeys>({
     {"mission", kMissionKeys},
     {"leader", kLeaderKeys},
     {"trajectory_spiral", kSpiralKeys},
@@ -45,7 +45,7 @@ const std::array<NamedKeys, 25> kObjects = {{
     {"uncertainty", kUncertaintyKeys},
     {"safety", kSafetyKeys},
     {"event", kEventKeys},
-}};
+});
 const std::array<std::string_view, kObjects.size()> kObjectNames = [] {
   std::array<std::string_view, kObjects.size()> n{};
   for (std::size_t i = 0; i < kObjects.size(); ++i) n[i] = kObjects[i].name;

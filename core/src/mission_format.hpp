@@ -7,6 +7,7 @@
 #include <span>
 #include <string_view>
 
+#include "swarm/core/enum_names.hpp"
 #include "swarm/core/mission.hpp"
 
 namespace swarm::core::mission_detail {
@@ -55,53 +56,13 @@ inline constexpr std::string_view kUncertaintyKeys[] = {"mass_fraction", "inerti
 inline constexpr std::string_view kSafetyKeys[] = {"min_separation_m"};
 inline constexpr std::string_view kEventKeys[] = {"at_s", "formation", "transition_s", "assign"};
 
-// ---- string tables for enums (own tables: ToString(ControllerType) lives elsewhere) ---------
-
-template <typename E>
-struct EnumName {
-  std::string_view name;
-  E value;
-};
+// ---- the formation presets (the other enums' name tables stand beside their enums) --------
 
 enum class Preset : std::uint8_t { kTriangle, kLine, kV, kRing, kGrid, kRings };
 
-inline constexpr EnumName<TrajectoryType> kTrajectoryTypes[] = {{"spiral", TrajectoryType::kSpiral},
-                                                                {"s_path", TrajectoryType::kSPath},
-                                                                {"line", TrajectoryType::kLine},
-                                                                {"circle", TrajectoryType::kCircle},
-                                                                {"figure_eight", TrajectoryType::kFigureEight},
-                                                                {"hover", TrajectoryType::kHover},
-                                                                {"waypoints", TrajectoryType::kWaypoints}};
-inline constexpr EnumName<ControllerType> kControllerTypes[] = {{"ntstsmc", ControllerType::kNtst},
-                                                                {"stsmc", ControllerType::kSt},
-                                                                {"ntsmc", ControllerType::kNtsm},
-                                                                {"smc", ControllerType::kSmc}};
-inline constexpr EnumName<Switching> kSwitchings[] = {
-    {"sign", Switching::kSign}, {"sat", Switching::kSat}, {"tanh", Switching::kTanh}};
-inline constexpr EnumName<GainSet> kGainSets[] = {{"paper", GainSet::kPaper}, {"tuned", GainSet::kTuned}};
-inline constexpr EnumName<WindMode> kWindModes[] = {{"drag", WindMode::kDrag},
-                                                    {"velocity", WindMode::kVelocity},
-                                                    {"accel", WindMode::kAccel},
-                                                    {"none", WindMode::kNone}};
-inline constexpr EnumName<LeaderLossPolicy> kPolicies[] = {
-    {"hover", LeaderLossPolicy::kHover}, {"land", LeaderLossPolicy::kLand}, {"promote", LeaderLossPolicy::kPromote}};
-inline constexpr EnumName<FormationLawType> kLaws[] = {{"ismc", FormationLawType::kIsmc},
-                                                       {"slot", FormationLawType::kSlot}};
-inline constexpr EnumName<FormationFrame> kFrames[] = {
-    {"leader", FormationFrame::kLeader}, {"reference", FormationFrame::kReference}, {"world", FormationFrame::kWorld}};
-inline constexpr EnumName<FormationAssign> kAssigns[] = {{"optimal", FormationAssign::kOptimal},
-                                                         {"ids", FormationAssign::kIds}};
 inline constexpr EnumName<Preset> kPresets[] = {
     {"triangle", Preset::kTriangle}, {"line", Preset::kLine}, {"v", Preset::kV},
     {"ring", Preset::kRing},         {"grid", Preset::kGrid}, {"rings", Preset::kRings}};
-
-template <typename E, std::size_t N>
-std::string_view NameOf(const EnumName<E> (&table)[N], E value) {
-  for (const auto& e : table) {
-    if (e.value == value) return e.name;
-  }
-  return "unknown";
-}
 
 // The keys of a trajectory object of type t.
 Keys TrajectoryKeys(TrajectoryType t);

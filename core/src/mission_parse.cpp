@@ -89,15 +89,15 @@ Mission ParseMission(const json& doc) {
 
   if (const json* c = top.Get("controller")) {
     const Obj co(*c, "/controller", kControllerKeys, "the controller");
-    co.Enum("type", m.controller.type, kControllerTypes);
-    co.Enum("switching", m.controller.switching, kSwitchings);
-    co.Enum("gains", m.controller.gains, kGainSets);
+    co.Enum("type", m.controller.type, kControllerTypeNames);
+    co.Enum("switching", m.controller.switching, kSwitchingNames);
+    co.Enum("gains", m.controller.gains, kGainSetNames);
     co.Number("gain_scale", m.controller.gain_scale, {0.0, 10.0, true, false});
   }
   if (const json* w = top.Get("wind")) {
     const Obj wo(*w, "/wind", kWindKeys, "the wind");
     WindParams& wp = m.wind;
-    wo.Enum("model", wp.mode, kWindModes);
+    wo.Enum("model", wp.mode, kWindModeNames);
     wo.Number("amplitude_m_s", wp.amplitude_m_s, {0.0, kMaxSpeed_m_s});
     wo.Number("frequency_rad_s", wp.frequency_rad_s, {0.0, 100.0});
     wo.Number("phase_rad", wp.phase_rad, {-kTwoPi, kTwoPi});
@@ -115,7 +115,7 @@ Mission ParseMission(const json& doc) {
     uo.Number("inertia_fraction", m.uncertainty.inertia_fraction, {0.0, 0.5});
     uo.Seed("seed", m.uncertainty.seed);
   }
-  top.Enum("on_leader_loss", m.on_leader_loss, kPolicies);
+  top.Enum("on_leader_loss", m.on_leader_loss, kLeaderLossPolicyNames);
 
   ParseSafety(top, m);
   CheckGeometry(m, slot_paths);

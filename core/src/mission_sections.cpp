@@ -87,10 +87,10 @@ TrajectorySpec ParseTrajectory(const json& j, const std::string& path, double du
   const auto type_it = j.find("type");
   if (type_it == j.end()) {
     std::string allowed;
-    for (const auto& e : kTrajectoryTypes) allowed += (allowed.empty() ? "" : ", ") + Quote(e.name);
+    for (const auto& e : kTrajectoryTypeNames) allowed += (allowed.empty() ? "" : ", ") + Quote(e.name);
     Fail(Child(path, "type"), "missing", "required key \"type\" (the trajectory type) is missing; allowed: " + allowed);
   }
-  spec.type = ReadEnum(*type_it, Child(path, "type"), kTrajectoryTypes);
+  spec.type = ReadEnum(*type_it, Child(path, "type"), kTrajectoryTypeNames);
   const Obj o(j, path, TrajectoryKeys(spec.type), "a \"" + std::string(ToString(spec.type)) + "\" trajectory");
   const Range radius{0.0, kMaxCoordinate_m};
   const Range speed{-kMaxSpeed_m_s, kMaxSpeed_m_s};
@@ -297,8 +297,8 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
       out.slot_paths.push_back(Child(p, i));
     }
   }
-  o->Enum("law", m.formation_law, kLaws);
-  o->Enum("frame", m.formation_frame, kFrames);
+  o->Enum("law", m.formation_law, kFormationLawNames);
+  o->Enum("frame", m.formation_frame, kFormationFrameNames);
   if (const json* g = o->Get("gains")) {
     const Obj go(*g, o->PathOf("gains"), kFormationGainsKeys, "the formation gains");
     FormationGains& fg = m.formation_gains;

@@ -28,7 +28,7 @@ json ToJson(const Mission& m) {
 
   const TrajectorySpec& t = m.trajectory;
   json tj;
-  tj["type"] = NameOf(kTrajectoryTypes, t.type);
+  tj["type"] = NameOf(kTrajectoryTypeNames, t.type);
   for (std::string_view key : TrajectoryKeys(t.type)) {
     const std::string k(key);
     if (key == "center_m") tj[k] = Vec3Json(t.center_m);
@@ -63,12 +63,12 @@ json ToJson(const Mission& m) {
                       {"delta_f", g.delta_f},
                       {"leader_filter_tau_s", g.leader_filter_tau_s}}},
                     {"slots", slots}};
-  j["controller"] = {{"type", NameOf(kControllerTypes, m.controller.type)},
-                     {"switching", NameOf(kSwitchings, m.controller.switching)},
-                     {"gains", NameOf(kGainSets, m.controller.gains)},
+  j["controller"] = {{"type", NameOf(kControllerTypeNames, m.controller.type)},
+                     {"switching", NameOf(kSwitchingNames, m.controller.switching)},
+                     {"gains", NameOf(kGainSetNames, m.controller.gains)},
                      {"gain_scale", m.controller.gain_scale}};
   const WindParams& w = m.wind;
-  j["wind"] = {{"model", NameOf(kWindModes, w.mode)},
+  j["wind"] = {{"model", NameOf(kWindModeNames, w.mode)},
                {"amplitude_m_s", w.amplitude_m_s},
                {"frequency_rad_s", w.frequency_rad_s},
                {"phase_rad", w.phase_rad},

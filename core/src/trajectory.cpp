@@ -7,11 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "mission_format.hpp"  // the enum name tables of the mission format
-
 namespace swarm::core {
 
-std::string_view ToString(TrajectoryType t) { return NameOf(mission_detail::kTrajectoryTypes, t); }
+std::string_view ToString(TrajectoryType t) { return NameOf(kTrajectoryTypeNames, t); }
 
 namespace {
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "swarm/core/agent_core.hpp"
 #include "swarm/core/formation.hpp"
 #include "swarm/core/leader_estimator.hpp"
 #include "swarm/core/mission_frame.hpp"
@@ -123,7 +124,7 @@ void FormationMetrics::Drain(Agent& f, bool force, std::vector<ProcessedSample>&
     if (est) {
       const core::Vec3 off = f.schedule.At(t).offset_m;  // the moving slot during an event
       const core::FrameYaw frame = core::MissionFrameYaw(mission_, traj_, *est, t);
-      const core::SlotKinematics slot = core::SlotOf(*est, frame, core::Vec2(off.x(), off.y()), off.z());
+      const core::SlotKinematics slot = core::SlotKinematicsOf(*est, frame, core::Vec2(off.x(), off.y()), off.z());
       p.error_m = w.p_W - slot.p_W;
       p.against_leader = true;
     }
@@ -158,7 +159,7 @@ core::RunMetrics FormationMetrics::Result(double wall_time_s) const {
   core::RunMetrics rm;
   rm.mission = mission_.name;
   rm.duration_s = mission_.duration_s;
-  rm.dt_s = 0.001;  // the agents' control period (core::AgentConfig)
+  rm.dt_s = core::kControlPeriod_s;
   rm.integrator = "rk4";
   rm.steady_from_s = mission_.steady_from_s;
   rm.wall_time_s = wall_time_s;

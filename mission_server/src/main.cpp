@@ -1,5 +1,5 @@
-// swarm_server: the mission server (docs/server.md, docs/api.md).
-//   swarm_server [--port 8080] [--bind 127.0.0.1] [--data-dir ./data] [--token T] [--domain 0] ...
+// swarm_server: the mission server (docs/server.md, docs/api.md; every flag with its
+// default: swarm_server --help).
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>

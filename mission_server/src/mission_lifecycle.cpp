@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "service_internal.hpp"
+#include "swarm/core/agent_core.hpp"
 #include "swarm/server/service.hpp"
 
 namespace swarm::server {
@@ -19,7 +20,7 @@ namespace {
 flightlog::Header LogHeaderOf(const MissionRecord& rec, std::int64_t start_ns, const ServiceOptions& opt) {
   flightlog::Header h;
   h.mission_json = rec.mission_json;
-  h.dt_s = 0.001;
+  h.dt_s = core::kControlPeriod_s;
   h.log_period_s = opt.log_period_s;
   h.agent_ids = rec.agent_ids;
   h.producer = opt.producer + " " + kVersion;

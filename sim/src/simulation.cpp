@@ -161,8 +161,8 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
         if (li >= 0 && out[static_cast<std::size_t>(li)] != nullptr) {
           const core::AgentSample& L = *out[static_cast<std::size_t>(li)];
           core::LeaderEstimate truth{L.p_W, L.v_W, L.a_ref_W, L.euler_rad.z(), L.yaw_rate_rad_s};
-          const core::SlotKinematics slot =
-              core::SlotOf(truth, a.FormationFrameAt(truth, t), a.formation().offset_m(), a.formation().dz_m());
+          const core::SlotKinematics slot = core::SlotKinematicsOf(truth, a.FormationFrameAt(truth, t),
+                                                                   a.formation().offset_m(), a.formation().dz_m());
           e = s.p_W - slot.p_W;
         }
       }

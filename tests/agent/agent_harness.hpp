@@ -216,7 +216,7 @@ inline std::vector<ErrorSample> FormationErrors(const std::vector<agent::RecordR
     if (r.s.t_s < t_from || r.s.t_s > t_to) continue;
     const auto e = LeaderAt(L, r.s.t_s);
     if (!e) continue;
-    const core::SlotKinematics slot = core::SlotOf(*e, offset_m, dz_m);
+    const core::SlotKinematics slot = core::SlotKinematicsOf(*e, offset_m, dz_m);
     out.push_back({r.s.t_s, (r.s.p_W - slot.p_W).norm()});
   }
   return out;
@@ -235,7 +235,7 @@ inline std::vector<ErrorSample> FormationErrors(const std::vector<agent::RecordR
     const auto e = LeaderAt(L, r.s.t_s);
     if (!e) continue;
     const core::FrameYaw frame = core::MissionFrameYaw(m, traj, *e, r.s.t_s);
-    const core::SlotKinematics k = core::SlotOf(*e, frame, slot.offset_m, slot.dz_m);
+    const core::SlotKinematics k = core::SlotKinematicsOf(*e, frame, slot.offset_m, slot.dz_m);
     out.push_back({r.s.t_s, (r.s.p_W - k.p_W).norm()});
   }
   return out;

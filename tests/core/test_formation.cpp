@@ -75,7 +75,7 @@ TEST(Formation, SlotReferenceMatchesLeaderFrameOffset) {
   L.p_W = Vec3(1, 2, 3);
   L.yaw_rad = kPi / 2;  // leader faces +y: its x axis is world +y
   L.yaw_rate_rad_s = 0.5;
-  const SlotKinematics s = SlotOf(L, Vec2(2.0, 0.0), 0.5);
+  const SlotKinematics s = SlotKinematicsOf(L, Vec2(2.0, 0.0), 0.5);
   EXPECT_NEAR(s.p_W.x(), 1.0, 1e-12);
   EXPECT_NEAR(s.p_W.y(), 4.0, 1e-12);
   EXPECT_NEAR(s.p_W.z(), 3.5, 1e-12);

@@ -204,7 +204,7 @@ TEST(MovingSlot, KinematicsAreTheDerivativesOfTheSlotPosition) {
     const FrameYaw f{0.2 + 0.3 * t + 0.5 * 0.4 * t * t, 0.3 + 0.4 * t, 0.4};
     const Vec3 off = Vec3(2, -1, 0.5) + Vec3(0.7, 0.2, -0.1) * t + 0.5 * Vec3(-0.3, 0.6, 0.05) * t * t;
     const Vec3 rate = Vec3(0.7, 0.2, -0.1) + Vec3(-0.3, 0.6, 0.05) * t;
-    *k = SlotOf(L, f, off, rate, Vec3(-0.3, 0.6, 0.05));
+    *k = SlotKinematicsOf(L, f, off, rate, Vec3(-0.3, 0.6, 0.05));
   };
   const double t = 1.3, h = 1e-5;
   SlotKinematics k, kp, km;

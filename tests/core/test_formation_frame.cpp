@@ -53,7 +53,7 @@ TEST(FormationFrame, YawOfEachFrame) {
 
 TEST(FormationFrame, WorldSlotIsTheOffsetUnrotated) {
   const LeaderEstimate L = Leader(kPi / 2, 0.5);  // a turning leader: must not matter
-  const SlotKinematics s = SlotOf(L, FrameYawOf(FormationFrame::kWorld, L, Reference(1, 1, 1)), kOffset, 0.5);
+  const SlotKinematics s = SlotKinematicsOf(L, FrameYawOf(FormationFrame::kWorld, L, Reference(1, 1, 1)), kOffset, 0.5);
   ExpectNear(s.p_W, Vec3(1 - 2, 2 + 1, 3.5), "p");
   ExpectNear(s.v_W, L.v_W, "v");
   ExpectNear(s.a_W, L.a_ref_W, "a");
@@ -62,9 +62,9 @@ TEST(FormationFrame, WorldSlotIsTheOffsetUnrotated) {
 TEST(FormationFrame, ReferenceSlotIsRotatedByTheTrajectoryYawNotTheLeaders) {
   const TrajectoryPoint ref = Reference(kPi / 2, 0.5, 0.2);  // the path's x axis is world +y
   const SlotKinematics a =
-      SlotOf(Leader(0.0, 0.0), FrameYawOf(FormationFrame::kReference, Leader(0.0, 0.0), ref), kOffset, 0.0);
+      SlotKinematicsOf(Leader(0.0, 0.0), FrameYawOf(FormationFrame::kReference, Leader(0.0, 0.0), ref), kOffset, 0.0);
   const LeaderEstimate yawed = Leader(0.3, -0.7);  // same position, other measured yaw and rate
-  const SlotKinematics b = SlotOf(yawed, FrameYawOf(FormationFrame::kReference, yawed, ref), kOffset, 0.0);
+  const SlotKinematics b = SlotKinematicsOf(yawed, FrameYawOf(FormationFrame::kReference, yawed, ref), kOffset, 0.0);
   // R(pi/2) (-2, 1) = (-1, -2).
   ExpectNear(a.p_W, Vec3(1 - 1, 2 - 2, 3), "p");
   // v = v_L + w R S lambda = v_L + 0.5 (2, -1); a = a_L + (w_dot R S - w^2 R) lambda.
@@ -77,8 +77,9 @@ TEST(FormationFrame, ReferenceSlotIsRotatedByTheTrajectoryYawNotTheLeaders) {
 
 TEST(FormationFrame, LeaderSlotIsThePapersSlot) {
   const LeaderEstimate L = Leader(kPi / 2, 0.5);
-  const SlotKinematics paper = SlotOf(L, kOffset, 0.5);
-  const SlotKinematics s = SlotOf(L, FrameYawOf(FormationFrame::kLeader, L, Reference(1, 1, 1)), kOffset, 0.5);
+  const SlotKinematics paper = SlotKinematicsOf(L, kOffset, 0.5);
+  const SlotKinematics s =
+      SlotKinematicsOf(L, FrameYawOf(FormationFrame::kLeader, L, Reference(1, 1, 1)), kOffset, 0.5);
   EXPECT_EQ(s.p_W, paper.p_W);
   EXPECT_EQ(s.v_W, paper.v_W);
   EXPECT_EQ(s.a_W, paper.a_W);
@@ -96,7 +97,7 @@ TEST(FormationFrame, SlotDerivativesMatchFiniteDifferencesWithATurningFrame) {
     L.v_W = Vec3(3 * std::cos(t), -3 * std::sin(t), 0.25);
     L.a_ref_W = Vec3(-3 * std::sin(t), -3 * std::cos(t), 0);
     const FrameYaw f{0.3 + 0.5 * t + 0.4 * t * t, 0.5 + 0.8 * t, 0.8};
-    return SlotOf(L, f, kOffset, 0.0);
+    return SlotKinematicsOf(L, f, kOffset, 0.0);
   };
   const double h = 1e-4;
   for (double t : {0.0, 0.7, 2.1}) {
@@ -133,7 +134,7 @@ TEST(FormationFrame, IsmcFollowerSettlesOnTheWorldSlotWhileTheLeaderTurns) {
   EXPECT_LT(std::abs(rw.yaw_rad), 1e-4);
   EXPECT_LT(rw.v_W.head<2>().norm(), 1e-4);
   const LeaderEstimate Lend = spinning(15.0);
-  EXPECT_LT((rl.p_W - SlotOf(Lend, kOffset, 0.0).p_W).head<2>().norm(), 1e-2);
+  EXPECT_LT((rl.p_W - SlotKinematicsOf(Lend, kOffset, 0.0).p_W).head<2>().norm(), 1e-2);
   EXPECT_GT((rl.p_W.head<2>() - kOffset).norm(), 0.5);  // the leader's frame has turned 6 rad
 }
 

@@ -21,9 +21,13 @@
 
 namespace swarm::core {
 
+/// The control period every agent flies (= RK4 step h, MATH.md §5 numerics): the default of
+/// AgentConfig::dt_s, which the DDS agents keep; the server writes it into metrics and logs.
+inline constexpr double kControlPeriod_s = 0.001;
+
 struct AgentConfig {
-  double dt_s = 0.001;     ///< control period (= RK4 step h, MATH.md §5 numerics)
-  int plant_substeps = 1;  ///< RK4 steps per control period
+  double dt_s = kControlPeriod_s;  ///< control period
+  int plant_substeps = 1;          ///< RK4 steps per control period
   /// Leader supervision (hold at the deadline, commit at deadline + lease or on lost
   /// liveliness, the first-sample grace; LeaderSupervisor). The defaults are the simulator's:
   /// no hold stage, the loss committed at 0.1 s; the DDS agent sets its deadline and lease.
@@ -144,7 +148,7 @@ class AgentCore {
   [[nodiscard]] std::uint32_t leader_stale_episodes() const { return supervisor_.stale_episodes(); }
   [[nodiscard]] std::uint32_t leader_samples_rejected() const { return estimator_.rejected(); }
   /// Counts of samples rejected by verdict (index = SampleVerdict).
-  [[nodiscard]] const std::array<std::uint32_t, 6>& verdict_counts() const { return verdicts_; }
+  [[nodiscard]] const std::array<std::uint32_t, kEstimatorVerdictCount>& verdict_counts() const { return verdicts_; }
 
  private:
   void ApplyLeaderLoss(LeaderLossCause cause);
@@ -180,7 +184,7 @@ class AgentCore {
   LeaderLossCause loss_cause_ = LeaderLossCause::kNone;
   bool leader_stale_ = false;
   int yielded_to_ = -1;
-  std::array<std::uint32_t, 6> verdicts_{};
+  std::array<std::uint32_t, kEstimatorVerdictCount> verdicts_{};
   std::uint32_t revision_ = 0;
   std::uint32_t revisions_rejected_ = 0;
 };

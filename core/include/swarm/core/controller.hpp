@@ -7,16 +7,28 @@
 #include <string_view>
 
 #include "swarm/core/command_filter.hpp"
+#include "swarm/core/enum_names.hpp"
 #include "swarm/core/mixer.hpp"
 #include "swarm/core/params.hpp"
 #include "swarm/core/plant.hpp"
+#include "swarm/core/reference.hpp"
 #include "swarm/core/types.hpp"
 
 namespace swarm::core {
 
 enum class ControllerType : std::uint8_t { kSmc, kNtsm, kSt, kNtst };
+/// The names of ControllerType in the mission format (docs/missions.md).
+inline constexpr EnumName<ControllerType> kControllerTypeNames[] = {{"ntstsmc", ControllerType::kNtst},
+                                                                    {"stsmc", ControllerType::kSt},
+                                                                    {"ntsmc", ControllerType::kNtsm},
+                                                                    {"smc", ControllerType::kSmc}};
 enum class Switching : std::uint8_t { kSign, kSat, kTanh };
+/// The names of Switching in the mission format (docs/missions.md).
+inline constexpr EnumName<Switching> kSwitchingNames[] = {
+    {"sign", Switching::kSign}, {"sat", Switching::kSat}, {"tanh", Switching::kTanh}};
 enum class GainSet : std::uint8_t { kPaper, kTuned };
+/// The names of GainSet in the mission format (docs/missions.md).
+inline constexpr EnumName<GainSet> kGainSetNames[] = {{"paper", GainSet::kPaper}, {"tuned", GainSet::kTuned}};
 
 std::string_view ToString(ControllerType t);
 std::string_view ToString(Switching s);
@@ -81,16 +93,6 @@ class AxisController {
   AxisGains g_{};
   double w_ = 0.0;
   AxisDebug dbg_{};
-};
-
-/// Desired motion of one quadrotor (position loop input).
-struct FlightReference {
-  Vec3 p_W = Vec3::Zero();
-  Vec3 v_W = Vec3::Zero();
-  Vec3 a_W = Vec3::Zero();
-  double yaw_rad = 0.0;
-  double yaw_rate_rad_s = 0.0;
-  double yaw_accel_rad_s2 = 0.0;
 };
 
 struct FlightCommand {

@@ -42,14 +42,14 @@ FrameYaw FrameYawOf(FormationFrame frame, const LeaderEstimate& L, const Traject
 struct SlotKinematics {
   Vec3 p_W, v_W, a_W;
 };
-SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec2& offset_m, double dz_m);
+SlotKinematics SlotKinematicsOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec2& offset_m, double dz_m);
 /// The slot in the leader's frame (the paper's).
-SlotKinematics SlotOf(const LeaderEstimate& L, const Vec2& offset_m, double dz_m);
+SlotKinematics SlotKinematicsOf(const LeaderEstimate& L, const Vec2& offset_m, double dz_m);
 /// A moving slot (MATH.md §7 "Formation changes"): offset [lambda^d, dz] with its rate and
 /// acceleration in the formation frame; p_slot gains R lambda^d_dot, 2 w_f R S lambda^d_dot and
 /// R lambda^d_ddot.
-SlotKinematics SlotOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec3& offset_m, const Vec3& rate_m_s,
-                      const Vec3& accel_m_s2);
+SlotKinematics SlotKinematicsOf(const LeaderEstimate& L, const FrameYaw& frame, const Vec3& offset_m,
+                                const Vec3& rate_m_s, const Vec3& accel_m_s2);
 
 class FormationLaw {
  public:

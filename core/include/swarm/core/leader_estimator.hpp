@@ -5,6 +5,7 @@
 // and the one verdict on a received sample.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "swarm/core/agent_sample.hpp"
@@ -22,8 +23,11 @@ enum class SampleVerdict : std::uint8_t {
   kImplausible,  ///< out of range, from the future, or a jump no quadrotor can make
   kWrongSender,
   kUnknownAgent,  ///< from an agent the mission does not have (the server; after the others,
-                  ///< so that AgentCore's counts indexed by the estimator's verdicts stay 6)
+                  ///< so that AgentCore's counts, indexed by the estimator's verdicts, stop before it)
 };
+/// The verdicts a leader estimator gives (kAccepted .. kWrongSender): the size of the
+/// per-verdict counts an agent keeps.
+inline constexpr std::size_t kEstimatorVerdictCount = static_cast<std::size_t>(SampleVerdict::kWrongSender) + 1;
 
 std::string_view ToString(SampleVerdict v);
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "swarm/core/controller.hpp"
+#include "swarm/core/enum_names.hpp"
 #include "swarm/core/plant.hpp"
 #include "swarm/core/trajectory.hpp"
 #include "swarm/core/types.hpp"
@@ -32,16 +33,28 @@ inline constexpr std::size_t kMaxMissionTextBytes = std::size_t{4} << 20;  ///< 
 inline constexpr std::size_t kMaxMissionValues = 200000;
 
 enum class LeaderLossPolicy : std::uint8_t { kHover, kLand, kPromote };
+/// The names of LeaderLossPolicy in the mission format (docs/missions.md).
+inline constexpr EnumName<LeaderLossPolicy> kLeaderLossPolicyNames[] = {
+    {"hover", LeaderLossPolicy::kHover}, {"land", LeaderLossPolicy::kLand}, {"promote", LeaderLossPolicy::kPromote}};
 enum class FormationLawType : std::uint8_t { kIsmc, kSlot };
+/// The names of FormationLawType in the mission format (docs/missions.md).
+inline constexpr EnumName<FormationLawType> kFormationLawNames[] = {{"ismc", FormationLawType::kIsmc},
+                                                                    {"slot", FormationLawType::kSlot}};
 /// The frame the slot offsets are given in (MATH.md §7 "The formation frame"): the leader's
 /// measured yaw (the paper, 7.2), the yaw of the mission's reference trajectory, or world axes.
 enum class FormationFrame : std::uint8_t { kLeader, kReference, kWorld };
+/// The names of FormationFrame in the mission format (docs/missions.md).
+inline constexpr EnumName<FormationFrame> kFormationFrameNames[] = {
+    {"leader", FormationFrame::kLeader}, {"reference", FormationFrame::kReference}, {"world", FormationFrame::kWorld}};
 
 std::string_view ToString(LeaderLossPolicy p);
 std::string_view ToString(FormationLawType f);
 /// How a formation event gives its slots to the followers (MATH.md §7 "Formation changes"):
 /// minimal sum of squared travel distances, or the ids the new slots name.
 enum class FormationAssign : std::uint8_t { kOptimal, kIds };
+/// The names of FormationAssign in the mission format (docs/missions.md).
+inline constexpr EnumName<FormationAssign> kFormationAssignNames[] = {{"optimal", FormationAssign::kOptimal},
+                                                                      {"ids", FormationAssign::kIds}};
 std::string_view ToString(FormationFrame f);
 std::string_view ToString(FormationAssign a);
 

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "swarm/core/enum_names.hpp"
 #include "swarm/core/params.hpp"
 #include "swarm/core/rng.hpp"
 #include "swarm/core/types.hpp"
@@ -23,6 +24,11 @@ inline constexpr int kRotor = 12;
 }  // namespace idx
 
 enum class WindMode : std::uint8_t { kDrag, kVelocity, kAccel, kNone };
+/// The names of WindMode in the mission format (docs/missions.md).
+inline constexpr EnumName<WindMode> kWindModeNames[] = {{"drag", WindMode::kDrag},
+                                                        {"velocity", WindMode::kVelocity},
+                                                        {"accel", WindMode::kAccel},
+                                                        {"none", WindMode::kNone}};
 
 /// Wind field: V_w = A [sin(w t + phase), sin(w t + phase), 0] (3.3)-(3.4) plus an optional
 /// seeded Ornstein-Uhlenbeck gust per horizontal axis. MATH.md §2.

@@ -5,6 +5,8 @@
 #include <string_view>
 #include <vector>
 
+#include "swarm/core/enum_names.hpp"
+#include "swarm/core/reference.hpp"
 #include "swarm/core/types.hpp"
 
 namespace swarm::core {
@@ -18,6 +20,14 @@ enum class TrajectoryType : std::uint8_t {
   kHover,        ///< p = center
   kWaypoints,    ///< timed waypoints, C2 cubic spline with zero end velocities, held after the end
 };
+/// The names of TrajectoryType in the mission format (docs/missions.md).
+inline constexpr EnumName<TrajectoryType> kTrajectoryTypeNames[] = {{"spiral", TrajectoryType::kSpiral},
+                                                                    {"s_path", TrajectoryType::kSPath},
+                                                                    {"line", TrajectoryType::kLine},
+                                                                    {"circle", TrajectoryType::kCircle},
+                                                                    {"figure_eight", TrajectoryType::kFigureEight},
+                                                                    {"hover", TrajectoryType::kHover},
+                                                                    {"waypoints", TrajectoryType::kWaypoints}};
 
 std::string_view ToString(TrajectoryType t);
 
@@ -39,16 +49,8 @@ struct TrajectorySpec {
   std::vector<Waypoint> waypoints;   ///< waypoints (strictly increasing t_s, at least 2)
 };
 
-struct TrajectoryPoint {
-  Vec3 p_W = Vec3::Zero();
-  Vec3 v_W = Vec3::Zero();
-  Vec3 a_W = Vec3::Zero();
-  /// Reference yaw psi_ref and its derivatives: 0 on every type above (the leader flies
-  /// psi_d = 0, MATH.md §4). The formation frame "reference" rotates the slots by it (§7).
-  double yaw_rad = 0.0;
-  double yaw_rate_rad_s = 0.0;
-  double yaw_accel_rad_s2 = 0.0;
-};
+/// A trajectory's sample at one time: a flight reference (reference.hpp).
+using TrajectoryPoint = FlightReference;
 
 /// Evaluates a TrajectorySpec. Construction precomputes the spline (may allocate); Sample()
 /// never allocates.

@@ -1,7 +1,7 @@
 // Live flight metrics of one mission from the state samples the server receives (MATH.md §9),
 // in the schema of swarm_sim's metrics.json (core::RunMetrics). The leader's error is its
 // tracking error p - p_ref; a follower's is its formation error against the *actual* leader:
-// p_F - p_slot, with p_slot = core::SlotOf(leader state at the follower's sample time, the
+// p_F - p_slot, with p_slot = core::SlotKinematicsOf(leader state at the follower's sample time, the
 // mission's formation frame at that time (core::MissionFrameYaw), slot) and the leader state
 // interpolated between the leader's samples that bracket that time (followers publish half a
 // period after the leader). A follower sample therefore waits until the leader's next sample
