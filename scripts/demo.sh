@@ -104,21 +104,15 @@ for b in "$server_bin" "$agent_bin"; do
 done
 command -v curl >/dev/null || { echo "demo.sh: needs curl" >&2; exit 2; }
 
+# shellcheck source=scripts/lib/processes.sh
+source "$root/scripts/lib/processes.sh"
 pids=()
 cleanup() {
   trap - EXIT INT TERM
   if ((${#pids[@]})); then
     echo
     echo "demo: stopping ${#pids[@]} processes (${pids[*]})"
-    kill -TERM "${pids[@]}" 2>/dev/null || true
-    for _ in $(seq 50); do
-      alive=0
-      for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-      ((alive)) || break
-      sleep 0.1
-    done
-    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && kill -KILL "$p" 2>/dev/null; done
-    wait 2>/dev/null || true
+    stop_pids 50 "${pids[@]}"
   fi
   echo "demo: stopped; data and logs in $out"
 }

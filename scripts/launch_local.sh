@@ -83,19 +83,13 @@ common=(--domain "$domain")
 [[ -n "$dserver" ]] && common+=(--discovery-server "$dserver")
 [[ -n "$pki" ]] && common+=(--security-dir "$pki")
 
+# shellcheck source=scripts/lib/processes.sh
+source "$here/scripts/lib/processes.sh"
 pids=()
 cleanup() {
   trap - EXIT INT TERM
   if ((${#pids[@]})); then
-    kill -TERM "${pids[@]}" 2>/dev/null || true
-    for _ in $(seq 30); do
-      alive=0
-      for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-      ((alive)) || break
-      sleep 0.1
-    done
-    kill -KILL "${pids[@]}" 2>/dev/null || true
-    wait 2>/dev/null || true
+    stop_pids 30 "${pids[@]}"
   fi
   echo "stopped; logs, records (agentN.csv) and stats (agentN.json) in $logdir"
 }
