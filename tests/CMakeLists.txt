@@ -63,7 +63,7 @@ swarm_add_gtest(test_core_unit LABEL unit
   LIBS swarm::core)
 swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_mission_invalid.cpp core/test_mission_frame.cpp core/test_trajectory.cpp
-          core/test_mission_events.cpp core/test_mission_revision.cpp
+          core/test_mission_events.cpp core/test_mission_revision.cpp core/test_mission_schema_enums.cpp
   LIBS swarm::core swarm::test_support)
 swarm_add_gtest(test_mission_presets LABEL unit
   SOURCES core/test_mission_presets.cpp

@@ -2,9 +2,9 @@
 // formations"), the 1024-agent limit, and that parsing and the geometry checks stay linear in
 // the number of agents (FirstTooClose's spatial hash against the double loop it replaces).
 #include <gtest/gtest.h>
+#include <time.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -309,19 +309,27 @@ TEST(Separation, WorkIsLinearInTheNumberOfPoints) {
   RecordProperty("pairs_rings_1024", std::to_string(tested));
 }
 
-// Wall time of the whole ParseMissionText of an explicit-slots document: 8x the agents (8x the
+// CPU time of the whole ParseMissionText of an explicit-slots document: 8x the agents (8x the
 // text) must cost about 8x (measured 9-10x: the larger document leaves the L1 cache), not the
 // 64x of a quadratic term (the double loop did 0.5 M distance evaluations per check at 1024
-// agents). Min of 7 runs, and a bound of 16x, because this machine is shared. The grid preset's
+// agents). The thread's CPU time, not the wall clock: a test that shares the machine (the
+// suite runs unit tests at idle priority beside the integration tests) is preempted, and a
+// wall-clock ratio of 16.4 was once measured; min of 7 runs, and a bound of 16x. The grid preset's
 // text does not grow with the agents, so its per-follower work is counted above instead.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
 double BestParseSeconds(const std::string& text) {
   double best = std::numeric_limits<double>::infinity();
   for (int r = 0; r < 7; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = ThreadCpuSeconds();
     const Mission m = ParseMissionText(text);
-    const auto t1 = std::chrono::steady_clock::now();
+    const double t1 = ThreadCpuSeconds();
     EXPECT_FALSE(m.slots.empty());
-    best = std::min(best, std::chrono::duration<double>(t1 - t0).count());
+    best = std::min(best, t1 - t0);
   }
   return best;
 }
