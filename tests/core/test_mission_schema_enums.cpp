@@ -38,7 +38,8 @@ TEST(MissionSchemaEnums, AreTheNameTablesOfCore) {
                  "controller.type");
   ExpectSameEnum(d.at("controller").at("properties").at("switching"), kSwitchingNames, m.controller.switching,
                  "controller.switching");
-  ExpectSameEnum(d.at("controller").at("properties").at("gains"), kGainSetNames, m.controller.gains, "controller.gains");
+  ExpectSameEnum(d.at("controller").at("properties").at("gains"), kGainSetNames, m.controller.gains,
+                 "controller.gains");
   ExpectSameEnum(d.at("wind").at("properties").at("model"), kWindModeNames, m.wind.mode, "wind.model");
   ExpectSameEnum(s.at("properties").at("on_leader_loss"), kLeaderLossPolicyNames, m.on_leader_loss, "on_leader_loss");
   ExpectSameEnum(d.at("event").at("properties").at("assign"), kFormationAssignNames, FormationEvent{}.assign,
@@ -48,7 +49,8 @@ TEST(MissionSchemaEnums, AreTheNameTablesOfCore) {
   // law and frame: in the explicit-slots formation and in every preset.
   int formations = 0;
   for (const auto& [name, def] : d.items()) {
-    if (name.rfind("formation_", 0) != 0 || !def.contains("properties") || !def.at("properties").contains("law")) continue;
+    if (name.rfind("formation_", 0) != 0 || !def.contains("properties") || !def.at("properties").contains("law"))
+      continue;
     ++formations;
     ExpectSameEnum(def.at("properties").at("law"), kFormationLawNames, m.formation_law, name + ".law");
     ExpectSameEnum(def.at("properties").at("frame"), kFormationFrameNames, m.formation_frame, name + ".frame");
