@@ -28,3 +28,15 @@ api_wait_final() {
   done
   echo "$st"
 }
+
+# api_wait_mission_time ID T TIMEOUT_S: until the server's mission time of ID is at least T s,
+# or fail with the last time read
+api_wait_mission_time() {
+  local deadline=$((SECONDS + $3)) t=-99
+  while ((SECONDS < deadline)); do
+    t=$(api_get "missions/$1" 2>/dev/null | jq -r '.mission_time_s // -99' 2>/dev/null || echo -99)
+    jq -e -n "$t >= $2" >/dev/null 2>&1 && return 0
+    sleep 0.2
+  done
+  fail "mission $1: mission time $2 s not reached in $3 s (last read: $t s)"
+}

@@ -97,7 +97,7 @@ check_formation() {  # $1 mission id, $2 follower ids (JSON array): steady forma
 # newcomer is discovered through it (agent 3, a second process on host 2).
 start_swarm ds 61
 id=$(submit)
-sleep 10  # mission start delay + a few seconds of flight
+api_wait_mission_time "$id" 7 40  # a few seconds of flight
 kill -KILL "$ds_pid"
 echo "multihost: ds: discovery server killed (pid $ds_pid) while mission $id flies"
 # Restarted once its clients have dropped it (its lease is 2 s, dds/profiles/discovery_server.xml):
@@ -119,7 +119,7 @@ netns_stop_all
 # 2. multicast, then 3. link cut and restore
 start_swarm multicast 62
 id=$(submit)
-sleep 14  # mission start delay + settling: the formation is steady from about 8 s
+api_wait_mission_time "$id" 11 40  # settled: the formation is steady from about 8 s
 netns_link "$P" 4 down
 echo "multihost: agent 2's link cut"
 lost=""
