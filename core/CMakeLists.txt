@@ -22,6 +22,7 @@ add_library(swarm_core STATIC
   src/formation_presets.cpp
   src/spatial_hash.cpp
   src/leader_estimator.cpp
+  src/clock_offset.cpp
   src/leader_supervisor.cpp
   src/agent_core.cpp
   src/metrics.cpp
