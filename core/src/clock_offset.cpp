@@ -28,7 +28,7 @@ ClockExchangeVerdict ClockOffsetEstimator::Add(const ClockExchange& e) {
     return ClockExchangeVerdict::kTooSlow;
   }
   ClockOffsetEstimate x;
-  const std::int64_t out = e.t2_ns - e.t1_ns;  // one way out, plus the offset
+  const std::int64_t out = e.t2_ns - e.t1_ns;   // one way out, plus the offset
   const std::int64_t back = e.t3_ns - e.t4_ns;  // minus one way back, plus the offset
   x.offset_ns = (out + back) / 2;
   x.round_trip_ns = round_trip;

@@ -27,9 +27,9 @@ ClockExchange Exchange(std::int64_t offset, std::int64_t t1, std::int64_t out, s
 
 TEST(ClockOffset, SymmetricDelaysGiveTheExactOffset) {
   ClockOffsetEstimator est;
-  for (const std::int64_t offset : {0LL, 50 * kMs, -250 * kMs, 2000 * kMs}) {
+  for (const std::int64_t offset : {std::int64_t{0}, 50 * kMs, -250 * kMs, 2000 * kMs}) {
     est.Reset();
-    ASSERT_EQ(est.Add(Exchange(offset, 1'800'000'000'000'000'000LL, 3 * kMs, kMs / 10, 3 * kMs)),
+    ASSERT_EQ(est.Add(Exchange(offset, std::int64_t{1'800'000'000'000'000'000}, 3 * kMs, kMs / 10, 3 * kMs)),
               ClockExchangeVerdict::kUsed);
     const auto x = est.Estimate();
     ASSERT_TRUE(x.has_value());
@@ -66,7 +66,7 @@ TEST(ClockOffset, TheFastestExchangeOfTheWindowWins) {
 
 TEST(ClockOffset, OldExchangesLeaveTheWindow) {
   ClockOffsetEstimator est(ClockOffsetParams{2, 0});
-  est.Add(Exchange(10 * kMs, 0, kMs, 0, kMs));       // fastest, but it will leave
+  est.Add(Exchange(10 * kMs, 0, kMs, 0, kMs));  // fastest, but it will leave
   est.Add(Exchange(20 * kMs, kMs * 100, 3 * kMs, 0, 3 * kMs));
   est.Add(Exchange(20 * kMs, kMs * 200, 4 * kMs, 0, 4 * kMs));
   EXPECT_EQ(est.exchanges(), 2u);

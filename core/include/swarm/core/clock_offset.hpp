@@ -40,10 +40,10 @@ struct ClockExchange {
 };
 
 struct ClockOffsetEstimate {
-  std::int64_t offset_ns = 0;      ///< issuer's clock minus the agent's
-  std::int64_t round_trip_ns = 0;  ///< of the exchange it came from
+  std::int64_t offset_ns = 0;       ///< issuer's clock minus the agent's
+  std::int64_t round_trip_ns = 0;   ///< of the exchange it came from
   std::int64_t error_bound_ns = 0;  ///< round_trip / 2: |true offset - offset| is at most this
-  std::int64_t at_ns = 0;          ///< the agent's t4 of that exchange
+  std::int64_t at_ns = 0;           ///< the agent's t4 of that exchange
 };
 
 /// Why an exchange was not used.
@@ -74,8 +74,6 @@ class ClockOffsetEstimator {
 };
 
 /// A time of the agent's clock as the issuer's clock reads it: t + offset.
-inline std::int64_t ToIssuerTime(std::int64_t agent_ns, const ClockOffsetEstimate& e) {
-  return agent_ns + e.offset_ns;
-}
+inline std::int64_t ToIssuerTime(std::int64_t agent_ns, const ClockOffsetEstimate& e) { return agent_ns + e.offset_ns; }
 
 }  // namespace swarm::core
