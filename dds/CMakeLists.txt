@@ -1,6 +1,7 @@
 # dds/: the DDS layer every process shares (ARCHITECTURE.md "DDS"; docs/agents.md).
 #   swarm::dds   participant, endpoints, QoS, IDL<->core conversions, health and its JSON,
-#                the wall clock, the shared CLI flags, the DDS Security file checks
+#                the wall clock, the shared CLI flags, the DDS Security file checks, the
+#                clock offset exchange with a mission's issuer (timesync)
 # The agent (agent/), the server (mission_server/), the tools, benchmarks and fuzzers link it;
 # none of it knows the agent runner.
 find_package(fastrtps REQUIRED)
@@ -12,6 +13,7 @@ add_library(swarm_dds STATIC
   src/qos.cpp
   src/participant.cpp
   src/security.cpp
+  src/timesync.cpp
 )
 add_library(swarm::dds ALIAS swarm_dds)
 target_include_directories(swarm_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -100,8 +100,8 @@ void Announce(const std::uint8_t* d, std::size_t n) {
   idl::AgentAnnounce in;
   if (!FromWire(d, n, in)) return;
   const auto h = sd::FromIdl(in);
-  const bool valid =
-      in.mode() <= idl::MODE_LOCKSTEP && in.role() <= idl::ROLE_FOLLOWER && in.status() <= idl::STATUS_DONE;
+  const bool valid = in.mode() <= idl::MODE_LOCKSTEP && in.role() <= idl::ROLE_FOLLOWER &&
+                     in.status() <= idl::STATUS_DONE && in.clock_state() <= idl::CLOCK_REFUSED;
   Check(h.has_value() == valid);
   if (!h) return;
   Check(Wire(sd::ToIdl(*h)) == Wire(in));
@@ -129,7 +129,8 @@ void Mission(const std::uint8_t* d, std::size_t n) {
   }
   Check(in.mission_id() != 0);
   const sd::MissionMessage back = sd::FromIdl(sd::ToIdl(m));
-  Check(back.mission_id == m.mission_id && back.start_time_ns == m.start_time_ns && back.mission == m.mission);
+  Check(back.mission_id == m.mission_id && back.start_time_ns == m.start_time_ns && back.mission == m.mission &&
+        back.issuer == m.issuer);
 }
 
 // The clock types have no conversion, but agents deserialize them too.

@@ -269,14 +269,15 @@ EOF
 
 # What each role really writes and reads (agent/src/agent_runner.cpp, agent/tools/ctl.cpp,
 # mission_server/src/dds_bridge.cpp): an agent writes only its own state, its announce and
-# its lockstep acks; the server and swarm_ctl write missions, commands and the clock.
+# its lockstep acks and its clock offset requests; the server and swarm_ctl write missions,
+# commands, the clock and the answers to those requests (docs/agents.md "Clocks").
 # A host's identity: the same for a set of agents (each one's state topic; the shared topics
 # once).
-AGENT_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/command swarm/clock"
+AGENT_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/command swarm/clock swarm/timesync/response"
 agent_pub() {
   local id out=""
   for id in "$@"; do out+="swarm/agent/$id/state "; done
-  echo "${out}swarm/announce swarm/clock_ack"
+  echo "${out}swarm/announce swarm/clock_ack swarm/timesync/request"
 }
 for id in "${IDS[@]}"; do
   identity "agent$id"
@@ -287,8 +288,8 @@ for name in "${HOST_NAMES[@]}"; do
   # shellcheck disable=SC2086
   permissions "$name" "$(agent_pub ${HOST_IDS[$name]})" "$AGENT_SUB"
 done
-CONTROL_PUB="swarm/mission swarm/command swarm/clock"
-CONTROL_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/clock_ack"
+CONTROL_PUB="swarm/mission swarm/command swarm/clock swarm/timesync/response"
+CONTROL_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/clock_ack swarm/timesync/request"
 for name in server ctl; do
   identity "$name"
   permissions "$name" "$CONTROL_PUB" "$CONTROL_SUB"

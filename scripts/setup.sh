@@ -36,6 +36,7 @@ TEST_PACKAGES=(
   clang-format  # scripts/format.sh --check
   sqlite3 iproute2 iputils-ping procps jq docker-compose openssl
   ethtool  # offloads off on the fault tests' namespace links (tests/faults)
+  faketime  # libfaketime: agents with clock offsets (tests/faults/test_clock_offsets.cpp)
 )
 
 PACKAGES=("${BUILD_PACKAGES[@]}")

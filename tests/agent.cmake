@@ -4,6 +4,10 @@ if(TARGET swarm::dds)
   swarm_add_gtest(test_agent_convert LABEL unit
     SOURCES agent/test_convert.cpp
     LIBS swarm::dds swarm::agent_record)
+  # Two in-process participants on DDS domain 74: the clock offset exchange (docs/agents.md "Clocks").
+  swarm_add_gtest(test_agent_timesync LABEL integration TIMEOUT 60 COST ${SWARM_COST_LIGHT}
+    SOURCES agent/test_timesync.cpp
+    LIBS swarm::dds)
   swarm_add_gtest(test_agent_publisher LABEL unit
     SOURCES agent/test_state_publisher.cpp agent/test_id_list.cpp
     LIBS swarm::agent)

@@ -1,7 +1,8 @@
 # Fault tests (label `faults`; issue "Fault tolerance and security"). The multi-process ones
 # also carry `integration`, so scripts/test.sh runs them in its serial pass.
 #   test_kill_matrix: kill -9 of a follower, the leader and the server in each mission phase
-#                     (DDS domains 30-38, one per case), and of an agent host (39).
+#                     (DDS domains 30-38, one per case), of an agent host (39), and of a
+#                     follower then the leader while it is down (41).
 #   netimpair_*:      loss, delay with jitter and a healing partition in network namespaces,
 #                     through swarm_netimpair (a user-space switch: this kernel has no sch_netem).
 add_executable(swarm_netimpair netimpair/netimpair.cpp)
@@ -32,11 +33,31 @@ if(TARGET swarm::server_http AND TARGET swarm::dds)
                                               RESOURCE_GROUPS cpu:${SWARM_COST_ALONE} RESOURCE_LOCK fastdds_shm)
     endforeach()
   endforeach()
-  # The agent-host row: a host of the leader and follower 1, killed steady.
-  add_test(NAME KillMatrix.HostKilledSteady
-           COMMAND test_kill_matrix --gtest_filter=Faults/KillMatrix.SurvivorsCopeAndTheVictimRejoins/HostKilledSteady)
-  set_tests_properties(KillMatrix.HostKilledSteady PROPERTIES LABELS "integration;faults" TIMEOUT 150
-                                              RESOURCE_GROUPS cpu:${SWARM_COST_ALONE} RESOURCE_LOCK fastdds_shm)
+  # The agent-host row: a host of the leader and follower 1, killed steady; and the rejoin
+  # row: follower 2 killed, the leader killed while it is down, follower 2 restarted.
+  foreach(case HostKilledSteady FollowerThenLeaderKilledSteady)
+    add_test(NAME KillMatrix.${case}
+             COMMAND test_kill_matrix --gtest_filter=Faults/KillMatrix.SurvivorsCopeAndTheVictimRejoins/${case})
+    set_tests_properties(KillMatrix.${case} PROPERTIES LABELS "integration;faults" TIMEOUT 150
+                                                RESOURCE_GROUPS cpu:${SWARM_COST_ALONE} RESOURCE_LOCK fastdds_shm)
+  endforeach()
+endif()
+
+# Clock offsets (docs/agents.md "Clocks"): agents under libfaketime (Debian package faketime;
+# skipped without it), the server and its DDS domain from ctest's dds_domain resource. Alone:
+# it compares formation RMS figures within 10 mm of a reference flight of its own.
+if(TARGET swarm::server_http AND TARGET swarm::dds)
+  add_executable(test_clock_offsets faults/test_clock_offsets.cpp)
+  target_link_libraries(test_clock_offsets PRIVATE swarm::server_http swarm::dds swarm::agent_record GTest::gtest
+                                                   GTest::gtest_main swarm::warnings)
+  target_compile_definitions(test_clock_offsets PRIVATE
+    SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(test_clock_offsets swarm_server swarm_agent)
+  add_test(NAME ClockOffsets.AgentsFlyOnTheIssuersTimeAndRefuseWhatTheyCannotPlace
+           COMMAND test_clock_offsets --gtest_filter=ClockOffsets.AgentsFlyOnTheIssuersTimeAndRefuseWhatTheyCannotPlace)
+  set_tests_properties(ClockOffsets.AgentsFlyOnTheIssuersTimeAndRefuseWhatTheyCannotPlace PROPERTIES
+                       LABELS "integration;faults" TIMEOUT 400
+                       RESOURCE_GROUPS "cpu:${SWARM_COST_ALONE},dds_domain:1")
 endif()
 
 # Network impairment in namespaces (root, iproute2 and ethtool; skipped otherwise). The bound

@@ -214,6 +214,7 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
           return ok;
         },
         [this](std::size_t, idl::AgentAnnounce& a) { return announce_writer_->Write(a); });
+    timesync_ = std::make_unique<dds::TimesyncClient>(*participant_);
   }
   io_thread_ = std::thread([this] { IoLoop(); });
   const std::string ids_text = ids_.size() > 1 ? " (" + std::to_string(ids_.size()) + " agents)" : "";
@@ -238,6 +239,7 @@ AgentRunner::Impl::~Impl() {
   // Readers first (their listeners reach the agents), then the agents with their state
   // writers, then the shared writers and the participant.
   leader_readers_.clear();
+  timesync_.reset();
   announce_reader_.reset();
   clock_reader_.reset();
   command_reader_.reset();

@@ -45,6 +45,11 @@ void HostedAgent::Drain() {
   }
   for (const Event& e : events) spdlog::log(e.level, "agent {}: {}", opt_.agent_id, e.text);
   if (mission) ApplyMission(*mission);
+  if (opt_.mode == dds::Mode::kRealtime) {
+    const std::int64_t now_mono = dds::MonoNs();
+    if (!mission) RetryAwaitingMission(now_mono);
+    SlewMissionClock(now_mono);
+  }
   for (const dds::CommandMessage& c : commands) ApplyCommand(c);
   for (int id : lost) {
     if (core_ && core_->has_mission() && reported_lost_.insert({mission_id_, id}).second) {
@@ -66,6 +71,15 @@ void HostedAgent::Drain() {
     } else if (lost_at == leader_received_total_.load()) {
       core_->OnLeaderLivelinessLost(current_leader_.load(), MissionTime(liveliness_lost_mono_.load()));
     }
+  }
+  if (core_->adopted_leader() >= 0 && core_->adopted_leader() != adopted_reported_) {
+    adopted_reported_ = core_->adopted_leader();
+    spdlog::warn(
+        "agent {}: agent {} leads mission {} in place of agent {} (promoted while this agent was gone): "
+        "following it",
+        opt_.agent_id, adopted_reported_, mission_id_, mission_ ? mission_->mission.leader_id : -1);
+    UpdateLeaderReader();
+    announce_now_ = true;
   }
   if (core_->yielded_to() >= 0 && core_->yielded_to() != yield_reported_) {
     yield_reported_ = core_->yielded_to();
@@ -99,14 +113,33 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
     if (core_->has_mission()) core_->ClearMission();
     mission_.reset();
     mission_id_ = 0;
+    awaiting_clock_.reset();
+    clock_state_ = dds::ClockState::kUnused;
+    clock_.reset();
     announce_now_ = true;
     UpdateLeaderReader();
     return;
   }
+  if (!ClockReady(m)) {
+    // Not flown on a clock it cannot place: it holds where it is, and says why (health
+    // clock_state) until its estimate allows it (RetryAwaitingMission).
+    if (!awaiting_clock_ || awaiting_clock_->mission_id() != spec.mission_id()) announce_now_ = true;
+    awaiting_clock_ = spec;
+    if (core_->has_mission()) core_->ClearMission();
+    mission_.reset();
+    mission_id_ = 0;
+    UpdateLeaderReader();
+    return;
+  }
+  awaiting_clock_.reset();
   for (std::size_t i = 0; i < verdicts_total_.size(); ++i) verdicts_total_[i] += core_->verdict_counts()[i];
   deadline_misses_before_ += core_->leader_stale_episodes();
   const std::int64_t now_mono = dds::MonoNs();
-  mono0_ns_ = now_mono + (m.start_time_ns - dds::RealNs());
+  // Mission time 0 on the issuer's clock: start_time_ns is its CLOCK_REALTIME; the issuer's
+  // clock reads this host's plus the estimated offset (0 when the mission names no issuer).
+  const std::int64_t issuer_now_ns = dds::RealNs() + (clock_ ? clock_->offset_ns : 0);
+  mono0_ns_ = now_mono + (m.start_time_ns - issuer_now_ns);
+  next_clock_ns_ = now_mono + kClockRefreshNs;
   const double t_now = MissionTime(now_mono);
   core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
   // A real-time agent joins at the mission time it is now: a late joiner awaits its leader
@@ -115,6 +148,7 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
                     {m.mission_id, opt_.mode == dds::Mode::kRealtime ? std::max(0.0, t_now) : 0.0, m.revision});
   losses_reported_ = 0;
   yield_reported_ = -1;
+  adopted_reported_ = -1;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
     for (const auto& [id, a] : in_.announced) {
@@ -143,7 +177,14 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
 
 void HostedAgent::ApplyRevision(const idl::MissionSpec& spec) {
   // The same mission again (a repeated sample) or a later revision of it: a formation change
-  // in flight (docs/missions.md "Revisions"). Only a higher revision changes anything.
+  // in flight (docs/missions.md "Revisions"). Only a higher revision changes anything, but
+  // the issuer may have changed (a restarted server serves it again): its clock is followed.
+  if (mission_ && spec.issuer() != mission_->issuer) {
+    spdlog::info("agent {}: mission {} is now served by '{}' (was '{}'): its clock is followed from now", opt_.agent_id,
+                 mission_id_, spec.issuer(), mission_->issuer);
+    mission_->issuer = spec.issuer();
+    if (host_.timesync_ && !spec.issuer().empty()) host_.timesync_->Want(spec.issuer());
+  }
   if (!core_ || spec.revision() <= core_->revision()) return;
   std::optional<dds::MissionMessage> parsed = ParseOrReject(
       spec, "revision " + std::to_string(spec.revision()) + " of mission " + std::to_string(spec.mission_id()));
@@ -162,6 +203,76 @@ void HostedAgent::ApplyRevision(const idl::MissionSpec& spec) {
   const core::FormationEvent& e = mission_->mission.events.back();
   spdlog::info("agent {}: mission {} revision {}: formation change at {:.3f} s over {:.3f} s (now {:.3f} s)",
                opt_.agent_id, mission_id_, core_->revision(), e.at_s, e.transition_s, core_->time_s());
+}
+
+bool HostedAgent::ClockReady(const dds::MissionMessage& m) {
+  const dds::ClockState before = clock_state_;
+  if (opt_.mode == dds::Mode::kLockstep || m.issuer.empty() || !host_.timesync_) {
+    // Lockstep runs on the clock topic; a mission without issuer (written by a tool of its
+    // own) starts on this host's clock, as it says.
+    clock_state_ = dds::ClockState::kUnused;
+    clock_.reset();
+    return true;
+  }
+  host_.timesync_->Want(m.issuer);
+  clock_ = host_.timesync_->Estimate(m.issuer);
+  const double limit_ns = opt_.max_clock_offset_ms * 1e6;
+  if (!clock_) {
+    clock_state_ = dds::ClockState::kWaiting;
+  } else if (std::abs(static_cast<double>(clock_->offset_ns)) > limit_ns) {
+    clock_state_ = dds::ClockState::kRefused;
+  } else {
+    clock_state_ = dds::ClockState::kSynced;
+  }
+  if (clock_state_ != before) {
+    announce_now_ = true;
+    const double off_ms = clock_ ? static_cast<double>(clock_->offset_ns) * 1e-6 : 0.0;
+    const double err_ms = clock_ ? static_cast<double>(clock_->error_bound_ns) * 1e-6 : 0.0;
+    switch (clock_state_) {
+      case dds::ClockState::kWaiting:
+        spdlog::warn(
+            "agent {}: mission {} waits for an estimate of the clock of its issuer '{}': holding here until it "
+            "answers on {} (an issuer that never does is not running, or its DDS permissions lack the topic)",
+            opt_.agent_id, m.mission_id, m.issuer, dds::kTimesyncResponseTopic);
+        break;
+      case dds::ClockState::kRefused:
+        spdlog::error(
+            "agent {}: refuses mission {}: the clock of its issuer '{}' is {:+.1f} ms (+-{:.1f}) off this host's, "
+            "above --max-clock-offset-ms {:.0f}; holding here",
+            opt_.agent_id, m.mission_id, m.issuer, off_ms, err_ms, opt_.max_clock_offset_ms);
+        break;
+      case dds::ClockState::kSynced:
+        spdlog::info("agent {}: mission {} on the clock of '{}': offset {:+.3f} ms (+-{:.3f})", opt_.agent_id,
+                     m.mission_id, m.issuer, off_ms, err_ms);
+        break;
+      case dds::ClockState::kUnused:
+        break;
+    }
+  }
+  return clock_state_ == dds::ClockState::kSynced;
+}
+
+void HostedAgent::RetryAwaitingMission(std::int64_t now_mono) {
+  if (!awaiting_clock_ || now_mono < next_clock_ns_) return;
+  next_clock_ns_ = now_mono + kClockRetryNs;
+  const idl::MissionSpec spec = *awaiting_clock_;
+  ApplyMission(spec);
+}
+
+void HostedAgent::SlewMissionClock(std::int64_t now_mono) {
+  if (clock_state_ != dds::ClockState::kSynced || !mission_ || now_mono < next_clock_ns_) return;
+  next_clock_ns_ = now_mono + kClockRefreshNs;
+  const auto e = host_.timesync_->Estimate(mission_->issuer);
+  if (!e) return;  // a new issuer not answered yet: stay on the last estimate
+  const std::int64_t target = now_mono + (mission_->start_time_ns - (dds::RealNs() + e->offset_ns));
+  const std::int64_t step = std::clamp(target - mono0_ns_, -kMaxSlewNs, kMaxSlewNs);
+  mono0_ns_ += step;
+  if (std::abs(target - mono0_ns_) > 50'000'000 && log_clock_()) {
+    spdlog::warn("agent {}: the clock of '{}' moved {:+.1f} ms against this host's; following it at {:.0f} ms/s",
+                 opt_.agent_id, mission_->issuer, static_cast<double>(target - mono0_ns_) * 1e-6,
+                 static_cast<double>(kMaxSlewNs) * 1e-6);
+  }
+  clock_ = e;
 }
 
 const dds::MissionMessage& AgentRunner::Impl::ParsedMission(const idl::MissionSpec& spec) {

@@ -57,7 +57,7 @@ dds::AgentHealth HostedAgent::Health() const {
   h.role = core_->role();
   h.status = core_->status();
   h.leader_id = core_->role() == AgentRole::kFollower ? core_->leader_id() : -1;
-  h.mission_id = mission_id_;
+  h.mission_id = awaiting_clock_ ? awaiting_clock_->mission_id() : mission_id_;
   h.mission_time_s = opt_.mode == dds::Mode::kRealtime && mission_
                          ? static_cast<double>(dds::MonoNs() - mono0_ns_) * 1e-9
                          : core_->time_s();
@@ -84,6 +84,11 @@ dds::AgentHealth HostedAgent::Health() const {
   h.missions_rejected = missions_rejected_;
   h.qos_incompatible = qos_incompatible_;
   h.last_error = last_error_;
+  h.clock_state = clock_state_;
+  if (clock_) {
+    h.clock_offset_ns = clock_->offset_ns;
+    h.clock_error_ns = clock_->error_bound_ns;
+  }
   return h;
 }
 

@@ -49,6 +49,9 @@ void Validate(const AgentOptions& o) {
   if (o.deadline_periods < 1 || o.deadline_periods > 100) bad("--deadline-periods must be in [1, 100]");
   if (o.lease_periods < 1 || o.lease_periods > 100) bad("--lease-periods must be in [1, 100]");
   if (!o.start_m.allFinite()) bad("--start-m must be finite");
+  if (!std::isfinite(o.max_clock_offset_ms) || o.max_clock_offset_ms <= 0.0 || o.max_clock_offset_ms > 3.6e6) {
+    bad("--max-clock-offset-ms must be in (0, 3600000]");
+  }
   if (o.dds.domain_id < 0 || o.dds.domain_id > 232) bad("--domain must be in [0, 232]");
 }
 

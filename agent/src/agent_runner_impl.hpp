@@ -37,6 +37,7 @@
 #include "swarm/dds/clock.hpp"
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/endpoint.hpp"
+#include "swarm/dds/timesync.hpp"
 
 namespace swarm::agent {
 namespace detail {
@@ -111,6 +112,15 @@ struct HostedAgent {
   void ApplyCommand(const dds::CommandMessage& c);
   void UpdateLeaderReader();
   void ReportLeaderLoss();
+  // The mission clock on the issuer's time (docs/agents.md "Clocks").
+  /// Whether mission `m` may start now: sets clock_state_ and clock_ from the host's estimate
+  /// of the issuer's clock, and logs a change of state.
+  bool ClockReady(const dds::MissionMessage& m);
+  /// Once a second in flight: moves mission time 0 towards the newest estimate, by at most
+  /// kMaxSlewNs (a refreshed estimate never makes mission time jump).
+  void SlewMissionClock(std::int64_t now_mono);
+  /// A mission that waits for its clock (CLOCK_WAITING, CLOCK_REFUSED): tried again.
+  void RetryAwaitingMission(std::int64_t now_mono);
   [[nodiscard]] double MissionTime(std::int64_t mono_ns) const {
     return static_cast<double>(mono_ns - mono0_ns_) * 1e-9;
   }
@@ -188,11 +198,20 @@ struct HostedAgent {
   std::optional<core::AgentCore> core_;
   std::optional<dds::MissionMessage> mission_;
   std::uint64_t mission_id_ = 0;
-  std::int64_t mono0_ns_ = 0;          ///< monotonic time of mission time 0 (idle: boot)
-  std::int64_t phase_ns_ = 0;          ///< wake offset (followers wake half a period after the leader)
-  std::uint32_t losses_reported_ = 0;  ///< core's committed leader losses already reported
-  int yield_reported_ = -1;            ///< core's yielded_to() already reported
-  std::deque<LeaderMsg> pending_;      // leader samples not offered yet, arrival order
+  std::int64_t mono0_ns_ = 0;  ///< monotonic time of mission time 0 (idle: boot)
+  // Clock (docs/agents.md "Clocks").
+  static constexpr std::int64_t kMaxSlewNs = 2'000'000;       ///< per refresh (1 s): 0.2 %
+  static constexpr std::int64_t kClockRetryNs = 100'000'000;  ///< a waiting mission's re-check
+  static constexpr std::int64_t kClockRefreshNs = 1'000'000'000;
+  std::optional<idl::MissionSpec> awaiting_clock_;  ///< the mission that waits for its clock
+  dds::ClockState clock_state_ = dds::ClockState::kUnused;
+  std::optional<core::ClockOffsetEstimate> clock_;  ///< the estimate the mission clock is on
+  std::int64_t next_clock_ns_ = 0;                  ///< next retry or refresh (monotonic)
+  std::int64_t phase_ns_ = 0;                       ///< wake offset (followers wake half a period after the leader)
+  std::uint32_t losses_reported_ = 0;               ///< core's committed leader losses already reported
+  int yield_reported_ = -1;                         ///< core's yielded_to() already reported
+  int adopted_reported_ = -1;                       ///< core's adopted_leader() already reported
+  std::deque<LeaderMsg> pending_;                   // leader samples not offered yet, arrival order
   std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
   LeaderMsg offer_{};
   bool announce_now_ = true;
@@ -213,7 +232,8 @@ struct HostedAgent {
   std::array<std::uint64_t, core::kEstimatorVerdictCount>
       verdicts_total_{};  // of earlier missions (core resets its counts)
   std::atomic<bool> count_dds_deadline_{false};
-  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0}, log_waiting_{5.0};
+  RateLimit log_other_mission_{5.0}, log_late_{5.0}, log_write_fail_{5.0}, log_slow_{5.0}, log_waiting_{5.0},
+      log_clock_{30.0};
   std::int64_t write_ns_ = 0;     ///< time spent handing the state over (lockstep: writing it) this wake
   std::int64_t work_max_ns_ = 0;  ///< longest loop iteration (wake to sleep)
   std::int64_t work_sum_ns_ = 0, write_sum_ns_ = 0;
@@ -287,6 +307,9 @@ struct AgentRunner::Impl {
   /// Real-time mode: writes the states and announces off the control thread (lockstep writes
   /// them on it).
   std::unique_ptr<StatePublisher> publisher_;
+  /// Real-time mode: the clock offset exchange with missions' issuers, for every agent of the
+  /// host (docs/agents.md "Clocks").
+  std::unique_ptr<dds::TimesyncClient> timesync_;
 
   // ---- the io thread: creates leader readers (may block, see HostedAgent::UpdateLeaderReader) ----
   mutable std::mutex io_mu_;

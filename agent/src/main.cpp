@@ -144,6 +144,11 @@ int AgentMain(int argc, char** argv) {
   app.add_option("--lockstep-timeout-s", o.lockstep_timeout_s, "lockstep: max wait for the leader's sample [s]")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
+  app.add_option("--max-clock-offset-ms", o.max_clock_offset_ms,
+                 "real time: refuse a mission whose issuer's clock is further off this host's clock [ms] "
+                 "(docs/agents.md \"Clocks\")")
+      ->check(CLI::Range(0.001, 3.6e6))
+      ->capture_default_str();
   int rt_priority = 0;
   int nice_value = 0;
   app.add_option("--nice", nice_value,

@@ -38,6 +38,7 @@
 #include "swarm/dds/endpoint.hpp"
 #include "swarm/dds/health_json.hpp"
 #include "swarm/dds/qos.hpp"
+#include "swarm/dds/timesync.hpp"
 
 namespace swarm {
 namespace {
@@ -119,11 +120,15 @@ int RunMission(const Common& c, const MissionArgs& a) {
   const std::int64_t start_ns = RealNs() + static_cast<std::int64_t>(std::llround(a.start_in_s * 1e9));
   const std::uint64_t mission_id = a.mission_id != 0 ? a.mission_id : static_cast<std::uint64_t>(start_ns);
   std::string name = "(unvalidated)";
+  // The start time is on this process's clock: it answers the agents' clock offset requests
+  // while it runs (docs/agents.md "Clocks").
+  const std::string issuer = dds::IssuerName("swarm_ctl");
   if (a.no_validate) {
     // For testing the agents' validation: the document goes out exactly as written.
     spec.mission_id(mission_id);
     spec.start_time_ns(start_ns);
     spec.mission_json(text);
+    spec.issuer(issuer);
   } else {
     dds::MissionMessage m;
     try {
@@ -134,11 +139,13 @@ int RunMission(const Common& c, const MissionArgs& a) {
     }
     m.mission_id = mission_id;
     m.start_time_ns = start_ns;
+    m.issuer = issuer;
     ids = m.mission.AgentIds();
     name = m.mission.name;
     spec = dds::ToIdl(m);
   }
   dds::Participant p(c.dds);
+  const dds::TimesyncServer timesync(p, issuer);
   AnnounceBoard board;
   auto announces = WatchAnnounces(p, board);
   dds::EndpointEvents ev;
@@ -155,12 +162,21 @@ int RunMission(const Common& c, const MissionArgs& a) {
   std::fflush(stdout);
   const auto until = Clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(a.timeout_s * 1e3));
   std::set<int> acked;
+  std::set<int> refused;
   while (!g_stop.load()) {
     std::unique_lock<std::mutex> lock(board.mu);
     board.cv.wait_for(lock, std::chrono::milliseconds(100));
     for (const auto& [id, h] : board.agents) {
-      if (h.mission_id == mission_id && acked.insert(id).second) {
+      // An agent has it once it flies it on this clock; one that refuses it for its clock is
+      // reported (and never acknowledges it).
+      const bool clock_ok = h.clock_state == dds::ClockState::kSynced || h.clock_state == dds::ClockState::kUnused;
+      if (h.mission_id == mission_id && clock_ok && acked.insert(id).second) {
         std::printf("agent %d has the mission (%s)\n", id, std::string(core::ToString(h.role)).c_str());
+        std::fflush(stdout);
+      }
+      if (h.mission_id == mission_id && h.clock_state == dds::ClockState::kRefused && refused.insert(id).second) {
+        std::printf("agent %d refuses the mission: its clock is %+.1f ms off this one (its --max-clock-offset-ms)\n",
+                    id, static_cast<double>(h.clock_offset_ns) * 1e-6);
         std::fflush(stdout);
       }
       if (h.mission_id != mission_id && h.missions_rejected > 0 && !h.last_error.empty() &&
@@ -172,6 +188,11 @@ int RunMission(const Common& c, const MissionArgs& a) {
     if (a.until_acked && !ids.empty() &&
         std::all_of(ids.begin(), ids.end(), [&](int id) { return acked.count(id) != 0; })) {
       return 0;
+    }
+    if (a.until_acked && !refused.empty() &&
+        std::all_of(ids.begin(), ids.end(), [&](int id) { return acked.count(id) + refused.count(id) != 0; })) {
+      std::fprintf(stderr, "swarm_ctl: %zu agent(s) refused the mission for their clock\n", refused.size());
+      return 1;
     }
     if (a.until_acked && Clock::now() > until) {
       std::fprintf(stderr, "swarm_ctl: not every agent acknowledged the mission within %.0f s\n", a.timeout_s);

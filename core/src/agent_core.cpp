@@ -111,7 +111,8 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJ
   step_ = 0;
   yielded_to_ = -1;
   revision_ = join.revision;
-  supervisor_.StartMission(join.mission_id, join.joined_at_s, is_leader);
+  supervisor_.StartMission(join.mission_id, join.joined_at_s, is_leader, m.leader_id);
+  adopted_leader_ = -1;
   supervisor_.Await(leader_id_, std::max(0.0, join.joined_at_s));
 }
 
@@ -185,10 +186,19 @@ void AgentCore::OnLeaderLivelinessRegained(int leader_id) {
 
 void AgentCore::OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool leads, double t_s) {
   if (agent_id == id_) return;
-  const bool yield = supervisor_.OnAnnounce(agent_id, mission_id, leads, t_s);
-  if (yield && role_ == AgentRole::kLeader && status_ == AgentStatus::kFlying) {
+  const auto action = supervisor_.OnAnnounce(agent_id, mission_id, leads, t_s);
+  if (action == LeaderSupervisor::AnnounceAction::kYield && role_ == AgentRole::kLeader &&
+      status_ == AgentStatus::kFlying) {
     yielded_to_ = agent_id;
     CommandHover();
+  }
+  if (action == LeaderSupervisor::AnnounceAction::kFollow && role_ == AgentRole::kFollower &&
+      status_ == AgentStatus::kFlying && mission_ && mission_->SlotOf(agent_id) != nullptr &&
+      std::find(lost_ids_.begin(), lost_ids_.end(), agent_id) == lost_ids_.end()) {
+    // The mission's leader is gone or hovering: it was replaced while this agent was away.
+    MarkAgentLost(mission_->leader_id);
+    PromoteLeader(agent_id);
+    adopted_leader_ = agent_id;
   }
 }
 

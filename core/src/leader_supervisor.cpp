@@ -27,9 +27,11 @@ std::string_view ToString(LeaderLossCause c) {
 
 LeaderSupervisor::LeaderSupervisor(const LeaderSupervisionParams& p) : p_(p) {}
 
-void LeaderSupervisor::StartMission(std::uint64_t mission_id, double joined_at_s, bool leads) {
+void LeaderSupervisor::StartMission(std::uint64_t mission_id, double joined_at_s, bool leads, int mission_leader) {
   mission_id_ = mission_id;
   late_ = leads && joined_at_s > p_.late_join_s;
+  late_follower_ = !leads && joined_at_s > p_.late_join_s;
+  mission_leader_ = mission_leader;
   holding_ = false;
 }
 
@@ -59,16 +61,25 @@ void LeaderSupervisor::OnLivelinessLost(double t_s) {
 
 void LeaderSupervisor::OnLivelinessRegained() { liveliness_lost_ = false; }
 
-bool LeaderSupervisor::OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads, double t_s) {
+LeaderSupervisor::AnnounceAction LeaderSupervisor::OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads,
+                                                              double t_s) {
   roster_[agent_id] = {mission_id, leads, t_s};
+  if (!leads || mission_id != mission_id_ || mission_id == 0) return AnnounceAction::kNone;
   // The mission's leader restarted mid-mission (a late join as leader) while another agent
   // already leads it (promoted when this one was lost): two leaders must not fly the same
   // trajectory, so the late one yields (docs/reliability.md "A restarted ex-leader").
-  if (late_ && leads && mission_id == mission_id_) {
+  if (late_) {
     late_ = false;
-    return true;
+    return AnnounceAction::kYield;
   }
-  return false;
+  // A follower that restarted mid-mission follows the leader that was promoted while it was
+  // gone, not the one its mission names (hovering, or gone): the announces say who leads.
+  // The mission's own leader is never adopted this way (a restarted ex-leader announces that
+  // it leads until it yields).
+  if (late_follower_ && agent_id != leader_id_ && agent_id != mission_leader_ && mission_leader_ >= 0) {
+    return AnnounceAction::kFollow;
+  }
+  return AnnounceAction::kNone;
 }
 
 void LeaderSupervisor::OnAgentGone(int agent_id) {

@@ -22,6 +22,10 @@ void Get(const std::array<double, N>& in, V& v) {
 
 std::string_view ToString(Mode m) { return m == Mode::kLockstep ? "lockstep" : "realtime"; }
 
+std::string_view ToString(ClockState s) { return kClockStateNames.at(static_cast<std::size_t>(s)); }
+
+static_assert(static_cast<int>(ClockState::kRefused) == idl::CLOCK_REFUSED);
+
 idl::AgentRole ToIdl(core::AgentRole r) {
   switch (r) {
     case core::AgentRole::kIdle:
@@ -164,6 +168,7 @@ idl::MissionSpec ToIdl(const MissionMessage& m) {
   out.start_time_ns(m.start_time_ns);
   out.mission_json(core::ToJson(m.mission).dump());
   out.revision(m.revision);
+  out.issuer(m.issuer);
   return out;
 }
 
@@ -175,6 +180,7 @@ MissionMessage FromIdl(const idl::MissionSpec& in) {
   m.mission_id = in.mission_id();
   m.start_time_ns = in.start_time_ns();
   m.revision = in.revision();
+  m.issuer = in.issuer();
   m.mission = core::ParseMissionText(in.mission_json());
   return m;
 }
@@ -278,6 +284,9 @@ idl::AgentAnnounce ToIdl(const AgentHealth& h) {
   a.missions_rejected(h.missions_rejected);
   a.qos_incompatible(h.qos_incompatible);
   a.last_error(h.last_error);
+  a.clock_state(static_cast<idl::ClockState>(h.clock_state));
+  a.clock_offset_ns(h.clock_offset_ns);
+  a.clock_error_ns(h.clock_error_ns);
   return a;
 }
 
@@ -285,7 +294,7 @@ std::optional<AgentHealth> FromIdl(const idl::AgentAnnounce& a) {
   const auto mode = FromIdl(a.mode());
   const auto role = FromIdl(a.role());
   const auto status = FromIdl(a.status());
-  if (!mode || !role || !status) return std::nullopt;
+  if (!mode || !role || !status || a.clock_state() > idl::CLOCK_REFUSED) return std::nullopt;
   AgentHealth h;
   h.agent_id = a.agent_id();
   h.host = a.host();
@@ -317,6 +326,9 @@ std::optional<AgentHealth> FromIdl(const idl::AgentAnnounce& a) {
   h.missions_rejected = a.missions_rejected();
   h.qos_incompatible = a.qos_incompatible();
   h.last_error = a.last_error();
+  h.clock_state = static_cast<ClockState>(a.clock_state());
+  h.clock_offset_ns = a.clock_offset_ns();
+  h.clock_error_ns = a.clock_error_ns();
   return h;
 }
 

@@ -103,6 +103,23 @@ ReaderQos ClockAckReaderQos() {
   return q;
 }
 
+WriterQos TimesyncWriterQos() {
+  WriterQos q = dds::DATAWRITER_QOS_DEFAULT;
+  q.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
+  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 16;
+  return q;
+}
+ReaderQos TimesyncReaderQos() {
+  ReaderQos q = dds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
+  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 16;
+  return q;
+}
+
 std::string_view QosPolicyName(std::uint32_t id) {
   switch (id) {
     case dds::DURABILITY_QOS_POLICY_ID:

@@ -61,6 +61,8 @@ DdsBridge::DdsBridge(const dds::ParticipantOptions& options, MissionService& sin
   cev.on_incompatible_qos = incompatible("command writer");
   command_writer_ = std::make_unique<dds::Writer<idl::Command>>(
       *participant_, std::string(dds::kCommandTopic), dds::kProfileCommandWriter, dds::CommandWriterQos(), cev);
+  // Missions start on this server's clock; agents measure their offset to it here.
+  timesync_ = std::make_unique<dds::TimesyncServer>(*participant_, dds::IssuerName("swarm_server"));
   dds::EndpointEvents aev;
   aev.on_incompatible_qos = incompatible("announce reader");
   announce_reader_ = std::make_unique<dds::Reader<idl::AgentAnnounce>>(
@@ -153,6 +155,7 @@ DdsBridge::~DdsBridge() {
     state_readers_.clear();
   }
   announce_reader_.reset();
+  timesync_.reset();
   command_writer_.reset();
   mission_writer_.reset();
   participant_.reset();
@@ -160,6 +163,7 @@ DdsBridge::~DdsBridge() {
 
 void DdsBridge::PublishMission(const dds::MissionMessage& m) {
   idl::MissionSpec spec = dds::ToIdl(m);
+  spec.issuer(timesync_->issuer());  // start_time_ns is on this server's clock
   if (!mission_writer_->Write(spec)) spdlog::error("DDS: cannot publish mission {}", m.mission_id);
 }
 

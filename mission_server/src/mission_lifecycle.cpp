@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "service_internal.hpp"
 #include "swarm/core/agent_core.hpp"
@@ -287,6 +288,28 @@ std::vector<int> MissionService::AnnouncingFlyingLocked(const Tracker& t, std::i
   return flying;
 }
 
+std::string MissionService::ClockNotesLocked(const Tracker& t) const {
+  std::string notes;
+  for (const int id : t.rec.agent_ids) {
+    auto it = agents_.find(id);
+    if (it == agents_.end() || !it->second->health) continue;
+    const dds::AgentHealth& h = *it->second->health;
+    if (h.mission_id != t.msg.mission_id) continue;
+    std::string why;
+    if (h.clock_state == dds::ClockState::kRefused) {
+      char off[64];
+      std::snprintf(off, sizeof(off), "%+.1f ms", static_cast<double>(h.clock_offset_ns) * 1e-6);
+      why = "its clock is " + std::string(off) + " off the server's, above its --max-clock-offset-ms";
+    } else if (h.clock_state == dds::ClockState::kWaiting) {
+      why = "it has no estimate of its clock's offset to the server's (swarm/timesync)";
+    } else {
+      continue;
+    }
+    notes += "; agent " + std::to_string(id) + " did not fly it: " + why;
+  }
+  return notes;
+}
+
 void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
   if (!active_ && (dispatch_dirty_ || mono_ns >= next_dispatch_check_mono_ns_)) {
     dispatch_dirty_ = false;
@@ -372,7 +395,8 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
           if (behind.size() == t.rec.agent_ids.size() && prog.empty()) {
             Finish(MissionStatus::kFailed, "no telemetry from any agent", real_ns);
           } else {
-            Finish(MissionStatus::kCompleted, "no samples up to the end from agents " + IdList(behind), real_ns);
+            Finish(MissionStatus::kCompleted,
+                   "no samples up to the end from agents " + IdList(behind) + ClockNotesLocked(t), real_ns);
           }
           return;
         }

@@ -60,6 +60,16 @@ std::string MissionService::PrometheusText() {
            sample_gaps_);
   w.Metric("swarm_agent_loop_overruns_total", "counter", "Loop overruns reported by the agents.", overruns);
   w.Metric("swarm_leader_losses_total", "counter", "Leader losses reported by the agents.", leader_losses);
+  // Per agent, those with an estimate (docs/agents.md "Clocks"): alive ones only, so that the
+  // family stays as small as the swarm.
+  w.Family("swarm_agent_clock_offset_seconds", "gauge",
+           "The clock of an agent's mission issuer minus the agent's clock, as the agent estimates it.");
+  for (const auto& [id, a] : agents_) {
+    if (!a->health || a->health->clock_error_ns < 0 || !AliveLocked(*a, mono)) continue;
+    const std::string labels =
+        prometheus::Label("agent", id) + "," + prometheus::Label("state", dds::ToString(a->health->clock_state));
+    w.Sample("swarm_agent_clock_offset_seconds", labels, static_cast<double>(a->health->clock_offset_ns) * 1e-9);
+  }
   w.Metric("swarm_telemetry_batches_total", "counter", "Telemetry batches built (all streams).", batches_);
   std::uint64_t dropped = dropped_clients_closed_ + live_.dropped();
   for (const auto& [id, s] : streams_) dropped += s->dropped();

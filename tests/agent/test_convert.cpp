@@ -145,11 +145,13 @@ TEST_P(ConvertMission, RoundTripsThroughTheWire) {
   m.mission_id = 0x0123456789abcdefULL;
   m.start_time_ns = 1'700'000'000'123'456'789LL;
   m.revision = 3;
+  m.issuer = "swarm_server@vm";
   const idl::MissionSpec wire = ToIdl(m);
   const MissionMessage back = FromIdl(ThroughCdr<idl::MissionSpecPubSubType>(wire));
   EXPECT_EQ(back.mission_id, m.mission_id);
   EXPECT_EQ(back.start_time_ns, m.start_time_ns);
   EXPECT_EQ(back.revision, 3u);
+  EXPECT_EQ(back.issuer, "swarm_server@vm");
   EXPECT_TRUE(back.mission == m.mission);
 }
 
@@ -228,9 +230,16 @@ TEST(ConvertHealth, RoundTrips) {
   h.missions_rejected = 12;
   h.qos_incompatible = 13;
   h.last_error = "mission /x: bad";
+  h.clock_state = ClockState::kRefused;
+  h.clock_offset_ns = -2'000'123'456;
+  h.clock_error_ns = 150'000;
   const auto back = FromIdl(ThroughCdr<idl::AgentAnnouncePubSubType>(ToIdl(h)));
   ASSERT_TRUE(back.has_value());
   EXPECT_EQ(*back, h);
+  // A clock state beyond the enum is refused, as the other enums are.
+  idl::AgentAnnounce bad = ToIdl(h);
+  bad.clock_state(static_cast<idl::ClockState>(7));
+  EXPECT_FALSE(FromIdl(bad).has_value());
 }
 
 TEST(Record, CsvRoundTripIsExact) {
@@ -365,6 +374,9 @@ TEST(HealthJson, EveryCounterUnderItsOwnName) {
   h.missions_rejected = 112;
   h.qos_incompatible = 113;
   h.last_error = "bad mission";
+  h.clock_state = ClockState::kSynced;
+  h.clock_offset_ns = -49'870'000;
+  h.clock_error_ns = 125'000;
   nlohmann::json j = {{"agent_id", 7}, {"steps", 0}};
   AddHealthCounters(j, h);
   const nlohmann::json want = {{"agent_id", 7},
@@ -382,8 +394,19 @@ TEST(HealthJson, EveryCounterUnderItsOwnName) {
                                {"leader_loss_cause", "deadline+lease"},
                                {"missions_rejected", 112},
                                {"qos_incompatible", 113},
-                               {"last_error", "bad mission"}};
+                               {"last_error", "bad mission"},
+                               {"clock_state", "synced"},
+                               {"clock_offset_ms", -49.87},
+                               {"clock_error_ms", 0.125}};
   EXPECT_EQ(j, want) << j.dump();
+  // Without an estimate the offset and its error are null.
+  h.clock_state = ClockState::kWaiting;
+  h.clock_offset_ns = 0;
+  h.clock_error_ns = -1;
+  AddHealthCounters(j, h);
+  EXPECT_EQ(j["clock_state"], "waiting");
+  EXPECT_TRUE(j["clock_offset_ms"].is_null());
+  EXPECT_TRUE(j["clock_error_ms"].is_null());
 }
 
 }  // namespace

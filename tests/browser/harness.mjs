@@ -207,11 +207,19 @@ export async function startServer(o, { dataDir, logDir, token = '', serverArgs =
   return { server, base, port };
 }
 
+/** libfaketime (Debian package faketime): an agent whose CLOCK_REALTIME runs `offsetS` ahead. */
+export const FAKETIME_LIB = '/usr/lib/x86_64-linux-gnu/faketime/libfaketimeMT.so.1';
+export function clockOffsetEnv(offsetS) {
+  if (!fs.existsSync(FAKETIME_LIB)) throw new Error(`${FAKETIME_LIB} not found (scripts/setup.sh installs faketime)`);
+  return { FAKETIME: `${offsetS >= 0 ? '+' : ''}${offsetS}`, FAKETIME_DONT_FAKE_MONOTONIC: '1', LD_PRELOAD: FAKETIME_LIB };
+}
+
 /**
  * A swarm: agents `ids` on `domain`, a server on a free port with a temp data dir.
+ * `agentEnv`: extra environment by agent id (e.g. clockOffsetEnv(2)).
  * Returns {base, port, dataDir, logDir, agents}.
  */
-export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = [], agentArgs = [], readyTimeoutMs = 45000, logDir: logDirOpt = '', sharedReaper = false } = {}) {
+export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = [], agentArgs = [], agentEnv = {}, readyTimeoutMs = 45000, logDir: logDirOpt = '', sharedReaper = false } = {}) {
   const logDir = logDirOpt || path.join(o.artifacts, 'logs');
   fs.mkdirSync(logDir, { recursive: true });
   for (const f of [o.server, o.agent]) if (!fs.existsSync(f)) throw new Error(`${f} not found (build the project first)`);
@@ -220,8 +228,8 @@ export async function startSwarm(o, { ids = [0, 1, 2], token = '', serverArgs = 
   // The agents' default leader deadline and lease: with WebGL rendered on the CPU next to the
   // swarm, a starved leader costs its followers a short hold, not the mission.
   const agents = ids.map((id) =>
-    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn', ...agentArgs], logDir, {},
-      { reaper: !sharedReaper }),
+    startProcess(`agent${id}`, o.agent, ['--id', String(id), '--domain', String(o.domain), '--log-level', 'warn', ...agentArgs], logDir,
+      agentEnv[id] ?? {}, { reaper: !sharedReaper }),
   );
   if (sharedReaper) reapOnDeath(agents);
   const { server, base, port } = await startServer(o, { dataDir, logDir, token, serverArgs });

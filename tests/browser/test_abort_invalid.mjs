@@ -4,8 +4,9 @@
 //   0. submitting asks for the token: a wrong one is refused, the right one is used
 //   1. an invalid mission (a duplicate slot id) -> the server's 400 shows next to that id
 //   2. an invalid value typed into the JSON text -> the error shows next to its form field
-//   3. a valid mission, aborted from the live view -> its status changes to aborted
-import { api, assert, launchBrowser, log, runTest, screenshot, startSwarm, waitFor } from './harness.mjs';
+//   3. a valid mission, aborted from the live view -> its status changes to aborted; agent 2's
+//      clock runs 2 s ahead (libfaketime): the agents page shows that it refuses the mission
+import { api, assert, clockOffsetEnv, launchBrowser, log, runTest, screenshot, startSwarm, waitFor } from './harness.mjs';
 
 async function fieldError(page, pointer) {
   return page.evaluate((p) => {
@@ -25,7 +26,7 @@ async function answerToken(page, token) {
 }
 
 runTest('browser_abort_invalid', async (o, { track }) => {
-  const swarm = await startSwarm(o, { ids: [0, 1, 2], token: TOKEN });
+  const swarm = await startSwarm(o, { ids: [0, 1, 2], token: TOKEN, agentEnv: { 2: clockOffsetEnv(2) } });
   const anon = await api(swarm.base, '/missions', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{}' });
   assert(anon.status === 401, `the server requires the token (got ${anon.status})`);
   const { ctx, page, errors } = await launchBrowser(o);
@@ -77,14 +78,25 @@ runTest('browser_abort_invalid', async (o, { track }) => {
   });
   await waitFor('status running', async () => (await page.getAttribute('#live-status .badge', 'data-status')) === 'running', { timeout: 20000 });
   await waitFor('telemetry', async () => (await page.evaluate(() => window.swarmUi.scene().frames)) > 10, { timeout: 20000 });
+  // Agent 2 refuses it: its clock is 2 s off the server's (docs/agents.md "Clocks").
+  await page.click('#tabs a[data-tab="agents"]');
+  const clockCell = '#agents-body tr[data-agent="2"] td[data-clock]';
+  await waitFor('agent 2 refusing for its clock', async () => (await page.getAttribute(clockCell, 'data-clock')) === 'refused', { timeout: 15000 });
+  const clockText = await page.textContent(clockCell);
+  log(`agent 2's clock cell: ${clockText}`);
+  assert(/^refused: -(1999|2000)\.\d ms/.test(clockText), `agent 2's clock cell: ${clockText}`);
+  assert(await page.$eval(clockCell, (el) => el.classList.contains('warn')), 'the refusal is marked');
+  assert((await page.getAttribute('#agents-body tr[data-agent="1"] td[data-clock]', 'data-clock')) === 'synced', 'agent 1 is synced');
+  await screenshot(o, page, '03_agents_clock_refused');
+  await page.click('#tabs a[data-tab="live"]');
   await page.click('#abort-mission');
   await waitFor('status aborted in the live view', async () => (await page.getAttribute('#live-status .badge', 'data-status')) === 'aborted', { timeout: 20000 });
   assert(await page.isDisabled('#abort-mission'), 'abort button disabled after the abort');
   const rec = await api(swarm.base, `/missions/${id}`);
   assert(rec.body.status === 'aborted', `server says ${rec.body.status}`);
-  await screenshot(o, page, '03_aborted_live');
+  await screenshot(o, page, '04_aborted_live');
   await page.click('#tabs a[data-tab="history"]');
   await waitFor('aborted in the history', async () => (await page.getAttribute(`#history-body tr[data-mission="${id}"]`, 'data-status')) === 'aborted');
-  await screenshot(o, page, '04_aborted_history');
+  await screenshot(o, page, '05_aborted_history');
   assert(!errors.length, `no page errors: ${errors.join('; ')}`);
 });

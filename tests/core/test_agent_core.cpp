@@ -150,5 +150,38 @@ TEST(AgentCoreProcesses, PromotionSkipsTheAgentsOfTheLostLeadersProcess) {
   EXPECT_EQ(PromotingFollower3({{0, 7}, {1, 7}, {2, 7}, {3, 7}}).leader_id(), 3);
 }
 
+// A follower restarted while its leader was replaced (docs/reliability.md "A rejoining
+// follower"): the announces name the promoted leader, and the follower re-slots on it.
+TEST(AgentCoreRejoin, ALateFollowerFollowsTheLeaderTheAnnouncesName) {
+  Mission m = SpiralPair();
+  m.on_leader_loss = LeaderLossPolicy::kPromote;
+  SlotSpec s2;
+  s2.id = 2;
+  s2.offset_m = Vec2(-2.0, 0.0);
+  m.slots.push_back(s2);
+  AgentCore late(2, Vec3::Zero(), TwoStage());
+  late.SetMission(m, true, {7, 9.5, 0});
+  EXPECT_EQ(late.leader_id(), 0);
+  late.OnAgentAnnounced(0, 7, true, 9.5);  // the named leader: never adopted this way
+  EXPECT_EQ(late.leader_id(), 0);
+  late.OnAgentAnnounced(1, 8, true, 9.5);  // another mission
+  EXPECT_EQ(late.leader_id(), 0);
+  late.OnAgentAnnounced(1, 7, true, 9.6);
+  EXPECT_EQ(late.leader_id(), 1);
+  EXPECT_EQ(late.adopted_leader(), 1);
+  EXPECT_EQ(late.role(), AgentRole::kFollower);
+  EXPECT_EQ(late.status(), AgentStatus::kFlying);
+  // Its slot relative to agent 1 (slot (1, 1.7)): (-2, 0) - (1, 1.7).
+  EXPECT_NEAR(late.formation().offset_m().x(), -3.0, 1e-12);
+  EXPECT_NEAR(late.formation().offset_m().y(), -1.7, 1e-12);
+
+  // There from the start, a follower does not switch on an announce: it sees the loss itself.
+  AgentCore start(2, Vec3::Zero(), TwoStage());
+  start.SetMission(m, true, {7, 0.0, 0});
+  start.OnAgentAnnounced(1, 7, true, 0.5);
+  EXPECT_EQ(start.leader_id(), 0);
+  EXPECT_EQ(start.adopted_leader(), -1);
+}
+
 }  // namespace
 }  // namespace swarm::core

@@ -157,16 +157,37 @@ TEST(LeaderSupervisor, FirstSampleGraceIsExtendedWhileTheLeadersParticipantIsDis
 }
 
 TEST(LeaderSupervisor, ALateLeaderYieldsToOneLeadingItsMission) {
+  using A = LeaderSupervisor::AnnounceAction;
   LeaderSupervisor s(Agent());
-  s.StartMission(7, 9.5, true);
+  s.StartMission(7, 9.5, true, 0);
   EXPECT_TRUE(s.late_leader());
-  EXPECT_FALSE(s.OnAnnounce(2, 7, false, 9.6));  // a follower
-  EXPECT_FALSE(s.OnAnnounce(1, 8, true, 9.6));   // leads another mission
-  EXPECT_TRUE(s.OnAnnounce(1, 7, true, 9.7));
+  EXPECT_EQ(s.OnAnnounce(2, 7, false, 9.6), A::kNone);  // a follower
+  EXPECT_EQ(s.OnAnnounce(1, 8, true, 9.6), A::kNone);   // leads another mission
+  EXPECT_EQ(s.OnAnnounce(1, 7, true, 9.7), A::kYield);
   EXPECT_FALSE(s.late_leader());
   LeaderSupervisor start(Agent());
-  start.StartMission(7, 0.5, true);  // at the start: not late
-  EXPECT_FALSE(start.OnAnnounce(1, 7, true, 0.6));
+  start.StartMission(7, 0.5, true, 0);  // at the start: not late
+  EXPECT_EQ(start.OnAnnounce(1, 7, true, 0.6), A::kNone);
+}
+
+// The kill-matrix row FollowerHostKilledThenLeader: a follower restarted after its leader was
+// replaced follows the promoted one, which the announces name.
+TEST(LeaderSupervisor, ALateFollowerFollowsALeaderPromotedWhileItWasGone) {
+  using A = LeaderSupervisor::AnnounceAction;
+  LeaderSupervisor s(Agent());
+  s.StartMission(7, 9.5, false, 0);
+  s.Await(0, 9.5);
+  EXPECT_TRUE(s.late_follower());
+  EXPECT_EQ(s.OnAnnounce(0, 7, true, 9.6), A::kNone);    // the mission's own leader
+  EXPECT_EQ(s.OnAnnounce(3, 7, false, 9.6), A::kNone);   // a follower
+  EXPECT_EQ(s.OnAnnounce(1, 8, true, 9.6), A::kNone);    // leads another mission
+  EXPECT_EQ(s.OnAnnounce(1, 7, true, 9.7), A::kFollow);  // promoted
+  s.Await(1, 9.7);
+  EXPECT_EQ(s.OnAnnounce(1, 7, true, 9.8), A::kNone);  // already followed
+  // A follower there from the start learns of promotions from the loss it sees itself.
+  LeaderSupervisor start(Agent());
+  start.StartMission(7, 0.5, false, 0);
+  EXPECT_EQ(start.OnAnnounce(1, 7, true, 0.6), A::kNone);
 }
 
 TEST(LeaderSupervisor, DefaultsCommitAtTheDeadlineWithoutAHold) {

@@ -37,7 +37,9 @@ namespace at = swarm::test;
 namespace st = swarm::servertest;
 using nlohmann::json;
 
-enum class Victim { kFollower, kLeader, kServer, kHost };
+// kFollowerThenLeader: follower 2 killed, the leader killed while it is down (not restarted),
+// follower 2 restarted once agent 1 leads: it must follow the promoted agent 1.
+enum class Victim { kFollower, kLeader, kServer, kHost, kFollowerThenLeader };
 enum class Phase { kBeforeStart, kConverging, kSteady };
 
 const char* Name(Victim v) {
@@ -50,6 +52,8 @@ const char* Name(Victim v) {
       return "Server";
     case Victim::kHost:
       return "Host";
+    case Victim::kFollowerThenLeader:
+      return "FollowerThenLeader";
   }
   return "?";
 }
@@ -63,6 +67,7 @@ constexpr double kRestartAfter_s = 1.5;  // the victim is restarted this long af
 constexpr double kSlotBound_m = 0.05;    // back within 5 cm of the slot ...
 constexpr double kEndFrom_s = 22.0;      // ... over mission time [22, 25.5] s
 constexpr double kEndTo_s = 25.5;
+constexpr double kRejoinBound_m = 0.02;  // the rejoin row: within 20 mm of its slot at the end
 
 double KillTime(Phase p) { return p == Phase::kBeforeStart ? -2.5 : p == Phase::kConverging ? 2.0 : 8.0; }
 
@@ -216,7 +221,8 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
       [&](const auto& a) { return a.count(1) && a.at(1).mission_id == dds_mid && a.at(1).mission_time_s >= t_kill; },
       30.0));
   // The victim process, by its first agent id (the host's is 0).
-  const int victim_id = c.victim == Victim::kFollower ? 2 : c.victim == Victim::kServer ? -1 : 0;
+  const bool rejoin_case = c.victim == Victim::kFollowerThenLeader;
+  const int victim_id = c.victim == Victim::kFollower || rejoin_case ? 2 : c.victim == Victim::kServer ? -1 : 0;
   const std::string log_path = dir + "/data/logs/" + mid + ".swarmlog";
   st::FlightLogSummary crash;
   double t_seen = -1e9;
@@ -241,7 +247,20 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     agents[victim_id]->Wait(5.0);
   }
   std::printf("%s: killed %s at mission time %.2f s\n", tag.c_str(), Name(c.victim), t_kill);
-  std::this_thread::sleep_for(std::chrono::duration<double>(kRestartAfter_s));
+  std::this_thread::sleep_for(std::chrono::duration<double>(rejoin_case ? 0.5 : kRestartAfter_s));
+  if (rejoin_case) {
+    // The leader dies while follower 2 is down; follower 1 takes over. Follower 2 comes back
+    // only then, so that it cannot learn of the promotion from the loss itself.
+    agents[0]->Signal(SIGKILL);
+    agents[0]->Wait(5.0);
+    std::printf("%s: killed the leader, follower 2 still down\n", tag.c_str());
+    ASSERT_TRUE(watch.WaitFor(
+        [&](const auto& a) {
+          return a.count(1) && a.at(1).role == core::AgentRole::kLeader && a.at(1).status == core::AgentStatus::kFlying;
+        },
+        15.0))
+        << "agent 1 was not promoted";
+  }
 
   // Restart the victim.
   if (c.victim == Victim::kServer) {
@@ -303,10 +322,11 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
   const std::vector<int> killed = host_case                       ? std::vector<int>{0, 1}
                                   : c.victim == Victim::kFollower ? std::vector<int>{2}
                                   : c.victim == Victim::kLeader   ? std::vector<int>{0}
+                                  : rejoin_case                   ? std::vector<int>{2, 0}
                                                                   : std::vector<int>{};
   auto was_killed = [&](int id) { return std::find(killed.begin(), killed.end(), id) != killed.end(); };
   auto stat = [&](int id, int run) { return at::ReadJson(stats(id, run)); };
-  const bool promoted = (c.victim == Victim::kLeader || host_case) && c.phase != Phase::kBeforeStart;
+  const bool promoted = (c.victim == Victim::kLeader || host_case || rejoin_case) && c.phase != Phase::kBeforeStart;
   const int new_leader = !promoted ? 0 : host_case ? 2 : 1;
   std::vector<int> survivors;  // followers that were not killed
   for (int id : ids) {
@@ -346,6 +366,7 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     const std::vector<agent::RecordRow>* leader;
     core::Vec2 offset;
     double dz;
+    double bound;
   };
   std::vector<Check> checks;
   for (int id : ids) {
@@ -353,10 +374,17 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
     const core::SlotSpec* s = mission.SlotOf(id);
     if (promoted) {
       const core::SlotSpec* l = mission.SlotOf(new_leader);
-      checks.push_back({id, &rows[new_leader], s->offset_m - l->offset_m, s->dz_m - l->dz_m});
+      checks.push_back({id, &rows[new_leader], s->offset_m - l->offset_m, s->dz_m - l->dz_m, kSlotBound_m});
     } else {
-      checks.push_back({id, &rows[0], s->offset_m, s->dz_m});
+      checks.push_back({id, &rows[0], s->offset_m, s->dz_m, kSlotBound_m});
     }
+  }
+  if (rejoin_case) {
+    // The restarted follower, in its slot behind the promoted leader (docs/reliability.md
+    // "A rejoining follower").
+    const core::SlotSpec* s = mission.SlotOf(2);
+    const core::SlotSpec* l = mission.SlotOf(new_leader);
+    checks.push_back({2, &rows[new_leader], s->offset_m - l->offset_m, s->dz_m - l->dz_m, kRejoinBound_m});
   }
   for (const Check& k : checks) {
     const auto& F = rows[k.id];
@@ -373,9 +401,15 @@ TEST_P(KillMatrix, SurvivorsCopeAndTheVictimRejoins) {
                   at::MissionRows(record(k.id, 1), dds_mid).size());
     }
     ASSERT_GT(end.size(), 200U) << "agent " << k.id << ": too few samples at the end";
-    EXPECT_LT(at::MaxOf(end), kSlotBound_m) << "agent " << k.id << " not back in its slot";
+    EXPECT_LT(at::MaxOf(end), k.bound) << "agent " << k.id << " not back in its slot";
   }
-  if (promoted) {
+  if (rejoin_case) {
+    const json s = stat(2, 1);
+    std::printf("restarted agent 2: role %s, status %s, leader %d\n", s["role"].get<std::string>().c_str(),
+                s["status"].get<std::string>().c_str(), s["leader_id"].get<int>());
+    EXPECT_EQ(s["leader_id"], new_leader) << "the restarted follower does not follow the promoted leader";
+    EXPECT_EQ(s["role"], "follower");
+  } else if (promoted) {
     // The restarted ex-leader (docs/reliability.md "A restarted ex-leader") and, in the host
     // case, its restarted co-hosted follower.
     for (int id : killed) {
@@ -403,7 +437,8 @@ INSTANTIATE_TEST_SUITE_P(
                     Case{Victim::kFollower, Phase::kSteady, 32}, Case{Victim::kLeader, Phase::kBeforeStart, 33},
                     Case{Victim::kLeader, Phase::kConverging, 34}, Case{Victim::kLeader, Phase::kSteady, 35},
                     Case{Victim::kServer, Phase::kBeforeStart, 36}, Case{Victim::kServer, Phase::kConverging, 37},
-                    Case{Victim::kServer, Phase::kSteady, 38}, Case{Victim::kHost, Phase::kSteady, 39}),
+                    Case{Victim::kServer, Phase::kSteady, 38}, Case{Victim::kHost, Phase::kSteady, 39},
+                    Case{Victim::kFollowerThenLeader, Phase::kSteady, 41}),
     CaseName);
 
 }  // namespace

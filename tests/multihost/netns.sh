@@ -15,7 +15,7 @@
 # NETNS_SWITCH=none: no bridge; the switch namespace only holds the veth ends sw-h1 .. sw-hN,
 # for a user-space switch (tests/netimpair) to forward between them. The host ends then have
 # checksum and segmentation offload off (ethtool), since frames forwarded by a program are
-# not completed by the kernel.
+# not completed by the kernel, and permanent ARP entries for each other (see netns_setup).
 
 NETNS_PREFIXES=()
 NETNS_PIDS=()
@@ -80,6 +80,23 @@ netns_setup() {
     ip netns exec "$prefix-h$i" ip link set eth0 up
     ip netns exec "$prefix-h$i" ip route add 224.0.0.0/4 dev eth0
   done
+  # Behind the impairing switch (NETNS_SWITCH=none: tests/netimpair), the hosts know each
+  # other's MAC addresses for good. Otherwise ARP goes through the impairment too: an entry
+  # turns stale 15-45 s after it was learnt, and under 30 % loss per direction its three
+  # unicast probes (1 s apart) all fail about one time in eight; the entry then fails and
+  # the host's unicast UDP stops for a second or more while it resolves again. Seen as a
+  # follower that received nothing from its leader for 0.5 s, 33 s into netimpair_loss30,
+  # while the other follower kept receiving. The tests measure DDS under loss, not ARP.
+  if [[ ${NETNS_SWITCH:-bridge} != bridge ]]; then
+    local j mac
+    for ((j = 1; j <= n; j++)); do
+      mac=$(ip -n "$prefix-h$j" -o link show eth0 | sed -n 's/.*link\/ether \([0-9a-f:]*\).*/\1/p')
+      for ((i = 1; i <= n; i++)); do
+        ((i == j)) && continue
+        ip -n "$prefix-h$i" neigh replace "$(netns_ip "$prefix" "$net" "$j")" lladdr "$mac" dev eth0 nud permanent
+      done
+    done
+  fi
 }
 
 netns_cleanup() {

@@ -1,5 +1,6 @@
 // The agents panel: every agent the server knows with role, status (idle, flying, lost),
-// host, last seen, rejected-sample counts and a state summary; polled once a second.
+// host, last seen, rejected-sample counts, its clock's offset to the mission's issuer and a
+// state summary; polled once a second.
 
 import { listAgents, type AgentInfo } from './api';
 import { ago, clear, fmt, h, statusBadge } from './dom';
@@ -46,6 +47,21 @@ export function rejectedCounts(a: AgentInfo): Record<string, number> {
   return out;
 }
 
+/**
+ * The agent's clock against its mission issuer's (docs/agents.md "Clocks"): the offset it
+ * estimates, and whether it refuses or waits for its mission for it. `warn` when it does.
+ */
+export function clockText(a: AgentInfo): { text: string; warn: boolean } {
+  const x = (a as Any).health ?? {};
+  const state = typeof x.clock_state === 'string' ? x.clock_state : 'unused';
+  const off = typeof x.clock_offset_ms === 'number' ? x.clock_offset_ms : null;
+  const err = typeof x.clock_error_ms === 'number' ? x.clock_error_ms : null;
+  const value = off === null ? '' : `${off >= 0 ? '+' : ''}${fmt(off, 1)} ms${err === null ? '' : ` (±${fmt(err, 1)})`}`;
+  if (state === 'refused') return { text: `refused: ${value}`, warn: true };
+  if (state === 'waiting') return { text: value ? `waiting: ${value}` : 'waiting for an estimate', warn: true };
+  return { text: value || '–', warn: false };
+}
+
 function stateSummary(a: AgentInfo): string {
   const x = a as Any;
   const s = x.state ?? x.state_summary ?? x;
@@ -85,7 +101,7 @@ export class AgentsPanel {
         h(
           'thead',
           {},
-          h('tr', {}, ...['id', 'role', 'status', 'host', 'last seen', 'rejected samples', 'state'].map((c) => h('th', {}, c))),
+          h('tr', {}, ...['id', 'role', 'status', 'host', 'last seen', 'rejected samples', 'clock offset', 'state'].map((c) => h('th', {}, c))),
         ),
         this.tbody,
       ),
@@ -116,6 +132,7 @@ export class AgentsPanel {
         .map(([k, v]) => `${k.replace(/_/g, ' ')} ${v}`)
         .join(', ');
       const status = String(a.status ?? 'unknown');
+      const clock = clockText(a);
       this.tbody.append(
         h(
           'tr',
@@ -126,6 +143,7 @@ export class AgentsPanel {
           h('td', {}, String(a.host ?? '–')),
           h('td', { class: 'mono' }, ago(ageSeconds(a))),
           h('td', { class: rej.total ? 'warn mono' : 'mono', title: detail }, `${rej.total}${detail ? ` (${detail})` : ''}`),
+          h('td', { class: clock.warn ? 'warn mono' : 'mono', 'data-clock': String((a as Any).health?.clock_state ?? '') }, clock.text),
           h('td', { class: 'small-text' }, stateSummary(a)),
         ),
       );

@@ -1,7 +1,7 @@
 // The agents panel's reading of GET /api/v1/agents: age and rejected-sample counts from the
 // server's shape (docs/api.md), tolerant of missing fields.
 import { describe, expect, it } from 'vitest';
-import { ageSeconds, rejectedCounts } from '../../src/agents';
+import { ageSeconds, clockText, rejectedCounts } from '../../src/agents';
 
 describe('ageSeconds', () => {
   it('prefers the server-computed age', () => {
@@ -25,5 +25,30 @@ describe('rejectedCounts', () => {
   });
   it('is zero without a health block', () => {
     expect(rejectedCounts({ id: 0 })).toEqual({ total: 0 });
+  });
+});
+
+describe('clockText', () => {
+  it('shows the offset to the issuer with its error bound', () => {
+    expect(clockText({ id: 1, health: { clock_state: 'synced', clock_offset_ms: 49.87, clock_error_ms: 0.21 } } as never)).toEqual({
+      text: '+49.9 ms (±0.2)',
+      warn: false,
+    });
+    expect(clockText({ id: 1, health: { clock_state: 'synced', clock_offset_ms: -250.04, clock_error_ms: 0.1 } } as never).text).toBe(
+      '-250.0 ms (±0.1)',
+    );
+  });
+  it('warns when the agent refuses or waits for its mission for its clock', () => {
+    expect(clockText({ id: 1, health: { clock_state: 'refused', clock_offset_ms: 2000.1, clock_error_ms: 0.3 } } as never)).toEqual({
+      text: 'refused: +2000.1 ms (±0.3)',
+      warn: true,
+    });
+    expect(clockText({ id: 1, health: { clock_state: 'waiting', clock_offset_ms: null, clock_error_ms: null } } as never)).toEqual({
+      text: 'waiting for an estimate',
+      warn: true,
+    });
+  });
+  it('is a dash without an estimate or a health block', () => {
+    expect(clockText({ id: 1 })).toEqual({ text: '–', warn: false });
   });
 });

@@ -45,6 +45,9 @@ struct AgentOptions {
   /// loss; docs/agents.md "Leader loss"). A leader that died is dropped at its lease first.
   double discovered_wait_s = 10.0;
   double lockstep_timeout_s = 30.0;  ///< waiting for a frame or the leader's sample
+  /// Real time: a mission whose issuer's clock is further off this host's than this is not
+  /// flown (docs/agents.md "Clocks"); the agent holds where it is and reports it.
+  double max_clock_offset_ms = 500.0;
   /// CSV of every published sample (record.hpp) and JSON written at exit (counters, latency,
   /// CPU). With several agents the path must hold "{id}", replaced by each agent's id.
   std::string record_path;

@@ -92,7 +92,9 @@ class AgentCore {
   void OnLeaderLivelinessLost(int leader_id, double t_s);
   void OnLeaderLivelinessRegained(int leader_id);
   /// Another agent announced itself: its mission id and whether it flies as a leader. A
-  /// late-joined leader of the same mission hovers (yields) when another one leads it.
+  /// late-joined leader of the same mission hovers (yields) when another one leads it; a
+  /// late-joined follower follows an agent that leads its mission in place of the leader the
+  /// mission names (promoted while this one was gone).
   void OnAgentAnnounced(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
   /// Marks another agent as gone, so that promotion skips it (and it no longer announces).
   void MarkAgentLost(int agent_id);
@@ -141,6 +143,8 @@ class AgentCore {
   [[nodiscard]] std::uint32_t leader_losses() const { return supervisor_.losses(); }
   /// The agent this late-joined leader yielded to (hovering), or -1.
   [[nodiscard]] int yielded_to() const { return yielded_to_; }
+  /// The promoted leader this late-joined follower adopted from the announces, or -1.
+  [[nodiscard]] int adopted_leader() const { return adopted_leader_; }
   /// True while a flying follower holds because its leader estimate is older than the
   /// deadline (AgentConfig::supervision).
   [[nodiscard]] bool leader_stale() const { return leader_stale_; }
@@ -184,6 +188,7 @@ class AgentCore {
   LeaderLossCause loss_cause_ = LeaderLossCause::kNone;
   bool leader_stale_ = false;
   int yielded_to_ = -1;
+  int adopted_leader_ = -1;
   std::array<std::uint32_t, kEstimatorVerdictCount> verdicts_{};
   std::uint32_t revision_ = 0;
   std::uint32_t revisions_rejected_ = 0;

@@ -72,8 +72,9 @@ class LeaderSupervisor {
   explicit LeaderSupervisor(const LeaderSupervisionParams& p = {});
 
   /// A new mission: this agent's mission id (0: none) and the mission time it joined at
-  /// (0: at the start; later: a late join or restart). `leads` if it is the mission's leader.
-  void StartMission(std::uint64_t mission_id, double joined_at_s, bool leads);
+  /// (0: at the start; later: a late join or restart). `leads` if it is the mission's leader;
+  /// `mission_leader`: the leader the mission names (-1: not known).
+  void StartMission(std::uint64_t mission_id, double joined_at_s, bool leads, int mission_leader = -1);
   /// A (new) leader is awaited from mission time t (the start, a late join, a promotion):
   /// its first sample is waited for up to the grace; what was known of the old one is dropped.
   void Await(int leader_id, double t_s);
@@ -86,10 +87,18 @@ class LeaderSupervisor {
   /// within the lease).
   void OnLivelinessLost(double t_s);
   void OnLivelinessRegained();
+  /// What an announce asks of this agent (OnAnnounce).
+  enum class AnnounceAction : std::uint8_t {
+    kNone,
+    kYield,   ///< this late-joined leader hovers: another agent leads its mission
+    kFollow,  ///< this late-joined follower follows the announcer: a leader promoted meanwhile
+  };
   /// Another agent announced itself (id, its mission id, whether it flies as a leader).
-  /// Returns true if this agent, a late-joined leader, must yield to it (then it no longer
-  /// counts as late).
-  bool OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
+  /// kYield if this agent, a late-joined leader, must yield to it (then it no longer counts as
+  /// late); kFollow if this agent, a late-joined follower, must follow it: it leads this
+  /// mission and is neither the current leader nor the one the mission names, so it was
+  /// promoted while this agent was gone (docs/reliability.md "A rejoining follower").
+  AnnounceAction OnAnnounce(int agent_id, std::uint64_t mission_id, bool leads, double t_s);
   /// Another agent is gone (its participant left): it no longer announces itself.
   void OnAgentGone(int agent_id);
   /// Another agent's participant is discovered and alive (until OnAgentGone).
@@ -109,6 +118,7 @@ class LeaderSupervisor {
   /// Times the estimate went older than the deadline (holds, resumed or committed).
   [[nodiscard]] std::uint32_t stale_episodes() const { return stale_episodes_; }
   [[nodiscard]] bool late_leader() const { return late_; }
+  [[nodiscard]] bool late_follower() const { return late_follower_; }
   /// The latest committed loss, and how many there were in this mission.
   [[nodiscard]] const LeaderLossEvent& event() const { return event_; }
   [[nodiscard]] std::uint32_t losses() const { return losses_; }
@@ -124,7 +134,9 @@ class LeaderSupervisor {
 
   LeaderSupervisionParams p_;
   std::uint64_t mission_id_ = 0;
-  bool late_ = false;
+  bool late_ = false;           ///< a leader that joined late
+  bool late_follower_ = false;  ///< a follower that joined late
+  int mission_leader_ = -1;
   int leader_id_ = -1;
   double waiting_since_t_ = 0.0;
   double newest_received_t_ = -1e300;  ///< newest stamp received of the current leader

@@ -36,6 +36,9 @@ struct MissionMessage {
   std::int64_t start_time_ns = 0;  ///< CLOCK_REALTIME of mission time 0
   core::Mission mission{};
   std::uint32_t revision = 0;  ///< 0: as submitted (docs/missions.md "Revisions")
+  /// Whose clock start_time_ns is on: the issuer that answers swarm/timesync (TimesyncServer);
+  /// "": the agents take it on their own clocks (docs/agents.md "Clocks").
+  std::string issuer;
 };
 idl::MissionSpec ToIdl(const MissionMessage& m);
 /// Validates the document exactly as core does (ParseMissionText); throws core::MissionError

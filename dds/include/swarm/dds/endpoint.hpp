@@ -73,6 +73,14 @@ template <>
 struct PubSubOf<idl::ClockAck> {
   using type = Checked<idl::ClockAckPubSubType>;
 };
+template <>
+struct PubSubOf<idl::TimesyncRequest> {
+  using type = Checked<idl::TimesyncRequestPubSubType>;
+};
+template <>
+struct PubSubOf<idl::TimesyncResponse> {
+  using type = Checked<idl::TimesyncResponsePubSubType>;
+};
 }  // namespace detail
 
 /// A data writer of T on one topic; deleted (before the participant) by the destructor.

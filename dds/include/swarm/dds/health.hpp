@@ -2,6 +2,7 @@
 // A plain C++ struct so that tools and the mission server never touch generated IDL types.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -12,6 +13,16 @@ namespace swarm::dds {
 enum class Mode : std::uint8_t { kRealtime, kLockstep };
 
 std::string_view ToString(Mode m);
+
+/// An agent's clock against the clock of its mission's issuer (docs/agents.md "Clocks").
+enum class ClockState : std::uint8_t {
+  kUnused,   ///< no mission, a lockstep mission, or a mission that names no issuer
+  kSynced,   ///< the mission runs on the issuer's time (offset corrected)
+  kWaiting,  ///< no estimate of the offset yet: the mission waits, the agent holds where it is
+  kRefused,  ///< offset above the agent's --max-clock-offset-ms: the mission is not flown
+};
+inline constexpr std::array<std::string_view, 4> kClockStateNames = {"unused", "synced", "waiting", "refused"};
+std::string_view ToString(ClockState s);
 
 struct AgentHealth {
   int agent_id = 0;
@@ -45,6 +56,10 @@ struct AgentHealth {
   std::uint32_t missions_rejected = 0;
   std::uint32_t qos_incompatible = 0;
   std::string last_error;
+
+  ClockState clock_state = ClockState::kUnused;
+  std::int64_t clock_offset_ns = 0;  ///< the issuer's clock minus the agent's (0: no estimate)
+  std::int64_t clock_error_ns = -1;  ///< bound of the estimate's error (-1: no estimate)
 
   bool operator==(const AgentHealth&) const = default;
 };

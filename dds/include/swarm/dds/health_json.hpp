@@ -26,6 +26,15 @@ inline void AddHealthCounters(nlohmann::json& j, const AgentHealth& h) {
   j["missions_rejected"] = h.missions_rejected;
   j["qos_incompatible"] = h.qos_incompatible;
   j["last_error"] = h.last_error;
+  j["clock_state"] = ToString(h.clock_state);
+  // Offset in ms, null without an estimate (docs/agents.md "Clocks").
+  if (h.clock_error_ns >= 0) {
+    j["clock_offset_ms"] = static_cast<double>(h.clock_offset_ns) * 1e-6;
+    j["clock_error_ms"] = static_cast<double>(h.clock_error_ns) * 1e-6;
+  } else {
+    j["clock_offset_ms"] = nullptr;
+    j["clock_error_ms"] = nullptr;
+  }
 }
 
 }  // namespace swarm::dds

@@ -19,6 +19,8 @@ inline constexpr std::string_view kMissionTopic = "swarm/mission";
 inline constexpr std::string_view kCommandTopic = "swarm/command";
 inline constexpr std::string_view kClockTopic = "swarm/clock";
 inline constexpr std::string_view kClockAckTopic = "swarm/clock_ack";
+inline constexpr std::string_view kTimesyncRequestTopic = "swarm/timesync/request";
+inline constexpr std::string_view kTimesyncResponseTopic = "swarm/timesync/response";
 
 // XML profile names (dds/profiles/*.xml).
 inline constexpr std::string_view kProfileParticipant = "swarm_participant";
@@ -36,6 +38,8 @@ inline constexpr std::string_view kProfileClockWriter = "clock_writer";
 inline constexpr std::string_view kProfileClockReader = "clock_reader";
 inline constexpr std::string_view kProfileClockAckWriter = "clock_ack_writer";
 inline constexpr std::string_view kProfileClockAckReader = "clock_ack_reader";
+inline constexpr std::string_view kProfileTimesyncWriter = "timesync_writer";
+inline constexpr std::string_view kProfileTimesyncReader = "timesync_reader";
 
 /// Timing of the state topic, derived from the publish rate.
 struct StateTiming {
@@ -75,6 +79,11 @@ ReaderQos ClockReaderQos();
 /// Keyed by agent id; reliable, transient-local, keep-last 1 per key.
 WriterQos ClockAckWriterQos();
 ReaderQos ClockAckReaderQos();
+
+/// Both timesync topics: best-effort, volatile, keep-last 16. A lost exchange is only one
+/// less to choose from (docs/agents.md "Clocks"); a late one must not be delivered at all.
+WriterQos TimesyncWriterQos();
+ReaderQos TimesyncReaderQos();
 
 /// Name of a QoS policy id (for incompatible-QoS logs).
 std::string_view QosPolicyName(std::uint32_t policy_id);

@@ -1,6 +1,7 @@
 // The server's DDS side: one participant; subscribes swarm/announce and the state topic of
-// every agent it hears of; publishes missions and commands (swarm::dds topics and QoS,
-// docs/agents.md). Listeners only convert and hand over to the MissionService's inbox.
+// every agent it hears of; publishes missions and commands, and answers the agents' clock
+// offset requests on swarm/timesync (swarm::dds topics and QoS, docs/agents.md). Listeners
+// only convert and hand over to the MissionService's inbox.
 #pragma once
 
 #include <atomic>
@@ -10,6 +11,7 @@
 #include <set>
 
 #include "swarm/dds/endpoint.hpp"
+#include "swarm/dds/timesync.hpp"
 #include "swarm/server/service.hpp"
 
 namespace swarm::server {
@@ -45,6 +47,7 @@ class DdsBridge : public Transport {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<idl::MissionSpec>> mission_writer_;
   std::unique_ptr<dds::Writer<idl::Command>> command_writer_;
+  std::unique_ptr<dds::TimesyncServer> timesync_;  ///< answers the agents' clock offset requests
   std::unique_ptr<dds::Reader<idl::AgentAnnounce>> announce_reader_;
   std::mutex mu_;
   std::map<int, std::unique_ptr<dds::Reader<idl::AgentState>>> state_readers_;

@@ -164,6 +164,9 @@ class MissionService {
   std::shared_ptr<TelemetryStream> StreamLocked(const std::string& mission_id);
   /// Mission agents alive that announce flying this mission (status flying, its DDS id).
   std::vector<int> AnnouncingFlyingLocked(const Tracker& t, std::int64_t mono_ns) const;
+  /// "; agent N did not fly it: its clock ..." for each agent of `t` that announces it waits
+  /// for or refuses the mission for its clock (docs/agents.md "Clocks"); "" if none.
+  std::string ClockNotesLocked(const Tracker& t) const;
   std::vector<int> MissingAgentsLocked(const std::vector<int>& ids, std::int64_t mono_ns) const;
   nlohmann::json MissionJsonLocked(const MissionRecord& r);
   std::filesystem::path LogPathOf(const std::string& id) const;
