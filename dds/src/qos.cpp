@@ -103,22 +103,16 @@ ReaderQos ClockAckReaderQos() {
   return q;
 }
 
-WriterQos TimesyncWriterQos() {
-  WriterQos q = dds::DATAWRITER_QOS_DEFAULT;
+template <typename Qos>
+Qos BestEffortVolatile(Qos q, int depth) {
   q.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 16;
+  q.history().depth = depth;
   return q;
 }
-ReaderQos TimesyncReaderQos() {
-  ReaderQos q = dds::DATAREADER_QOS_DEFAULT;
-  q.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
-  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 16;
-  return q;
-}
+WriterQos TimesyncWriterQos() { return BestEffortVolatile<WriterQos>(dds::DATAWRITER_QOS_DEFAULT, 16); }
+ReaderQos TimesyncReaderQos() { return BestEffortVolatile<ReaderQos>(dds::DATAREADER_QOS_DEFAULT, 16); }
 
 std::string_view QosPolicyName(std::uint32_t id) {
   switch (id) {
