@@ -23,6 +23,7 @@ add_library(swarm_core STATIC
   src/spatial_hash.cpp
   src/leader_estimator.cpp
   src/clock_offset.cpp
+  src/safety_filter.cpp
   src/leader_supervisor.cpp
   src/agent_core.cpp
   src/metrics.cpp

@@ -60,6 +60,7 @@ swarm_add_gtest(test_core_unit LABEL unit
   SOURCES core/test_physics.cpp core/test_controllers.cpp core/test_formation.cpp core/test_formation_frame.cpp
           core/test_alloc.cpp core/test_agent_core.cpp core/test_leader_supervisor.cpp core/test_formation_change.cpp
           core/test_separation_monitor.cpp core/test_clock_offset.cpp
+          core/test_safety_filter.cpp
   LIBS swarm::core)
 swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_mission_invalid.cpp core/test_mission_frame.cpp core/test_trajectory.cpp

@@ -4,10 +4,12 @@
 // CLOCK_REALTIME offset of its own and its monotonic clock untouched
 // (FAKETIME_DONT_FAKE_MONOTONIC=1), as on hosts without a good time service; not under
 // SCHED_FIFO (libfaketime's start takes a third of a second of CPU, which the agents' FIFO
-// watchdog stops, and five such starts at once starve each other). Four missions,
+// watchdog stops, and five such starts at once starve each other). Six missions,
 // the agents restarted with new offsets before each:
 //   reference   every clock true;
 //   offsets A   leader +250 ms; followers -250, +50, -50, 0 ms;
+//   offsets C   leader +50 ms; followers -250, +250, -50, +50 ms;
+//   offsets D   leader -50 ms; followers +50, -50, +250, -250 ms;
 //   offsets B   leader -250 ms; followers +250, -50, +50 ms, and follower 4 at +2 s (refused);
 //   leader +2 s the leader refuses its mission; its followers hold, waiting for it.
 // Checked: every agent's offset as the server shows it (REST and /metrics) within 5 ms of the
@@ -231,6 +233,8 @@ TEST_F(ClockOffsets, AgentsFlyOnTheIssuersTimeAndRefuseWhatTheyCannotPlace) {
     }
   };
   check_offsets("offsets_a", {{0, 0.25}, {1, -0.25}, {2, 0.05}, {3, -0.05}, {4, 0.0}});
+  check_offsets("offsets_c", {{0, 0.05}, {1, -0.25}, {2, 0.25}, {3, -0.05}, {4, 0.05}});
+  check_offsets("offsets_d", {{0, -0.05}, {1, 0.05}, {2, -0.05}, {3, 0.25}, {4, -0.25}});
 
   // Offsets B: the leader behind, and follower 4 two seconds ahead: it refuses.
   {
