@@ -1,4 +1,5 @@
-// Core speed: the full agent step (RK4 plant + NTST + formation law), the in-process swarm
+// Core speed: the full agent step (RK4 plant + NTST + formation law), with the safety filter
+// and 0, 4 or 12 neighbours, the in-process swarm
 // at 1, 10, 100 and 1000 agents, and mission parsing against the array length. Run: build/bench/bench_core
 // --benchmark_repetitions=5
 // --benchmark_report_aggregates_only=true (docs/benchmarks.md).
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "../tests/core/mission_text.hpp"
 #include "swarm/core/agent_core.hpp"
@@ -58,6 +60,47 @@ void BM_FollowerStep(benchmark::State& state) {
   state.SetLabel("includes one leader step per iteration");
 }
 BENCHMARK(BM_FollowerStep);
+
+void BM_AvoidingFollowerStep(benchmark::State& state) {
+  // The follower step with the safety filter on (MATH.md §11) and N neighbours within
+  // radius_m: neighbour selection, one reciprocal row per neighbour, the QP. The neighbours
+  // hover 0.9-1.6 m around the follower's slot, closing on it at 0.5 m/s, so that rows are
+  // built and some are active (the share is reported as active_share).
+  const int n = static_cast<int>(state.range(0));
+  core::Mission m = LineMission(1, 1e9);
+  m.trajectory.type = core::TrajectoryType::kHover;
+  m.safety.avoidance.enabled = true;
+  core::AgentCore leader(0, core::Vec3::Zero()), follower(1, core::Vec3::Zero());
+  leader.SetMission(m);
+  follower.SetMission(m);
+  core::AgentSample ls = leader.Step(nullptr);
+  const core::Vec3 slot(m.slots[0].offset_m.x(), m.slots[0].offset_m.y(), 0.0);
+  std::vector<core::AgentSample> nbr(static_cast<std::size_t>(n));
+  std::vector<const core::AgentSample*> ptrs;
+  for (int j = 0; j < n; ++j) {
+    core::AgentSample& s = nbr[static_cast<std::size_t>(j)];
+    const double a = 2.0 * core::kPi * j / std::max(1, n), r = 0.9 + 0.7 * (j % 3) / 2.0;
+    const core::Vec3 dir(std::cos(a), std::sin(a), 0.2 * ((j % 2) ? 1.0 : -1.0));
+    s.agent_id = static_cast<std::uint16_t>(10 + j);
+    s.status = core::AgentStatus::kFlying;
+    s.role = core::AgentRole::kFollower;
+    s.avoiding = true;
+    s.p_W = slot + r * dir;
+    s.v_W = -0.5 * dir.normalized();
+    ptrs.push_back(&s);
+  }
+  for (auto _ : state) {
+    for (core::AgentSample& s : nbr) s.t_s = follower.time_s();  // fresh: no extrapolation age
+    benchmark::DoNotOptimize(follower.Step(&ls, ptrs));
+    ls = leader.Step(nullptr);
+  }
+  state.SetItemsProcessed(state.iterations());
+  const core::SafetyStats& st = follower.safety_stats();
+  state.counters["active_share"] =
+      static_cast<double>(st.active_steps) / std::max<double>(1.0, static_cast<double>(state.iterations()));
+  state.SetLabel("includes one leader step per iteration");
+}
+BENCHMARK(BM_AvoidingFollowerStep)->Arg(0)->Arg(4)->Arg(12);
 
 void BM_SwarmSim(benchmark::State& state) {
   // Agent steps per second of the whole in-process swarm (bus, truth metrics, no recording).

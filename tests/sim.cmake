@@ -2,6 +2,10 @@
 swarm_add_gtest(test_sim_missions LABEL closed_loop
   SOURCES sim/test_missions.cpp sim/test_formation_frame_sim.cpp sim/test_formation_change_sim.cpp
   LIBS swarm::simlib)
+# The safety filter in closed loop (docs/MATH.md §11): crossings, a permutation, the geofence.
+swarm_add_gtest(test_sim_avoidance LABEL closed_loop
+  SOURCES sim/test_avoidance_sim.cpp
+  LIBS swarm::simlib)
 # 200 quadrotors (missions/grid_200.json), about 7 s.
 swarm_add_gtest(test_sim_large LABEL closed_loop
   SOURCES sim/test_large_formation_sim.cpp

@@ -89,6 +89,17 @@ void AgentCore::SetMission(const Mission& m, bool place_at_start, const MissionJ
   true_prm_ = Perturbed(cfg_.nominal, m.uncertainty, id_);
   wind_ = WindField(m.wind);
   ctrl_ = FlightController(cfg_.nominal, m.controller, cfg_.limits);
+  fence_ = {};
+  if (m.safety.filter_on()) {
+    SafetyFilterParams fp;
+    fp.min_separation_m = m.safety.min_separation_m;
+    ctrl_.EnableSafetyFilter(fp);
+    fence_.enabled = m.safety.geofence.enabled;
+    fence_.min_m = m.safety.geofence.min_m;
+    fence_.max_m = m.safety.geofence.max_m;
+  }
+  safety_ = {};
+  safety_was_active_ = false;
   traj_ = Trajectory(m.trajectory);
   traj_offset_W_.setZero();
   if (place_at_start) x_ = HoverState(true_prm_, m.StartOf(id_));
@@ -343,9 +354,80 @@ FrameYaw AgentCore::FormationFrameAt(const LeaderEstimate& leader, double t_s) c
   return mission_ ? MissionFrameYaw(*mission_, traj_, leader, t_s) : FrameYawOf(FormationFrame::kLeader, leader, {});
 }
 
-const AgentSample& AgentCore::Step(const AgentSample* leader) {
+bool AgentCore::avoiding() const {
+  return mission_ && mission_->safety.filter_on() && (status_ == AgentStatus::kFlying || status_ == AgentStatus::kDone);
+}
+
+int AgentCore::SelectNeighbors(std::span<const AgentSample* const> neighbors) {
+  const AvoidanceSpec& av = mission_->safety.avoidance;
+  if (!av.enabled) return 0;
+  const int cap = std::min(av.max_neighbors, SafetyFilter::kMaxNeighbors);
+  const Vec3 p = x_.segment<3>(idx::kP);
+  std::array<double, SafetyFilter::kMaxNeighbors> dist{};
+  int n = 0;
+  for (const AgentSample* s : neighbors) {
+    if (s == nullptr || s->agent_id == id_) continue;
+    NeighborState nb;
+    nb.id = s->agent_id;
+    const double age = t_ - s->t_s;
+    if (age <= kNeighborMaxAge_s) {
+      // Extrapolated by its age at its sampled velocity (a sample "from the future" as it is).
+      nb.p_W = s->p_W + s->v_W * std::max(age, 0.0);
+      nb.v_W = s->v_W;
+      nb.a_ref_W = s->a_ref_W;
+      nb.cooperative = s->avoiding;
+    } else {
+      nb.p_W = s->p_W;  // an obstacle where it was last seen, which does not give way
+      nb.cooperative = false;
+    }
+    const double d = (nb.p_W - p).norm();
+    if (!(d <= av.radius_m)) continue;  // also drops non-finite samples
+    safety_.closest_m = std::min(safety_.closest_m, d);
+    // Insert in (distance, id) order; the farthest falls off a full list.
+    auto before = [&](int k) {  // (d, nb.id) sorts before entry k
+      const auto i = static_cast<std::size_t>(k);
+      return d < dist[i] || (d == dist[i] && nb.id < nbr_[i].id);
+    };
+    int k = n;
+    if (n < cap) {
+      ++n;
+    } else if (before(cap - 1)) {
+      k = cap - 1;
+    } else {
+      continue;
+    }
+    for (; k > 0 && before(k - 1); --k) {
+      dist[static_cast<std::size_t>(k)] = dist[static_cast<std::size_t>(k - 1)];
+      nbr_[static_cast<std::size_t>(k)] = nbr_[static_cast<std::size_t>(k - 1)];
+    }
+    dist[static_cast<std::size_t>(k)] = d;
+    nbr_[static_cast<std::size_t>(k)] = nb;
+  }
+  return n;
+}
+
+const AgentSample& AgentCore::Step(const AgentSample* leader, std::span<const AgentSample* const> neighbors) {
   ref_ = ComputeReference(leader);
-  const FlightCommand& cmd = ctrl_.Update(x_, ref_, cfg_.dt_s);
+  const bool avoid = avoiding();
+  SafetyInput safety;
+  if (avoid) {
+    safety_.neighbors = SelectNeighbors(neighbors);
+    safety.neighbors = {nbr_.data(), static_cast<std::size_t>(safety_.neighbors)};
+    safety.fence = fence_;
+  } else {
+    safety_.neighbors = 0;
+  }
+  const FlightCommand& cmd = ctrl_.Update(x_, ref_, cfg_.dt_s, avoid ? &safety : nullptr);
+  const SafetyFilterResult& sf = cmd.safety;
+  if (sf.active) {
+    ++safety_.active_steps;
+    if (!safety_was_active_) ++safety_.episodes;
+    if (sf.geofence_limited) ++safety_.geofence_steps;
+    if (sf.infeasible) ++safety_.infeasible_steps;
+    if (sf.deadlock_turn) ++safety_.deadlock_turns;
+    safety_.max_correction_m_s2 = std::max(safety_.max_correction_m_s2, sf.correction_m_s2);
+  }
+  safety_was_active_ = sf.active;
 
   AgentSample& s = sample_;
   s.agent_id = static_cast<std::uint16_t>(id_);
@@ -356,7 +438,9 @@ const AgentSample& AgentCore::Step(const AgentSample* leader) {
   s.leader_id = role_ == AgentRole::kFollower ? leader_id_ : -1;
   s.p_W = x_.segment<3>(idx::kP);
   s.v_W = x_.segment<3>(idx::kV);
-  s.a_ref_W = ref_.a_W;
+  // While the safety filter holds it back, what it flies is the filtered command, not its
+  // reference: followers feed that forward, and neighbours split pairs about it.
+  s.a_ref_W = cmd.safety.active ? cmd.a_cmd_W : ref_.a_W;
   s.euler_rad = x_.segment<3>(idx::kEuler);
   s.yaw_rate_rad_s = EulerYawRate(x_);
   s.omega_B_rad_s = x_.segment<3>(idx::kOmega);
@@ -373,6 +457,11 @@ const AgentSample& AgentCore::Step(const AgentSample* leader) {
   s.rotor_saturated = cmd.mix.saturated;
   s.u_saturated = cmd.u_saturated;
   s.leader_samples_rejected = estimator_.rejected();
+  // An agent that cannot meet its rows brakes and no longer counts as giving way: its
+  // neighbours take the whole of each pair's constraint until it can again.
+  s.avoiding = avoid && !sf.infeasible;
+  s.safety_active = sf.active;
+  s.geofence_limited = sf.geofence_limited;
 
   const double h = cfg_.dt_s / cfg_.plant_substeps;
   for (int i = 0; i < cfg_.plant_substeps; ++i) {

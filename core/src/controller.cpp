@@ -138,6 +138,7 @@ double AxisController::SwitchFn(double s) const {
 }
 
 double AxisController::Update(double e, double e_dot, double dt_s) {
+  w_before_ = w_;
   double s = 0.0, nu_eq = 0.0;
   if (IsTerminal(type_)) {
     // NTSM surface (4.1 fixed): s = e + c sig(e_dot)^gamma; nonsingular nu_eq uses 2 - gamma > 0.
@@ -188,6 +189,15 @@ FlightController::FlightController(const QuadrotorParams& nominal, const Control
   for (std::size_t i = 0; i < axis_.size(); ++i) axis_[i] = AxisController(cfg.type, cfg.switching, gains[i]);
 }
 
+void FlightController::EnableSafetyFilter(SafetyFilterParams p) {
+  // The QP's bounds are the position loop's own: |a_xy| <= g tan(tilt_max) and U1 in
+  // [0, u1_max] at level attitude, a_z in [-g, u1_max / m - g].
+  p.a_xy_max_m_s2 = prm_.g_m_s2 * std::tan(lim_.tilt_max_rad);
+  p.a_z_min_m_s2 = -prm_.g_m_s2;
+  p.a_z_max_m_s2 = lim_.u1_max_N / prm_.mass_kg - prm_.g_m_s2;
+  filter_.emplace(p);
+}
+
 void FlightController::Reset(const PlantVector& x) {
   for (auto& a : axis_) a.Reset();
   phi_filter_.Reset(x[idx::kEuler + 0]);
@@ -196,7 +206,8 @@ void FlightController::Reset(const PlantVector& x) {
   dbg_ = {};
 }
 
-const FlightCommand& FlightController::Update(const PlantVector& x, const FlightReference& ref, double dt_s) {
+const FlightCommand& FlightController::Update(const PlantVector& x, const FlightReference& ref, double dt_s,
+                                              const SafetyInput* safety) {
   const Vec3 p = x.segment<3>(idx::kP);
   const Vec3 v = x.segment<3>(idx::kV);
   const Vec3 eul = x.segment<3>(idx::kEuler);
@@ -224,6 +235,18 @@ const FlightCommand& FlightController::Update(const PlantVector& x, const Flight
     a.x() *= axy_max / axy;
     a.y() *= axy_max / axy;
     sat = true;
+  }
+  // The safety filter (MATH.md §11), on the clipped command. Where it holds the command back,
+  // the tracking error is the filter's doing: an integrator step that pushes against its
+  // correction is undone (integrating that error would wind w up towards w_max, which lies
+  // above the tilt authority, so the clamp does not stop it).
+  cmd_.safety = {};
+  if (filter_ && safety != nullptr) {
+    cmd_.safety = filter_->Filter(p, v, ref.a_W, a, safety->neighbors, safety->fence);
+    if (cmd_.safety.active) {
+      for (int i = 0; i < 3; ++i) axis_[static_cast<std::size_t>(i)].HoldIntegratorAgainst(cmd_.safety.a_W[i] - a[i]);
+      a = cmd_.safety.a_W;
+    }
   }
 
   const double cf = std::cos(eul.x()), sf = std::sin(eul.x());

@@ -79,7 +79,32 @@ nlohmann::json ToJson(const AgentMetrics& m) {
   j["samples"] = m.samples;
   if (m.min_separation_m)
     j["min_separation_m"] = std::isfinite(*m.min_separation_m) ? nlohmann::json(*m.min_separation_m) : nlohmann::json();
+  if (const auto& f = m.safety_filter) {
+    j["safety_filter"] = {
+        {"active_s", f->active_s},
+        {"geofence_s", f->geofence_s},
+        {"episodes", f->episodes},
+        {"infeasible_steps", f->infeasible_steps},
+        {"deadlock_turns", f->deadlock_turns},
+        {"max_correction_m_s2", f->max_correction_m_s2},
+        {"closest_neighbor_m",
+         std::isfinite(f->closest_neighbor_m) ? nlohmann::json(f->closest_neighbor_m) : nlohmann::json()},
+        {"geofence_limited", f->geofence_limited}};
+  }
   return j;
+}
+
+AgentMetrics::SafetyFilter SafetyFilterMetricsOf(const SafetyStats& s, double dt_s, bool geofence_limited) {
+  AgentMetrics::SafetyFilter f;
+  f.active_s = static_cast<double>(s.active_steps) * dt_s;
+  f.geofence_s = static_cast<double>(s.geofence_steps) * dt_s;
+  f.episodes = s.episodes;
+  f.infeasible_steps = s.infeasible_steps;
+  f.deadlock_turns = s.deadlock_turns;
+  f.max_correction_m_s2 = s.max_correction_m_s2;
+  f.closest_neighbor_m = s.closest_m;
+  f.geofence_limited = geofence_limited;
+  return f;
 }
 
 nlohmann::json ToJson(const RunMetrics& m) {

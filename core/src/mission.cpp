@@ -85,7 +85,13 @@ bool operator==(const Mission& a, const Mission& b) {
       return false;
     }
   }
-  if (a.safety.min_separation_m != b.safety.min_separation_m || a.events.size() != b.events.size()) return false;
+  const SafetySpec &sa = a.safety, &sb = b.safety;
+  if (sa.min_separation_m != sb.min_separation_m || sa.avoidance.enabled != sb.avoidance.enabled ||
+      sa.avoidance.radius_m != sb.avoidance.radius_m || sa.avoidance.max_neighbors != sb.avoidance.max_neighbors ||
+      sa.geofence.enabled != sb.geofence.enabled || sa.geofence.min_m != sb.geofence.min_m ||
+      sa.geofence.max_m != sb.geofence.max_m || a.events.size() != b.events.size()) {
+    return false;
+  }
   for (std::size_t i = 0; i < a.events.size(); ++i) {
     const FormationEvent& x = a.events[i];
     const FormationEvent& y = b.events[i];

@@ -15,34 +15,36 @@
 #include "mission_sections.hpp"
 #include "swarm/core/formation_change.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/safety_filter.hpp"
 
 namespace swarm::core::mission_detail {
 
 namespace {
 
 // The new slots apart from each other and from the leader (as CheckGeometry for /formation).
-void CheckSlotSpacing(const std::vector<SlotSpec>& slots, double min_sep, const std::string& path) {
-  auto off3 = [](const SlotSpec& s) { return Vec3(s.offset_m.x(), s.offset_m.y(), s.dz_m); };
+void CheckSlotSpacing(const std::vector<SlotSpec>& slots, const SlotSpacing& spacing, const std::string& path) {
+  auto off3 = [&](const SlotSpec& s) { return spacing.Point(s.offset_m, s.dz_m); };
   for (std::size_t i = 0; i < slots.size(); ++i) {
     const double d0 = off3(slots[i]).norm();
-    if (d0 < min_sep) {
+    if (d0 < spacing.min_m) {
       Fail(path, "slots_too_close",
-           "the slot of agent " + std::to_string(slots[i].id) + " is " + Approx(d0) +
-               " m from the leader; slots must be at least " + Num(min_sep) + " m apart");
+           "the slot of agent " + std::to_string(slots[i].id) + " is " + Approx(d0) + " m from the leader; " +
+               spacing.Rule());
     }
     for (std::size_t k = 0; k < i; ++k) {
       const double d = (off3(slots[i]) - off3(slots[k])).norm();
-      if (d < min_sep) {
+      if (d < spacing.min_m) {
         Fail(path, "slots_too_close",
              "the slots of agents " + std::to_string(slots[k].id) + " and " + std::to_string(slots[i].id) + " are " +
-                 Approx(d) + " m apart; slots must be at least " + Num(min_sep) + " m apart");
+                 Approx(d) + " m apart; " + spacing.Rule());
       }
     }
   }
 }
 
 FormationEvent ParseEvent(const json& j, const std::string& path, const Mission& m,
-                          const std::vector<SlotSpec>& current, double earliest_s) {
+                          const std::vector<SlotSpec>& current, double earliest_s,
+                          std::vector<MissionWarning>& warnings) {
   const Obj o(j, path, kEventKeys, "an event");
   FormationEvent e;
   e.at_s = ReadNumber(o.Require("at_s", "mission time of the change in s"), o.PathOf("at_s"),
@@ -84,7 +86,7 @@ FormationEvent ParseEvent(const json& j, const std::string& path, const Mission&
     }
   }
   const double min_sep = m.safety.min_separation_m;
-  CheckSlotSpacing(fr.slots, min_sep, fpath);
+  CheckSlotSpacing(fr.slots, SlotSpacingOf(m.safety), fpath);
 
   std::vector<SlotSpec> next = fr.slots;
   if (e.assign == FormationAssign::kOptimal) {
@@ -105,11 +107,20 @@ FormationEvent ParseEvent(const json& j, const std::string& path, const Mission&
   }
   if (plan.conflict) {
     const TransitionConflict& c = *plan.conflict;
-    Fail(path, "transition_conflict",
-         "agents " + std::to_string(c.id_a) + " and " + std::to_string(c.id_b) + " would come within " +
-             Approx(c.distance_m) + " m of each other at t = " + Approx(e.at_s + c.t_s) +
-             " s; allowed: at least min_separation_m = " + Num(min_sep) +
-             " m (/safety/min_separation_m); use \"assign\": \"optimal\" or other slots");
+    const std::string what = "agents " + std::to_string(c.id_a) + " and " + std::to_string(c.id_b) +
+                             " would come within " + Approx(c.distance_m) +
+                             " m of each other at t = " + Approx(e.at_s + c.t_s) + " s on straight paths";
+    if (m.safety.avoidance.enabled) {
+      // Flown: the agents' safety filter keeps them apart (MATH.md §11).
+      warnings.push_back({path, "transition_conflict",
+                          what + "; the safety filter keeps them at least min_separation_m = " + Num(min_sep) +
+                              " m apart (/safety/avoidance)"});
+    } else {
+      Fail(path, "transition_conflict",
+           what + "; allowed: at least min_separation_m = " + Num(min_sep) +
+               " m (/safety/min_separation_m); use \"assign\": \"optimal\", other slots, or "
+               "\"safety\": {\"avoidance\": {\"enabled\": true}}");
+    }
   }
   return e;
 }
@@ -117,9 +128,44 @@ FormationEvent ParseEvent(const json& j, const std::string& path, const Mission&
 }  // namespace
 
 void ParseSafety(const Obj& top, Mission& m) {
-  if (const json* s = top.Get("safety")) {
-    const Obj so(*s, "/safety", kSafetyKeys, "the safety settings");
-    so.Number("min_separation_m", m.safety.min_separation_m, {0.0, 100.0, true, false});
+  const json* s = top.Get("safety");
+  if (s == nullptr) return;
+  const Obj so(*s, "/safety", kSafetyKeys, "the safety settings");
+  so.Number("min_separation_m", m.safety.min_separation_m, {0.0, 100.0, true, false});
+  if (const json* a = so.Get("avoidance")) {
+    const Obj ao(*a, so.PathOf("avoidance"), kAvoidanceKeys, "the avoidance settings");
+    AvoidanceSpec& av = m.safety.avoidance;
+    if (const json* en = ao.Get("enabled")) {
+      if (!en->is_boolean()) Fail(ao.PathOf("enabled"), "wrong_type", "expected true or false, found " + Describe(*en));
+      av.enabled = en->get<bool>();
+    }
+    ao.Number("radius_m", av.radius_m, {0.0, 100.0, true, false});
+    if (const json* n = ao.Get("max_neighbors")) {
+      av.max_neighbors = static_cast<int>(ReadInteger(*n, ao.PathOf("max_neighbors"), 1, SafetyFilter::kMaxNeighbors));
+    }
+    const double keep_out = m.safety.min_separation_m + SafetyFilterParams{}.margin_m;
+    if (av.radius_m <= keep_out) {
+      Fail(ao.PathOf("radius_m"), "out_of_range",
+           "radius_m = " + Num(av.radius_m) + " m must be above the keep-out distance " + Num(keep_out) +
+               " m (min_separation_m plus the safety filter's margin)");
+    }
+  }
+  if (const json* g = so.Get("geofence")) {
+    const Obj go(*g, so.PathOf("geofence"), kGeofenceKeys, "the geofence");
+    GeofenceSpec& f = m.safety.geofence;
+    f.enabled = true;
+    f.min_m =
+        ReadVec3(go.Require("min_m", "the fence's lowest corner [x, y, z] in m"), go.PathOf("min_m"), kCoordRange);
+    f.max_m =
+        ReadVec3(go.Require("max_m", "the fence's highest corner [x, y, z] in m"), go.PathOf("max_m"), kCoordRange);
+    const double room = 2.0 * Geofence{}.margin_m + m.safety.min_separation_m;
+    for (int i = 0; i < 3; ++i) {
+      if (!(f.max_m[i] - f.min_m[i] >= room)) {
+        Fail(go.PathOf("max_m"), "out_of_range",
+             "the geofence is " + Approx(f.max_m[i] - f.min_m[i]) + " m wide along " + std::string(1, "xyz"[i]) +
+                 "; it must be at least " + Num(room) + " m (its margins on both sides and min_separation_m)");
+      }
+    }
   }
 }
 
@@ -137,7 +183,7 @@ void ParseEvents(const Obj& top, Mission& m) {
   for (SlotSpec& s : current) s.start_m.reset();
   double earliest = 0.0;
   for (std::size_t i = 0; i < ev->size(); ++i) {
-    FormationEvent e = ParseEvent((*ev)[i], Child(path, i), m, current, earliest);
+    FormationEvent e = ParseEvent((*ev)[i], Child(path, i), m, current, earliest, m.warnings);
     earliest = e.at_s + e.transition_s;
     current = e.slots;
     m.events.push_back(std::move(e));

@@ -44,6 +44,8 @@ const auto kObjects = std::to_array<NamedKeys>({
     {"gusts", kGustsKeys},
     {"uncertainty", kUncertaintyKeys},
     {"safety", kSafetyKeys},
+    {"avoidance", kAvoidanceKeys},
+    {"geofence", kGeofenceKeys},
     {"event", kEventKeys},
 });
 const std::array<std::string_view, kObjects.size()> kObjectNames = [] {

@@ -53,7 +53,9 @@ inline constexpr std::string_view kWindKeys[] = {"model",     "amplitude_m_s", "
                                                  "phase_rad", "rho_cd_a_kg_m", "gusts"};
 inline constexpr std::string_view kGustsKeys[] = {"stddev_m_s", "tau_s", "seed"};
 inline constexpr std::string_view kUncertaintyKeys[] = {"mass_fraction", "inertia_fraction", "seed"};
-inline constexpr std::string_view kSafetyKeys[] = {"min_separation_m"};
+inline constexpr std::string_view kSafetyKeys[] = {"min_separation_m", "avoidance", "geofence"};
+inline constexpr std::string_view kAvoidanceKeys[] = {"enabled", "radius_m", "max_neighbors"};
+inline constexpr std::string_view kGeofenceKeys[] = {"min_m", "max_m"};
 inline constexpr std::string_view kEventKeys[] = {"at_s", "formation", "transition_s", "assign"};
 
 // ---- the formation presets (the other enums' name tables stand beside their enums) --------

@@ -18,6 +18,7 @@
 #include "mission_json_reader.hpp"
 #include "swarm/core/formation_presets.hpp"
 #include "swarm/core/mission.hpp"
+#include "swarm/core/safety_filter.hpp"
 #include "swarm/core/spatial_hash.hpp"
 
 namespace swarm::core::mission_detail {
@@ -313,22 +314,36 @@ FormationResult ParseFormation(const json& j, const std::string& path, int leade
 // Slots apart from each other and from the leader; all start points apart. Each check reports
 // the pair a double loop over the agents in slot order (the leader first) meets first, found
 // with a spatial hash (FirstTooClose) in about linear time.
+SlotSpacing SlotSpacingOf(const SafetySpec& s) {
+  if (!s.avoidance.enabled) return {s.min_separation_m, 1.0};
+  const SafetyFilterParams f{};  // the margin and downwash factor the agents fly with
+  return {s.min_separation_m + f.margin_m, 1.0 / f.downwash_e};
+}
+
+std::string SlotSpacing::Rule() const {
+  if (z_scale == 1.0) return "slots must be at least " + Num(min_m) + " m apart";
+  return "with avoidance on, slots must be at least " + Num(min_m) +
+         " m apart (min_separation_m plus the safety filter's margin; vertically " + Num(min_m / z_scale) +
+         " m, for rotor downwash: docs/MATH.md §11)";
+}
+
 void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
-  const double min_d = m.safety.min_separation_m;  // slots and start points
+  const SlotSpacing spacing = SlotSpacingOf(m.safety);
+  const double min_d = m.safety.min_separation_m;  // start points
   std::vector<Vec3> points;                        // [leader, slot 0, slot 1, ...]
   points.reserve(m.slots.size() + 1);
   points.push_back(Vec3::Zero());  // the leader's own slot
-  for (const SlotSpec& s : m.slots) points.emplace_back(s.offset_m.x(), s.offset_m.y(), s.dz_m);
-  if (const auto c = FirstTooClose(points, min_d)) {
+  for (const SlotSpec& s : m.slots) points.push_back(spacing.Point(s.offset_m, s.dz_m));
+  if (const auto c = FirstTooClose(points, spacing.min_m)) {
     const std::size_t i = c->i - 1;
     if (c->k == 0) {
       Fail(slot_paths[i], "slots_too_close",
            "the slot of agent " + std::to_string(m.slots[i].id) + " is " + Approx(c->distance_m) +
-               " m from the leader; slots must be at least " + Num(min_d) + " m apart");
+               " m from the leader; " + spacing.Rule());
     }
     Fail(slot_paths[i], "slots_too_close",
          "the slots of agents " + std::to_string(m.slots[c->k - 1].id) + " and " + std::to_string(m.slots[i].id) +
-             " are " + Approx(c->distance_m) + " m apart; slots must be at least " + Num(min_d) + " m apart");
+             " are " + Approx(c->distance_m) + " m apart; " + spacing.Rule());
   }
   // Resolve the start points (the effective mission always carries them).
   for (std::size_t i = 0; i < m.slots.size(); ++i) {
@@ -350,6 +365,25 @@ void CheckGeometry(Mission& m, const std::vector<std::string>& slot_paths) {
          "agents " + std::to_string(other) + " and " + std::to_string(m.slots[i].id) + " would start " +
              Approx(c->distance_m) + " m apart; start points must be at least " + Num(min_d) +
              " m apart (set \"start_m\")");
+  }
+  const GeofenceSpec& fence = m.safety.geofence;
+  if (!fence.enabled) return;
+  auto inside = [&](const Vec3& p) {
+    return (p.array() >= fence.min_m.array()).all() && (p.array() <= fence.max_m.array()).all();
+  };
+  auto text = [](const Vec3& p) { return "(" + Approx(p.x()) + ", " + Approx(p.y()) + ", " + Approx(p.z()) + ")"; };
+  const std::string box = text(fence.min_m) + " .. " + text(fence.max_m);
+  if (!inside(m.leader_start_m)) {
+    Fail("/leader/start_m", "outside_geofence",
+         "the leader (agent " + std::to_string(m.leader_id) + ") would start at " + text(m.leader_start_m) +
+             ", outside the geofence " + box + " (/safety/geofence)");
+  }
+  for (std::size_t i = 0; i < m.slots.size(); ++i) {
+    if (!inside(*m.slots[i].start_m)) {
+      Fail(slot_paths[i], "outside_geofence",
+           "agent " + std::to_string(m.slots[i].id) + " would start at " + text(*m.slots[i].start_m) +
+               ", outside the geofence " + box + " (/safety/geofence)");
+    }
   }
 }
 

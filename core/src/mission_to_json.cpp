@@ -78,7 +78,17 @@ json ToJson(const Mission& m) {
                       {"inertia_fraction", m.uncertainty.inertia_fraction},
                       {"seed", m.uncertainty.seed}};
   j["on_leader_loss"] = ToString(m.on_leader_loss);
-  j["safety"] = {{"min_separation_m", m.safety.min_separation_m}};
+  const SafetySpec& sf = m.safety;
+  j["safety"] = {{"min_separation_m", sf.min_separation_m},
+                 {"avoidance",
+                  {{"enabled", sf.avoidance.enabled},
+                   {"radius_m", sf.avoidance.radius_m},
+                   {"max_neighbors", sf.avoidance.max_neighbors}}}};
+  if (sf.geofence.enabled) {
+    j["safety"]["geofence"] = {
+        {"min_m", json::array({sf.geofence.min_m.x(), sf.geofence.min_m.y(), sf.geofence.min_m.z()})},
+        {"max_m", json::array({sf.geofence.max_m.x(), sf.geofence.max_m.y(), sf.geofence.max_m.z()})}};
+  }
   json events = json::array();
   for (const FormationEvent& e : m.events) {
     json es = json::array();  // the resolved ids (after the assignment)

@@ -104,7 +104,9 @@ int SafetyFilter::BuildRows(const Vec3& p_W, const Vec3& v_W, const Vec3& a_ref_
       const double sq = std::sqrt(2.0 * alpha * std::max(s, kMinSlack_m));
       const double h = sq - nv;
       const double term = std::clamp(-alpha * nv / sq, -alpha, kMaxTerm);
-      r.b = p_.gamma * h * h * h + term;
+      // Class-K gamma (h + h^3): the cubic alone lets an agent that presses on a face settle
+      // slowly, short of it (MATH.md §11).
+      r.b = p_.gamma * (h + h * h * h) + term;
     }
   }
   // The controller's own limits: an octagon inside |a_xy| <= a_xy_max, and the vertical range.

@@ -182,7 +182,16 @@ MissionMessage FromIdl(const idl::MissionSpec& in) {
   m.revision = in.revision();
   m.issuer = in.issuer();
   m.mission = core::ParseMissionText(in.mission_json());
+  CheckFlyableOverDds(m.mission);
   return m;
+}
+
+void CheckFlyableOverDds(const core::Mission& m) {
+  if (m.safety.avoidance.enabled) {
+    throw core::MissionError("/safety/avoidance/enabled", "not_supported",
+                             "collision avoidance is flown by swarm_sim only: the DDS agents do not exchange "
+                             "neighbour states yet (docs/MATH.md §11); a geofence alone is flown");
+  }
 }
 
 std::string_view ToString(CommandKind k) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "service_internal.hpp"
+#include "swarm/dds/convert.hpp"
 #include "swarm/server/service.hpp"
 
 namespace swarm::server {
@@ -19,6 +20,7 @@ json MissionService::Submit(std::string_view body) {
   // lengths: core::ParseMissionText), so the body goes to it as it is.
   try {
     m = core::ParseMissionText(body);
+    dds::CheckFlyableOverDds(m);
   } catch (const core::MissionError& e) {
     throw ApiError(400, e.rule(), e.what(), e.path());
   }

@@ -49,7 +49,8 @@ core::Mission LoadMission(const fs::path& p) {
   try {
     return core::ParseMissionText(text);
   } catch (const core::MissionError& e) {
-    throw UsageError(p.string() + ": " + e.what());
+    throw UsageError(p.string() + ": " + e.what() + " [" + e.rule() + (e.path().empty() ? "" : " at " + e.path()) +
+                     "]");
   }
 }
 
@@ -92,11 +93,11 @@ struct RunArgs {
   double publish_period_s = 0.001, latency_s = 0.0, loss = 0.0, log_rate_hz = 100.0;
   std::uint64_t bus_seed = 1;
   std::int64_t start_unix_ns = -1;  ///< < 0: the wall clock when the flight starts
-  std::vector<std::string> kills;
+  std::vector<std::string> kills, restarts;
   bool quiet = false, no_plots = false;
 };
 
-sim::KillEvent ParseKill(const std::string& s) {
+sim::KillEvent ParseAgentAt(const std::string& s, const char* flag) {
   const auto at = s.find('@');
   try {
     if (at == std::string::npos) throw std::invalid_argument("no @");
@@ -106,7 +107,7 @@ sim::KillEvent ParseKill(const std::string& s) {
     if (n1 != at || n2 != s.size() - at - 1) throw std::invalid_argument("trailing");
     return {id, t};
   } catch (const std::exception&) {
-    throw UsageError("--kill: expected ID@SECONDS (e.g. 0@12.5), got '" + s + "'");
+    throw UsageError(std::string(flag) + ": expected ID@SECONDS (e.g. 0@12.5), got '" + s + "'");
   }
 }
 
@@ -121,7 +122,8 @@ int CmdRun(const RunArgs& a) {
   opt.delivery = {a.publish_period_s, a.latency_s, a.loss, a.bus_seed};
   if (!(a.log_rate_hz > 0.0)) throw UsageError("--log-rate-hz must be > 0");
   opt.log_period_s = 1.0 / a.log_rate_hz;
-  for (const auto& k : a.kills) opt.kills.push_back(ParseKill(k));
+  for (const auto& k : a.kills) opt.kills.push_back(ParseAgentAt(k, "--kill"));
+  for (const auto& k : a.restarts) opt.restarts.push_back(ParseAgentAt(k, "--restart"));
   try {
     sim::Validate(opt, m);
   } catch (const std::invalid_argument& e) {
@@ -160,8 +162,10 @@ int CmdRun(const RunArgs& a) {
       // The age at which a silent leader is lost (LeaderSupervisor: deadline + lease).
       {"leader_timeout_s", opt.agent.supervision.deadline_s + opt.agent.supervision.lease_s},
       {"kills", nlohmann::json::array()},
+      {"restarts", nlohmann::json::array()},
   };
   for (const auto& k : opt.kills) config["kills"].push_back({{"agent_id", k.agent_id}, {"t_s", k.t_s}});
+  for (const auto& k : opt.restarts) config["restarts"].push_back({{"agent_id", k.agent_id}, {"t_s", k.t_s}});
 
   util::WriteFileAtomically(out / "mission.json", core::ToJson(m).dump(2) + "\n");
   util::WriteFileAtomically(out / "config.json", config.dump(2) + "\n");
@@ -260,6 +264,8 @@ int main(int argc, char** argv) {
                   "wall-clock time of mission time 0 in the logs [ns since 1970] (default: now)")
       ->check(CLI::NonNegativeNumber);
   run->add_option("--kill", ra.kills, "stop agent ID at time T, as ID@T (repeatable)");
+  run->add_option("--restart", ra.restarts,
+                  "start killed agent ID again at time T, as ID@T: it joins from its start position (repeatable)");
   run->add_option("--controller", ra.controller, "override: smc, ntsmc, stsmc, ntstsmc");
   run->add_option("--switching", ra.switching, "override: sign, sat, tanh");
   run->add_option("--gains", ra.gains, "override: paper, tuned");
@@ -313,6 +319,10 @@ int main(int argc, char** argv) {
     if (*validate) {
       const core::Mission m = LoadMission(val_mission);
       std::printf("%s\n", core::ToJson(m).dump(2).c_str());
+      for (const core::MissionWarning& w : m.warnings) {
+        std::fprintf(stderr, "%s: warning: %s [%s at %s]\n", val_mission.c_str(), w.message.c_str(), w.code.c_str(),
+                     w.path.c_str());
+      }
       std::fprintf(stderr, "%s: valid (%zu agents)\n", val_mission.c_str(), m.AgentIds().size());
       return 0;
     }

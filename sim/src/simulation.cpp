@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -22,6 +23,24 @@ void Validate(const SimOptions& o, const core::Mission& m) {
                                   ", which is not in the mission");
     }
     if (!std::isfinite(k.t_s) || k.t_s < 0.0) throw std::invalid_argument("kill time must be >= 0");
+  }
+  for (std::size_t r = 0; r < o.restarts.size(); ++r) {
+    const RestartEvent& e = o.restarts[r];
+    const std::string who = "restart of agent " + std::to_string(e.agent_id);
+    if (!std::isfinite(e.t_s)) throw std::invalid_argument(who + ": time must be finite");
+    for (std::size_t q = 0; q < r; ++q) {
+      if (o.restarts[q].agent_id == e.agent_id) throw std::invalid_argument(who + ": at most one restart per agent");
+    }
+    double killed = INFINITY;
+    for (const KillEvent& k : o.kills) {
+      if (k.agent_id == e.agent_id) killed = std::min(killed, k.t_s);
+    }
+    if (!(killed < e.t_s)) {
+      std::ostringstream t;
+      t << e.t_s;
+      throw std::invalid_argument(who + " at " + t.str() + " s: it must be killed before (--kill " +
+                                  std::to_string(e.agent_id) + "@T with T < " + t.str() + ")");
+    }
   }
 }
 
@@ -94,6 +113,7 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
   core::SeparationMetrics separation(ids, mission_.safety.min_separation_m, dt);
   std::vector<Vec3> positions(n, Vec3::Zero());
   std::vector<double> kill_t(n, INFINITY);
+  std::vector<double> restart_t(n, INFINITY);
   std::vector<int> index_of(static_cast<std::size_t>(max_id + 1), -1);
   // The agents are told the bus's publish period (swarm_agent derives it from --rate-hz).
   core::AgentConfig cfg = opt_.agent;
@@ -105,6 +125,9 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
     index_of[static_cast<std::size_t>(ids[i])] = static_cast<int>(i);
     for (const KillEvent& k : opt_.kills) {
       if (k.agent_id == ids[i]) kill_t[i] = std::min(kill_t[i], k.t_s);
+    }
+    for (const RestartEvent& e : opt_.restarts) {
+      if (e.agent_id == ids[i]) restart_t[i] = e.t_s;
     }
   }
 
@@ -122,6 +145,10 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
 
   std::vector<const core::AgentSample*> out(n, nullptr);
   std::vector<bool> alive(n, true);
+  // The neighbour samples the safety filter sees (MATH.md §11): every live agent's latest
+  // delivered sample, with the same delay and loss as the leader's.
+  const bool avoidance = mission_.safety.avoidance.enabled;
+  std::vector<const core::AgentSample*> neighbors(avoidance ? n : 0, nullptr);
   Signals signals(opt_, dt);
   std::uint64_t agent_steps = 0;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -130,15 +157,30 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
     const double t = static_cast<double>(k) * dt;
     bus.Deliver(k);
     for (std::size_t i = 0; i < n; ++i) {
-      if (alive[i] && t >= kill_t[i]) alive[i] = false;
+      if (alive[i] && t >= kill_t[i] && t < restart_t[i]) alive[i] = false;
+      if (!alive[i] && t >= restart_t[i]) {
+        // A new process: on the ground at its start, joining the mission now. Like swarm_agent
+        // it first catches up from mission time 0 with no samples (it holds its start), then
+        // flies to its slot (AgentCore::SetMission "join").
+        agents[i] = core::AgentCore(ids[i], mission_.StartOf(ids[i]), cfg);
+        agents[i].SetMission(mission_, true, core::MissionJoin{0, t, 0});
+        for (std::uint64_t j = 0; j < k; ++j) agents[i].Step(nullptr);
+        alive[i] = true;
+        kill_t[i] = INFINITY;  // one kill and one restart per agent (Validate)
+        restart_t[i] = INFINITY;
+        for (std::size_t m = 0; m < n; ++m) {
+          if (m != i && alive[m]) agents[m].OnAgentDiscovered(ids[i]);
+        }
+      }
     }
     signals.Feed(k, agents, alive, kill_t, bus);
+    for (std::size_t i = 0; i < neighbors.size(); ++i) neighbors[i] = alive[i] ? bus.Latest(ids[i]) : nullptr;
     for (std::size_t i = 0; i < n; ++i) {
       if (!alive[i]) continue;
       core::AgentCore& a = agents[i];
       const core::AgentSample* leader = a.role() == core::AgentRole::kFollower ? bus.Latest(a.leader_id()) : nullptr;
       const std::uint32_t losses = a.leader_losses();
-      out[i] = &a.Step(leader);
+      out[i] = &a.Step(leader, neighbors);
       ++agent_steps;
       if (a.leader_losses() != losses) {
         result.leader_losses.push_back({a.id(), a.leader_loss(), a.role(), a.status(),
@@ -190,7 +232,13 @@ SimResult Simulation::Run(const std::function<void(double)>& progress) {
   rm.steady_from_s = mission_.steady_from_s;
   rm.wall_time_s = wall;
   rm.agent_steps_per_s = wall > 0.0 ? static_cast<double>(agent_steps) / wall : 0.0;
-  for (auto& m : metrics) rm.agents.push_back(m.Result());
+  for (std::size_t i = 0; i < n; ++i) {
+    rm.agents.push_back(metrics[i].Result());
+    if (mission_.safety.filter_on()) {
+      const bool held = out[i] != nullptr && out[i]->geofence_limited;
+      rm.agents.back().safety_filter = core::SafetyFilterMetricsOf(agents[i].safety_stats(), dt, held);
+    }
+  }
   rm.separation = separation.Result();
   for (std::size_t i = 0; i < n; ++i) rm.agents[i].min_separation_m = rm.separation->agent_min_m[i];
   result.bus_samples_lost = bus.lost();

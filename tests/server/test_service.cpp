@@ -137,6 +137,17 @@ TEST(MissionService, SubmitDispatchRunComplete) {
     EXPECT_EQ(e.status(), 400);
     EXPECT_EQ(e.code(), "invalid_json");
   }
+  // Collision avoidance is not flown over DDS yet: refused, naming the key (docs/api.md).
+  try {
+    json d = json::parse(Hover(1.0));
+    d["safety"] = {{"avoidance", {{"enabled", true}}}};
+    s.Submit(d.dump());
+    FAIL() << "accepted a mission with avoidance, which the DDS agents cannot fly yet";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_EQ(e.code(), "not_supported");
+    EXPECT_EQ(e.path(), "/safety/avoidance/enabled");
+  }
   Announce(s, 0);
   ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
   const json r = s.Submit(Hover(1.0));

@@ -103,6 +103,9 @@ TEST_F(SimCli, BadFlagsAreRejectedClearly) {
   r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --kill 7@3");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("agent 7"), std::string::npos) << r.out;
+  r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --restart 2@5");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("restart of agent 2 at 5 s: it must be killed before"), std::string::npos) << r.out;
   r = RunSim("run " + missions_ + "paper_mission1.json --out " + (dir_ / "o").string() + " --controller pid");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("pid"), std::string::npos) << r.out;
@@ -136,6 +139,30 @@ TEST_F(SimCli, ValidateAcceptsTheShippedMissions) {
     const Result r = RunSim("validate " + e.path().string());
     EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.out;
   }
+}
+
+// A crossing swap: refused without avoidance (the message names the rule and the path, as the
+// REST body does), accepted with it and a warning naming the pair.
+TEST_F(SimCli, ValidateWarnsOfAConflictTheFilterResolves) {
+  nlohmann::json d = nlohmann::json::parse(Slurp(fs::path(missions_) / "paper_mission1.json"));
+  d["events"] = nlohmann::json::array({{{"at_s", 10},
+                                        {"formation",
+                                         {{"slots",
+                                           {{{"id", 1}, {"distance_m", 2}, {"angle_rad", 2.0943951023931953}},
+                                            {{"id", 2}, {"distance_m", 2}, {"angle_rad", 1.0471975511965976}}}}}},
+                                        {"transition_s", 4},
+                                        {"assign", "ids"}}});
+  const fs::path off = dir_ / "swap_off.json", on = dir_ / "swap_on.json";
+  std::ofstream(off) << d.dump();
+  d["safety"] = {{"avoidance", {{"enabled", true}}}};
+  std::ofstream(on) << d.dump();
+  const Result refused = RunSim("validate " + off.string());
+  EXPECT_EQ(refused.code, 2) << refused.out;
+  EXPECT_NE(refused.out.find("[transition_conflict at /events/0]"), std::string::npos) << refused.out;
+  const Result warned = RunSim("validate " + on.string());
+  EXPECT_EQ(warned.code, 0) << warned.out;
+  EXPECT_NE(warned.out.find("warning: agents 1 and 2 would come within"), std::string::npos) << warned.out;
+  EXPECT_NE(warned.out.find("[transition_conflict at /events/0]"), std::string::npos) << warned.out;
 }
 
 }  // namespace

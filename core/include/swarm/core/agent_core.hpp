@@ -4,9 +4,11 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "swarm/core/agent_sample.hpp"
@@ -17,6 +19,7 @@
 #include "swarm/core/leader_supervisor.hpp"
 #include "swarm/core/mission.hpp"
 #include "swarm/core/plant.hpp"
+#include "swarm/core/safety_filter.hpp"
 #include "swarm/core/trajectory.hpp"
 
 namespace swarm::core {
@@ -40,6 +43,10 @@ struct AgentConfig {
   /// only to measure what they buy (docs/controllers.md "Transition tracking").
   bool slot_rate_terms = true;
 };
+
+/// A neighbour sample older than this is not extrapolated: it is an obstacle at its last
+/// position that does not give way (MATH.md §11 "Neighbours").
+inline constexpr double kNeighborMaxAge_s = 0.1;
 
 /// How an agent joined its mission (the transport knows; the simulator starts every agent at 0).
 struct MissionJoin {
@@ -79,9 +86,12 @@ class AgentCore {
 
   /// One control period at the current time t. `leader` is the latest sample received from
   /// the leader (nullptr if none); it is validated and extrapolated by its age.
+  /// `neighbors`: the latest samples of other agents of the mission (any order, nullptr and
+  /// this agent's own allowed), for the safety filter when the mission turns it on: the nearest
+  /// safety.avoidance.max_neighbors within radius_m are kept, ties by id (MATH.md §11).
   /// Returns the sample of the state at t (with the command computed at t), then advances
   /// the plant to t + dt.
-  const AgentSample& Step(const AgentSample* leader);
+  const AgentSample& Step(const AgentSample* leader, std::span<const AgentSample* const> neighbors = {});
 
   // ---- the transport's signals (ARCHITECTURE.md "Faults the design expects"): the DDS agent
   // and the simulator feed the same ones; LeaderSupervisor owns the rule. t_s: mission time.
@@ -151,6 +161,14 @@ class AgentCore {
   /// Times the leader estimate went stale (each a hold, resumed or committed as a loss).
   [[nodiscard]] std::uint32_t leader_stale_episodes() const { return supervisor_.stale_episodes(); }
   [[nodiscard]] std::uint32_t leader_samples_rejected() const { return estimator_.rejected(); }
+  /// Whether this agent runs the safety filter at this step (a mission with avoidance or a
+  /// geofence, flying or done).
+  [[nodiscard]] bool avoiding() const;
+  [[nodiscard]] const SafetyStats& safety_stats() const { return safety_; }
+  /// The neighbours the filter constrained against at the last step, nearest first.
+  [[nodiscard]] std::span<const NeighborState> neighbors() const {
+    return {nbr_.data(), static_cast<std::size_t>(safety_.neighbors)};
+  }
   /// Counts of samples rejected by verdict (index = SampleVerdict).
   [[nodiscard]] const std::array<std::uint32_t, kEstimatorVerdictCount>& verdict_counts() const { return verdicts_; }
 
@@ -158,6 +176,8 @@ class AgentCore {
   void ApplyLeaderLoss(LeaderLossCause cause);
   void HoldHere(AgentStatus status);
   FlightReference ComputeReference(const AgentSample* leader);
+  /// Fills nbr_ from `neighbors` (nearest first within the radius); returns how many.
+  int SelectNeighbors(std::span<const AgentSample* const> neighbors);
 
   int id_;
   AgentConfig cfg_;
@@ -192,6 +212,10 @@ class AgentCore {
   std::array<std::uint32_t, kEstimatorVerdictCount> verdicts_{};
   std::uint32_t revision_ = 0;
   std::uint32_t revisions_rejected_ = 0;
+  Geofence fence_{};
+  std::array<NeighborState, SafetyFilter::kMaxNeighbors> nbr_{};
+  SafetyStats safety_{};
+  bool safety_was_active_ = false;
 };
 
 }  // namespace swarm::core

@@ -45,6 +45,11 @@ struct AgentSample {
   bool rotor_saturated = false;
   bool u_saturated = false;
   std::uint32_t leader_samples_rejected = 0;
+  /// It runs the safety filter at this step (MATH.md §11): its neighbours take half of a pair's
+  /// constraint, not all of it.
+  bool avoiding = false;
+  bool safety_active = false;     ///< the filter changed its command at this step
+  bool geofence_limited = false;  ///< a geofence face held it at this step
 };
 
 }  // namespace swarm::core

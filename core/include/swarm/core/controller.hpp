@@ -4,6 +4,8 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <string_view>
 
 #include "swarm/core/command_filter.hpp"
@@ -12,6 +14,7 @@
 #include "swarm/core/params.hpp"
 #include "swarm/core/plant.hpp"
 #include "swarm/core/reference.hpp"
+#include "swarm/core/safety_filter.hpp"
 #include "swarm/core/types.hpp"
 
 namespace swarm::core {
@@ -80,6 +83,16 @@ class AxisController {
   AxisController() = default;
   AxisController(ControllerType type, Switching sw, const AxisGains& g);
   double Update(double e, double e_dot, double dt_s);
+  /// Conditional integration (MATH.md §11 "The integrators while the filter acts"): the
+  /// safety filter changed this axis' command by `correction`; if the last Update's step of w
+  /// pushed against it, that step is undone.
+  void HoldIntegratorAgainst(double correction) {
+    if ((w_ - w_before_) * correction < 0.0) {
+      w_ = w_before_;
+      dbg_.w = w_;
+      dbg_.w_clamped = false;
+    }
+  }
   void Reset();
   [[nodiscard]] const AxisDebug& debug() const { return dbg_; }
 
@@ -92,6 +105,7 @@ class AxisController {
   Switching sw_ = Switching::kSat;
   AxisGains g_{};
   double w_ = 0.0;
+  double w_before_ = 0.0;  ///< w before the last Update (HoldIntegratorAgainst)
   AxisDebug dbg_{};
 };
 
@@ -99,8 +113,16 @@ struct FlightCommand {
   Vec4 u = Vec4::Zero();  ///< [U1 N, u2 N, u3 N, u4 N m] after limits
   MixerOutput mix{};
   Vec3 euler_cmd_rad = Vec3::Zero();  ///< filtered phi_c, theta_c and psi_d
-  Vec3 a_cmd_W = Vec3::Zero();        ///< virtual acceleration a = p_ddot_d + nu (after clips)
+  Vec3 a_cmd_W = Vec3::Zero();        ///< virtual acceleration a = p_ddot_d + nu (after clips and the filter)
   bool u_saturated = false;           ///< any of u1..u4 clipped
+  SafetyFilterResult safety{};        ///< the safety filter's verdict (all false without it)
+};
+
+/// What the safety filter keeps an agent from at one step (AgentCore builds it): its
+/// neighbours, nearest first, and the geofence (MATH.md §11).
+struct SafetyInput {
+  std::span<const NeighborState> neighbors;
+  Geofence fence{};
 };
 
 struct FlightDebug {
@@ -113,8 +135,17 @@ class FlightController {
   FlightController(const QuadrotorParams& nominal, const ControllerConfig& cfg, const CommandLimits& limits = {});
   /// Starts the command filters at the measured attitude and clears integrators.
   void Reset(const PlantVector& x);
-  /// One control period (zero-order hold), x is the measured state.
-  const FlightCommand& Update(const PlantVector& x, const FlightReference& ref, double dt_s);
+  /// Runs the safety filter of MATH.md §11 on the position loop's virtual acceleration in every
+  /// Update given a SafetyInput. The QP's bounds are this controller's own limits (they
+  /// overwrite those of `p`); throws std::invalid_argument for bad parameters.
+  void EnableSafetyFilter(SafetyFilterParams p);
+  void DisableSafetyFilter() { filter_.reset(); }
+  [[nodiscard]] const std::optional<SafetyFilter>& safety_filter() const { return filter_; }
+  /// One control period (zero-order hold), x is the measured state. With `safety` (and the
+  /// filter enabled) the virtual acceleration after its clips is filtered: a command that
+  /// violates no safety row passes unchanged, bit for bit.
+  const FlightCommand& Update(const PlantVector& x, const FlightReference& ref, double dt_s,
+                              const SafetyInput* safety = nullptr);
   [[nodiscard]] const FlightDebug& debug() const { return dbg_; }
   [[nodiscard]] const FlightCommand& command() const { return cmd_; }
   [[nodiscard]] const ControllerConfig& config() const { return cfg_; }
@@ -125,6 +156,7 @@ class FlightController {
   CommandLimits lim_;
   std::array<AxisController, kNumAxes> axis_{};
   CommandFilter phi_filter_, theta_filter_;
+  std::optional<SafetyFilter> filter_;
   FlightCommand cmd_{};
   FlightDebug dbg_{};
 };

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "swarm/core/agent_sample.hpp"
+#include "swarm/core/safety_filter.hpp"
 #include "swarm/core/separation.hpp"
 #include "swarm/core/types.hpp"
 
@@ -28,7 +29,22 @@ struct AgentMetrics {
   double attitude_rms_rad = 0.0;                    ///< steady-window RMS of |(phi - phi_c, theta - theta_c)|
   std::uint64_t samples = 0;
   std::optional<double> min_separation_m;  ///< nearest other agent over the flight (SeparationMetrics)
+  /// What its safety filter did (MATH.md §11), when the mission turns it on.
+  struct SafetyFilter {
+    double active_s = 0.0;    ///< time with its command changed by the filter
+    double geofence_s = 0.0;  ///< of which a geofence face held it
+    std::uint32_t episodes = 0;
+    std::uint32_t infeasible_steps = 0;
+    std::uint32_t deadlock_turns = 0;
+    double max_correction_m_s2 = 0.0;
+    double closest_neighbor_m = 0.0;  ///< nearest neighbour sample it saw (inf: none)
+    bool geofence_limited = false;    ///< held by the fence at its last step
+  };
+  std::optional<SafetyFilter> safety_filter;
 };
+
+/// The safety filter's figures of one agent's run (dt_s: its control period).
+AgentMetrics::SafetyFilter SafetyFilterMetricsOf(const SafetyStats& s, double dt_s, bool geofence_limited);
 
 class ErrorMetrics {
  public:

@@ -94,9 +94,38 @@ struct FormationEvent {
   FormationAssign assign = FormationAssign::kOptimal;
 };
 
+/// Mission key "safety.avoidance": the in-flight safety filter (MATH.md §11 "Keeping agents
+/// apart"). Off by default: the paper's missions and every mission without it fly unchanged.
+struct AvoidanceSpec {
+  bool enabled = false;
+  double radius_m = 3.0;   ///< neighbours within this distance are constrained against
+  int max_neighbors = 12;  ///< the nearest this many (at most SafetyFilter::kMaxNeighbors)
+};
+
+/// Mission key "safety.geofence": an axis-aligned box every agent stays inside (the same
+/// filter, MATH.md §11 "The geofence"). Present means enabled.
+struct GeofenceSpec {
+  bool enabled = false;
+  Vec3 min_m = Vec3::Zero();
+  Vec3 max_m = Vec3::Zero();
+};
+
 /// Mission key "safety".
 struct SafetySpec {
   double min_separation_m = kMinSeparation_m;  ///< slots, start points and planned transitions
+  AvoidanceSpec avoidance{};
+  GeofenceSpec geofence{};
+  /// Whether agents run the safety filter at all (avoidance or a geofence).
+  [[nodiscard]] bool filter_on() const { return avoidance.enabled || geofence.enabled; }
+};
+
+/// Something the parser accepted but a user should know (MissionWarning::code): with avoidance
+/// on, a planned transition whose straight paths conflict ("transition_conflict") is flown and
+/// resolved by the safety filter. Not part of the mission's JSON.
+struct MissionWarning {
+  std::string path;  ///< JSON pointer of the value concerned
+  std::string code;
+  std::string message;
 };
 
 struct Mission {
@@ -118,6 +147,8 @@ struct Mission {
   LeaderLossPolicy on_leader_loss = LeaderLossPolicy::kHover;
   SafetySpec safety{};
   std::vector<FormationEvent> events;  ///< in time order, transitions do not overlap
+  /// What the parser accepted with a warning (not serialized; ParseMission fills it).
+  std::vector<MissionWarning> warnings;
 
   /// Start position of a follower: explicit start_m, else initial slot + (-1, -1, 0) (MATH §8).
   [[nodiscard]] Vec3 FollowerStart(const SlotSpec& slot) const;

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -23,9 +24,11 @@ namespace swarm::core {
 struct SafetyFilterParams {
   double min_separation_m = 0.5;  ///< the mission's safety.min_separation_m
   double margin_m = 0.3;          ///< D_s = min_separation_m + margin_m (sample age, command lag)
-  double alpha_xy_m_s2 = 3.4;     ///< braking authority, horizontal (about half the tilt authority)
-  double alpha_z_m_s2 = 2.0;      ///< braking authority, vertical
-  double gamma = 1.0;             ///< class-K gain of hdot >= -gamma h^3 [s/m^2]
+  /// Braking authority, horizontal: under a third of the tilt authority, so that the attitude
+  /// loop's lag (the filter assumes a double integrator) leaves room (MATH.md §11 "Defaults").
+  double alpha_xy_m_s2 = 2.0;
+  double alpha_z_m_s2 = 2.0;  ///< braking authority, vertical
+  double gamma = 1.0;         ///< class-K gain of hdot >= -gamma h^3 [s/m^2]
   /// Downwash: distances are measured in diag(1, 1, 1/E) Δp, so that a pair one above the
   /// other keeps E times the horizontal distance.
   double downwash_e = 2.0;
@@ -75,6 +78,18 @@ struct SafetyFilterResult {
   int violations = 0;             ///< pairs already closer than D_s (counted, braked apart)
   int iterations = 0;
   double correction_m_s2 = 0.0;  ///< |a* - a_nom|
+};
+
+/// What an agent's safety filter did over its mission (AgentCore::safety_stats; health, metrics).
+struct SafetyStats {
+  std::uint64_t active_steps = 0;      ///< steps whose command the filter changed
+  std::uint64_t geofence_steps = 0;    ///< of which a geofence face was active
+  std::uint32_t infeasible_steps = 0;  ///< steps that braked: the rows could not all be met
+  std::uint32_t deadlock_turns = 0;    ///< steps with the head-on tie-break
+  std::uint32_t episodes = 0;          ///< times it engaged (inactive, then active)
+  double max_correction_m_s2 = 0.0;    ///< the largest |a* - a_nom|
+  double closest_m = INFINITY;         ///< the nearest neighbour sample seen (centre distance)
+  int neighbors = 0;                   ///< neighbours constrained against at the last step
 };
 
 class SafetyFilter {

@@ -41,6 +41,10 @@ struct MissionMessage {
   std::string issuer;
 };
 idl::MissionSpec ToIdl(const MissionMessage& m);
+/// What the DDS agents cannot fly yet: `safety.avoidance` needs the neighbour states that only
+/// swarm_sim delivers so far (docs/MATH.md §11). Throws core::MissionError naming
+/// /safety/avoidance/enabled (rule "not_supported"); the server, swarm_ctl and FromIdl check it.
+void CheckFlyableOverDds(const core::Mission& m);
 /// Validates the document exactly as core does (ParseMissionText); throws core::MissionError
 /// naming the JSON path. A mission_id of 0 is rejected (path "", rule "missing").
 MissionMessage FromIdl(const idl::MissionSpec& in);

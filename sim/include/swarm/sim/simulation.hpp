@@ -19,11 +19,17 @@ struct KillEvent {
   double t_s = 0.0;
 };
 
+/// Starts a killed agent again at t_s (as its restarted process would, docs/reliability.md):
+/// a new agent on the ground at its mission start, which joins the mission at t_s and flies to
+/// its slot from there. It must follow a kill of the same agent.
+using RestartEvent = KillEvent;
+
 struct SimOptions {
   DeliveryModel delivery{};
   double log_period_s = 0.01;  ///< telemetry rate of the recording (100 Hz)
   core::AgentConfig agent{};
   std::vector<KillEvent> kills;
+  std::vector<RestartEvent> restarts;  ///< at most one per agent, after its kill
   bool record = true;
 };
 
