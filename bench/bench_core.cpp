@@ -61,11 +61,13 @@ void BM_FollowerStep(benchmark::State& state) {
 }
 BENCHMARK(BM_FollowerStep);
 
-void BM_AvoidingFollowerStep(benchmark::State& state) {
-  // The follower step with the safety filter on (MATH.md §11) and N neighbours within
-  // radius_m: neighbour selection, one reciprocal row per neighbour, the QP. The neighbours
-  // hover 0.9-1.6 m around the follower's slot, closing on it at 0.5 m/s, so that rows are
-  // built and some are active (the share is reported as active_share).
+/// The follower step with the safety filter on (MATH.md §11) and N neighbours within radius_m,
+/// r0 to r0 + 0.7 m around the follower's slot: neighbour selection, one reciprocal row each,
+/// the QP. `closing_m_s` 0: they hover 1.5-2.2 m away (rows built, none active: a formation
+/// holding 1.5 m slots); 0.5: they close on it from all sides 0.9-1.6 m away, for ever (every
+/// row active, the solver at its iteration bound: the worst case). active_share: the share of
+/// steps with an active row.
+void AvoidingFollowerStep(benchmark::State& state, double r0, double closing_m_s) {
   const int n = static_cast<int>(state.range(0));
   core::Mission m = LineMission(1, 1e9);
   m.trajectory.type = core::TrajectoryType::kHover;
@@ -79,14 +81,14 @@ void BM_AvoidingFollowerStep(benchmark::State& state) {
   std::vector<const core::AgentSample*> ptrs;
   for (int j = 0; j < n; ++j) {
     core::AgentSample& s = nbr[static_cast<std::size_t>(j)];
-    const double a = 2.0 * core::kPi * j / std::max(1, n), r = 0.9 + 0.7 * (j % 3) / 2.0;
-    const core::Vec3 dir(std::cos(a), std::sin(a), 0.2 * ((j % 2) ? 1.0 : -1.0));
+    const double a = 2.0 * core::kPi * j / std::max(1, n), r = r0 + 0.7 * (j % 3) / 2.0;
+    const core::Vec3 dir = core::Vec3(std::cos(a), std::sin(a), 0.2 * ((j % 2) ? 1.0 : -1.0)).normalized();
     s.agent_id = static_cast<std::uint16_t>(10 + j);
     s.status = core::AgentStatus::kFlying;
     s.role = core::AgentRole::kFollower;
     s.avoiding = true;
     s.p_W = slot + r * dir;
-    s.v_W = -0.5 * dir.normalized();
+    s.v_W = -closing_m_s * dir;
     ptrs.push_back(&s);
   }
   for (auto _ : state) {
@@ -95,12 +97,14 @@ void BM_AvoidingFollowerStep(benchmark::State& state) {
     ls = leader.Step(nullptr);
   }
   state.SetItemsProcessed(state.iterations());
-  const core::SafetyStats& st = follower.safety_stats();
-  state.counters["active_share"] =
-      static_cast<double>(st.active_steps) / std::max<double>(1.0, static_cast<double>(state.iterations()));
+  state.counters["active_share"] = static_cast<double>(follower.safety_stats().active_steps) /
+                                   std::max<double>(1.0, static_cast<double>(state.iterations()));
   state.SetLabel("includes one leader step per iteration");
 }
+void BM_AvoidingFollowerStep(benchmark::State& state) { AvoidingFollowerStep(state, 1.5, 0.0); }
 BENCHMARK(BM_AvoidingFollowerStep)->Arg(0)->Arg(4)->Arg(12);
+void BM_AvoidingFollowerStepAllRowsActive(benchmark::State& state) { AvoidingFollowerStep(state, 0.9, 0.5); }
+BENCHMARK(BM_AvoidingFollowerStepAllRowsActive)->Arg(4)->Arg(12);
 
 void BM_SwarmSim(benchmark::State& state) {
   // Agent steps per second of the whole in-process swarm (bus, truth metrics, no recording).

@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace swarm::core {
@@ -124,43 +125,90 @@ int SafetyFilter::BuildRows(const Vec3& p_W, const Vec3& v_W, const Vec3& a_ref_
   return n;
 }
 
-void SafetyFilter::Polish(const std::array<Row, kMaxRows>& rows, int n, std::array<double, kMaxRows>& lambda,
-                          const Vec3& a0, Vec3& a) const {
-  // Hildreth converges linearly, slowly where rows are nearly parallel (the bounds' octagon):
-  // once it has picked the active rows (at most three in three unknowns), the exact optimum
-  // is the projection of a0 onto their intersection. Taken if its multipliers are >= 0 and
-  // it meets every row; otherwise the iterate stays.
+bool SafetyFilter::Solve(const std::array<Row, kMaxRows>& rows, int n, const Vec3& a0, Vec3& a,
+                         SafetyFilterResult& out) const {
+  // The dual active-set method of Goldfarb and Idnani (Math. Programming 27, 1983) for the
+  // Hessian I: a = a0 - sum_{j in A} lambda_j g_j with every active row tight and lambda >= 0.
+  // Each step takes the most violated row p (the first of equals: a fixed order) and raises its
+  // multiplier; a moves along -z, z the part of g_p outside the span of the active rows, and
+  // the active multipliers fall by r = (N^T N)^-1 N^T g_p per unit. A multiplier that reaches
+  // zero leaves A (a partial step); else p joins A (a full step). In three unknowns A holds at
+  // most three rows, so every step is a 3x3 solve; the steps are bounded by max_iterations.
   std::array<int, 3> act{};
+  Vec3 lam = Vec3::Zero();  // multipliers of act[0..m)
   int m = 0;
-  for (int k = 0; k < n; ++k) {
-    if (lambda[static_cast<std::size_t>(k)] > 0.0) {
-      if (m == 3) return;
-      act[static_cast<std::size_t>(m++)] = k;
+  a = a0;
+  const double add_tol = p_.tolerance_m_s2 * 1e-3;
+  out.iterations = 0;
+  for (;;) {
+    int p = -1;
+    double worst = add_tol;
+    for (int k = 0; k < n; ++k) {
+      const Row& r = rows[static_cast<std::size_t>(k)];
+      if (r.g.squaredNorm() < 1e-18) continue;
+      bool active = false;
+      for (int i = 0; i < m; ++i) active = active || act[static_cast<std::size_t>(i)] == k;
+      const double v = r.g.dot(a) - r.b;
+      if (!active && v > worst) {
+        worst = v;
+        p = k;
+      }
+    }
+    if (p < 0) break;  // every row met: the optimum
+    const Vec3& gp = rows[static_cast<std::size_t>(p)].g;
+    double lam_p = 0.0;
+    for (;;) {
+      if (++out.iterations > p_.max_iterations) return false;
+      Mat3 M = Mat3::Identity();
+      Vec3 rhs = Vec3::Zero();
+      for (int i = 0; i < m; ++i) {
+        const Vec3& gi = rows[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])].g;
+        rhs[i] = gi.dot(gp);
+        for (int j = 0; j < m; ++j)
+          M(i, j) = gi.dot(rows[static_cast<std::size_t>(act[static_cast<std::size_t>(j)])].g);
+      }
+      const Vec3 r = m > 0 ? Vec3(M.fullPivLu().solve(rhs)) : Vec3::Zero();
+      Vec3 z = gp;
+      for (int i = 0; i < m; ++i) z -= r[i] * rows[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])].g;
+      const double zz = z.squaredNorm();
+      const double v = gp.dot(a) - rows[static_cast<std::size_t>(p)].b;
+      const double t_full = zz > 1e-12 ? v / zz : std::numeric_limits<double>::infinity();
+      double t_part = std::numeric_limits<double>::infinity();
+      int drop = -1;
+      for (int i = 0; i < m; ++i) {
+        if (r[i] > 1e-12 && lam[i] / r[i] < t_part) {
+          t_part = lam[i] / r[i];
+          drop = i;
+        }
+      }
+      if (!std::isfinite(t_full) && !std::isfinite(t_part)) return false;  // the rows cannot all be met
+      const double t = std::min(t_full, t_part);
+      if (zz > 1e-12) a -= t * z;  // else g_p lies in the span of A: only the multipliers move
+      for (int i = 0; i < m; ++i) lam[i] -= t * r[i];
+      lam_p += t;
+      if (t_full <= t_part) {
+        if (m == 3) return false;  // cannot happen with independent rows; never index past A
+        act[static_cast<std::size_t>(m)] = p;
+        lam[m] = lam_p;
+        ++m;
+        break;
+      }
+      for (int i = drop; i + 1 < m; ++i) {  // the row whose multiplier reached zero leaves A
+        act[static_cast<std::size_t>(i)] = act[static_cast<std::size_t>(i + 1)];
+        lam[i] = lam[i + 1];
+      }
+      --m;
+      lam[m] = 0.0;
     }
   }
-  if (m == 0) return;
-  Mat3 M = Mat3::Identity();
-  Vec3 r = Vec3::Zero();
   for (int i = 0; i < m; ++i) {
-    const Row& ri = rows[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])];
-    r[i] = ri.g.dot(a0) - ri.b;
-    for (int j = 0; j < m; ++j) M(i, j) = ri.g.dot(rows[static_cast<std::size_t>(act[static_cast<std::size_t>(j)])].g);
+    const Row& r = rows[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])];
+    if (lam[i] > 0.0 && r.safety) {
+      ++out.active_rows;
+      if (r.fence) out.geofence_limited = true;
+    }
   }
-  const Eigen::FullPivLU<Mat3> lu(M);
-  if (!lu.isInvertible()) return;
-  const Vec3 mu = lu.solve(r);
-  Vec3 x = a0;
-  for (int i = 0; i < m; ++i) {
-    if (!(mu[i] >= 0.0)) return;
-    x -= mu[i] * rows[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])].g;
-  }
-  for (int k = 0; k < n; ++k) {
-    const Row& rk = rows[static_cast<std::size_t>(k)];
-    if (rk.g.dot(x) > rk.b + p_.tolerance_m_s2) return;
-  }
-  a = x;
-  lambda.fill(0.0);
-  for (int i = 0; i < m; ++i) lambda[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])] = mu[i];
+  return true;
 }
 
 SafetyFilterResult SafetyFilter::Filter(const Vec3& p_W, const Vec3& v_W, const Vec3& a_ref_W, const Vec3& a_nom_W,
@@ -203,38 +251,14 @@ SafetyFilterResult SafetyFilter::Filter(const Vec3& p_W, const Vec3& v_W, const 
     }
   }
 
-  // Hildreth: a = a0 - sum lambda_k g_k, lambda_k >= 0, one row at a time in a fixed order.
-  std::array<double, kMaxRows> lambda{};
   Vec3 a = a0;
-  for (out.iterations = 0; out.iterations < p_.max_iterations;) {
-    ++out.iterations;
-    double change = 0.0;
-    for (int k = 0; k < n; ++k) {
-      const Row& r = rows[static_cast<std::size_t>(k)];
-      const double gg = r.g.squaredNorm();
-      if (gg < 1e-18) continue;
-      double& l = lambda[static_cast<std::size_t>(k)];
-      const double next = std::max(0.0, l + (r.g.dot(a) - r.b) / gg);
-      const double dl = next - l;
-      if (dl != 0.0) {
-        a -= dl * r.g;
-        l = next;
-        change = std::max(change, std::abs(dl) * std::sqrt(gg));
-      }
-    }
-    if (change < p_.tolerance_m_s2 * 1e-3) break;
-  }
-  Polish(rows, n, lambda, a0, a);
+  const bool solved = Solve(rows, n, a0, a, out);
   double worst = 0.0;
   for (int k = 0; k < n; ++k) {
     const Row& r = rows[static_cast<std::size_t>(k)];
     worst = std::max(worst, r.g.dot(a) - r.b);
-    if (lambda[static_cast<std::size_t>(k)] > 0.0 && r.safety) {
-      ++out.active_rows;
-      if (r.fence) out.geofence_limited = true;
-    }
   }
-  if (!Finite(a) || worst > 1e3 * p_.tolerance_m_s2) {
+  if (!solved || !Finite(a) || worst > 1e3 * p_.tolerance_m_s2) {
     // The rows cannot all be met within the bounds: brake (velocity to zero over 0.5 s, within
     // the braking authorities), and say so.
     out.infeasible = true;

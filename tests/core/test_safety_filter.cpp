@@ -85,6 +85,8 @@ TEST(SafetyFilter, IsTheClosestCommandThatMeetsEveryRow) {
   std::mt19937_64 rng(20261222);
   std::uniform_real_distribution<double> pos(-2.0, 2.0), vel(-2.5, 2.5), acc(-4.0, 4.0), ref(-1.0, 1.0);
   int active = 0, infeasible = 0;
+  double worst = 0.0;
+  int most_steps = 0;
   for (int trial = 0; trial < 4000; ++trial) {
     const int neighbours = 1 + trial % 2;  // two- and three-agent states
     std::vector<NeighborState> n;
@@ -109,15 +111,21 @@ TEST(SafetyFilter, IsTheClosestCommandThatMeetsEveryRow) {
       continue;
     }
     ASSERT_FALSE(r.infeasible) << trial << ": feasible, but the filter braked after " << r.iterations
-                               << " sweeps; brute force " << bf->transpose() << ", rows " << count;
+                               << " steps; brute force " << bf->transpose() << ", rows " << count;
     for (int k = 0; k < count; ++k) {
       const Row& row = rows[static_cast<std::size_t>(k)];
-      EXPECT_LE(row.g.dot(r.a_W), row.b + 1e-3) << trial << " row " << k;
+      EXPECT_LE(row.g.dot(r.a_W), row.b + 1e-6) << trial << " row " << k;
     }
-    EXPECT_NEAR((r.a_W - *bf).norm(), 0.0, 2e-3)
+    // The active-set solver is exact: the same command as brute force to rounding.
+    worst = std::max(worst, (r.a_W - *bf).norm());
+    EXPECT_NEAR((r.a_W - *bf).norm(), 0.0, 1e-6)
         << trial << ": filter " << r.a_W.transpose() << ", brute force " << bf->transpose();
+    most_steps = std::max(most_steps, r.iterations);
   }
-  std::printf("%d active cases, %d of them infeasible\n", active, infeasible);
+  std::printf(
+      "%d active cases, %d of them infeasible; largest difference to brute force %.2e m/s^2, at most %d "
+      "solver steps\n",
+      active, infeasible, worst, most_steps);
   EXPECT_GT(active, 400);  // the sweep does exercise the solver
 }
 

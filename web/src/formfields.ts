@@ -1,5 +1,5 @@
 // The mission form's controls: each one bound to a JSON pointer into the mission document
-// (number, angle in degrees, text, select, vector, section), with the hidden .field-error box
+// (number, angle in degrees, text, select, boolean, vector, section), with the hidden .field-error box
 // that shows a server validation error for that pointer, and the helpers that find and hide
 // those boxes. The controls write into the document and tell their host; they know nothing
 // about which sections exist (missionform.ts) or where the errors come from (editor.ts).
@@ -141,6 +141,25 @@ export class FormFields {
         return;
       }
       setAt(this.doc, path, sel.value === '' ? undefined : sel.value);
+      this.changed();
+    });
+    return this.wrap(path, label, sel);
+  }
+
+  /** A boolean as a select: the default (the key absent), on (true) or off (false). */
+  bool(label: string, path: string, defaultValue: boolean, o: { title?: string } = {}): HTMLElement {
+    const cur = getAt(this.doc, path);
+    const sel = h(
+      'select',
+      { title: o.title },
+      h('option', { value: '' }, `(default: ${defaultValue ? 'on' : 'off'})`),
+      h('option', { value: 'on' }, 'on'),
+      h('option', { value: 'off' }, 'off'),
+    );
+    sel.value = cur === true ? 'on' : cur === false ? 'off' : '';
+    sel.addEventListener('change', () => {
+      this.touch(path);
+      setAt(this.doc, path, sel.value === '' ? undefined : sel.value === 'on');
       this.changed();
     });
     return this.wrap(path, label, sel);

@@ -36,6 +36,14 @@ export const START_OFFSET_M: Vec3 = [-1, -1, 0];
  * points (slots_too_close, starts_too_close); core's default too (docs/missions.md "safety").
  */
 export const DEFAULT_MIN_SEPARATION_M = 0.5;
+/** Defaults of `safety.avoidance` (docs/missions.md "safety"; core's AvoidanceSpec). */
+export const AVOIDANCE_DEFAULTS = { enabled: false, radius_m: 3, max_neighbors: 12 } as const;
+/**
+ * With avoidance on, slots keep the filter's keep-out distance: min_separation_m plus this
+ * margin, vertical offsets counted 1 / DOWNWASH_E (core's SafetyFilterParams, SlotSpacingOf).
+ */
+export const AVOIDANCE_MARGIN_M = 0.3;
+export const AVOIDANCE_DOWNWASH_E = 2;
 /** At most this many agents per mission (leader + followers), core's kMaxAgents. */
 export const MAX_AGENTS = 1024;
 
@@ -210,13 +218,16 @@ export function minSeparation(m: JsonObject): number {
 
 /**
  * Geometry problems the server would reject (slots_too_close), for an early hint: slots
- * closer than the mission's minimum separation to each other or to the leader.
+ * closer than the mission's minimum separation to each other or to the leader (with
+ * avoidance on: the filter's keep-out distance, vertical offsets scaled as core scales them).
  */
 export function geometryWarnings(m: JsonObject): string[] {
   const slots = formationSlots(m);
-  const min = minSeparation(m);
+  const avoid = avoidanceOn(m);
+  const min = +(minSeparation(m) + (avoid ? AVOIDANCE_MARGIN_M : 0)).toFixed(6);
+  const zs = avoid ? 1 / AVOIDANCE_DOWNWASH_E : 1;
   const w: string[] = [];
-  const d3 = (a: number[], b: number[]) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  const d3 = (a: number[], b: number[]) => Math.hypot(a[0] - b[0], a[1] - b[1], zs * (a[2] - b[2]));
   slots.forEach((s, i) => {
     const o = [s.offset[0], s.offset[1], s.dz];
     if (d3(o, [0, 0, 0]) < min) w.push(`slot of agent ${s.id} is closer than ${min} m to the leader`);
@@ -226,6 +237,11 @@ export function geometryWarnings(m: JsonObject): string[] {
     }
   });
   return w;
+}
+
+/** Whether the mission turns the collision avoidance filter on (`safety.avoidance.enabled`). */
+export function avoidanceOn(m: JsonObject): boolean {
+  return isObject(m.safety) && isObject(m.safety.avoidance) && m.safety.avoidance.enabled === true;
 }
 
 /** The number of timed formation changes (`events`) of a mission. */

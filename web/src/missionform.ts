@@ -8,7 +8,7 @@ import { h } from './dom';
 import { FormFields, isObj, type FormHost } from './formfields';
 import { formationSection } from './formationform';
 import {
-  CONTROLLERS, DEFAULT_MIN_SEPARATION_M, GAIN_SETS, LEADER_LOSS, SWITCHINGS, WIND_MODELS, eventCount, type JsonObject,
+  AVOIDANCE_DEFAULTS, CONTROLLERS, DEFAULT_MIN_SEPARATION_M, GAIN_SETS, LEADER_LOSS, SWITCHINGS, WIND_MODELS, eventCount, type JsonObject,
 } from './mission';
 import { trajectorySection } from './trajectoryform';
 
@@ -32,15 +32,7 @@ export function missionForm(fl: FormFields, host: FormHost): HTMLElement[] {
     ),
     trajectorySection(fl, host),
     formationSection(fl, host),
-    fl.section(
-      'Safety',
-      '/safety',
-      fl.num('Min separation', '/safety/min_separation_m', {
-        unit: 'm',
-        placeholder: DEFAULT_MIN_SEPARATION_M,
-        title: 'minimum distance between slots, start points and agents along every formation change',
-      }),
-    ),
+    safetySection(fl),
     fl.section('Formation events', '/events', h('p', { class: 'note', id: 'events-summary' }, eventsSummary(d))),
     fl.section(
       'Controller',
@@ -64,6 +56,28 @@ export function missionForm(fl: FormFields, host: FormHost): HTMLElement[] {
       fl.select('On leader loss', '/on_leader_loss', LEADER_LOSS, { defaultValue: 'hover' }),
     ),
   ];
+}
+
+/** min_separation_m, the collision avoidance filter and the geofence (docs/missions.md "safety"). */
+function safetySection(fl: FormFields): HTMLElement {
+  const A = '/safety/avoidance';
+  const G = '/safety/geofence';
+  return fl.section(
+    'Safety',
+    '/safety',
+    fl.num('Min separation', '/safety/min_separation_m', {
+      unit: 'm',
+      placeholder: DEFAULT_MIN_SEPARATION_M,
+      title: 'minimum distance between slots, start points and agents along every formation change',
+    }),
+    fl.bool('Collision avoidance', `${A}/enabled`, false, {
+      title: 'each agent corrects its command to keep min separation to its neighbours (docs/MATH.md §11)',
+    }),
+    fl.num('Neighbour radius', `${A}/radius_m`, { unit: 'm', placeholder: AVOIDANCE_DEFAULTS.radius_m }),
+    fl.num('Max neighbours', `${A}/max_neighbors`, { int: true, placeholder: AVOIDANCE_DEFAULTS.max_neighbors }),
+    fl.vec('Geofence min', `${G}/min_m`),
+    fl.vec('Geofence max', `${G}/max_m`),
+  );
 }
 
 function windSection(fl: FormFields, host: FormHost): HTMLElement {

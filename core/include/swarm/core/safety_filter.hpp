@@ -6,9 +6,9 @@
 //   a* = argmin |a - a_nom|^2   subject to   g_k^T a <= b_k   (pairs, fence, bounds)
 //
 // Pure and allocation-free: at most kMaxNeighbors pair rows, six fence rows and the bound
-// rows, solved by Hildreth's dual coordinate ascent with a fixed iteration cap and a fixed
-// row order (neighbours as given, then the fence, then the bounds), so that the simulator and
-// the agents compute the same bits. A nominal command that violates no pair or fence row is
+// rows, solved exactly by a dual active-set method (Goldfarb-Idnani) with a fixed step bound and
+// a fixed row order (neighbours as given, then the fence, then the bounds), so that the
+// simulator and the agents compute the same bits. A nominal command that violates no pair or fence row is
 // returned unchanged (the same bits), whatever the bounds.
 #pragma once
 
@@ -42,7 +42,7 @@ struct SafetyFilterParams {
   double a_xy_max_m_s2 = 6.87;  ///< g tan(35 deg)
   double a_z_min_m_s2 = -9.0;
   double a_z_max_m_s2 = 9.0;
-  int max_iterations = 500;
+  int max_iterations = 100;      ///< bound on the active-set solver's steps
   double tolerance_m_s2 = 1e-6;  ///< largest violation of a row still counted as met
 };
 
@@ -76,8 +76,8 @@ struct SafetyFilterResult {
   int rows = 0;                   ///< pair and fence rows built
   int active_rows = 0;            ///< rows with a positive multiplier at the solution
   int violations = 0;             ///< pairs already closer than D_s (counted, braked apart)
-  int iterations = 0;
-  double correction_m_s2 = 0.0;  ///< |a* - a_nom|
+  int iterations = 0;             ///< active-set solver steps
+  double correction_m_s2 = 0.0;   ///< |a* - a_nom|
 };
 
 /// What an agent's safety filter did over its mission (AgentCore::safety_stats; health, metrics).
@@ -123,9 +123,9 @@ class SafetyFilter {
 
  private:
   [[nodiscard]] double Authority(const Vec3& unit_scaled) const;
-  /// The exact projection onto the rows Hildreth left active, when it is the optimum.
-  void Polish(const std::array<Row, kMaxRows>& rows, int n, std::array<double, kMaxRows>& lambda, const Vec3& a0,
-              Vec3& a) const;
+  /// The QP over `rows` from a0 (Goldfarb-Idnani dual active set); false if the rows cannot all
+  /// be met or the step bound was reached. Counts steps and active rows into `out`.
+  bool Solve(const std::array<Row, kMaxRows>& rows, int n, const Vec3& a0, Vec3& a, SafetyFilterResult& out) const;
   SafetyFilterParams p_;
 };
 
