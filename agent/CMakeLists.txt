@@ -19,6 +19,7 @@ add_library(swarm_agent_lib STATIC
   src/agent_realtime.cpp
   src/agent_lockstep.cpp
   src/agent_publish.cpp
+  src/agent_neighbors.cpp
   src/state_publisher.cpp
   src/id_list.cpp
 )

@@ -17,23 +17,9 @@ target_compile_definitions(swarm_bench_dds_lockstep PRIVATE
   SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(swarm_bench_dds_lockstep swarm_agent swarm_ctl)
 
-# The neighbour exchange's designs, on the benchmark's own topics and its own wire type
-# (bench/idl/neighbors.idl, generated like swarm.idl; never committed).
-find_program(FASTDDSGEN fastddsgen REQUIRED)
-set(_nb_dir ${CMAKE_CURRENT_BINARY_DIR}/gen/neighbors)
-set(_nb_src ${_nb_dir}/neighbors.cxx ${_nb_dir}/neighborsPubSubTypes.cxx)
-add_custom_command(
-  OUTPUT ${_nb_src} ${_nb_dir}/neighbors.h ${_nb_dir}/neighborsPubSubTypes.h
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${_nb_dir}
-  COMMAND ${FASTDDSGEN} -replace -d ${_nb_dir} ${CMAKE_CURRENT_LIST_DIR}/idl/neighbors.idl
-  DEPENDS ${CMAKE_CURRENT_LIST_DIR}/idl/neighbors.idl
-  COMMENT "fastddsgen: generating the neighbour benchmark's types"
-  VERBATIM)
-add_library(swarm_bench_neighbors_idl STATIC ${_nb_src})
-target_include_directories(swarm_bench_neighbors_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
-target_link_libraries(swarm_bench_neighbors_idl PUBLIC fastrtps fastcdr)
+# The neighbour exchange's two designs, on the benchmark's own topics.
 add_executable(swarm_bench_dds_neighbors ${CMAKE_CURRENT_LIST_DIR}/dds_neighbors.cpp)
-target_link_libraries(swarm_bench_dds_neighbors PRIVATE swarm_bench_neighbors_idl swarm::dds CLI11::CLI11
+target_link_libraries(swarm_bench_dds_neighbors PRIVATE swarm::dds CLI11::CLI11
                                                          nlohmann_json::nlohmann_json swarm::warnings)
 
 # The benchmarks start agents as processes; none links the agent runner.

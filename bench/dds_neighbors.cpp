@@ -5,9 +5,9 @@
 //   per-agent  every agent writes its own state topic (idl::AgentState, as today) and every
 //              host reads every other host's agents' topics: N (H - 1) reader-writer pairs
 //              (N (N - 1) when every agent is its own process);
-//   per-host   every host writes one sample per period with all of its agents (HostStates,
-//              bench/idl/neighbors.idl) on one topic keyed by host, and reads the others':
-//              H^2 matched pairs; a host's own agents need no DDS at all.
+//   per-host   every host writes one sample per period with all of its agents
+//              (idl::HostStates, the agents' swarm/host_states type) on one topic keyed by
+//              host, and reads the others': H^2 matched pairs; a host's own agents need no DDS.
 // Reports per design: discovery (until every host's endpoints are matched), matched
 // endpoints, CPU per agent over the publishing window, the states delivered of those
 // expected, and latency (stamp at write to the reader's listener, CLOCK_REALTIME).
@@ -42,7 +42,6 @@
 #include <thread>
 #include <vector>
 
-#include "neighbors/neighborsPubSubTypes.h"
 #include "swarm/dds/clock.hpp"
 #include "swarm/dds/qos.hpp"
 #include "swarm/idl/swarmPubSubTypes.h"
@@ -85,7 +84,7 @@ struct Listener : fdds::DataReaderListener {
     fdds::SampleInfo info;
     while (r->take_next_sample(&buf, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data || !counting->load()) continue;
-      if constexpr (std::is_same_v<T, HostStates>) {
+      if constexpr (std::is_same_v<T, idl::HostStates>) {
         if (static_cast<int>(buf.host()) == own_host) continue;  // its own agents need no DDS
         rx->Add(buf.stamp_ns(), buf.agents().size());
       } else {
@@ -115,7 +114,7 @@ int RunHost(const HostArgs& a) {
   fdds::DomainParticipant* p =
       f->create_participant(static_cast<fdds::DomainId_t>(a.domain), fdds::PARTICIPANT_QOS_DEFAULT);
   if (p == nullptr) return 2;
-  fdds::TypeSupport state_type(new idl::AgentStatePubSubType()), host_type(new HostStatesPubSubType());
+  fdds::TypeSupport state_type(new idl::AgentStatePubSubType()), host_type(new idl::HostStatesPubSubType());
   state_type.register_type(p);
   host_type.register_type(p);
   fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
@@ -132,7 +131,7 @@ int RunHost(const HostArgs& a) {
   std::vector<fdds::DataWriter*> writers;
   std::vector<fdds::DataReader*> readers;
   std::vector<std::unique_ptr<Listener<idl::AgentState>>> state_listeners;
-  Listener<HostStates> host_listener;
+  Listener<idl::HostStates> host_listener;
   host_listener.rx = &rx;
   host_listener.own_host = a.index;
   host_listener.counting = &counting;
@@ -195,8 +194,8 @@ int RunHost(const HostArgs& a) {
 
   // Publishing: RATE Hz on the monotonic grid for DURATION.
   std::vector<idl::AgentState> states(static_cast<std::size_t>(k));
-  HostStates batch;
-  batch.host(static_cast<std::uint32_t>(a.index));
+  idl::HostStates batch;
+  batch.host(static_cast<std::uint64_t>(a.index));
   batch.agents().resize(static_cast<std::size_t>(k));
   const auto period_ns = static_cast<std::int64_t>(1e9 / a.rate_hz);
   const auto periods = static_cast<std::uint64_t>(a.duration_s * a.rate_hz);
@@ -216,7 +215,7 @@ int RunHost(const HostArgs& a) {
     const double t = static_cast<double>(n) / a.rate_hz;
     if (per_host) {
       for (int i = 0; i < k; ++i) {
-        NeighborState& s = batch.agents()[static_cast<std::size_t>(i)];
+        idl::NeighborState& s = batch.agents()[static_cast<std::size_t>(i)];
         s.agent_id(static_cast<std::uint16_t>(first + i));
         s.mission_time_s(t);
         s.position_m()[0] = t;

@@ -273,11 +273,11 @@ EOF
 # commands, the clock and the answers to those requests (docs/agents.md "Clocks").
 # A host's identity: the same for a set of agents (each one's state topic; the shared topics
 # once).
-AGENT_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/command swarm/clock swarm/timesync/response"
+AGENT_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/command swarm/clock swarm/timesync/response swarm/host_states"
 agent_pub() {
   local id out=""
   for id in "$@"; do out+="swarm/agent/$id/state "; done
-  echo "${out}swarm/announce swarm/clock_ack swarm/timesync/request"
+  echo "${out}swarm/announce swarm/clock_ack swarm/timesync/request swarm/host_states"
 }
 for id in "${IDS[@]}"; do
   identity "agent$id"

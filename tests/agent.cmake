@@ -1,5 +1,5 @@
 # Agent tests (tests/agent/): IDL<->core conversions and the publish hand-off (unit) and multi-process DDS runs
-# (integration; each test on its own DDS domain id, 50-69, so parallel runs cannot collide).
+# (integration; each test on its own DDS domain id, 50-69 and 72-75, so parallel runs cannot collide).
 if(TARGET swarm::dds)
   swarm_add_gtest(test_agent_convert LABEL unit
     SOURCES agent/test_convert.cpp
@@ -15,7 +15,7 @@ if(TARGET swarm::dds)
   if(TARGET swarm::simlib)
     swarm_add_gtest(test_agent_integration LABEL integration TIMEOUT 240
       SOURCES agent/test_realtime.cpp agent/test_lockstep.cpp agent/test_faults.cpp
-              agent/test_leader_kill_prediction.cpp agent/test_hosts.cpp
+              agent/test_leader_kill_prediction.cpp agent/test_hosts.cpp agent/test_avoidance.cpp
       LIBS swarm::dds swarm::agent_record swarm::simlib)
     add_dependencies(test_agent_integration swarm_agent swarm_ctl)
   endif()

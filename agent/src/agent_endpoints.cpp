@@ -10,16 +10,10 @@ namespace swarm::agent {
 
 namespace {
 
-/// The writing participant of a sample, as a number (FNV-1a of its GUID prefix): agents
-/// announced by one participant run in one process.
+/// The writing participant of a sample, as a number: agents announced by one participant run
+/// in one process.
 std::uint64_t ProcessKey(const eprosima::fastdds::dds::InstanceHandle_t& publication) {
-  const auto prefix = eprosima::fastrtps::rtps::iHandle2GUID(publication).guidPrefix;
-  std::uint64_t h = 1469598103934665603ULL;
-  for (auto b : prefix.value) {
-    h ^= static_cast<std::uint64_t>(b);
-    h *= 1099511628211ULL;
-  }
-  return h;
+  return detail::ProcessKeyOf(eprosima::fastrtps::rtps::iHandle2GUID(publication).guidPrefix);
 }
 
 }  // namespace
@@ -213,8 +207,10 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
           if (!ok && a.log_write_fail_()) spdlog::warn("agent {}: state write failed", a.opt_.agent_id);
           return ok;
         },
-        [this](std::size_t, idl::AgentAnnounce& a) { return announce_writer_->Write(a); });
+        [this](std::size_t, idl::AgentAnnounce& a) { return announce_writer_->Write(a); },
+        [this](idl::HostStates& b) { return host_states_writer_ && host_states_writer_->Write(b); });
     timesync_ = std::make_unique<dds::TimesyncClient>(*participant_);
+    CreateNeighborExchange();
   }
   io_thread_ = std::thread([this] { IoLoop(); });
   const std::string ids_text = ids_.size() > 1 ? " (" + std::to_string(ids_.size()) + " agents)" : "";
@@ -239,6 +235,7 @@ AgentRunner::Impl::~Impl() {
   // Readers first (their listeners reach the agents), then the agents with their state
   // writers, then the shared writers and the participant.
   leader_readers_.clear();
+  host_states_reader_.reset();
   timesync_.reset();
   announce_reader_.reset();
   clock_reader_.reset();
@@ -246,6 +243,7 @@ AgentRunner::Impl::~Impl() {
   mission_reader_.reset();
   agents_.clear();
   ack_writer_.reset();
+  host_states_writer_.reset();
   announce_writer_.reset();
   participant_.reset();
 }

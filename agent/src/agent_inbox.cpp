@@ -91,7 +91,15 @@ void HostedAgent::Drain() {
 
 std::optional<dds::MissionMessage> HostedAgent::ParseOrReject(const idl::MissionSpec& spec, const std::string& what) {
   try {
-    return host_.ParsedMission(spec);
+    const dds::MissionMessage& m = host_.ParsedMission(spec);
+    dds::CheckFlyableOverDds(m.mission, opt_.mode);
+    if (m.mission.safety.avoidance.enabled && !host_.host_states_writer_) {
+      throw core::MissionError("/safety/avoidance/enabled", "not_supported",
+                               "collision avoidance needs the neighbour exchange on " +
+                                   std::string(dds::kHostStatesTopic) +
+                                   ", which this agent could not create: " + host_.exchange_error_);
+    }
+    return m;
   } catch (const core::MissionError& e) {
     ++missions_rejected_;
     last_error_ = e.what();
@@ -142,6 +150,7 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   next_clock_ns_ = now_mono + kClockRefreshNs;
   const double t_now = MissionTime(now_mono);
   core_.emplace(opt_.agent_id, m.mission.StartOf(opt_.agent_id), ConfigFor(&m.mission));
+  has_last_ = false;  // its neighbours see this mission's samples only
   // A real-time agent joins at the mission time it is now: a late joiner awaits its leader
   // from then, and a late leader yields to one promoted meanwhile (core's LeaderSupervisor).
   core_->SetMission(m.mission, /*place_at_start=*/true,

@@ -74,6 +74,14 @@ dds::AgentHealth HostedAgent::Health() const {
     const auto i = static_cast<std::size_t>(x);
     return static_cast<std::uint32_t>(verdicts_total_[i] + v[i]);
   };
+  const core::SafetyStats& sf = core_->safety_stats();
+  h.safety_active_steps = sf.active_steps;
+  h.safety_infeasible_steps = sf.infeasible_steps;
+  h.safety_episodes = sf.episodes;
+  h.safety_max_correction_m_s2 = sf.max_correction_m_s2;
+  h.safety_closest_m = std::isfinite(sf.closest_m) ? sf.closest_m : -1.0;
+  h.neighbors = static_cast<std::uint32_t>(sf.neighbors);
+  h.geofence_limited = has_last_ && last_.geofence_limited;
   h.leader_accepted = total(core::SampleVerdict::kAccepted);
   h.leader_non_finite = total(core::SampleVerdict::kNonFinite);
   h.leader_out_of_order = total(core::SampleVerdict::kOutOfOrder);
@@ -164,6 +172,19 @@ void HostedAgent::WriteStats() {
         {"p99", pct(0.99)},
         {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
   };
+  {
+    // The host's neighbour exchange (docs/agents.md "Neighbours").
+    std::lock_guard<std::mutex> lock(host_.mu_);
+    const StatePublisher::BatchStats b =
+        host_.publisher_ ? host_.publisher_->batch_stats() : StatePublisher::BatchStats{};
+    j["neighbor_exchange"] = {{"available", host_.host_states_writer_ != nullptr},
+                              {"batches_written", b.written},
+                              {"batches_superseded", b.superseded},
+                              {"batches_write_failed", b.failed},
+                              {"batches_received", host_.batches_received_},
+                              {"batches_malformed", host_.batches_malformed_},
+                              {"remote_hosts", host_.remote_hosts_.size()}};
+  }
   dds::AddHealthCounters(j, h);
   std::ofstream out(opt_.stats_path);
   out << j.dump(2) << "\n";

@@ -49,7 +49,7 @@ void HostedAgent::StepTo(double t_target_s) {
     const double t = core_->time_s();
     const bool follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
     const AgentSample* offer = follower ? NextLeaderSample(t, t_target_s) : nullptr;
-    last = &core_->Step(offer);
+    last = &core_->Step(offer, neighbors_);
     ++steps_;
     const bool flying_follower = core_->role() == AgentRole::kFollower && core_->status() == AgentStatus::kFlying;
     count_dds_deadline_.store(flying_follower && core_->leader_estimator().has_sample(), std::memory_order_relaxed);
@@ -71,7 +71,11 @@ void HostedAgent::StepTo(double t_target_s) {
     }
   }
   // Publish once caught up: a sample from the middle of a long catch-up is already history.
-  if (last != nullptr && core_->time_s() > t_target_s - timing_.publish_period_s) Publish(*last);
+  if (last != nullptr && core_->time_s() > t_target_s - timing_.publish_period_s) {
+    Publish(*last);
+    last_ = *last;
+    has_last_ = true;
+  }
 }
 
 bool HostedAgent::WaitForLeaderCatchUp(double t_target_s) {
@@ -108,6 +112,7 @@ std::int64_t HostedAgent::RealtimeWake(std::int64_t due, std::int64_t now, bool&
   const std::int64_t t_drained = dds::MonoNs();
   const double t_target = static_cast<double>(now - mono0_ns_) * 1e-9;
   write_ns_ = 0;
+  CollectNeighbors();
   if (t_target >= 0.0) StepTo(t_target);
   const std::int64_t t_stepped = dds::MonoNs();
   if (announce_now_ || now - last_announce_ns_ >= static_cast<std::int64_t>(opt_.announce_period_s * 1e9)) {
@@ -145,10 +150,13 @@ int AgentRunner::Impl::RunRealtime(const std::atomic<bool>& stop) {
     ++host_wakes_;
     LogEvents();
     bool may_wait = true;
+    const bool exchanging = Exchanging();
+    if (exchanging) RefreshNeighbors();
     for (std::size_t i = 0; i < agents_.size(); ++i) {
       const std::int64_t now = dds::MonoNs();
       if (next[i] <= now) next[i] = agents_[i]->RealtimeWake(next[i], now, may_wait);
     }
+    if (exchanging) PublishBatch();
     publisher_->Wake();  // one wake for every sample handed over in this iteration
     host_work_max_ns_ = std::max(host_work_max_ns_, dds::MonoNs() - t0);
   }

@@ -9,6 +9,7 @@
 //   agent_realtime.cpp   the real-time loop: wake on the mission grid, step core to now
 //   agent_lockstep.cpp   the lockstep loop: one frame of the clock topic at a time
 //   agent_publish.cpp    what an agent writes: its state, its announce (health), its stats file
+//   agent_neighbors.cpp  the neighbour exchange of collision avoidance (swarm/host_states)
 #pragma once
 
 #include <spdlog/spdlog.h>
@@ -82,6 +83,17 @@ struct LeaderMsg {
 
 constexpr std::size_t kMaxPendingLeaderSamples = 64;
 
+/// A participant as a number (FNV-1a of its GUID prefix): the key of a process's announces'
+/// process and of its neighbour batches.
+inline std::uint64_t ProcessKeyOf(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (auto b : prefix.value) {
+    h ^= static_cast<std::uint64_t>(b);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
 }  // namespace detail
 
 /// One agent of a host: its AgentCore and everything that is its own. Runs on the host's
@@ -131,6 +143,10 @@ struct HostedAgent {
   // wake. `may_wait`: it may wait for a leader's catch-up sample after an overrun (cleared if it did).
   std::int64_t RealtimeWake(std::int64_t due, std::int64_t now, bool& may_wait);
   void StepTo(double t_target_s);
+  /// Collision avoidance: the host's other agents' latest samples and the remote hosts' ones
+  /// within reach this wake (radius_m plus a margin) into neighbors_ (docs/agents.md "Neighbours").
+  void CollectNeighbors();
+  [[nodiscard]] bool FliesAvoidance() const { return mission_ && mission_->mission.safety.avoidance.enabled; }
   const AgentSample* NextLeaderSample(double t_s, double t_target_s);
   void Publish(const AgentSample& s);
   bool WaitForLeaderCatchUp(double t_target_s);
@@ -214,6 +230,9 @@ struct HostedAgent {
   std::deque<LeaderMsg> pending_;                   // leader samples not offered yet, arrival order
   std::set<std::pair<std::uint64_t, int>> reported_lost_;  // (mission, agent) marked lost
   LeaderMsg offer_{};
+  AgentSample last_{};  ///< its latest published sample (what its neighbours see)
+  bool has_last_ = false;
+  std::vector<const AgentSample*> neighbors_;  ///< this wake's candidates for core's selection
   bool announce_now_ = true;
   bool ready_ = false;
   std::uint64_t frame_ = 0;  // next lockstep frame
@@ -254,6 +273,12 @@ struct AgentRunner::Impl {
   int RunRealtime(const std::atomic<bool>& stop);
   int RunLockstep(const std::atomic<bool>& stop);
 
+  // The neighbour exchange (docs/agents.md "Neighbours"; control thread).
+  [[nodiscard]] bool Exchanging() const;  ///< some hosted agent flies a mission with avoidance
+  void RefreshNeighbors();                ///< the remote hosts' latest batches into remote_
+  void PublishBatch();                    ///< this host's agents' latest samples, one batch
+  void CreateNeighborExchange();          ///< its writer and reader (real time; a refusal is logged)
+
   /// Asks the io thread for a reader of `agent_id`'s state topic (control thread).
   void WantLeaderReader(int agent_id);
   [[nodiscard]] bool HasLeaderReader(int agent_id) const;
@@ -289,6 +314,22 @@ struct AgentRunner::Impl {
   /// agent's new participant can be discovered before the killed one is dropped (mu_).
   std::map<int, int> participants_alive_;
 
+  /// The neighbour exchange's inbox (mu_): each remote host's latest batch, by host key, and
+  /// the host of each batch instance (a host whose writer is gone takes its agents along).
+  struct RemoteHost {
+    std::uint64_t mission_id = 0;
+    std::vector<core::AgentSample> agents;
+  };
+  std::map<std::uint64_t, RemoteHost> remote_hosts_;
+  std::map<eprosima::fastrtps::rtps::InstanceHandle_t, std::uint64_t> batch_hosts_;
+  std::uint64_t batches_received_ = 0, batches_malformed_ = 0;
+  // Control thread.
+  std::uint64_t host_key_ = 0;             ///< this process's key on swarm/host_states
+  std::string exchange_error_;             ///< why there is no exchange ("" while there is one)
+  std::vector<core::AgentSample> remote_;  ///< this wake's remote agents (of the flown mission)
+  idl::HostStates batch_out_;
+  std::uint32_t batch_seq_ = 0;
+
   /// Fixed once constructed (the listeners iterate it). Destroyed after every reader.
   std::vector<std::unique_ptr<HostedAgent>> agents_;
 
@@ -300,6 +341,8 @@ struct AgentRunner::Impl {
   std::unique_ptr<dds::Reader<idl::AgentAnnounce>> announce_reader_;
   std::unique_ptr<dds::Reader<idl::Command>> command_reader_;
   std::unique_ptr<dds::Reader<idl::ClockFrame>> clock_reader_;
+  std::unique_ptr<dds::Writer<idl::HostStates>> host_states_writer_;
+  std::unique_ptr<dds::Reader<idl::HostStates>> host_states_reader_;
   /// Leader state readers by agent id, one per leader for all of the host's followers. Kept
   /// until shutdown (a promotion adds one) so that no listener is deleted while it may run;
   /// listeners hand samples only to agents that follow that leader now.

@@ -21,12 +21,13 @@ std::size_t CheckedDepth(std::size_t depth) {
 }  // namespace
 
 StatePublisher::StatePublisher(std::int64_t period_ns, std::size_t slots, std::size_t state_depth, StateSink state,
-                               AnnounceSink announce)
+                               AnnounceSink announce, BatchSink batch)
     : period_ns_(period_ns),
       state_depth_(CheckedDepth(state_depth)),
       state_sink_(std::move(state)),
       announce_sink_(std::move(announce)),
       slots_(MakeSlots(slots, state_depth_)),
+      batch_sink_(std::move(batch)),
       thread_([this] { Loop(); }) {
   work_.reserve(slots);
 }
@@ -69,6 +70,19 @@ void StatePublisher::OfferAnnounce(std::size_t slot, const idl::AgentAnnounce& a
   Queue(slot, s, wake);
 }
 
+void StatePublisher::OfferBatch(const idl::HostStates& b, bool wake) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (batch_full_) ++batch_stats_.superseded;
+  batch_ = b;
+  batch_full_ = true;
+  if (wake) cv_.notify_one();
+}
+
+StatePublisher::BatchStats StatePublisher::batch_stats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return batch_stats_;
+}
+
 void StatePublisher::Wake() { cv_.notify_one(); }
 
 void StatePublisher::Stop() {
@@ -106,11 +120,14 @@ void StatePublisher::Loop() {
   }
   std::vector<std::size_t> work;
   work.reserve(slots_.size());
+  idl::HostStates batch;
   std::unique_lock<std::mutex> lock(mu_);
   for (;;) {
-    cv_.wait(lock, [this] { return stop_ || !work_.empty(); });
-    if (work_.empty()) return;  // stopping, nothing left to write
+    cv_.wait(lock, [this] { return stop_ || !work_.empty() || batch_full_; });
+    if (work_.empty() && !batch_full_) return;  // stopping, nothing left to write
     work.swap(work_);
+    const bool has_batch = std::exchange(batch_full_, false);
+    if (has_batch) batch = batch_;
     for (std::size_t k = 0; k < work.size(); ++k) {
       Slot& s = slots_[work[k]];
       Taken& t = taken[k];
@@ -133,6 +150,7 @@ void StatePublisher::Loop() {
         t.state_ns[i] = dds::MonoNs() - t0;
       }
     }
+    const bool batch_ok = has_batch && batch_sink_ && batch_sink_(batch);
     for (std::size_t k = 0; k < work.size(); ++k) {
       Taken& t = taken[k];
       if (!t.has_announce) continue;
@@ -141,6 +159,10 @@ void StatePublisher::Loop() {
       t.announce_ns = dds::MonoNs() - t0;
     }
     lock.lock();
+    if (has_batch) {
+      ++batch_stats_.written;
+      if (!batch_ok) ++batch_stats_.failed;
+    }
     for (std::size_t k = 0; k < work.size(); ++k) {
       const Taken& t = taken[k];
       Stats& st = slots_[t.slot].stats;

@@ -133,7 +133,6 @@ int RunMission(const Common& c, const MissionArgs& a) {
     dds::MissionMessage m;
     try {
       m.mission = core::ParseMissionText(text);
-      dds::CheckFlyableOverDds(m.mission);
     } catch (const core::MissionError& e) {
       std::fprintf(stderr, "swarm_ctl: %s: %s\n", a.file.c_str(), e.what());
       return 1;

@@ -1,5 +1,6 @@
 #include "swarm/dds/convert.hpp"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 namespace swarm::dds {
@@ -125,6 +126,9 @@ void ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t st
   out.rotor_saturated(s.rotor_saturated);
   out.command_saturated(s.u_saturated);
   out.leader_samples_rejected(s.leader_samples_rejected);
+  out.avoiding(s.avoiding);
+  out.safety_active(s.safety_active);
+  out.geofence_limited(s.geofence_limited);
 }
 
 idl::AgentState ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns) {
@@ -159,7 +163,35 @@ std::optional<core::AgentSample> FromIdl(const idl::AgentState& in) {
   s.rotor_saturated = in.rotor_saturated();
   s.u_saturated = in.command_saturated();
   s.leader_samples_rejected = in.leader_samples_rejected();
+  s.avoiding = in.avoiding();
+  s.safety_active = in.safety_active();
+  s.geofence_limited = in.geofence_limited();
   return s;
+}
+
+void ToIdl(const core::AgentSample& s, idl::NeighborState& out) {
+  out.agent_id(s.agent_id);
+  out.mission_time_s(s.t_s);
+  out.status(ToIdl(s.status));
+  out.avoiding(s.avoiding);
+  Put(s.p_W, out.position_m());
+  Put(s.v_W, out.velocity_m_s());
+  Put(s.a_ref_W, out.accel_ref_m_s2());
+}
+
+std::optional<core::AgentSample> FromIdl(const idl::NeighborState& in) {
+  const auto status = FromIdl(in.status());
+  if (!status) return std::nullopt;
+  core::AgentSample s;
+  s.agent_id = in.agent_id();
+  s.t_s = in.mission_time_s();
+  s.status = *status;
+  s.avoiding = in.avoiding();
+  Get(in.position_m(), s.p_W);
+  Get(in.velocity_m_s(), s.v_W);
+  Get(in.accel_ref_m_s2(), s.a_ref_W);
+  const bool finite = std::isfinite(s.t_s) && s.p_W.allFinite() && s.v_W.allFinite() && s.a_ref_W.allFinite();
+  return finite ? std::optional<core::AgentSample>(s) : std::nullopt;
 }
 
 idl::MissionSpec ToIdl(const MissionMessage& m) {
@@ -182,15 +214,14 @@ MissionMessage FromIdl(const idl::MissionSpec& in) {
   m.revision = in.revision();
   m.issuer = in.issuer();
   m.mission = core::ParseMissionText(in.mission_json());
-  CheckFlyableOverDds(m.mission);
   return m;
 }
 
-void CheckFlyableOverDds(const core::Mission& m) {
-  if (m.safety.avoidance.enabled) {
+void CheckFlyableOverDds(const core::Mission& m, Mode mode) {
+  if (m.safety.avoidance.enabled && mode == Mode::kLockstep) {
     throw core::MissionError("/safety/avoidance/enabled", "not_supported",
-                             "collision avoidance is flown by swarm_sim only: the DDS agents do not exchange "
-                             "neighbour states yet (docs/MATH.md §11); a geofence alone is flown");
+                             "collision avoidance is flown in real time only: lockstep frames do not wait for the "
+                             "neighbours' samples yet (docs/agents.md \"Neighbours\"); swarm_sim flies it");
   }
 }
 
@@ -293,6 +324,13 @@ idl::AgentAnnounce ToIdl(const AgentHealth& h) {
   a.missions_rejected(h.missions_rejected);
   a.qos_incompatible(h.qos_incompatible);
   a.last_error(h.last_error);
+  a.safety_active_steps(h.safety_active_steps);
+  a.safety_infeasible_steps(h.safety_infeasible_steps);
+  a.safety_episodes(h.safety_episodes);
+  a.safety_max_correction_m_s2(h.safety_max_correction_m_s2);
+  a.safety_closest_m(h.safety_closest_m);
+  a.neighbors(h.neighbors);
+  a.geofence_limited(h.geofence_limited);
   a.clock_state(static_cast<idl::ClockState>(h.clock_state));
   a.clock_offset_ns(h.clock_offset_ns);
   a.clock_error_ns(h.clock_error_ns);
@@ -335,6 +373,13 @@ std::optional<AgentHealth> FromIdl(const idl::AgentAnnounce& a) {
   h.missions_rejected = a.missions_rejected();
   h.qos_incompatible = a.qos_incompatible();
   h.last_error = a.last_error();
+  h.safety_active_steps = a.safety_active_steps();
+  h.safety_infeasible_steps = a.safety_infeasible_steps();
+  h.safety_episodes = a.safety_episodes();
+  h.safety_max_correction_m_s2 = a.safety_max_correction_m_s2();
+  h.safety_closest_m = a.safety_closest_m();
+  h.neighbors = a.neighbors();
+  h.geofence_limited = a.geofence_limited();
   h.clock_state = static_cast<ClockState>(a.clock_state());
   h.clock_offset_ns = a.clock_offset_ns();
   h.clock_error_ns = a.clock_error_ns();
@@ -347,7 +392,8 @@ bool SameSample(const core::AgentSample& a, const core::AgentSample& b) {
          a.euler_rad == b.euler_rad && a.yaw_rate_rad_s == b.yaw_rate_rad_s && a.omega_B_rad_s == b.omega_B_rad_s &&
          a.rotor_rad_s == b.rotor_rad_s && a.u == b.u && a.euler_cmd_rad == b.euler_cmd_rad && a.surface == b.surface &&
          a.p_ref_W == b.p_ref_W && a.error_m == b.error_m && a.rotor_saturated == b.rotor_saturated &&
-         a.u_saturated == b.u_saturated && a.leader_samples_rejected == b.leader_samples_rejected;
+         a.u_saturated == b.u_saturated && a.leader_samples_rejected == b.leader_samples_rejected &&
+         a.avoiding == b.avoiding && a.safety_active == b.safety_active && a.geofence_limited == b.geofence_limited;
 }
 
 }  // namespace swarm::dds

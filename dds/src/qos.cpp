@@ -73,6 +73,29 @@ void OneInstancePerAgent(Qos& q) {
   q.resource_limits().allocated_samples = 16;
 }
 
+template <typename Qos>
+Qos BestEffortVolatile(Qos q, int depth) {
+  q.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
+  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = depth;
+  return q;
+}
+
+WriterQos HostStatesWriterQos() {
+  WriterQos q = BestEffortVolatile<WriterQos>(dds::DATAWRITER_QOS_DEFAULT, 1);
+  // Asynchronous, as the announce writer: a large host's batch spans several datagrams (up to
+  // 1024 agents of about 90 bytes), and the publisher thread does not wait on their sends.
+  q.publish_mode().kind = dds::ASYNCHRONOUS_PUBLISH_MODE;
+  return q;
+}
+
+ReaderQos HostStatesReaderQos() {
+  ReaderQos q = BestEffortVolatile<ReaderQos>(dds::DATAREADER_QOS_DEFAULT, 1);
+  OneInstancePerAgent(q);  // one instance per host: at most as many as agents
+  return q;
+}
+
 WriterQos AnnounceWriterQos() {
   // Asynchronous: the control loop must never wait on a send (Fast DDS's shared-memory
   // transport may block on the port of a participant that was just killed).
@@ -103,14 +126,6 @@ ReaderQos ClockAckReaderQos() {
   return q;
 }
 
-template <typename Qos>
-Qos BestEffortVolatile(Qos q, int depth) {
-  q.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
-  q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = depth;
-  return q;
-}
 WriterQos TimesyncWriterQos() { return BestEffortVolatile<WriterQos>(dds::DATAWRITER_QOS_DEFAULT, 16); }
 ReaderQos TimesyncReaderQos() { return BestEffortVolatile<ReaderQos>(dds::DATAREADER_QOS_DEFAULT, 16); }
 

@@ -4,7 +4,6 @@
 #include <algorithm>
 
 #include "service_internal.hpp"
-#include "swarm/dds/convert.hpp"
 #include "swarm/server/service.hpp"
 
 namespace swarm::server {
@@ -20,7 +19,6 @@ json MissionService::Submit(std::string_view body) {
   // lengths: core::ParseMissionText), so the body goes to it as it is.
   try {
     m = core::ParseMissionText(body);
-    dds::CheckFlyableOverDds(m);
   } catch (const core::MissionError& e) {
     throw ApiError(400, e.rule(), e.what(), e.path());
   }
@@ -61,7 +59,14 @@ json MissionService::Submit(std::string_view body) {
     in_.wake = true;
     in_.cv.notify_one();
   }
-  spdlog::info("mission {} ({}) accepted: {} agents, {:.1f} s", rec.id, rec.name, ids.size(), m.duration_s);
+  spdlog::info("mission {} ({}) accepted: {} agents, {:.1f} s{}", rec.id, rec.name, ids.size(), m.duration_s,
+               m.warnings.empty() ? "" : ", " + std::to_string(m.warnings.size()) + " warning(s)");
+  // What the parser accepted but says about (core::Mission::warnings: a transition conflict the
+  // safety filter resolves, docs/missions.md "safety").
+  json warnings = json::array();
+  for (const core::MissionWarning& w : m.warnings) {
+    warnings.push_back({{"path", w.path}, {"code", w.code}, {"message", w.message}});
+  }
   return {{"id", rec.id},
           {"status", "pending"},
           {"name", rec.name},
@@ -69,7 +74,8 @@ json MissionService::Submit(std::string_view body) {
           {"duration_s", m.duration_s},
           {"created_at", Iso8601(rec.created_ns)},
           {"queue_position", ahead},
-          {"href", "/api/v1/missions/" + rec.id}};
+          {"href", "/api/v1/missions/" + rec.id},
+          {"warnings", warnings}};
 }
 
 json MissionService::Abort(const std::string& id) {

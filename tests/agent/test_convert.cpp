@@ -47,6 +47,9 @@ core::AgentSample RandomSample(std::mt19937_64& rng) {
   s.error_m = {u(rng), u(rng), u(rng)};
   s.rotor_saturated = (rng() & 1) != 0;
   s.u_saturated = (rng() & 2) != 0;
+  s.avoiding = (rng() & 4) != 0;
+  s.safety_active = (rng() & 8) != 0;
+  s.geofence_limited = (rng() & 16) != 0;
   s.leader_samples_rejected = static_cast<std::uint32_t>(rng());
   return s;
 }
@@ -116,6 +119,34 @@ TEST(ConvertState, OutOfRangeEnumsAreRejected) {
   w = ToIdl(core::AgentSample{}, 1, 0);
   w.status(static_cast<idl::AgentStatus>(99));
   EXPECT_FALSE(FromIdl(w).has_value());
+}
+
+// A neighbour in a host batch (swarm/host_states) carries what the safety filter reads, exactly;
+// an unknown status or a non-finite value is refused.
+TEST(ConvertNeighbor, RoundTripsWhatTheFilterReads) {
+  std::mt19937_64 rng(29);
+  for (int i = 0; i < 100; ++i) {
+    core::AgentSample s = RandomSample(rng);
+    s.avoiding = (i % 2) == 0;
+    idl::NeighborState wire;
+    ToIdl(s, wire);
+    const auto back = FromIdl(wire);
+    ASSERT_TRUE(back.has_value());
+    EXPECT_EQ(back->agent_id, s.agent_id);
+    EXPECT_EQ(back->t_s, s.t_s);
+    EXPECT_EQ(back->status, s.status);
+    EXPECT_EQ(back->avoiding, s.avoiding);
+    EXPECT_EQ(back->p_W, s.p_W);
+    EXPECT_EQ(back->v_W, s.v_W);
+    EXPECT_EQ(back->a_ref_W, s.a_ref_W);
+  }
+  idl::NeighborState wire;
+  ToIdl(core::AgentSample{}, wire);
+  wire.velocity_m_s()[1] = NAN;
+  EXPECT_FALSE(FromIdl(wire).has_value());
+  ToIdl(core::AgentSample{}, wire);
+  wire.status(static_cast<idl::AgentStatus>(42));
+  EXPECT_FALSE(FromIdl(wire).has_value());
 }
 
 TEST(ConvertEnums, EveryValueRoundTrips) {
@@ -233,6 +264,13 @@ TEST(ConvertHealth, RoundTrips) {
   h.clock_state = ClockState::kRefused;
   h.clock_offset_ns = -2'000'123'456;
   h.clock_error_ns = 150'000;
+  h.safety_active_steps = 14;
+  h.safety_infeasible_steps = 15;
+  h.safety_episodes = 16;
+  h.safety_max_correction_m_s2 = 1.7;
+  h.safety_closest_m = 0.81;
+  h.neighbors = 12;
+  h.geofence_limited = true;
   const auto back = FromIdl(ThroughCdr<idl::AgentAnnouncePubSubType>(ToIdl(h)));
   ASSERT_TRUE(back.has_value());
   EXPECT_EQ(*back, h);
@@ -250,6 +288,8 @@ TEST(Record, CsvRoundTripIsExact) {
     agent::SampleRecorder rec(path);
     for (int i = 0; i < 50; ++i) {
       in.push_back(RandomSample(rng));
+      // The record's columns (flightlog's CSV) do not carry the safety filter's flags yet.
+      in.back().avoiding = in.back().safety_active = in.back().geofence_limited = false;
       rec.Add(in.back(), 0xfedcba9876543210ULL, 1'800'000'000'000'000'001LL + i);
     }
   }
@@ -332,7 +372,7 @@ TEST(Cdr, MalformedPayloadsAreRefusedNotThrown) {
       ++refused;
     }
   }
-  EXPECT_EQ(refused, 2);  // rotor_saturated and command_saturated
+  EXPECT_EQ(refused, 5);  // rotor_saturated, command_saturated, avoiding, safety_active, geofence_limited
   std::vector<unsigned char> bad = state;
   bad[1] = 4;  // encapsulation kind
   ExpectRefused<idl::AgentState>(bad, "encapsulation kind 4");
@@ -377,6 +417,13 @@ TEST(HealthJson, EveryCounterUnderItsOwnName) {
   h.clock_state = ClockState::kSynced;
   h.clock_offset_ns = -49'870'000;
   h.clock_error_ns = 125'000;
+  h.safety_active_steps = 114;
+  h.safety_infeasible_steps = 115;
+  h.safety_episodes = 116;
+  h.safety_max_correction_m_s2 = 1.17;
+  h.safety_closest_m = 0.818;
+  h.neighbors = 119;
+  h.geofence_limited = true;
   nlohmann::json j = {{"agent_id", 7}, {"steps", 0}};
   AddHealthCounters(j, h);
   const nlohmann::json want = {{"agent_id", 7},
@@ -395,6 +442,14 @@ TEST(HealthJson, EveryCounterUnderItsOwnName) {
                                {"missions_rejected", 112},
                                {"qos_incompatible", 113},
                                {"last_error", "bad mission"},
+                               {"safety",
+                                {{"active_steps", 114},
+                                 {"infeasible_steps", 115},
+                                 {"episodes", 116},
+                                 {"max_correction_m_s2", 1.17},
+                                 {"closest_m", 0.818},
+                                 {"neighbors", 119},
+                                 {"geofence_limited", true}}},
                                {"clock_state", "synced"},
                                {"clock_offset_ms", -49.87},
                                {"clock_error_ms", 0.125}};

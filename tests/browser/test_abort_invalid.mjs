@@ -4,8 +4,8 @@
 //   0. submitting asks for the token: a wrong one is refused, the right one is used
 //   1. an invalid mission (a duplicate slot id) -> the server's 400 shows next to that id
 //   2. an invalid value typed into the JSON text -> the error shows next to its form field;
-//      avoidance and a geofence set in the safety section -> the server's not_supported
-//      (avoidance is not flown over DDS yet) shows next to the avoidance switch
+//      avoidance and a geofence set in the safety section reach the JSON, and a neighbour
+//      radius inside the keep-out distance shows the server's error next to its field
 //   3. a valid mission, aborted from the live view -> its status changes to aborted; agent 2's
 //      clock runs 2 s ahead (libfaketime): the agents page shows that it refuses the mission
 import { api, assert, clockOffsetEnv, launchBrowser, log, runTest, screenshot, startSwarm, waitFor } from './harness.mjs';
@@ -68,24 +68,24 @@ runTest('browser_abort_invalid', async (o, { track }) => {
   assert(e2.holder === '/wind/amplitude_m_s' && /out_of_range/.test(e2.text), `error ${JSON.stringify(e2)}`);
   await screenshot(o, page, '02_invalid_wind');
 
-  // 2b. The safety section: avoidance and a geofence set in the form reach the JSON; the DDS
-  // agents do not fly avoidance yet, and the server's 400 shows next to its switch.
+  // 2b. The safety section: avoidance and a geofence set in the form reach the JSON; a
+  // neighbour radius inside the filter's keep-out distance is refused next to its field.
   await page.selectOption('#preset-select', 'paper1');
   await page.selectOption('[data-path="/safety/avoidance/enabled"] select', 'on');
-  await page.fill('[data-path="/safety/avoidance/radius_m"] input', '2.5');
+  await page.fill('[data-path="/safety/avoidance/radius_m"] input', '0.6');
   for (const [i, lo, hi] of [[0, -10, 10], [1, -10, 10], [2, -1, 20]]) {
     await page.fill(`[data-path="/safety/geofence/min_m/${i}"]`, String(lo));
     await page.fill(`[data-path="/safety/geofence/max_m/${i}"]`, String(hi));
   }
   const safety = JSON.parse(await page.inputValue('#mission-json')).safety;
   assert(
-    JSON.stringify(safety) === JSON.stringify({ avoidance: { enabled: true, radius_m: 2.5 }, geofence: { min_m: [-10, -10, -1], max_m: [10, 10, 20] } }),
+    JSON.stringify(safety) === JSON.stringify({ avoidance: { enabled: true, radius_m: 0.6 }, geofence: { min_m: [-10, -10, -1], max_m: [10, 10, 20] } }),
     `the form writes the safety section: ${JSON.stringify(safety)}`,
   );
   await page.click('#submit-mission');
-  const e2b = await waitFor('the error next to /safety/avoidance/enabled', () => fieldError(page, '/safety/avoidance/enabled'));
-  assert(e2b.holder === '/safety/avoidance/enabled' && /not_supported/.test(e2b.text), `error ${JSON.stringify(e2b)}`);
-  await screenshot(o, page, '02b_avoidance_not_over_dds');
+  const e2b = await waitFor('the error next to /safety/avoidance/radius_m', () => fieldError(page, '/safety/avoidance/radius_m'));
+  assert(e2b.holder === '/safety/avoidance/radius_m' && /out_of_range/.test(e2b.text) && /keep-out/.test(e2b.text), `error ${JSON.stringify(e2b)}`);
+  await screenshot(o, page, '02b_avoidance_radius');
 
   // 3. A valid mission, aborted while it runs.
   await page.selectOption('#preset-select', 'paper1');

@@ -209,7 +209,7 @@ TEST(MakePkiHosts, HostGrantsAndBadArguments) {
   EXPECT_NE(
       host.find("<publish>\n          <topics><topic>swarm/agent/3/state</topic><topic>swarm/agent/5/state</topic>"
                 "<topic>swarm/agent/6/state</topic><topic>swarm/announce</topic><topic>swarm/clock_ack</topic>"
-                "<topic>swarm/timesync/request</topic></topics>\n        </publish>"),
+                "<topic>swarm/timesync/request</topic><topic>swarm/host_states</topic></topics>\n        </publish>"),
       std::string::npos)
       << host;
   EXPECT_NE(host.find("<subject_name>CN=h1,O=quadswarm</subject_name>"), std::string::npos) << host;

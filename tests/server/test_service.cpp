@@ -114,6 +114,44 @@ void FlyLeader(MissionService& s, const dds::MissionMessage& m, double t0, doubl
   }
 }
 
+// A crossing swap with collision avoidance on is accepted, and the answer names what the
+// parser warned of (the pair, the time, the event), as swarm_sim validate prints it.
+TEST(MissionService, SubmitCarriesTheParsersWarnings) {
+  const ServiceOptions o = Options("warnings");
+  fs::remove_all(o.data_dir);
+  FakeTransport fake;
+  MissionService s(o);
+  s.SetTransport(&fake);
+  s.Start();
+  for (int id : {0, 1, 2}) Announce(s, id);
+  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 3; }));
+  json d = json::parse(Hover(20.0, "swap"));
+  d["formation"] = {{"frame", "world"},
+                    {"slots", {{{"id", 1}, {"offset_m", {2, 0}}}, {{"id", 2}, {"offset_m", {-2, 0}}}}}};
+  d["events"] =
+      json::array({{{"at_s", 3},
+                    {"formation", {{"slots", {{{"id", 1}, {"offset_m", {-2, 0}}}, {{"id", 2}, {"offset_m", {2, 0}}}}}}},
+                    {"transition_s", 6},
+                    {"assign", "ids"}}});
+  d["safety"] = {{"avoidance", {{"enabled", true}}}};
+  const json r = s.Submit(d.dump());
+  ASSERT_EQ(r["warnings"].size(), 1U) << r.dump();
+  EXPECT_EQ(r["warnings"][0]["code"], "transition_conflict");
+  EXPECT_EQ(r["warnings"][0]["path"], "/events/0");
+  // The followers' straight paths meet at the hovering leader: the first conflict is with it.
+  EXPECT_NE(r["warnings"][0]["message"].get<std::string>().find("agents 0 and 1 would come within"), std::string::npos)
+      << r.dump();
+  d["safety"]["avoidance"]["enabled"] = false;  // without the filter the swap is refused
+  try {
+    s.Submit(d.dump());
+    FAIL() << "accepted a crossing swap without avoidance";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_EQ(e.code(), "transition_conflict");
+  }
+  s.Stop();
+}
+
 TEST(MissionService, SubmitDispatchRunComplete) {
   const ServiceOptions o = Options("lifecycle");
   fs::remove_all(o.data_dir);
@@ -137,22 +175,12 @@ TEST(MissionService, SubmitDispatchRunComplete) {
     EXPECT_EQ(e.status(), 400);
     EXPECT_EQ(e.code(), "invalid_json");
   }
-  // Collision avoidance is not flown over DDS yet: refused, naming the key (docs/api.md).
-  try {
-    json d = json::parse(Hover(1.0));
-    d["safety"] = {{"avoidance", {{"enabled", true}}}};
-    s.Submit(d.dump());
-    FAIL() << "accepted a mission with avoidance, which the DDS agents cannot fly yet";
-  } catch (const ApiError& e) {
-    EXPECT_EQ(e.status(), 400);
-    EXPECT_EQ(e.code(), "not_supported");
-    EXPECT_EQ(e.path(), "/safety/avoidance/enabled");
-  }
   Announce(s, 0);
   ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 1; }));
   const json r = s.Submit(Hover(1.0));
   const std::string id = r["id"];
   EXPECT_EQ(r["status"], "pending");
+  EXPECT_EQ(r["warnings"], json::array());
   ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
   const dds::MissionMessage m = *fake.Last();
   EXPECT_NE(m.mission_id, 0u);

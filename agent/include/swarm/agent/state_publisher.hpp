@@ -28,6 +28,8 @@ class StatePublisher {
   /// Writes one sample of agent slot `slot`; false if DDS refused it. Publisher thread only.
   using StateSink = std::function<bool(std::size_t slot, idl::AgentState&)>;
   using AnnounceSink = std::function<bool(std::size_t slot, idl::AgentAnnounce&)>;
+  /// Writes the host's neighbour batch (swarm/host_states). Publisher thread only.
+  using BatchSink = std::function<bool(idl::HostStates&)>;
 
   struct Stats {
     std::uint64_t state_written = 0;       ///< state writes done (including refused ones)
@@ -40,22 +42,29 @@ class StatePublisher {
     std::uint64_t announce_superseded = 0;
     std::int64_t announce_write_max_ns = 0;
   };
+  struct BatchStats {
+    std::uint64_t written = 0, superseded = 0, failed = 0;
+  };
 
   /// `period_ns`: the publish period (a write longer than it is slow); `slots`: agents served;
   /// `state_depth` (>= 1): state samples an agent may have waiting.
   StatePublisher(std::int64_t period_ns, std::size_t slots, std::size_t state_depth, StateSink state,
-                 AnnounceSink announce);
+                 AnnounceSink announce, BatchSink batch = {});
   ~StatePublisher();
   StatePublisher(const StatePublisher&) = delete;
   StatePublisher& operator=(const StatePublisher&) = delete;
 
   void OfferState(std::size_t slot, const idl::AgentState& s, bool wake = true);
   void OfferAnnounce(std::size_t slot, const idl::AgentAnnounce& a, bool wake = true);
+  /// The host's batch of its agents' states, written after the states of the same wake; a new
+  /// one replaces one still waiting (superseded). Copied into storage kept between offers.
+  void OfferBatch(const idl::HostStates& b, bool wake = true);
   /// Wakes the thread for what was offered with wake = false.
   void Wake();
   /// Writes what the slots hold, then stops and joins the thread (idempotent).
   void Stop();
   [[nodiscard]] Stats stats(std::size_t slot) const;
+  [[nodiscard]] BatchStats batch_stats() const;
 
  private:
   struct Slot {
@@ -78,6 +87,10 @@ class StatePublisher {
   std::condition_variable cv_;
   std::vector<Slot> slots_;
   std::vector<std::size_t> work_;  ///< slots with something to write, in offer order
+  BatchSink batch_sink_;
+  idl::HostStates batch_{};
+  bool batch_full_ = false;
+  BatchStats batch_stats_{};
   bool stop_ = false;
   std::thread thread_;  // last: starts after everything above is constructed
 };

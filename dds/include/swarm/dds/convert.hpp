@@ -29,6 +29,11 @@ idl::AgentState ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std:
 /// Wire -> core; nullopt if an enum field is out of range. Numbers are copied as they are:
 /// non-finite or implausible values are for core's LeaderEstimator to reject and count.
 std::optional<core::AgentSample> FromIdl(const idl::AgentState& in);
+/// A neighbour's state in a host batch (swarm/host_states): only what the safety filter reads
+/// (id, time, status, avoiding, position, velocity, reference acceleration). FromIdl: nullopt
+/// for an unknown status or a non-finite value.
+void ToIdl(const core::AgentSample& s, idl::NeighborState& out);
+std::optional<core::AgentSample> FromIdl(const idl::NeighborState& in);
 
 /// A mission as carried by swarm/mission: the document is core's effective JSON.
 struct MissionMessage {
@@ -41,10 +46,10 @@ struct MissionMessage {
   std::string issuer;
 };
 idl::MissionSpec ToIdl(const MissionMessage& m);
-/// What the DDS agents cannot fly yet: `safety.avoidance` needs the neighbour states that only
-/// swarm_sim delivers so far (docs/MATH.md §11). Throws core::MissionError naming
-/// /safety/avoidance/enabled (rule "not_supported"); the server, swarm_ctl and FromIdl check it.
-void CheckFlyableOverDds(const core::Mission& m);
+/// What agents in `mode` cannot fly yet: `safety.avoidance` in lockstep (its frames do not
+/// wait for neighbours' samples). Throws core::MissionError naming /safety/avoidance/enabled
+/// (rule "not_supported"); lockstep agents and `swarm_ctl clock` check it.
+void CheckFlyableOverDds(const core::Mission& m, Mode mode);
 /// Validates the document exactly as core does (ParseMissionText); throws core::MissionError
 /// naming the JSON path. A mission_id of 0 is rejected (path "", rule "missing").
 MissionMessage FromIdl(const idl::MissionSpec& in);

@@ -74,6 +74,10 @@ struct PubSubOf<idl::ClockAck> {
   using type = Checked<idl::ClockAckPubSubType>;
 };
 template <>
+struct PubSubOf<idl::HostStates> {
+  using type = Checked<idl::HostStatesPubSubType>;
+};
+template <>
 struct PubSubOf<idl::TimesyncRequest> {
   using type = Checked<idl::TimesyncRequestPubSubType>;
 };

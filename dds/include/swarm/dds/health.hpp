@@ -57,6 +57,15 @@ struct AgentHealth {
   std::uint32_t qos_incompatible = 0;
   std::string last_error;
 
+  // Collision avoidance (docs/MATH.md §11; zero when it is off): core's SafetyStats.
+  std::uint64_t safety_active_steps = 0;
+  std::uint32_t safety_infeasible_steps = 0;  ///< steps that braked: the rows could not all be met
+  std::uint32_t safety_episodes = 0;
+  double safety_max_correction_m_s2 = 0.0;
+  double safety_closest_m = -1.0;  ///< nearest neighbour sample seen (-1: none)
+  std::uint32_t neighbors = 0;     ///< neighbours constrained against at the last step
+  bool geofence_limited = false;
+
   ClockState clock_state = ClockState::kUnused;
   std::int64_t clock_offset_ns = 0;  ///< the issuer's clock minus the agent's (0: no estimate)
   std::int64_t clock_error_ns = -1;  ///< bound of the estimate's error (-1: no estimate)

@@ -26,6 +26,13 @@ inline void AddHealthCounters(nlohmann::json& j, const AgentHealth& h) {
   j["missions_rejected"] = h.missions_rejected;
   j["qos_incompatible"] = h.qos_incompatible;
   j["last_error"] = h.last_error;
+  j["safety"] = {{"active_steps", h.safety_active_steps},
+                 {"infeasible_steps", h.safety_infeasible_steps},
+                 {"episodes", h.safety_episodes},
+                 {"max_correction_m_s2", h.safety_max_correction_m_s2},
+                 {"closest_m", h.safety_closest_m >= 0.0 ? nlohmann::json(h.safety_closest_m) : nlohmann::json()},
+                 {"neighbors", h.neighbors},
+                 {"geofence_limited", h.geofence_limited}};
   j["clock_state"] = ToString(h.clock_state);
   // Offset in ms, null without an estimate (docs/agents.md "Clocks").
   if (h.clock_error_ns >= 0) {

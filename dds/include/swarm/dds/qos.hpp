@@ -21,6 +21,7 @@ inline constexpr std::string_view kClockTopic = "swarm/clock";
 inline constexpr std::string_view kClockAckTopic = "swarm/clock_ack";
 inline constexpr std::string_view kTimesyncRequestTopic = "swarm/timesync/request";
 inline constexpr std::string_view kTimesyncResponseTopic = "swarm/timesync/response";
+inline constexpr std::string_view kHostStatesTopic = "swarm/host_states";
 
 // XML profile names (dds/profiles/*.xml).
 inline constexpr std::string_view kProfileParticipant = "swarm_participant";
@@ -40,6 +41,8 @@ inline constexpr std::string_view kProfileClockAckWriter = "clock_ack_writer";
 inline constexpr std::string_view kProfileClockAckReader = "clock_ack_reader";
 inline constexpr std::string_view kProfileTimesyncWriter = "timesync_writer";
 inline constexpr std::string_view kProfileTimesyncReader = "timesync_reader";
+inline constexpr std::string_view kProfileHostStatesWriter = "host_states_writer";
+inline constexpr std::string_view kProfileHostStatesReader = "host_states_reader";
 
 /// Timing of the state topic, derived from the publish rate.
 struct StateTiming {
@@ -64,6 +67,12 @@ using ReaderQos = eprosima::fastdds::dds::DataReaderQos;
 /// Lockstep: reliable, transient-local, keep-last kLockstepStateDepth, no deadline.
 WriterQos StateWriterQos(Mode mode, const StateTiming& t);
 ReaderQos StateReaderQos(Mode mode, const StateTiming& t);
+/// swarm/host_states (the neighbour exchange), keyed by host: best-effort, volatile, keep-last
+/// 1 per host, asynchronous writes; no deadline or liveliness (a neighbour's age is judged by
+/// core from its mission time, MATH.md §11 "Neighbours").
+
+WriterQos HostStatesWriterQos();
+ReaderQos HostStatesReaderQos();
 /// Keyed by agent id; reliable, transient-local, keep-last 1 per key.
 WriterQos AnnounceWriterQos();
 ReaderQos AnnounceReaderQos();
