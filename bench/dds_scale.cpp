@@ -6,6 +6,7 @@
 //
 //   swarm_bench_dds_scale [--agents 10,25,50] [--agents-per-process 1,1,50] [--duration-s 30]
 //                         [--domain 71] [--out FILE.json] [--agent-args "--announce-period-s 5"] [--idle]
+//                         [--avoidance]
 // --idle: no mission; the CPU the N agents take while they only hover and announce (the
 // part of the cost that does not come from flying in formation).
 #include <unistd.h>
@@ -23,8 +24,9 @@
 namespace swarm::bench {
 namespace {
 
-/// Paper mission 1 with `followers` slots in rows of 7, 1 m apart, behind the leader.
-std::string GridMission(const std::string& dir, int followers, double duration_s) {
+/// Paper mission 1 with `followers` slots in rows of 7, 1 m apart (1.4 m with avoidance), behind
+/// the leader.
+std::string GridMission(const std::string& dir, int followers, double duration_s, bool avoidance) {
   auto j = nlohmann::json::parse(test::ReadText(test::Src("missions/paper_mission1.json")));
   j["name"] = "scale-" + std::to_string(followers + 1);
   j["duration_s"] = duration_s;
@@ -35,6 +37,14 @@ std::string GridMission(const std::string& dir, int followers, double duration_s
     slots.push_back({{"id", i + 1}, {"offset_m", {-1.0 * (row + 1), 1.0 * (col - 3)}}});
   }
   j["formation"] = {{"law", "ismc"}, {"frame", "reference"}, {"slots", slots}};
+  if (avoidance) {
+    // 1.4 m apart: 8 to 12 neighbours within radius_m (3 m) inside the grid. Slots 1 m apart
+    // (0.2 m beyond the filter's keep-out distance) break down with 100 Hz neighbour samples
+    // (docs/MATH.md §11 "Neighbours").
+    for (auto& s : slots) s["offset_m"] = {1.4 * s["offset_m"][0].get<double>(), 1.4 * s["offset_m"][1].get<double>()};
+    j["formation"]["slots"] = slots;
+    j["safety"] = {{"avoidance", {{"enabled", true}}}};
+  }
   const std::string path = dir + "/mission.json";
   std::ofstream(path) << j.dump(2);
   return path;
@@ -109,10 +119,11 @@ void StartAgents(test::Swarm& swarm, const std::vector<int>& ids, int per_proces
   }
 }
 
-nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, const std::vector<std::string>& args) {
+nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, const std::vector<std::string>& args,
+                      bool avoidance) {
   // One directory per domain: two runs side by side (a variant against a baseline) keep apart.
   const std::string dir = test::TestDir("bench_dds_scale_" + std::to_string(n) + "_d" + std::to_string(domain));
-  const std::string file = GridMission(dir, n - 1, duration_s);
+  const std::string file = GridMission(dir, n - 1, duration_s, avoidance);
   const core::Mission m = core::ParseMissionText(test::ReadText(file));
   test::Swarm swarm(domain, dir);
   test::Watcher watch(domain);
@@ -129,6 +140,7 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
   const auto L = agent::ReadRecord(swarm.Record(m.leader_id));
   double cpu_sum = 0, cpu_max = 0, worst_rms = 0, loop_max_ms = 0;
   std::uint64_t wakes = 0, overruns = 0, misses = 0, dds_missed = 0, losses = 0;
+  std::uint64_t steps = 0, active_steps = 0, infeasible = 0, neighbors = 0;
   std::vector<double> p50, p99;
   for (int id : m.AgentIds()) {
     const auto st = test::ReadJson(swarm.Stats(id));
@@ -138,6 +150,10 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
     wakes += st["wakes"].get<std::uint64_t>();
     overruns += st["loop_overruns"].get<std::uint64_t>();
     loop_max_ms = std::max(loop_max_ms, st["host_loop_work_max_ms"].get<double>());
+    steps += st["steps"].get<std::uint64_t>();
+    active_steps += st["safety"]["active_steps"].get<std::uint64_t>();
+    infeasible += st["safety"]["infeasible_steps"].get<std::uint64_t>();
+    neighbors += st["safety"]["neighbors"].get<std::uint64_t>();
     if (id == m.leader_id) continue;
     misses += st["deadline_misses"].get<std::uint64_t>();
     dds_missed += st["dds_deadline_missed"].get<std::uint64_t>();
@@ -176,7 +192,11 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
       {"leader_losses", losses},
       {"latency_p50_us_median", p50.empty() ? 0.0 : p50[p50.size() / 2]},
       {"latency_p99_us_max", p99.empty() ? 0.0 : *std::max_element(p99.begin(), p99.end())},
-      {"formation_rms_worst_mm", worst_rms * 1e3}};
+      {"formation_rms_worst_mm", worst_rms * 1e3},
+      {"avoidance", avoidance},
+      {"safety_active_step_pct", steps ? 100.0 * static_cast<double>(active_steps) / static_cast<double>(steps) : 0.0},
+      {"safety_infeasible_steps", infeasible},
+      {"neighbors_mean", static_cast<double>(neighbors) / n}};
   return r;
 }
 
@@ -190,7 +210,7 @@ int main(int argc, char** argv) {
   double duration_s = 30.0;
   int domain = 71;
   std::string out, agent_args;
-  bool idle = false;
+  bool idle = false, avoidance = false;
   app.add_option("--agents", agents, "agent counts to run")->delimiter(',');
   app.add_option("--agents-per-process", per_process,
                  "agents per process (agent hosts): one value for every run, or one per --agents entry")
@@ -200,6 +220,9 @@ int main(int argc, char** argv) {
                  "extra flags for every agent, e.g. \"--announce-period-s 5\" (default: --announce-period-s 1 "
                  "--rt-priority 0)");
   app.add_flag("--idle", idle, "no mission: only the CPU of N hovering, announcing agents");
+  app.add_flag("--avoidance", avoidance,
+               "fly with collision avoidance on (safety.avoidance): also reports the share of steps with an active "
+               "constraint, infeasible steps and the neighbours constrained against");
   app.add_option("--duration-s", duration_s)->check(CLI::Range(5.0, 600.0));
   app.add_option("--domain", domain)->check(CLI::Range(0, 232));
   app.add_option("--out", out, "also write the results as JSON");
@@ -234,7 +257,7 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   for (std::size_t i = 0; i < agents.size(); ++i) {
     const int n = agents[i];
-    const auto r = swarm::bench::RunOne(n, per(i), duration_s, domain, args);
+    const auto r = swarm::bench::RunOne(n, per(i), duration_s, domain, args, avoidance);
     all.push_back(r);
     std::printf(
         "| %d%s | %d | %.1f | %.2f | %.2f | %llu (%.3f %%) | %llu (%.3f %%) | %llu (%.3f %%) | %.1f | %llu | %.0f / "
@@ -248,6 +271,13 @@ int main(int argc, char** argv) {
         r["loop_work_max_ms"].get<double>(), r["leader_losses"].get<unsigned long long>(),
         r["latency_p50_us_median"].get<double>(), r["latency_p99_us_max"].get<double>(),
         r["formation_rms_worst_mm"].get<double>());
+    if (avoidance) {
+      std::printf(
+          "  avoidance: %.2f %% of the steps with an active constraint, %llu infeasible steps, %.1f neighbours "
+          "constrained against per agent (at the end)\n",
+          r["safety_active_step_pct"].get<double>(), r["safety_infeasible_steps"].get<unsigned long long>(),
+          r["neighbors_mean"].get<double>());
+    }
     std::fflush(stdout);
   }
   if (!out.empty()) std::ofstream(out) << all.dump(2) << "\n";
