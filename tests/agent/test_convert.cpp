@@ -229,6 +229,17 @@ TEST(ConvertCommand, RoundTripsEveryKind) {
   EXPECT_FALSE(FromIdl(bad).has_value());
 }
 
+/// The safety filter's health counters, each a different value from `base` on.
+void SetSafetyCounters(AgentHealth& h, int base) {
+  h.safety_active_steps = static_cast<std::uint64_t>(base);
+  h.safety_infeasible_steps = static_cast<std::uint32_t>(base + 1);
+  h.safety_episodes = static_cast<std::uint32_t>(base + 2);
+  h.safety_max_correction_m_s2 = 1.17;
+  h.safety_closest_m = 0.818;
+  h.neighbors = static_cast<std::uint32_t>(base + 5);
+  h.geofence_limited = true;
+}
+
 TEST(ConvertHealth, RoundTrips) {
   AgentHealth h;
   h.agent_id = 17;
@@ -264,13 +275,7 @@ TEST(ConvertHealth, RoundTrips) {
   h.clock_state = ClockState::kRefused;
   h.clock_offset_ns = -2'000'123'456;
   h.clock_error_ns = 150'000;
-  h.safety_active_steps = 14;
-  h.safety_infeasible_steps = 15;
-  h.safety_episodes = 16;
-  h.safety_max_correction_m_s2 = 1.7;
-  h.safety_closest_m = 0.81;
-  h.neighbors = 12;
-  h.geofence_limited = true;
+  SetSafetyCounters(h, 14);
   const auto back = FromIdl(ThroughCdr<idl::AgentAnnouncePubSubType>(ToIdl(h)));
   ASSERT_TRUE(back.has_value());
   EXPECT_EQ(*back, h);
@@ -417,13 +422,7 @@ TEST(HealthJson, EveryCounterUnderItsOwnName) {
   h.clock_state = ClockState::kSynced;
   h.clock_offset_ns = -49'870'000;
   h.clock_error_ns = 125'000;
-  h.safety_active_steps = 114;
-  h.safety_infeasible_steps = 115;
-  h.safety_episodes = 116;
-  h.safety_max_correction_m_s2 = 1.17;
-  h.safety_closest_m = 0.818;
-  h.neighbors = 119;
-  h.geofence_limited = true;
+  SetSafetyCounters(h, 114);
   nlohmann::json j = {{"agent_id", 7}, {"steps", 0}};
   AddHealthCounters(j, h);
   const nlohmann::json want = {{"agent_id", 7},

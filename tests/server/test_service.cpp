@@ -114,15 +114,26 @@ void FlyLeader(MissionService& s, const dds::MissionMessage& m, double t0, doubl
   }
 }
 
+/// A started service on a fresh data dir, dispatching to a fake transport.
+struct StartedService {
+  explicit StartedService(const std::string& name) : o(Options(name)), s(Clean(o)) {
+    s.SetTransport(&fake);
+    s.Start();
+  }
+  static const ServiceOptions& Clean(const ServiceOptions& o) {
+    fs::remove_all(o.data_dir);
+    return o;
+  }
+  ServiceOptions o;
+  FakeTransport fake;
+  MissionService s;
+};
+
 // A crossing swap with collision avoidance on is accepted, and the answer names what the
 // parser warned of (the pair, the time, the event), as swarm_sim validate prints it.
 TEST(MissionService, SubmitCarriesTheParsersWarnings) {
-  const ServiceOptions o = Options("warnings");
-  fs::remove_all(o.data_dir);
-  FakeTransport fake;
-  MissionService s(o);
-  s.SetTransport(&fake);
-  s.Start();
+  StartedService svc("warnings");
+  MissionService& s = svc.s;
   for (int id : {0, 1, 2}) Announce(s, id);
   ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 3; }));
   json d = json::parse(Hover(20.0, "swap"));
