@@ -142,10 +142,12 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   awaiting_clock_.reset();
   for (std::size_t i = 0; i < verdicts_total_.size(); ++i) verdicts_total_[i] += core_->verdict_counts()[i];
   deadline_misses_before_ += core_->leader_stale_episodes();
-  const std::int64_t now_mono = dds::MonoNs();
   // Mission time 0 on the issuer's clock: start_time_ns is its CLOCK_REALTIME; the issuer's
   // clock reads this host's plus the estimated offset (0 when the mission names no issuer).
-  const std::int64_t issuer_now_ns = dds::RealNs() + (clock_ ? clock_->offset_ns : 0);
+  // Both clocks at one instant: a preemption between two reads would move mission time 0.
+  const dds::ClockPair now = dds::ReadClockPair();
+  const std::int64_t now_mono = now.mono_ns;
+  const std::int64_t issuer_now_ns = now.real_ns + (clock_ ? clock_->offset_ns : 0);
   mono0_ns_ = now_mono + (m.start_time_ns - issuer_now_ns);
   next_clock_ns_ = now_mono + kClockRefreshNs;
   const double t_now = MissionTime(now_mono);
@@ -273,7 +275,9 @@ void HostedAgent::SlewMissionClock(std::int64_t now_mono) {
   next_clock_ns_ = now_mono + kClockRefreshNs;
   const auto e = host_.timesync_->Estimate(mission_->issuer);
   if (!e) return;  // a new issuer not answered yet: stay on the last estimate
-  const std::int64_t target = now_mono + (mission_->start_time_ns - (dds::RealNs() + e->offset_ns));
+  // The clocks read after the estimate (its lock may have been held), at one instant.
+  const dds::ClockPair now = dds::ReadClockPair();
+  const std::int64_t target = now.mono_ns + (mission_->start_time_ns - (now.real_ns + e->offset_ns));
   const std::int64_t step = std::clamp(target - mono0_ns_, -kMaxSlewNs, kMaxSlewNs);
   mono0_ns_ += step;
   if (std::abs(target - mono0_ns_) > 50'000'000 && log_clock_()) {
