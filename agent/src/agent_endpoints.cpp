@@ -210,8 +210,8 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
         [this](std::size_t, idl::AgentAnnounce& a) { return announce_writer_->Write(a); },
         [this](idl::HostStates& b) { return host_states_writer_ && host_states_writer_->Write(b); });
     timesync_ = std::make_unique<dds::TimesyncClient>(*participant_);
-    CreateNeighborExchange();
   }
+  CreateNeighborExchange();
   io_thread_ = std::thread([this] { IoLoop(); });
   const std::string ids_text = ids_.size() > 1 ? " (" + std::to_string(ids_.size()) + " agents)" : "";
   spdlog::info("{} up{}: participant {}{}, domain {}, {} mode, {:.0f} Hz, deadline {:.0f} ms, lease {:.0f} ms{}{}",

@@ -92,7 +92,6 @@ void HostedAgent::Drain() {
 std::optional<dds::MissionMessage> HostedAgent::ParseOrReject(const idl::MissionSpec& spec, const std::string& what) {
   try {
     const dds::MissionMessage& m = host_.ParsedMission(spec);
-    dds::CheckFlyableOverDds(m.mission, opt_.mode);
     if (m.mission.safety.avoidance.enabled && !host_.host_states_writer_) {
       throw core::MissionError("/safety/avoidance/enabled", "not_supported",
                                "collision avoidance needs the neighbour exchange on " +

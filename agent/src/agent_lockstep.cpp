@@ -1,6 +1,7 @@
 // The lockstep loop: one frame of the clock topic at a time (docs/agents.md "Lockstep"). A
 // host runs the frame of every agent whose inputs are there, and waits for the others'.
 #include <chrono>
+#include <string>
 
 #include "agent_runner_impl.hpp"
 
@@ -42,6 +43,26 @@ HostedAgent::Frame HostedAgent::LockstepFrame(std::int64_t& waiting_since_ns) {
     return Frame::kFailed;
   }
   const std::uint64_t P = f->period_steps();
+  // Waits for an input, up to the lockstep timeout.
+  auto wait = [&](const std::string& what) {
+    const std::int64_t now = dds::MonoNs();
+    if (waiting_since_ns == 0) waiting_since_ns = now;
+    if (static_cast<double>(now - waiting_since_ns) * 1e-9 > opt_.lockstep_timeout_s) {
+      spdlog::error("agent {}: {} within {:.0f} s", opt_.agent_id, what, opt_.lockstep_timeout_s);
+      return Frame::kFailed;
+    }
+    return Frame::kWaiting;
+  };
+  // With collision avoidance, every agent's sample from step (n-1) P (as the leader's).
+  const bool avoid = FliesAvoidance();
+  neighbors_.clear();
+  if (avoid && frame_ > 0) {
+    std::size_t have = 0, want = 0;
+    if (!CollectLockstepNeighbors((frame_ - 1) * P, have, want)) {
+      return wait("only " + std::to_string(have) + " of the " + std::to_string(want) + " agents' samples of step " +
+                  std::to_string((frame_ - 1) * P) + " (collision avoidance)");
+    }
+  }
   // A follower needs exactly its leader's sample from step (n-1) P (one-sample delay).
   std::optional<LeaderMsg> leader;
   if (core_->role() == AgentRole::kFollower && frame_ > 0) {
@@ -55,24 +76,21 @@ HostedAgent::Frame HostedAgent::LockstepFrame(std::int64_t& waiting_since_ns) {
       }
     }
     if (!leader) {
-      const std::int64_t now = dds::MonoNs();
-      if (waiting_since_ns == 0) waiting_since_ns = now;
-      if (static_cast<double>(now - waiting_since_ns) * 1e-9 > opt_.lockstep_timeout_s) {
-        spdlog::error("agent {}: no sample of step {} from leader {} within {:.0f} s", opt_.agent_id, want,
-                      core_->leader_id(), opt_.lockstep_timeout_s);
-        return Frame::kFailed;
-      }
-      return Frame::kWaiting;
+      return wait("no sample of step " + std::to_string(want) + " from leader " + std::to_string(core_->leader_id()));
     }
   }
   waiting_since_ns = 0;
   for (std::uint64_t i = 0; i < P; ++i) {
     const AgentSample* offer = (i == 0 && leader) ? &leader->s : nullptr;
-    const AgentSample& s = core_->Step(offer);
+    const AgentSample& s = core_->Step(offer, neighbors_);
     ++steps_;
     if (core_->leader_losses() != losses_reported_) ReportLeaderLoss();
-    if (i == 0) Publish(s);
+    if (i == 0) {
+      Publish(s);
+      if (avoid) host_.AddLockstepSample(mission_id_, s);
+    }
   }
+  neighbor_step_ = frame_ * P;
   idl::ClockAck ack;
   ack.agent_id(static_cast<std::uint16_t>(opt_.agent_id));
   ack.mission_id(mission_id_);
@@ -118,6 +136,7 @@ int AgentRunner::Impl::RunLockstep(const std::atomic<bool>& stop) {
         }
       }
       if (stop.load()) return kExitOk;
+      ForgetLockstepSteps();
       if (ran) continue;
       if (!waiting) break;
       std::unique_lock<std::mutex> lock(mu_);

@@ -147,6 +147,9 @@ struct HostedAgent {
   /// within reach this wake (radius_m plus a margin) into neighbors_ (docs/agents.md "Neighbours").
   void CollectNeighbors();
   [[nodiscard]] bool FliesAvoidance() const { return mission_ && mission_->mission.safety.avoidance.enabled; }
+  /// Lockstep with avoidance: every agent's sample of `step` (the frame before) into
+  /// neighbors_; false while one is missing (`have` of `want` samples are there).
+  bool CollectLockstepNeighbors(std::uint64_t step, std::size_t& have, std::size_t& want);
   const AgentSample* NextLeaderSample(double t_s, double t_target_s);
   void Publish(const AgentSample& s);
   bool WaitForLeaderCatchUp(double t_target_s);
@@ -233,6 +236,8 @@ struct HostedAgent {
   AgentSample last_{};  ///< its latest published sample (what its neighbours see)
   bool has_last_ = false;
   std::vector<const AgentSample*> neighbors_;  ///< this wake's candidates for core's selection
+  std::vector<AgentSample> frame_neighbors_;   ///< lockstep: this frame's neighbour samples
+  std::uint64_t neighbor_step_ = 0;            ///< lockstep: the step its next frame's neighbours are of
   bool announce_now_ = true;
   bool ready_ = false;
   std::uint64_t frame_ = 0;  // next lockstep frame
@@ -277,7 +282,15 @@ struct AgentRunner::Impl {
   [[nodiscard]] bool Exchanging() const;  ///< some hosted agent flies a mission with avoidance
   void RefreshNeighbors();                ///< the remote hosts' latest batches into remote_
   void PublishBatch();                    ///< this host's agents' latest samples, one batch
-  void CreateNeighborExchange();          ///< its writer and reader (real time; a refusal is logged)
+  void CreateNeighborExchange();          ///< its writer and reader (a refusal is logged)
+  /// A received batch into remote_hosts_ (lockstep: lockstep_remote_ under its step); false if
+  /// it is not the writer's own (mu_ held).
+  bool KeepBatch(const idl::HostStates& b, const eprosima::fastdds::dds::SampleInfo& info);
+  /// Lockstep: agent sample `s` of a frame; once every agent of the host flying `mission_id`
+  /// with avoidance has run the frame, their batch is written.
+  void AddLockstepSample(std::uint64_t mission_id, const core::AgentSample& s);
+  void ForgetLockstepSteps();  ///< lockstep: the steps no hosted agent waits for any more
+  [[nodiscard]] std::size_t AgentsFlyingAvoidance(std::uint64_t mission_id) const;
 
   /// Asks the io thread for a reader of `agent_id`'s state topic (control thread).
   void WantLeaderReader(int agent_id);
@@ -321,12 +334,16 @@ struct AgentRunner::Impl {
     std::vector<core::AgentSample> agents;
   };
   std::map<std::uint64_t, RemoteHost> remote_hosts_;
+  /// Lockstep: the remote hosts' batches by step, then host.
+  std::map<std::uint64_t, std::map<std::uint64_t, RemoteHost>> lockstep_remote_;
   std::map<eprosima::fastrtps::rtps::InstanceHandle_t, std::uint64_t> batch_hosts_;
   std::uint64_t batches_received_ = 0, batches_malformed_ = 0;
   // Control thread.
   std::uint64_t host_key_ = 0;             ///< this process's key on swarm/host_states
   std::string exchange_error_;             ///< why there is no exchange ("" while there is one)
   std::vector<core::AgentSample> remote_;  ///< this wake's remote agents (of the flown mission)
+  /// Lockstep: this host's agents' samples by step (their batch is written once all are in).
+  std::map<std::uint64_t, std::vector<core::AgentSample>> lockstep_own_;
   idl::HostStates batch_out_;
   std::uint32_t batch_seq_ = 0;
 

@@ -141,7 +141,8 @@ int AgentMain(int argc, char** argv) {
                  "dropped beyond; 1: latest sample wins)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  app.add_option("--lockstep-timeout-s", o.lockstep_timeout_s, "lockstep: max wait for the leader's sample [s]")
+  app.add_option("--lockstep-timeout-s", o.lockstep_timeout_s,
+                 "lockstep: max wait for a frame's inputs (the leader's sample; with avoidance, every agent's) [s]")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
   app.add_option("--max-clock-offset-ms", o.max_clock_offset_ms,

@@ -217,14 +217,6 @@ MissionMessage FromIdl(const idl::MissionSpec& in) {
   return m;
 }
 
-void CheckFlyableOverDds(const core::Mission& m, Mode mode) {
-  if (m.safety.avoidance.enabled && mode == Mode::kLockstep) {
-    throw core::MissionError("/safety/avoidance/enabled", "not_supported",
-                             "collision avoidance is flown in real time only: lockstep frames do not wait for the "
-                             "neighbours' samples yet (docs/agents.md \"Neighbours\"); swarm_sim flies it");
-  }
-}
-
 std::string_view ToString(CommandKind k) {
   switch (k) {
     case CommandKind::kAbort:

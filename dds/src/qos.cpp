@@ -82,7 +82,8 @@ Qos BestEffortVolatile(Qos q, int depth) {
   return q;
 }
 
-WriterQos HostStatesWriterQos() {
+WriterQos HostStatesWriterQos(Mode mode) {
+  if (mode == Mode::kLockstep) return ReliableWriter(true, kLockstepHostStatesDepth);
   WriterQos q = BestEffortVolatile<WriterQos>(dds::DATAWRITER_QOS_DEFAULT, 1);
   // Asynchronous, as the announce writer: a large host's batch spans several datagrams (up to
   // 1024 agents of about 90 bytes), and the publisher thread does not wait on their sends.
@@ -90,7 +91,15 @@ WriterQos HostStatesWriterQos() {
   return q;
 }
 
-ReaderQos HostStatesReaderQos() {
+ReaderQos HostStatesReaderQos(Mode mode) {
+  if (mode == Mode::kLockstep) {
+    ReaderQos q = ReliableReader(true, kLockstepHostStatesDepth);
+    q.resource_limits().max_instances = kMaxKeyedInstances;  // one instance per host
+    q.resource_limits().max_samples_per_instance = kLockstepHostStatesDepth;
+    q.resource_limits().max_samples = kMaxKeyedInstances * kLockstepHostStatesDepth;
+    q.resource_limits().allocated_samples = 16;
+    return q;
+  }
   ReaderQos q = BestEffortVolatile<ReaderQos>(dds::DATAREADER_QOS_DEFAULT, 1);
   OneInstancePerAgent(q);  // one instance per host: at most as many as agents
   return q;

@@ -3,7 +3,8 @@
 // one-sample delay: swarm_sim run --publish-period-s 0.01 --latency-s 0.01) at every logged
 // sample, with one process per agent (domain 55) and with one host of all three (domain 59).
 // The same with a formation event (missions/formation_change.json, the line-to-ring change
-// flown by AgentCore in both): domain 58.
+// flown by AgentCore in both): domain 58. With collision avoidance (missions/crossing_swap.json,
+// seven agents in two hosts, neighbours exchanged on swarm/host_states): domain 76.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -61,6 +62,30 @@ TEST(AgentLockstep, OneHostOfAllAgentsReproducesTheInProcessSim) {
 
 TEST(AgentLockstep, FormationEventReproducesTheInProcessSim) {
   ExpectLockstep(58, "lockstep_formation_change", "missions/formation_change.json");
+}
+
+// Six followers swap through the leader with the safety filter on (docs/MATH.md §11): each
+// frame waits for every agent's sample of the frame before, its own host's and the other's
+// batch, as swarm_sim's neighbours see them. The simulator's filter must have engaged in every
+// agent, so the identical samples show the DDS agents' filter acted the same.
+TEST(AgentLockstep, CrossingSwapWithAvoidanceReproducesTheInProcessSim) {
+  const core::Mission m = core::ParseMissionText(ReadText(Src("missions/crossing_swap.json")));
+  ASSERT_TRUE(m.safety.avoidance.enabled);
+  sim::SimOptions o;
+  o.delivery.publish_period_s = 0.01;
+  o.delivery.latency_s = 0.01;
+  o.record = false;
+  const sim::SimResult ref = sim::Simulation(m, o).Run();
+  for (const core::AgentMetrics& a : ref.metrics.agents) {
+    ASSERT_TRUE(a.safety_filter.has_value());
+    EXPECT_GT(a.safety_filter->active_s, 0.0) << "agent " << a.id << "'s filter never engaged in swarm_sim";
+  }
+  ASSERT_TRUE(ref.metrics.separation.has_value());
+  EXPECT_GE(ref.metrics.separation->min_m, m.safety.min_separation_m);
+  ExpectLockstep(76, "lockstep_avoidance", "missions/crossing_swap.json", [](Swarm& swarm, const core::Mission&) {
+    swarm.StartHost({0, 1, 2, 3}, {"--mode", "lockstep"});
+    swarm.StartHost({4, 5, 6}, {"--mode", "lockstep"});
+  });
 }
 
 }  // namespace

@@ -435,8 +435,13 @@ TEST(MissionText, TheLargestMissionTheFormatAllowsParses) {
 std::uint64_t Bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 TEST(Mission, ToJsonRoundTripIsExactForEveryMissionFile) {
-  for (const char* f : {"paper_mission1.json", "paper_mission2.json", "paper_mission3.json", "example_waypoints.json",
-                        "example_ring_figure8.json", "grid_200.json"}) {
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/missions")) {
+    if (e.path().extension() == ".json") files.push_back(e.path().filename().string());
+  }
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 9U);
+  for (const std::string& f : files) {
     SCOPED_TRACE(f);
     const Mission m = LoadMission(f);
     const json j = ToJson(m);

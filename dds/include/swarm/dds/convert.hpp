@@ -46,10 +46,6 @@ struct MissionMessage {
   std::string issuer;
 };
 idl::MissionSpec ToIdl(const MissionMessage& m);
-/// What agents in `mode` cannot fly yet: `safety.avoidance` in lockstep (its frames do not
-/// wait for neighbours' samples). Throws core::MissionError naming /safety/avoidance/enabled
-/// (rule "not_supported"); lockstep agents and `swarm_ctl clock` check it.
-void CheckFlyableOverDds(const core::Mission& m, Mode mode);
 /// Validates the document exactly as core does (ParseMissionText); throws core::MissionError
 /// naming the JSON path. A mission_id of 0 is rejected (path "", rule "missing").
 MissionMessage FromIdl(const idl::MissionSpec& in);

@@ -56,6 +56,10 @@ struct StateTiming {
 /// Depth of the lockstep state history: the clock lets no agent run more than a frame or
 /// two ahead of another, so this never drops an unread sample.
 inline constexpr int kLockstepStateDepth = 64;
+/// Depth of a host's lockstep neighbour batches: a host writes frame n's batch only after the
+/// clock issued frame n, which needs every agent's ack of frame n - 1, so a reader is at most
+/// two batches behind.
+inline constexpr int kLockstepHostStatesDepth = 8;
 /// Instances a keyed reader (announce, clock_ack) keeps: one per agent, any agent id a
 /// mission can name plus tools.
 inline constexpr int kMaxKeyedInstances = 1024;
@@ -67,12 +71,13 @@ using ReaderQos = eprosima::fastdds::dds::DataReaderQos;
 /// Lockstep: reliable, transient-local, keep-last kLockstepStateDepth, no deadline.
 WriterQos StateWriterQos(Mode mode, const StateTiming& t);
 ReaderQos StateReaderQos(Mode mode, const StateTiming& t);
-/// swarm/host_states (the neighbour exchange), keyed by host: best-effort, volatile, keep-last
-/// 1 per host, asynchronous writes; no deadline or liveliness (a neighbour's age is judged by
-/// core from its mission time, MATH.md §11 "Neighbours").
-
-WriterQos HostStatesWriterQos();
-ReaderQos HostStatesReaderQos();
+/// swarm/host_states (the neighbour exchange), keyed by host. Real time: best-effort, volatile,
+/// keep-last 1 per host, asynchronous writes; no deadline or liveliness (a neighbour's age is
+/// judged by core from its mission time, MATH.md §11 "Neighbours"). Lockstep: reliable,
+/// transient-local, keep-last kLockstepHostStatesDepth per host (a frame waits for the batch
+/// of the frame before).
+WriterQos HostStatesWriterQos(Mode mode);
+ReaderQos HostStatesReaderQos(Mode mode);
 /// Keyed by agent id; reliable, transient-local, keep-last 1 per key.
 WriterQos AnnounceWriterQos();
 ReaderQos AnnounceReaderQos();
