@@ -71,7 +71,7 @@ swarm_add_gtest(test_mission_presets LABEL unit
   LIBS swarm::core swarm::test_support)
 
 # Test groups owned by other parts of the tree.
-foreach(group outputs mcap sim agent server openapi browser docker multihost install security faults containers demo)
+foreach(group outputs mcap sim agent server openapi browser docker multihost install security faults containers demo web)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${group}.cmake)
   endif()
