@@ -73,10 +73,13 @@ add_custom_command(
 add_custom_target(web_ui ALL DEPENDS ${stamp})
 
 # Unit tests of the UI's pure logic (vitest): preset geometry, trajectory sampling, SSE
-# parsing, error-path mapping. Label unit, like the C++ unit tests.
+# parsing, error-path mapping. Label unit, like the C++ unit tests. The trajectories are also
+# compared with core's own samples, written by the fixture trajectory_samples (ctest
+# web_trajectory_samples, tests/web.cmake) to the file named here.
 if(SWARM_BUILD_TESTS)
   add_test(NAME web_unit
     COMMAND ${SWARM_NPM_EXECUTABLE} run --silent test
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(web_unit PROPERTIES LABELS unit TIMEOUT 300)
+  set_tests_properties(web_unit PROPERTIES LABELS unit TIMEOUT 300 FIXTURES_REQUIRED trajectory_samples
+    ENVIRONMENT "SWARM_TRAJECTORY_SAMPLES=${PROJECT_BINARY_DIR}/tests/trajectory_samples.json")
 endif()
