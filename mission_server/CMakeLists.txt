@@ -29,7 +29,8 @@ add_library(swarm_server_lib STATIC
   src/telemetry_json.cpp
   src/formation_metrics.cpp
   src/separation_watch.cpp
-  src/separation_events.cpp
+  src/avoidance_watch.cpp
+  src/safety_events.cpp
   src/replay.cpp
   src/service.cpp
   src/mission_lifecycle.cpp

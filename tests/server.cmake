@@ -8,7 +8,7 @@ if(TARGET swarm::server)
   find_package(SQLite3 REQUIRED)
   swarm_add_gtest(test_server_unit LABEL unit
     SOURCES server/test_registry.cpp server/test_hub.cpp server/test_metrics.cpp server/test_replay.cpp
-            server/test_service.cpp
+            server/test_service.cpp server/test_avoidance_watch.cpp
     LIBS swarm::server swarm::simlib SQLite::SQLite3)
 
   swarm_add_gtest(test_server_api LABEL integration TIMEOUT 300 COST ${SWARM_COST_LIGHT} DDS_DOMAIN

@@ -65,6 +65,7 @@ int SafetyFilter::BuildRows(const Vec3& p_W, const Vec3& v_W, const Vec3& a_ref_
     Row& r = rows[static_cast<std::size_t>(n++)];
     r.safety = true;
     r.fence = false;
+    r.neighbor = j.id;
     r.g = -S.cwiseProduct(xh);  // -x^T S a / d: rows are normalised by d
     if (d <= Ds) {
       // Already inside the keep-out distance: accelerate apart at this agent's share.
@@ -201,11 +202,16 @@ bool SafetyFilter::Solve(const std::array<Row, kMaxRows>& rows, int n, const Vec
       lam[m] = 0.0;
     }
   }
+  double binding = 0.0;
   for (int i = 0; i < m; ++i) {
     const Row& r = rows[static_cast<std::size_t>(act[static_cast<std::size_t>(i)])];
     if (lam[i] > 0.0 && r.safety) {
       ++out.active_rows;
       if (r.fence) out.geofence_limited = true;
+      if (!r.fence && lam[i] > binding) {
+        binding = lam[i];
+        out.neighbor_id = r.neighbor;
+      }
     }
   }
   return true;
@@ -267,6 +273,19 @@ SafetyFilterResult SafetyFilter::Filter(const Vec3& p_W, const Vec3& v_W, const 
     if (bxy > p_.alpha_xy_m_s2) brake.head<2>() *= p_.alpha_xy_m_s2 / bxy;
     brake.z() = std::clamp(brake.z(), -p_.alpha_z_m_s2, p_.alpha_z_m_s2);
     a = brake;
+  }
+  if (out.neighbor_id < 0) {
+    // Braking, or a pair row met by another's move: name the pair row a_nom violates most.
+    double most = p_.tolerance_m_s2;
+    for (int k = 0; k < n; ++k) {
+      const Row& r = rows[static_cast<std::size_t>(k)];
+      if (!r.safety || r.fence) continue;
+      const double v = r.g.dot(a_nom_W) - r.b;
+      if (v > most) {
+        most = v;
+        out.neighbor_id = r.neighbor;
+      }
+    }
   }
   out.a_W = a;
   out.correction_m_s2 = (a - a_nom_W).norm();

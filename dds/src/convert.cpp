@@ -129,6 +129,7 @@ void ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t st
   out.avoiding(s.avoiding);
   out.safety_active(s.safety_active);
   out.geofence_limited(s.geofence_limited);
+  out.safety_neighbor_id(s.safety_neighbor_id);
 }
 
 idl::AgentState ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std::int64_t stamp_ns) {
@@ -140,7 +141,7 @@ idl::AgentState ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std:
 std::optional<core::AgentSample> FromIdl(const idl::AgentState& in) {
   const auto role = FromIdl(in.role());
   const auto status = FromIdl(in.status());
-  if (!role || !status) return std::nullopt;
+  if (!role || !status || in.safety_neighbor_id() < -1) return std::nullopt;
   core::AgentSample s;
   s.agent_id = in.agent_id();
   s.seq = in.seq();
@@ -166,6 +167,7 @@ std::optional<core::AgentSample> FromIdl(const idl::AgentState& in) {
   s.avoiding = in.avoiding();
   s.safety_active = in.safety_active();
   s.geofence_limited = in.geofence_limited();
+  s.safety_neighbor_id = in.safety_neighbor_id();
   return s;
 }
 
@@ -385,7 +387,8 @@ bool SameSample(const core::AgentSample& a, const core::AgentSample& b) {
          a.rotor_rad_s == b.rotor_rad_s && a.u == b.u && a.euler_cmd_rad == b.euler_cmd_rad && a.surface == b.surface &&
          a.p_ref_W == b.p_ref_W && a.error_m == b.error_m && a.rotor_saturated == b.rotor_saturated &&
          a.u_saturated == b.u_saturated && a.leader_samples_rejected == b.leader_samples_rejected &&
-         a.avoiding == b.avoiding && a.safety_active == b.safety_active && a.geofence_limited == b.geofence_limited;
+         a.avoiding == b.avoiding && a.safety_active == b.safety_active && a.geofence_limited == b.geofence_limited &&
+         a.safety_neighbor_id == b.safety_neighbor_id;
 }
 
 }  // namespace swarm::dds

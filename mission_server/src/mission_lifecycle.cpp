@@ -265,6 +265,8 @@ void MissionService::Finish(MissionStatus st, const std::string& reason, std::in
   } catch (const std::exception& e) {
     spdlog::error("mission {}: cannot store its final status {}: {}", t.rec.id, ToString(st), e.what());
   }
+  t.avoidance.Finish();
+  PublishAvoidance(t, real_ns);
   PublishStatus(t, st, reason, real_ns);
   if (t.recorder) t.recorder->Close();
   if (t.stream) t.stream->Close();

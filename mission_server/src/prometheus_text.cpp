@@ -20,7 +20,7 @@ std::string MissionService::PrometheusText() {
   std::lock_guard<std::mutex> lock(mu_);
   const std::int64_t mono = MonoNs();
   int alive = 0, lost = 0;
-  std::uint64_t deadline = 0, dds_deadline = 0, overruns = 0, leader_losses = 0;
+  std::uint64_t deadline = 0, dds_deadline = 0, overruns = 0, leader_losses = 0, safety_steps = 0, infeasible = 0;
   for (const auto& [id, a] : agents_) {
     if (!a->health && !a->latest) continue;
     (AliveLocked(*a, mono) ? alive : lost)++;
@@ -29,6 +29,8 @@ std::string MissionService::PrometheusText() {
       dds_deadline += a->health->dds_deadline_missed;
       overruns += a->health->loop_overruns;
       leader_losses += a->health->leader_losses;
+      safety_steps += a->health->safety_active_steps;
+      infeasible += a->health->safety_infeasible_steps;
     }
   }
   w.Family("swarm_agents", "gauge", "Agents seen on swarm/announce, alive or lost.");
@@ -60,6 +62,11 @@ std::string MissionService::PrometheusText() {
            sample_gaps_);
   w.Metric("swarm_agent_loop_overruns_total", "counter", "Loop overruns reported by the agents.", overruns);
   w.Metric("swarm_leader_losses_total", "counter", "Leader losses reported by the agents.", leader_losses);
+  w.Metric("swarm_safety_active_steps_total", "counter",
+           "Control steps whose command the agents' safety filters changed (announce/health).", safety_steps);
+  w.Metric("swarm_safety_infeasible_steps_total", "counter",
+           "Control steps on which an agent's safety filter could not meet every row and braked (announce/health).",
+           infeasible);
   // Per agent, those with an estimate (docs/agents.md "Clocks"): alive ones only, so that the
   // family stays as small as the swarm.
   w.Family("swarm_agent_clock_offset_seconds", "gauge",
@@ -91,7 +98,16 @@ std::string MissionService::PrometheusText() {
     }
     w.Metric("swarm_separation_pairs_below_min", "gauge",
              "Pairs of the active mission's agents closer than its safety.min_separation_m now.", sep.Active().size());
+    w.Metric("swarm_avoidance_agents_engaged", "gauge",
+             "Agents of the active mission whose safety filter is in an episode now (docs/server.md).",
+             active_->avoidance.engaged());
+    w.Metric("swarm_geofence_agents_limited", "gauge",
+             "Agents of the active mission whose newest sample a geofence face held.",
+             active_->avoidance.geofence_limited());
   }
+  w.Metric("swarm_avoidance_episodes_total", "counter",
+           "Episodes of an agent's safety filter seen in its samples (one per engagement, all missions).",
+           avoidance_episodes_);
   w.Metric("swarm_separation_violations_total", "counter",
            "Episodes of two agents closer than their mission's safety.min_separation_m (one per approach of a pair).",
            separation_violations_);

@@ -47,10 +47,11 @@ void LogReplayer::BuildNext() {
         a.error_m = r.state.true_error_m.value_or(s.error_m).norm();
         latest_[s.agent_id] = a;
       }
-    } else if (emit && (r.event.kind == "mission_status" || r.event.kind == "separation") &&
+    } else if (emit &&
+               (r.event.kind == "mission_status" || r.event.kind == "separation" || r.event.kind == "avoidance") &&
                !r.event.detail_json.empty()) {
       SseEvent e;
-      const char* name = r.event.kind == "separation" ? "separation" : "status";
+      const std::string name = r.event.kind == "mission_status" ? "status" : r.event.kind;
       e.text = std::make_shared<const std::string>(SseText(0, name, r.event.detail_json));
       out_.emplace_back(std::move(e), r.event.t_s);
     }

@@ -247,6 +247,8 @@ void MissionService::HandleSample(const SampleMsg& m, std::int64_t mono_ns) {
   t.scratch.clear();
   t.metrics->Add(s, m.stamp_ns, t.scratch);
   PublishSeparation(t, RealNs());
+  t.avoidance.Add(s);
+  PublishAvoidance(t, RealNs());
   for (const ProcessedSample& p : t.scratch) {
     const core::AgentSample& q = p.s;
     if (auto st = t.last_status.find(q.agent_id); st != t.last_status.end() && st->second != q.status) {

@@ -1,6 +1,6 @@
 // Private to mission_server/src: what the files of MissionService share (service.cpp,
 // mission_lifecycle.cpp, storage_guard.cpp, telemetry_streams.cpp, mission_requests.cpp,
-// json_views.cpp, prometheus_text.cpp, separation_events.cpp): the time helpers and the worker's per-agent and
+// json_views.cpp, prometheus_text.cpp, safety_events.cpp): the time helpers and the worker's per-agent and
 // per-mission state.
 #pragma once
 
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "swarm/core/mission.hpp"
+#include "swarm/server/avoidance_watch.hpp"
 #include "swarm/server/formation_metrics.hpp"
 #include "swarm/server/recorder.hpp"
 #include "swarm/server/service.hpp"
@@ -81,6 +82,8 @@ struct MissionService::Tracker {
   bool got_sample = false;
   std::vector<ProcessedSample> scratch;
   std::vector<core::SeparationEpisode> episodes;  ///< scratch of PublishSeparation
+  AvoidanceWatch avoidance;                       ///< its agents' safety filters (docs/server.md)
+  std::vector<AvoidanceEvent> avoidance_events;   ///< scratch of PublishAvoidance
 
   [[nodiscard]] double MissionTime(std::int64_t real_ns) const {
     return service_detail::Seconds(real_ns - rec.start_ns);

@@ -119,6 +119,10 @@ std::string TelemetryBatchJson(std::uint64_t seq, double t_s, std::string_view m
     out += s.rotor_saturated ? "true" : "false";
     out += ",\"u_saturated\":";
     out += s.u_saturated ? "true" : "false";
+    out += ",\"safety_active\":";
+    out += s.safety_active ? "true" : "false";
+    out += ",\"geofence_limited\":";
+    out += s.geofence_limited ? "true" : "false";
     out += ",\"surfaces\":";
     Arr(out, s.surface, 6);
     out += ",\"stamp_ns\":";

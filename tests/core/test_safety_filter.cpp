@@ -265,6 +265,26 @@ TEST(SafetyFilter, AFormationsCommonAccelerationEngagesNothing) {
   EXPECT_TRUE(f.Filter(Vec3(0, 0, 1), Vec3(0.5, 0, 0), Vec3::Zero(), a, still, {}).active);
 }
 
+// What the server's avoidance events name (docs/api.md): the neighbour of the binding pair row.
+TEST(SafetyFilter, NamesTheNeighbourItGivesWayTo) {
+  const SafetyFilter f;
+  const std::vector<NeighborState> two = {{7, Vec3(1.2, 0, 1), Vec3::Zero(), Vec3::Zero(), false},
+                                          {9, Vec3(0, -2.5, 1), Vec3::Zero(), Vec3::Zero(), false}};
+  SafetyFilterResult r = f.Filter(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(1, 0, 0), two, {});
+  ASSERT_TRUE(r.active);
+  EXPECT_EQ(r.neighbor_id, 7);
+  // Nothing violated: no one named.
+  r = f.Filter(Vec3(0, 0, 1), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), two, {});
+  EXPECT_FALSE(r.active);
+  EXPECT_EQ(r.neighbor_id, -1);
+  // The fence alone holds it: no neighbour named.
+  const Geofence fence{true, Vec3(-2, -2, 0), Vec3(2, 2, 3), 0.2, false};
+  r = f.Filter(Vec3(1.7, 0, 1), Vec3(1, 0, 0), Vec3::Zero(), Vec3(1, 0, 0), {}, fence);
+  ASSERT_TRUE(r.active);
+  EXPECT_TRUE(r.geofence_limited);
+  EXPECT_EQ(r.neighbor_id, -1);
+}
+
 TEST(SafetyFilter, BadInputsGiveNoNaNAndInfeasibleRowsBrake) {
   const SafetyFilter f;
   const double nan = std::nan("");
@@ -282,6 +302,7 @@ TEST(SafetyFilter, BadInputsGiveNoNaNAndInfeasibleRowsBrake) {
   r = f.Filter(Vec3::Zero(), Vec3(0, 0.5, 0), Vec3::Zero(), Vec3::Zero(), squeeze, {});
   EXPECT_TRUE(r.infeasible);
   EXPECT_EQ(r.violations, 2);
+  EXPECT_EQ(r.neighbor_id, 1) << "braking names the most violated pair row (the first of equals)";
   EXPECT_TRUE(r.a_W.allFinite());
   EXPECT_LT(r.a_W.y(), 0.0) << "it brakes";
   // A neighbour exactly here: apart along world x, in opposite senses for the two.

@@ -50,6 +50,9 @@ struct AgentSample {
   bool avoiding = false;
   bool safety_active = false;     ///< the filter changed its command at this step
   bool geofence_limited = false;  ///< a geofence face held it at this step
+  /// The neighbour its filter gives way to most at this step (SafetyFilterResult::neighbor_id);
+  /// -1: none (inactive, or the fence alone).
+  std::int16_t safety_neighbor_id = -1;
 };
 
 }  // namespace swarm::core

@@ -78,6 +78,9 @@ struct SafetyFilterResult {
   int violations = 0;             ///< pairs already closer than D_s (counted, braked apart)
   int iterations = 0;             ///< active-set solver steps
   double correction_m_s2 = 0.0;   ///< |a* - a_nom|
+  /// The neighbour it gives way to most: the active pair row with the largest multiplier (when
+  /// braking: the most violated pair row); -1 when no pair row acts (the fence alone, or inactive).
+  int neighbor_id = -1;
 };
 
 /// What an agent's safety filter did over its mission (AgentCore::safety_stats; health, metrics).
@@ -116,6 +119,7 @@ class SafetyFilter {
     double b = 0.0;
     bool safety = false;  ///< a pair or fence row (not a bound)
     bool fence = false;   ///< a geofence face
+    int neighbor = -1;    ///< a pair row's neighbour id
   };
   /// The rows for these inputs, in solver order; returns how many. Safety rows first.
   int BuildRows(const Vec3& p_W, const Vec3& v_W, const Vec3& a_ref_W, std::span<const NeighborState> neighbors,

@@ -157,6 +157,10 @@ class MissionService {
   /// SSE text: a `separation` event for each pair of the active mission (of this one, unless
   /// empty) in an episode now.
   std::string SeparationEventsLocked(const std::string& mission_id) const;
+  /// Sends and records the avoidance events of the mission's agents since the last call.
+  void PublishAvoidance(Tracker& t, std::int64_t real_ns);
+  /// One event of `t` to its flight log, its stream and the live stream.
+  void PublishSafetyEvent(Tracker& t, std::string_view name, double t_s, const std::string& data, std::int64_t real_ns);
   void PublishStatus(Tracker& t, MissionStatus st, const std::string& reason, std::int64_t real_ns);
   void Watch(int agent_id);
   bool AliveLocked(const AgentInfo& a, std::int64_t mono_ns) const;
@@ -233,6 +237,7 @@ class MissionService {
   std::uint64_t dropped_clients_closed_ = 0;  ///< of streams already closed
   std::uint64_t missions_started_ = 0;
   std::uint64_t separation_violations_ = 0;  ///< episodes of a pair closer than the minimum
+  std::uint64_t avoidance_episodes_ = 0;     ///< episodes of an agent's safety filter (all missions)
 
   // Storage health (storage_mu_); deferred writes (mu_, the worker's).
   mutable std::mutex storage_mu_;
