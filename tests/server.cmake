@@ -48,6 +48,12 @@ if(TARGET swarm::server)
     LIBS swarm::server_http)
   add_dependencies(test_server_separation swarm_server)
 
+  # Collision avoidance through the server: 25 agents in two hosts, a crossing change over REST.
+  swarm_add_gtest(test_server_avoidance LABEL integration TIMEOUT 300 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
+    SOURCES server/test_avoidance.cpp
+    LIBS swarm::server_http)
+  add_dependencies(test_server_avoidance swarm_server swarm_agent)
+
   # HTTPS (--tls-cert/--tls-key) with a throwaway self-signed certificate (openssl command).
   swarm_add_gtest(test_server_tls LABEL integration TIMEOUT 120 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_tls.cpp

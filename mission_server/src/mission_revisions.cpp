@@ -48,13 +48,20 @@ json MissionService::ChangeFormation(const std::string& id, std::string_view bod
   for (const core::SlotSpec& s : ev.slots) {
     assignment.push_back({{"id", s.id}, {"offset_m", json::array({s.offset_m.x(), s.offset_m.y(), s.dz_m})}});
   }
+  // The new event's warnings (a conflict the safety filter resolves, docs/missions.md "Safety").
+  const std::string event_path = "/events/" + std::to_string(revised.events.size() - 1);
+  json warnings = json::array();
+  for (const core::MissionWarning& w : revised.warnings) {
+    if (w.path == event_path) warnings.push_back({{"path", w.path}, {"code", w.code}, {"message", w.message}});
+  }
   json change = {{"mission_id", id},
                  {"revision", revision},
                  {"at_s", ev.at_s},
                  {"transition_s", ev.transition_s},
                  {"assign", core::ToString(ev.assign)},
                  {"formation", effective["events"].back()["formation"]},
-                 {"assignment", assignment}};
+                 {"assignment", assignment},
+                 {"warnings", warnings}};
   if (const StorageStatus st = Storage(); !st.ok()) ThrowStorageError(st, "store the formation change");
   const std::string mission_json = effective.dump();
   try {

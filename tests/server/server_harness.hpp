@@ -213,8 +213,29 @@ class Agents {
   Agents(std::string dir, int domain) : dir_(std::move(dir)), domain_(domain) {}
   ~Agents() { StopAll(); }
   Proc& Start(int id, const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {
-        AgentBin(), "--id", std::to_string(id), "--domain", std::to_string(domain_), "--announce-period-s", "0.5"};
+    return Launch(id, {"--id", std::to_string(id)}, extra, "/agent" + std::to_string(id) + ".log");
+  }
+  /// One process hosting `ids` (docs/agents.md "Agent hosts"), known by its first id.
+  Proc& StartHost(const std::vector<int>& ids, const std::vector<std::string>& extra = {}) {
+    std::string list;
+    for (int id : ids) list += (list.empty() ? "" : ",") + std::to_string(id);
+    return Launch(ids.front(), {"--ids", list}, extra, "/host" + std::to_string(ids.front()) + ".log");
+  }
+  Proc& at(int id) { return *procs_.at(id); }
+  void StopAll() {
+    for (auto& [id, p] : procs_) p->Signal(SIGTERM);
+    for (auto& [id, p] : procs_) p->Stop(3.0);
+  }
+
+ private:
+  Proc& Launch(int key, const std::vector<std::string>& who, const std::vector<std::string>& extra,
+               const std::string& log) {
+    std::vector<std::string> argv = who;
+    argv.insert(argv.begin(), AgentBin());
+    argv.push_back("--domain");
+    argv.push_back(std::to_string(domain_));
+    argv.push_back("--announce-period-s");
+    argv.push_back("0.5");
     // Under SCHED_FIFO, as the agent tests run them (docs/agents.md: on a loaded machine this
     // is what keeps the 30 ms deadline); SWARM_TEST_AGENT_RT=0 turns it off.
     const char* rt = std::getenv("SWARM_TEST_AGENT_RT");
@@ -224,16 +245,10 @@ class Agents {
       argv.push_back(prio);
     }
     argv.insert(argv.end(), extra.begin(), extra.end());
-    procs_[id] = std::make_unique<Proc>(argv, dir_ + "/agent" + std::to_string(id) + ".log");
-    return *procs_[id];
-  }
-  Proc& at(int id) { return *procs_.at(id); }
-  void StopAll() {
-    for (auto& [id, p] : procs_) p->Signal(SIGTERM);
-    for (auto& [id, p] : procs_) p->Stop(3.0);
+    procs_[key] = std::make_unique<Proc>(argv, dir_ + log);
+    return *procs_[key];
   }
 
- private:
   std::string dir_;
   int domain_;
   std::map<int, std::unique_ptr<Proc>> procs_;

@@ -22,6 +22,7 @@
 #include "swarm/dds/qos.hpp"
 // The harness last (httplib.h; server_harness.hpp).
 #include "server_harness.hpp"
+#include "sse_events.hpp"
 
 namespace swarm::servertest {
 namespace {
@@ -168,54 +169,6 @@ std::string MissionJson() {
   return m.dump();
 }
 
-/// The `separation` events of one SSE stream until its `end` (or the timeout), in a thread.
-class SeparationReader {
- public:
-  SeparationReader(const Server& s, std::string path, double timeout_s) {
-    thread_ = std::thread([this, &s, path = std::move(path), timeout_s] {
-      ReadSse(
-          s, path,
-          [this](const SseEvent& e) {
-            if (e.event == "separation") {
-              std::lock_guard<std::mutex> lock(mu_);
-              events_.push_back(json::parse(e.data));
-            }
-            return !stop_.load() && e.event != "end";
-          },
-          timeout_s);
-    });
-  }
-  ~SeparationReader() {
-    Stop();
-    Join();
-  }
-  /// Ends the stream at its next event (the live stream has no end).
-  void Stop() { stop_.store(true); }
-  void Join() {
-    if (thread_.joinable()) thread_.join();
-  }
-  std::vector<json> events() {
-    std::lock_guard<std::mutex> lock(mu_);
-    return events_;
-  }
-
- private:
-  std::mutex mu_;
-  std::vector<json> events_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
-/// The value of an unlabelled sample in Prometheus text (NAN if absent).
-double Scrape(const std::string& text, const std::string& name) {
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(name + " ", 0) == 0) return std::stod(line.substr(name.size() + 1));
-  }
-  return NAN;
-}
-
 void ExpectEpisode(const json& start, const json& cleared, const std::string& id, double d_min, double t_from,
                    double t_to) {
   EXPECT_EQ(start["mission_id"], id);
@@ -241,11 +194,11 @@ TEST(ServerSeparation, TwoAgentsCloserThanTheMinimumAreReportedOncePerApproach) 
   FakeSwarm swarm(domain);
   ASSERT_TRUE(WaitAgentsAlive(server, {0, 1, 2}, 30.0)) << server.log();
   auto c = server.Client();
-  SeparationReader live(server, "/api/v1/telemetry", 60.0);
+  SseEventReader live(server, "/api/v1/telemetry", "separation", 60.0);
   const Reply sub = PostJson(*c, "/api/v1/missions", MissionJson());
   ASSERT_EQ(sub.status, 201) << sub.text;
   const std::string id = sub.body["id"];
-  SeparationReader mine(server, "/api/v1/missions/" + id + "/telemetry", 60.0);
+  SseEventReader mine(server, "/api/v1/missions/" + id + "/telemetry", "separation", 60.0);
 
   // During the first approach (gap 0.3 m from 3 s to 4 s): the gauges, and a late subscriber.
   const json during = WaitMission(
