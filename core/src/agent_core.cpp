@@ -462,7 +462,7 @@ const AgentSample& AgentCore::Step(const AgentSample* leader, std::span<const Ag
   s.avoiding = avoid && !sf.infeasible;
   s.safety_active = sf.active;
   s.geofence_limited = sf.geofence_limited;
-  s.safety_neighbor_id = static_cast<std::int16_t>(sf.active ? sf.neighbor_id : -1);
+  s.safety_neighbor_id = sf.active ? sf.neighbor_id : -1;
 
   const double h = cfg_.dt_s / cfg_.plant_substeps;
   for (int i = 0; i < cfg_.plant_substeps; ++i) {

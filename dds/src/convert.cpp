@@ -141,7 +141,7 @@ idl::AgentState ToIdl(const core::AgentSample& s, std::uint64_t mission_id, std:
 std::optional<core::AgentSample> FromIdl(const idl::AgentState& in) {
   const auto role = FromIdl(in.role());
   const auto status = FromIdl(in.status());
-  if (!role || !status || in.safety_neighbor_id() < -1) return std::nullopt;
+  if (!role || !status || in.safety_neighbor_id() < -1 || in.safety_neighbor_id() > 65535) return std::nullopt;
   core::AgentSample s;
   s.agent_id = in.agent_id();
   s.seq = in.seq();

@@ -50,7 +50,7 @@ core::AgentSample RandomSample(std::mt19937_64& rng) {
   s.avoiding = (rng() & 4) != 0;
   s.safety_active = (rng() & 8) != 0;
   s.geofence_limited = (rng() & 16) != 0;
-  s.safety_neighbor_id = static_cast<std::int16_t>(static_cast<int>(rng() % 1001) - 1);
+  s.safety_neighbor_id = static_cast<std::int32_t>(rng() % 65537) - 1;
   s.leader_samples_rejected = static_cast<std::uint32_t>(rng());
   return s;
 }
@@ -298,9 +298,6 @@ TEST(Record, CsvRoundTripIsExact) {
     agent::SampleRecorder rec(path);
     for (int i = 0; i < 50; ++i) {
       in.push_back(RandomSample(rng));
-      // The record's columns (flightlog's CSV) do not carry the safety filter's flags yet.
-      in.back().avoiding = in.back().safety_active = in.back().geofence_limited = false;
-      in.back().safety_neighbor_id = -1;
       rec.Add(in.back(), 0xfedcba9876543210ULL, 1'800'000'000'000'000'001LL + i);
     }
   }

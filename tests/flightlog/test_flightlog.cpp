@@ -64,6 +64,10 @@ void ExpectSameSample(const AgentSample& a, const AgentSample& b) {
   EXPECT_EQ(a.rotor_saturated, b.rotor_saturated);
   EXPECT_EQ(a.u_saturated, b.u_saturated);
   EXPECT_EQ(a.leader_samples_rejected, b.leader_samples_rejected);
+  EXPECT_EQ(a.avoiding, b.avoiding);
+  EXPECT_EQ(a.safety_active, b.safety_active);
+  EXPECT_EQ(a.geofence_limited, b.geofence_limited);
+  EXPECT_EQ(a.safety_neighbor_id, b.safety_neighbor_id);
 }
 
 /// A sample with every field set to a distinct, non-default value derived from k.
@@ -91,6 +95,10 @@ AgentSample MakeSample(int k) {
   s.rotor_saturated = true;
   s.u_saturated = k % 2 == 0;
   s.leader_samples_rejected = static_cast<std::uint32_t>(7 + k);
+  s.avoiding = k % 2 == 0;
+  s.safety_active = k % 2 == 0;
+  s.geofence_limited = k % 4 == 0;
+  s.safety_neighbor_id = k % 2 == 0 ? 65535 - k : -1;
   return s;
 }
 
@@ -483,7 +491,7 @@ TEST(FlightLogCsv, RoundTripIsExactWithAndWithoutOptionalCells) {
   }
   const std::string text = out.str();
   EXPECT_EQ(text.substr(0, text.find('\n')), fl::CsvHeader());
-  EXPECT_EQ(fl::CsvColumns().size(), 53U);
+  EXPECT_EQ(fl::CsvColumns().size(), 57U);
   EXPECT_EQ(fl::CsvColumns()[1], "agent_id");
   std::istringstream back_in(text);
   bool truncated = true;
@@ -508,6 +516,24 @@ TEST(FlightLogCsv, RoundTripIsExactWithAndWithoutOptionalCells) {
   const auto rows = fl::ReadCsv(cut, "mem", &truncated);
   EXPECT_TRUE(truncated);
   EXPECT_EQ(rows.size(), in.size() - 1);
+
+  // A file written before the safety filter's four columns reads with them false and -1.
+  std::string old;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    for (int k = 0; k < 4; ++k) line.erase(line.rfind(','));
+    old += line + '\n';
+  }
+  std::istringstream old_in(old);
+  const auto old_rows = fl::ReadCsv(old_in, "old.csv");
+  ASSERT_EQ(old_rows.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    SCOPED_TRACE(i);
+    AgentSample want = in[i].sample;
+    want.avoiding = want.safety_active = want.geofence_limited = false;
+    want.safety_neighbor_id = -1;
+    ExpectSameSample(old_rows[i].sample, want);
+  }
 }
 
 TEST(FlightLogCsv, MalformedInputThrowsNamingTheLine) {

@@ -15,7 +15,7 @@ core::AgentSample Sample(int id, double t, bool active, int with = -1, bool fenc
   s.agent_id = static_cast<std::uint16_t>(id);
   s.t_s = t;
   s.safety_active = active;
-  s.safety_neighbor_id = static_cast<std::int16_t>(with);
+  s.safety_neighbor_id = with;
   s.geofence_limited = fence;
   return s;
 }

@@ -219,9 +219,10 @@ TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
   EXPECT_TRUE(lines.back().empty());
   const auto& cols = swarm::flightlog::CsvColumns();
   EXPECT_EQ(Split(lines[0], ','), cols);
-  EXPECT_EQ(cols.size(), 53U);
+  EXPECT_EQ(cols.size(), 57U);
   for (const char* c : {"t_s", "p_x_m", "v_z_m_s", "a_ref_y_m_s2", "psi_rad", "omega_b_x_rad_s", "rotor4_rad_s", "u1_n",
-                        "u4_n_m", "theta_cmd_rad", "s_psi", "p_ref_z_m", "true_error_x_m", "mission_id", "stamp_ns"}) {
+                        "u4_n_m", "theta_cmd_rad", "s_psi", "p_ref_z_m", "true_error_x_m", "mission_id", "stamp_ns",
+                        "safety_active", "safety_neighbor_id"}) {
     EXPECT_NE(std::find(cols.begin(), cols.end(), c), cols.end()) << c;
   }
 
@@ -231,12 +232,18 @@ TEST(TelemetryCsv, OneRowPerRecordThatParsesBackExactly) {
     ASSERT_EQ(f.size(), cols.size()) << "row " << i;
     EXPECT_EQ(f[3], swarm::core::ToString(r.s.role));
     EXPECT_EQ(f[4], swarm::core::ToString(r.s.status));
-    // mission_id and stamp_ns (the last two) belong to an agent's record: empty here.
-    EXPECT_EQ(f[f.size() - 2], "");
-    EXPECT_EQ(f[f.size() - 1], "");
+    // mission_id and stamp_ns (before the safety filter's four) belong to an agent's record:
+    // empty here.
+    const std::size_t n = f.size();
+    EXPECT_EQ(f[n - 6], "");
+    EXPECT_EQ(f[n - 5], "");
+    EXPECT_EQ(f[n - 4], r.s.avoiding ? "1" : "0");
+    EXPECT_EQ(f[n - 3], r.s.safety_active ? "1" : "0");
+    EXPECT_EQ(f[n - 2], r.s.geofence_limited ? "1" : "0");
+    EXPECT_EQ(f[n - 1], r.s.safety_neighbor_id < 0 ? "" : std::to_string(r.s.safety_neighbor_id));
     const std::vector<double> want = NumericFields(r);
     std::size_t w = 0;
-    for (std::size_t c = 0; c + 2 < f.size(); ++c) {
+    for (std::size_t c = 0; c + 6 < f.size(); ++c) {
       if (c == 3 || c == 4) continue;
       double v = 0.0;
       const auto res = std::from_chars(f[c].data(), f[c].data() + f[c].size(), v);

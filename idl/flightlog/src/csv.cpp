@@ -14,6 +14,10 @@ namespace swarm::flightlog {
 
 namespace {
 
+/// The safety filter's columns (docs/MATH.md §11), last; safety_neighbor_id empty for none.
+constexpr std::array<const char*, 4> kSafetyColumns = {"avoiding", "safety_active", "geofence_limited",
+                                                       "safety_neighbor_id"};
+
 std::vector<std::string> MakeColumns() {
   std::vector<std::string> c = {"t_s", "agent_id", "seq", "role", "status", "leader_id"};
   auto vec3 = [&](const std::string& prefix, const std::string& unit) {
@@ -35,7 +39,19 @@ std::vector<std::string> MakeColumns() {
   for (const char* a : {"rotor_saturated", "u_saturated", "leader_samples_rejected", "mission_id", "stamp_ns"}) {
     c.emplace_back(a);
   }
+  for (const char* a : kSafetyColumns) c.emplace_back(a);
   return c;
+}
+
+/// The header of files written before the safety filter's columns (read as without them).
+const std::string& HeaderWithoutSafety() {
+  static const std::string kHeader = [] {
+    const std::vector<std::string> cols = MakeColumns();
+    std::string h;
+    for (std::size_t i = 0; i + kSafetyColumns.size() < cols.size(); ++i) h += (h.empty() ? "" : ",") + cols[i];
+    return h;
+  }();
+  return kHeader;
 }
 
 // --- Number formatting (locale independent, deterministic) ------------------------------
@@ -93,6 +109,11 @@ void AppendRow(std::string& out, const CsvRow& r) {
   if (r.mission_id) Append(out, *r.mission_id);
   out += ',';
   if (r.stamp_ns) Append(out, *r.stamp_ns);
+  out += s.avoiding ? ",1" : ",0";
+  out += s.safety_active ? ",1" : ",0";
+  out += s.geofence_limited ? ",1" : ",0";
+  out += ',';
+  if (s.safety_neighbor_id >= 0) Append(out, s.safety_neighbor_id);
   out += '\n';
 }
 
@@ -143,6 +164,12 @@ class RowParser {
     if (pos_ <= line_.size()) Fail("too many fields");
   }
 
+  [[noreturn]] void Fail(const std::string& what) const {
+    const auto& cols = CsvColumns();
+    const std::string col = column_ >= 1 && column_ <= cols.size() ? cols[column_ - 1] : "?";
+    throw std::runtime_error(std::string(name_) + ":" + std::to_string(lineno_) + ": column " + col + ": " + what);
+  }
+
  private:
   template <class Num>
   Num Parse(std::string_view c) {
@@ -153,11 +180,6 @@ class RowParser {
     }
     return v;
   }
-  [[noreturn]] void Fail(const std::string& what) const {
-    const auto& cols = CsvColumns();
-    const std::string col = column_ >= 1 && column_ <= cols.size() ? cols[column_ - 1] : "?";
-    throw std::runtime_error(std::string(name_) + ":" + std::to_string(lineno_) + ": column " + col + ": " + what);
-  }
 
   std::string_view line_;
   std::string_view name_;
@@ -166,7 +188,7 @@ class RowParser {
   std::size_t column_ = 0;
 };
 
-CsvRow ParseRow(std::string_view line, std::string_view name, std::size_t lineno) {
+CsvRow ParseRow(std::string_view line, std::string_view name, std::size_t lineno, bool safety_columns) {
   RowParser p(line, name, lineno);
   CsvRow r;
   core::AgentSample& s = r.sample;
@@ -196,6 +218,14 @@ CsvRow ParseRow(std::string_view line, std::string_view name, std::size_t lineno
   s.leader_samples_rejected = p.Number<std::uint32_t>();
   r.mission_id = p.Optional<std::uint64_t>();
   r.stamp_ns = p.Optional<std::int64_t>();
+  if (safety_columns) {
+    s.avoiding = p.Flag();
+    s.safety_active = p.Flag();
+    s.geofence_limited = p.Flag();
+    const std::optional<std::int32_t> with = p.Optional<std::int32_t>();
+    if (with && (*with < 0 || *with > 65535)) p.Fail("agent id outside 0..65535");
+    s.safety_neighbor_id = with.value_or(-1);
+  }
   p.End();
   return r;
 }
@@ -241,9 +271,10 @@ void CsvWriter::Drain() {
 std::vector<CsvRow> ReadCsv(std::istream& in, std::string_view name, bool* truncated) {
   if (truncated != nullptr) *truncated = false;
   std::string line;
-  if (!std::getline(in, line) || line != CsvHeader()) {
+  if (!std::getline(in, line) || (line != CsvHeader() && line != HeaderWithoutSafety())) {
     throw std::runtime_error(std::string(name) + ":1: not a swarm sample CSV (bad header)");
   }
+  const bool safety_columns = line == CsvHeader();
   std::vector<CsvRow> rows;
   std::size_t lineno = 1;
   while (std::getline(in, line)) {
@@ -253,7 +284,7 @@ std::vector<CsvRow> ReadCsv(std::istream& in, std::string_view name, bool* trunc
       break;
     }
     if (line.empty()) continue;
-    rows.push_back(ParseRow(line, name, lineno));
+    rows.push_back(ParseRow(line, name, lineno, safety_columns));
   }
   return rows;
 }

@@ -240,6 +240,10 @@ void ToProto(const core::AgentSample& s, const core::Vec3* true_error_m, pb::Sta
   out.set_rotor_saturated(s.rotor_saturated);
   out.set_u_saturated(s.u_saturated);
   out.set_leader_samples_rejected(s.leader_samples_rejected);
+  out.set_avoiding(s.avoiding);
+  out.set_safety_active(s.safety_active);
+  out.set_geofence_limited(s.geofence_limited);
+  out.set_safety_neighbor(static_cast<std::uint32_t>(s.safety_neighbor_id + 1));
 }
 
 namespace {
@@ -280,6 +284,13 @@ core::AgentSample SampleFromProto(const pb::StateSample& in, std::optional<core:
   s.rotor_saturated = in.rotor_saturated();
   s.u_saturated = in.u_saturated();
   s.leader_samples_rejected = in.leader_samples_rejected();
+  if (in.safety_neighbor() > kMaxAgentId + 1U) {
+    throw BadSample("state sample safety_neighbor " + std::to_string(in.safety_neighbor()) + " outside 0..65536");
+  }
+  s.avoiding = in.avoiding();
+  s.safety_active = in.safety_active();
+  s.geofence_limited = in.geofence_limited();
+  s.safety_neighbor_id = static_cast<std::int32_t>(in.safety_neighbor()) - 1;
   return s;
 }
 

@@ -52,7 +52,7 @@ struct AgentSample {
   bool geofence_limited = false;  ///< a geofence face held it at this step
   /// The neighbour its filter gives way to most at this step (SafetyFilterResult::neighbor_id);
   /// -1: none (inactive, or the fence alone).
-  std::int16_t safety_neighbor_id = -1;
+  std::int32_t safety_neighbor_id = -1;
 };
 
 }  // namespace swarm::core

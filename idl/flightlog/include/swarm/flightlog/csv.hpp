@@ -28,7 +28,8 @@ struct CsvRow {
   std::optional<std::int64_t> stamp_ns;     ///< CLOCK_REALTIME at publish (agent record)
 };
 
-/// The column names, in order (53 of them).
+/// The column names, in order (57 of them: the last four, the safety filter's, are absent in
+/// files written before them, which ReadCsv reads with the filter's fields false and -1).
 const std::vector<std::string>& CsvColumns();
 /// The header line: the column names joined by ',' (no newline).
 const std::string& CsvHeader();
