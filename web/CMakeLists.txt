@@ -40,6 +40,7 @@ set(SWARM_WEB_SOURCES
   src/trajectoryform.ts
   src/trails.ts
   src/separation.ts
+  src/avoidance.ts
   src/formationchange.ts
   ${PROJECT_SOURCE_DIR}/missions/paper_mission1.json
   ${PROJECT_SOURCE_DIR}/missions/paper_mission2.json

@@ -18,6 +18,11 @@ export interface AgentTelemetry {
   error_norm_m?: number | null;
   rotor_saturated?: boolean;
   u_saturated?: boolean;
+  /** Its safety filter changed its command at this sample (docs/MATH.md §11); false in logs
+   *  from before collision avoidance. */
+  safety_active?: boolean;
+  /** A geofence face held it at this sample; false in older logs. */
+  geofence_limited?: boolean;
   surfaces?: number[];
   leader_id?: number;
 }
@@ -110,6 +115,8 @@ function agentOf(a: any): AgentTelemetry | null {
       typeof a.error_m === 'number' ? a.error_m : a.error_m === null ? null : typeof a.error_norm_m === 'number' ? a.error_norm_m : undefined,
     rotor_saturated: !!a.rotor_saturated,
     u_saturated: !!(a.u_saturated ?? a.command_saturated),
+    safety_active: a.safety_active === true,
+    geofence_limited: a.geofence_limited === true,
     surfaces: Array.isArray(a.surfaces) ? a.surfaces.map(Number) : undefined,
     leader_id: typeof a.leader_id === 'number' ? a.leader_id : undefined,
   };

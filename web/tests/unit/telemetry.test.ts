@@ -51,6 +51,12 @@ describe('parseTelemetry', () => {
     expect(s.err.get(1)).toEqual([0.25]);
     expect(s.err.get(2)).toEqual([null]);
   });
+  it('reads the safety flags, false when a sample (an older log) has none', () => {
+    const f = parseTelemetry(
+      '{"t_s":1,"agents":[{"id":1,"p_m":[0,0,0],"safety_active":true,"geofence_limited":false},{"id":2,"p_m":[0,0,0],"geofence_limited":true},{"id":3,"p_m":[0,0,0]}]}',
+    )[0];
+    expect(f.agents.map((a) => [a.safety_active, a.geofence_limited])).toEqual([[true, false], [false, true], [false, false]]);
+  });
   it('drops malformed frames and agents', () => {
     expect(parseTelemetry('not json')).toEqual([]);
     expect(parseTelemetry('{"agents":[]}')).toEqual([]);
