@@ -1,9 +1,12 @@
 // The live view: one mission's telemetry stream (SSE) into a MissionView, its mission
 // time and status, the abort button, the pairs closer than the minimum separation (the
-// stream's `separation` events: a red line and rings in the scene, a warning listing them)
-// and the formation change of a running mission. Without a chosen mission it attaches to
+// stream's `separation` events: a red line and rings in the scene, a warning listing them),
+// the agents whose safety filter is engaged (the batches' `safety_active` and
+// `geofence_limited`, the `avoidance` events: amber rings and dashed lines to the neighbours
+// they give way to, a panel listing them) and the formation change of a running mission. Without a chosen mission it attaches to
 // the newest running one.
 
+import { AvoidanceState, avoidanceText } from './avoidance';
 import { abortMission, getMission, listMissions, openStream, ApiError, type MissionSummary, type StreamHandle } from './api';
 import { h, statusBadge, fmt } from './dom';
 import { FormationChange, revisionText } from './formationchange';
@@ -47,6 +50,8 @@ export class LiveView {
   private pinned = false;
   private pairs = new SeparationPairs();
   private sepEl: HTMLElement;
+  private avoidance = new AvoidanceState();
+  private avoidEl: HTMLElement;
   private closestEl: HTMLElement;
   private revisionEl: HTMLElement;
   readonly formation = new FormationChange();
@@ -66,6 +71,7 @@ export class LiveView {
       }
     });
     this.sepEl = h('div', { id: 'live-separation', class: 'separation-warn', hidden: true, 'data-pairs': '0' });
+    this.avoidEl = h('div', { id: 'live-avoidance', class: 'avoidance-note', hidden: true, 'data-agents': '0', 'data-episodes': '0' });
     this.closestEl = h('span', { id: 'live-closest', class: 'note' });
     this.revisionEl = h('span', { id: 'live-revision', class: 'note' });
     this.abortBtn = h('button', { class: 'danger', id: 'abort-mission', disabled: true, onclick: () => void this.abort() }, 'Abort');
@@ -85,6 +91,7 @@ export class LiveView {
         h('label', { class: 'inline' }, 'Watch ', this.missionSel),
       ),
       this.sepEl,
+      this.avoidEl,
       this.closestEl,
       this.revisionEl,
       this.formation.el,
@@ -106,6 +113,8 @@ export class LiveView {
     this.stats.reset();
     this.pairs.clear();
     this.showPairs();
+    this.avoidance.clear();
+    this.showAvoidance();
     this.closestEl.textContent = '';
     this.revisionEl.textContent = '';
     this.formation.setMission(null, null, 'pending');
@@ -138,14 +147,19 @@ export class LiveView {
     if (e.event === 'telemetry' || e.event === 'message') {
       const t0 = performance.now();
       const frames = parseTelemetry(e.data);
+      let flags = false;
       for (const f of frames) {
         this.view.push(f);
         this.lastT = f.t_s;
+        if (this.avoidance.samples(f.agents)) flags = true;
       }
+      if (flags) this.showAvoidance();
       this.showTime();
       this.stats.batch(e.id, frames[0]?.built_ns, Date.now(), performance.now() - t0);
     } else if (e.event === 'separation') {
       if (this.pairs.apply(e.data, this.missionId)) this.showPairs();
+    } else if (e.event === 'avoidance') {
+      if (this.avoidance.apply(e.data, this.missionId)) this.showAvoidance();
     } else if (e.event === 'revision') {
       // A formation change in flight (docs/api.md "Change the formation in flight").
       try {
@@ -181,6 +195,19 @@ export class LiveView {
     this.sepEl.replaceChildren(
       h('b', {}, `Too close (${list.length}): `),
       ...list.slice(0, 8).map((p) => h('span', { class: 'pair mono', 'data-pair': `${p.a}-${p.b}` }, pairText(p))),
+      list.length > 8 ? h('span', { class: 'note' }, ` and ${list.length - 8} more`) : '',
+    );
+  }
+
+  private showAvoidance(): void {
+    const list = this.avoidance.list();
+    this.view.scene.setAvoidance(this.avoidance.links());
+    this.avoidEl.hidden = list.length === 0;
+    this.avoidEl.dataset.agents = String(list.length);
+    this.avoidEl.dataset.episodes = String(this.avoidance.started);
+    this.avoidEl.replaceChildren(
+      h('b', {}, `Avoiding (${list.length}): `),
+      ...list.slice(0, 8).map((a) => h('span', { class: 'mono', 'data-agent': String(a.agent) }, avoidanceText(a))),
       list.length > 8 ? h('span', { class: 'note' }, ` and ${list.length - 8} more`) : '',
     );
   }

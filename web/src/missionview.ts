@@ -44,7 +44,7 @@ export class MissionView {
           { class: 'scene-tools' },
           h('label', { class: 'inline' }, follow, ' follow swarm'),
           h('label', { class: 'inline' }, labels, ' labels'),
-          h('span', { class: 'legend' }, h('i', { class: 'sw leader' }), 'leader ', h('i', { class: 'sw ghost' }), 'slot ', h('i', { class: 'sw path' }), 'reference path'),
+          h('span', { class: 'legend' }, h('i', { class: 'sw leader' }), 'leader ', h('i', { class: 'sw ghost' }), 'slot ', h('i', { class: 'sw path' }), 'reference path ', h('i', { class: 'sw avoid' }), 'avoiding ', h('i', { class: 'sw fence' }), 'geofence'),
         ),
       ),
       h(

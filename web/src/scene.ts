@@ -1,7 +1,8 @@
 // The 3-D view of a mission (three.js, z up like the inertial frame E): each quadrotor as
 // an instanced X-frame with a heading nose, its trail, the leader's reference path, and
 // ghost markers on the followers' formation slots, the highlighted agents (the one chosen in
-// the view, pairs closer than the minimum separation). Instanced meshes and one shared trail
+// the view, pairs closer than the minimum separation, agents whose safety filter is engaged
+// and the neighbours they give way to) and the mission's geofence box. Instanced meshes and one shared trail
 // buffer (trails.ts) keep 200 agents at a handful of draw calls; the label layer (DOM) is
 // skipped while labels are off; rendering happens only on demand (a telemetry or replay
 // frame, the camera, a resize, the selection), at most ~30 frames per second, and only while
@@ -18,6 +19,13 @@ import { samplePath } from './trajectory';
 import type { AgentTelemetry, Frame } from './telemetry';
 import { agentColor } from './dom';
 import { TrailSet } from './trails';
+import { boxEdges, geofenceOf, type Geofence } from './avoidance';
+
+/** Ring and line colours: the selected agent, too-close pairs, engaged safety filters, the fence. */
+const WHITE = 0xffffff;
+const RED = 0xff3b30;
+const AMBER = 0xffa51f;
+const FENCE = 0x3fb8c9;
 
 /** Trail segments per agent: long for a few agents, short in a crowd (readable, bounded). */
 const TRAIL_POINTS = 600;
@@ -121,6 +129,13 @@ export interface SceneDebug {
   /** Rings drawn (selected agent + agents of too-close pairs) and pair lines' vertices. */
   rings: number;
   pairVertices: number;
+  /** Agents ringed amber (their newest sample: safety_active or geofence_limited), and the
+   *  vertices of the lines to the neighbours they give way to. */
+  avoiding: number[];
+  avoidVertices: number;
+  /** The geofence box drawn (null: none) and its edges' vertices (24). */
+  geofence: Geofence | null;
+  fenceVertices: number;
 }
 
 export class SwarmScene {
@@ -142,6 +157,11 @@ export class SwarmScene {
   private marks: THREE.InstancedMesh;
   private pairLines: THREE.LineSegments;
   private pairs = new Map<string, SeparationPair>();
+  private avoidLines: THREE.LineSegments;
+  private avoidLinks: [number, number][] = [];
+  private avoiding: number[] = [];
+  private fence: THREE.LineSegments;
+  private geofence: Geofence | null = null;
   private selected = -1;
   private labelObjs = new Map<number, CSS2DObject>();
   private index = new Map<number, number>();
@@ -230,17 +250,30 @@ export class SwarmScene {
     this.refMarker.visible = false;
     this.trails = new TrailSet(TRAIL_POINTS);
     // Rings around highlighted agents: instance 0 the selected one (white), then the agents
-    // of pairs closer than the minimum separation (red).
+    // of pairs closer than the minimum separation (red), then the agents whose safety filter
+    // is engaged or whom the fence holds (amber, larger).
     const ring = new THREE.TorusGeometry(0.42, 0.035, 6, 24);
-    this.marks = new THREE.InstancedMesh(ring, new THREE.MeshBasicMaterial({ color: 0xffffff }), MAX_AGENTS);
+    this.marks = new THREE.InstancedMesh(ring, new THREE.MeshBasicMaterial({ color: WHITE }), 2 * MAX_AGENTS);
     this.marks.count = 0;
     this.marks.frustumCulled = false;
     const pairGeom = new THREE.BufferGeometry();
     pairGeom.setAttribute('position', new THREE.BufferAttribute(new Float32Array(0), 3));
-    this.pairLines = new THREE.LineSegments(pairGeom, new THREE.LineBasicMaterial({ color: 0xff3b30, depthTest: false }));
+    this.pairLines = new THREE.LineSegments(pairGeom, new THREE.LineBasicMaterial({ color: RED, depthTest: false }));
     this.pairLines.frustumCulled = false;
     this.pairLines.renderOrder = 10;
-    this.scene.add(this.quads, this.noses, this.ghosts, this.refMarker, this.trails.lines, this.marks, this.pairLines);
+    const avoidGeom = new THREE.BufferGeometry();
+    avoidGeom.setAttribute('position', new THREE.BufferAttribute(new Float32Array(0), 3));
+    this.avoidLines = new THREE.LineSegments(
+      avoidGeom,
+      new THREE.LineDashedMaterial({ color: AMBER, dashSize: 0.12, gapSize: 0.08, depthTest: false }),
+    );
+    this.avoidLines.frustumCulled = false;
+    this.avoidLines.renderOrder = 9;
+    const fenceGeom = new THREE.BufferGeometry();
+    fenceGeom.setAttribute('position', new THREE.BufferAttribute(new Float32Array(0), 3));
+    this.fence = new THREE.LineSegments(fenceGeom, new THREE.LineBasicMaterial({ color: FENCE, transparent: true, opacity: 0.6 }));
+    this.fence.visible = false;
+    this.scene.add(this.quads, this.noses, this.ghosts, this.refMarker, this.trails.lines, this.marks, this.pairLines, this.avoidLines, this.fence);
 
     this.ro = new ResizeObserver(() => this.resize());
     this.ro.observe(container);
@@ -274,6 +307,12 @@ export class SwarmScene {
     this.updateMarks();
   }
 
+  /** Sets the neighbours engaged agents give way to ([agent, neighbour]: amber dashed lines). */
+  setAvoidance(links: [number, number][]): void {
+    this.avoidLinks = links.map(([a, b]) => [a, b]);
+    this.updateMarks();
+  }
+
   /** The running mission's formation changes in flight (a revision): from now on the slot
    *  ghosts follow the followers' references (which fly the moving slots). */
   setSlotsMoving(): void {
@@ -292,6 +331,7 @@ export class SwarmScene {
     this.slots = new Map((m ? formationSlots(m) : []).map((s) => [s.id, s]));
     this.movingSlots = Array.isArray(m?.events) && m.events.length > 0;
     this.leader = m ? leaderId(m) : 0;
+    this.setGeofence(geofenceOf(m));
     const n = this.slots.size + 1;
     this.setCrowd(n > LOD_ABOVE);
     this.quads.geometry = n > LOD_ABOVE ? this.crowdGeom : this.fullGeom;
@@ -309,6 +349,16 @@ export class SwarmScene {
     // Agents in mission order get their colours before the first sample arrives.
     if (m) for (const id of [this.leader, ...this.slots.keys()]) this.slotOf(id);
     this.dirty = true;
+  }
+
+  /** Draws the geofence box as a wireframe (null: none); the container's data-geofence names it. */
+  private setGeofence(g: Geofence | null): void {
+    this.geofence = g;
+    this.fence.visible = g !== null;
+    this.fence.geometry.setAttribute('position', new THREE.BufferAttribute(g ? boxEdges(g) : new Float32Array(0), 3));
+    this.fence.geometry.computeBoundingSphere();
+    if (g) this.container.dataset.geofence = `${g.min.join(',')};${g.max.join(',')}`;
+    else delete this.container.dataset.geofence;
   }
 
   /** Pixels per CSS pixel: at most 1 on software WebGL (2 on a GPU), less for a crowd there. */
@@ -335,8 +385,11 @@ export class SwarmScene {
     }
     this.trails.clear();
     this.pairs.clear();
+    this.avoidLinks = [];
+    this.avoiding = [];
     this.marks.count = 0;
     (this.pairLines.geometry as THREE.BufferGeometry).setDrawRange(0, 0);
+    (this.avoidLines.geometry as THREE.BufferGeometry).setDrawRange(0, 0);
     this.labelObjs.clear();
     this.index.clear();
     this.latest.clear();
@@ -394,7 +447,9 @@ export class SwarmScene {
   /** Applies one telemetry frame: poses, trails, ghosts. */
   update(f: Frame, withTrail = true): void {
     this.frames++;
+    let flagged = false;
     for (const a of f.agents) {
+      if (a.safety_active || a.geofence_limited) flagged = true;
       this.latest.set(a.id, a);
       const i = this.slotOf(a.id);
       const e = a.euler_rad ?? [0, 0, 0];
@@ -412,7 +467,7 @@ export class SwarmScene {
     this.quads.instanceMatrix.needsUpdate = true;
     this.noses.instanceMatrix.needsUpdate = true;
     this.updateGhosts();
-    if (this.selected >= 0 || this.pairs.size) this.updateMarks();
+    if (flagged || this.selected >= 0 || this.pairs.size || this.avoiding.length || this.avoidLinks.length) this.updateMarks();
     this.dirty = true;
   }
 
@@ -450,42 +505,56 @@ export class SwarmScene {
   /** Rings on the selected agent and the agents of too-close pairs, lines between pairs. */
   private updateMarks(): void {
     let n = 0;
-    const white = new THREE.Color(0xffffff);
-    const red = new THREE.Color(0xff3b30);
-    const ring = (id: number, c: THREE.Color) => {
+    const white = new THREE.Color(WHITE);
+    const red = new THREE.Color(RED);
+    const amber = new THREE.Color(AMBER);
+    const ring = (id: number, c: THREE.Color, scale: number) => {
       const a = this.latest.get(id);
-      if (!a) return;
+      if (!a || n >= 2 * MAX_AGENTS) return;
       this.tmp.position.set(a.p_m[0], a.p_m[1], a.p_m[2]);
       this.tmp.rotation.set(0, 0, 0);
-      this.tmp.scale.setScalar(QUAD_SCALE * (c === red ? 1.15 : 1));
+      this.tmp.scale.setScalar(QUAD_SCALE * scale);
       this.tmp.updateMatrix();
       this.marks.setMatrixAt(n, this.tmp.matrix);
       this.marks.setColorAt(n++, c);
     };
-    if (this.selected >= 0) ring(this.selected, white);
+    if (this.selected >= 0) ring(this.selected, white, 1);
     const ids = new Set<number>();
     for (const p of this.pairs.values()) ids.add(p.a).add(p.b);
-    for (const id of ids) ring(id, red);
+    for (const id of ids) ring(id, red, 1.15);
+    this.avoiding = [];
+    for (const a of this.latest.values()) {
+      if (!a.safety_active && !a.geofence_limited) continue;
+      this.avoiding.push(a.id);
+      ring(a.id, amber, 1.35);
+    }
     this.marks.count = n;
     this.marks.instanceMatrix.needsUpdate = true;
     if (this.marks.instanceColor) this.marks.instanceColor.needsUpdate = true;
-    const g = this.pairLines.geometry as THREE.BufferGeometry;
+    this.fillLines(this.pairLines, [...this.pairs.values()].map((p) => [p.a, p.b]));
+    this.fillLines(this.avoidLines, this.avoidLinks);
+    this.avoidLines.computeLineDistances();
+    this.dirty = true;
+  }
+
+  /** One segment per pair of agents (both with a sample) into a LineSegments' buffer. */
+  private fillLines(lines: THREE.LineSegments, pairs: [number, number][]): void {
+    const g = lines.geometry as THREE.BufferGeometry;
     let attr = g.getAttribute('position') as THREE.BufferAttribute;
-    if (attr.count < this.pairs.size * 2) {
-      attr = new THREE.BufferAttribute(new Float32Array(Math.max(16, this.pairs.size * 4) * 3), 3);
+    if (attr.count < pairs.length * 2) {
+      attr = new THREE.BufferAttribute(new Float32Array(Math.max(16, pairs.length * 4) * 3), 3);
       g.setAttribute('position', attr);
     }
     let k = 0;
-    for (const p of this.pairs.values()) {
-      const a = this.latest.get(p.a);
-      const b = this.latest.get(p.b);
+    for (const [ia, ib] of pairs) {
+      const a = this.latest.get(ia);
+      const b = this.latest.get(ib);
       if (!a || !b) continue;
       attr.setXYZ(k++, a.p_m[0], a.p_m[1], a.p_m[2]);
       attr.setXYZ(k++, b.p_m[0], b.p_m[1], b.p_m[2]);
     }
     attr.needsUpdate = true;
     g.setDrawRange(0, k);
-    this.dirty = true;
   }
 
   private frameOn(pts: Vec3[]): void {
@@ -580,6 +649,10 @@ export class SwarmScene {
       separation,
       rings: this.marks.count,
       pairVertices: this.pairLines.geometry.drawRange.count,
+      avoiding: [...this.avoiding].sort((a, b) => a - b),
+      avoidVertices: this.avoidLines.geometry.drawRange.count,
+      geofence: this.geofence ? { min: [...this.geofence.min], max: [...this.geofence.max] } : null,
+      fenceVertices: this.fence.visible ? this.fence.geometry.getAttribute('position').count : 0,
     };
   }
 
