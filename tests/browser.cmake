@@ -20,6 +20,7 @@ set(_browser_tests
   "browser_api_reference    test_api_reference.mjs  152"
   "browser_plots_separation test_plots_separation.mjs 160"
   "browser_formation_change test_formation_change.mjs 161"
+  "browser_avoidance        test_avoidance.mjs      162"
 )
 foreach(_spec IN LISTS _browser_tests)
   string(REGEX REPLACE " +" ";" _spec "${_spec}")
