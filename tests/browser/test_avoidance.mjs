@@ -31,6 +31,35 @@ function mission() {
   };
 }
 
+// Runs in the page before its scripts: once #live-avoidance exists, records the most agents
+// it listed at once (while shown), its episode count, the texts naming a neighbour and the
+// live mission time of the first; every 50 ms the scene's amber rings and avoidance lines.
+const RECORDER = `(() => {
+  const rec = (window.__avoidRec = { maxAgents: 0, episodes: 0, texts: [], firstT: null, ringed: 0, lineVertices: 0, engagedNow: false });
+  const take = (el) => {
+    if (!el.hidden) rec.maxAgents = Math.max(rec.maxAgents, Number(el.dataset.agents));
+    rec.episodes = Math.max(rec.episodes, Number(el.dataset.episodes));
+    const t = el.textContent;
+    if (!el.hidden && /gives way to/.test(t)) {
+      if (rec.firstT === null) rec.firstT = window.swarmUi?.live?.lastT ?? null;
+      if (rec.texts.length < 12 && !rec.texts.includes(t)) rec.texts.push(t);
+    }
+  };
+  const wait = setInterval(() => {
+    const el = document.getElementById('live-avoidance');
+    if (!el || !window.swarmUi) return;
+    clearInterval(wait);
+    new MutationObserver(() => take(el)).observe(el, { attributes: true, childList: true, subtree: true, characterData: true });
+    take(el);
+    setInterval(() => {
+      const s = window.swarmUi.scene();
+      rec.ringed = Math.max(rec.ringed, s.avoiding.length);
+      rec.lineVertices = Math.max(rec.lineVertices, s.avoidVertices);
+      rec.engagedNow = s.avoiding.length > 0 && s.avoidVertices > 0 && !el.hidden;
+    }, 50);
+  }, 20);
+})();`;
+
 runTest('browser_avoidance', async (o, { track }) => {
   const swarm = await startSwarm(o, { ids: [0, 1, 2] });
   const { ctx, page, errors } = await launchBrowser(o);
@@ -39,6 +68,7 @@ runTest('browser_avoidance', async (o, { track }) => {
   assert([200, 201, 202].includes(sub.status), `submit: ${sub.status} ${JSON.stringify(sub.body)}`);
   const id = sub.body.id ?? sub.body.mission_record?.id;
   log(`mission ${id}`);
+  await page.addInitScript(RECORDER);
   await page.goto(`${swarm.base}/#live`);
   await waitFor('the live view on the mission with frames', async () =>
     page.evaluate((mid) => window.swarmUi.live.missionId === mid && window.swarmUi.scene().frames > 10, id), { timeout: 30000 });
@@ -50,37 +80,14 @@ runTest('browser_avoidance', async (o, { track }) => {
   assert(JSON.stringify(s.geofence) === JSON.stringify({ min: FENCE.min_m, max: FENCE.max_m }), `scene geofence ${JSON.stringify(s.geofence)}`);
   assert(s.fenceVertices === 24, `the box's 12 edges: ${s.fenceVertices} vertices`);
 
-  // 2. The swap: poll the panel and the scene until the mission ends.
-  let maxAgents = 0;
-  let episodes = 0;
-  let giveWay = '';
-  let ringed = 0;
-  let lineVertices = 0;
+  // 2. The swap. A recorder in the page (installed before the page's scripts ran, below) saw
+  // every change of the panel, and sampled the scene every 50 ms: the episodes last a few
+  // seconds, and polls from here can come late on a loaded machine.
   let shot = false;
   const t0 = Date.now();
   for (;;) {
     const st = await page.getAttribute('#live-status .badge', 'data-status');
-    const p = await page.evaluate(() => {
-      const el = document.getElementById('live-avoidance');
-      const sc = window.swarmUi.scene();
-      return {
-        agents: Number(el?.dataset.agents ?? 0),
-        episodes: Number(el?.dataset.episodes ?? 0),
-        visible: !!el && !el.hidden,
-        text: el?.textContent ?? '',
-        avoiding: sc.avoiding.length,
-        avoidVertices: sc.avoidVertices,
-      };
-    });
-    maxAgents = Math.max(maxAgents, p.visible ? p.agents : 0);
-    episodes = Math.max(episodes, p.episodes);
-    ringed = Math.max(ringed, p.avoiding);
-    lineVertices = Math.max(lineVertices, p.avoidVertices);
-    if (!giveWay && p.visible && /agent [0-2] gives way to [0-2]/.test(p.text)) {
-      giveWay = p.text;
-      log(`panel: ${p.text}`);
-    }
-    if (!shot && p.visible && p.avoiding > 0 && p.avoidVertices > 0) {
+    if (!shot && (await page.evaluate(() => window.__avoidRec.engagedNow))) {
       shot = true;
       await screenshot(o, page, '01_avoiding');
     }
@@ -89,14 +96,18 @@ runTest('browser_avoidance', async (o, { track }) => {
       break;
     }
     assert(Date.now() - t0 < 120000, 'the mission did not finish in 120 s');
-    await page.waitForTimeout(100);
+    await page.waitForTimeout(200);
   }
-  log(`avoidance panel: up to ${maxAgents} agents, ${episodes} episodes; scene: up to ${ringed} amber rings, ${lineVertices} line vertices`);
-  assert(maxAgents >= 1, `the avoidance panel listed an engaged agent during the swap (max data-agents ${maxAgents})`);
-  assert(episodes >= 1, `an avoidance episode counted (data-episodes ${episodes})`);
-  assert(giveWay, 'the panel named a neighbour an agent gives way to');
-  assert(ringed >= 1, `the scene ringed an agent whose sample has safety_active (${ringed})`);
-  assert(lineVertices >= 2, `the scene drew a line to the neighbour (${lineVertices} vertices)`);
+  const rec = await page.evaluate(() => window.__avoidRec);
+  log(`avoidance panel: up to ${rec.maxAgents} agents, ${rec.episodes} episodes, first at t = ${rec.firstT} s; ` +
+    `scene: up to ${rec.ringed} amber rings, ${rec.lineVertices} line vertices`);
+  for (const t of rec.texts) log(`panel: ${t}`);
+  assert(rec.maxAgents >= 1, `the avoidance panel listed an engaged agent during the swap (max data-agents ${rec.maxAgents})`);
+  assert(rec.episodes >= 1, `an avoidance episode counted (data-episodes ${rec.episodes})`);
+  assert(rec.texts.some((t) => /agent [0-2] gives way to [0-2]/.test(t)), 'the panel named a neighbour an agent gives way to');
+  assert(rec.firstT !== null && rec.firstT >= 3, `the first engagement after the swap began (t = ${rec.firstT} s)`);
+  assert(rec.ringed >= 1, `the scene ringed an agent whose sample has safety_active (${rec.ringed})`);
+  assert(rec.lineVertices >= 2, `the scene drew a line to the neighbour (${rec.lineVertices} vertices)`);
 
   // 3. The replay draws the box too.
   await page.click('#tabs a[data-tab="history"]');

@@ -267,6 +267,7 @@ export class SwarmScene {
       avoidGeom,
       new THREE.LineDashedMaterial({ color: AMBER, dashSize: 0.12, gapSize: 0.08, depthTest: false }),
     );
+    avoidGeom.setDrawRange(0, 0);
     this.avoidLines.frustumCulled = false;
     this.avoidLines.renderOrder = 9;
     const fenceGeom = new THREE.BufferGeometry();
@@ -650,7 +651,7 @@ export class SwarmScene {
       rings: this.marks.count,
       pairVertices: this.pairLines.geometry.drawRange.count,
       avoiding: [...this.avoiding].sort((a, b) => a - b),
-      avoidVertices: this.avoidLines.geometry.drawRange.count,
+      avoidVertices: Math.min(this.avoidLines.geometry.drawRange.count, this.avoidLines.geometry.getAttribute('position').count),
       geofence: this.geofence ? { min: [...this.geofence.min], max: [...this.geofence.max] } : null,
       fenceVertices: this.fence.visible ? this.fence.geometry.getAttribute('position').count : 0,
     };
