@@ -4,7 +4,8 @@
 // sample, with one process per agent (domain 55) and with one host of all three (domain 59).
 // The same with a formation event (missions/formation_change.json, the line-to-ring change
 // flown by AgentCore in both): domain 58. With collision avoidance (missions/crossing_swap.json,
-// seven agents in two hosts, neighbours exchanged on swarm/host_states): domain 76.
+// seven agents in two hosts, neighbours exchanged on swarm/host_states): domain 76; and the
+// 20-agent permutation (missions/permutation_20.json, 21 agents in two hosts): domain 77.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -68,24 +69,38 @@ TEST(AgentLockstep, FormationEventReproducesTheInProcessSim) {
 // frame waits for every agent's sample of the frame before, its own host's and the other's
 // batch, as swarm_sim's neighbours see them. The simulator's filter must have engaged in every
 // agent, so the identical samples show the DDS agents' filter acted the same.
-TEST(AgentLockstep, CrossingSwapWithAvoidanceReproducesTheInProcessSim) {
-  const core::Mission m = core::ParseMissionText(ReadText(Src("missions/crossing_swap.json")));
+/// Flies `mission` (avoidance on) in lockstep in two hosts split at agent `split`, after
+/// checking that swarm_sim's filter engages in at least `engaged` agents and keeps them apart.
+void ExpectLockstepAvoidance(int domain, const std::string& dir, const std::string& mission, int split, int engaged) {
+  const core::Mission m = core::ParseMissionText(ReadText(Src(mission)));
   ASSERT_TRUE(m.safety.avoidance.enabled);
   sim::SimOptions o;
   o.delivery.publish_period_s = 0.01;
   o.delivery.latency_s = 0.01;
   o.record = false;
   const sim::SimResult ref = sim::Simulation(m, o).Run();
+  int active = 0;
   for (const core::AgentMetrics& a : ref.metrics.agents) {
     ASSERT_TRUE(a.safety_filter.has_value());
-    EXPECT_GT(a.safety_filter->active_s, 0.0) << "agent " << a.id << "'s filter never engaged in swarm_sim";
+    if (a.safety_filter->active_s > 0.0) ++active;
   }
+  EXPECT_GE(active, engaged) << "agents whose filter engaged in swarm_sim";
   ASSERT_TRUE(ref.metrics.separation.has_value());
   EXPECT_GE(ref.metrics.separation->min_m, m.safety.min_separation_m);
-  ExpectLockstep(76, "lockstep_avoidance", "missions/crossing_swap.json", [](Swarm& swarm, const core::Mission&) {
-    swarm.StartHost({0, 1, 2, 3}, {"--mode", "lockstep"});
-    swarm.StartHost({4, 5, 6}, {"--mode", "lockstep"});
+  ExpectLockstep(domain, dir, mission, [split](Swarm& swarm, const core::Mission& mm) {
+    std::vector<int> a, b;
+    for (int id : mm.AgentIds()) (id < split ? a : b).push_back(id);
+    swarm.StartHost(a, {"--mode", "lockstep"});
+    swarm.StartHost(b, {"--mode", "lockstep"});
   });
+}
+
+TEST(AgentLockstep, CrossingSwapWithAvoidanceReproducesTheInProcessSim) {
+  ExpectLockstepAvoidance(76, "lockstep_avoidance", "missions/crossing_swap.json", 4, 7);
+}
+
+TEST(AgentLockstep, TwentyAgentPermutationWithAvoidanceReproducesTheInProcessSim) {
+  ExpectLockstepAvoidance(77, "lockstep_permutation", "missions/permutation_20.json", 11, 10);
 }
 
 }  // namespace

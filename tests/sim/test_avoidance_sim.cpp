@@ -8,12 +8,13 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "swarm/core/mission.hpp"
-#include "swarm/core/rng.hpp"
 #include "swarm/sim/simulation.hpp"
 
 namespace swarm::sim {
@@ -139,29 +140,14 @@ TEST(AvoidanceSim, StackedPairSwapsVertically) {
   EXPECT_GE(f.r.metrics.separation->min_m, 0.6);
 }
 
-// Twenty followers on a grid take a random permutation of their slots in one event.
+// Twenty followers on a grid take a random permutation of their slots in one event
+// (missions/permutation_20.json: seed 29 of core::Rng, Fisher-Yates).
 TEST(AvoidanceSim, TwentyAgentPermutation) {
-  json slots = json::array();
-  for (int i = 0; i < 20; ++i) {
-    const int row = i / 5, col = i % 5;
-    const double x = -3.0 + 1.5 * col, y = 1.5 + 1.5 * row;
-    slots.push_back(Slot(i + 1, x, y));
-  }
-  json d = HoverMission(slots, 30.0);
-  std::vector<int> perm(20);
-  for (int i = 0; i < 20; ++i) perm[static_cast<std::size_t>(i)] = i;
-  core::Rng rng(29);
-  for (int i = 19; i > 0; --i) {  // Fisher-Yates with the project's own generator
-    const int k = static_cast<int>(rng.Uniform() * (i + 1)) % (i + 1);
-    std::swap(perm[static_cast<std::size_t>(i)], perm[static_cast<std::size_t>(k)]);
-  }
-  json next = json::array();
-  for (int i = 0; i < 20; ++i) {
-    const json& target = slots[static_cast<std::size_t>(perm[static_cast<std::size_t>(i)])];
-    next.push_back({{"id", i + 1}, {"offset_m", target["offset_m"]}});
-  }
-  d["events"] = json::array({{{"at_s", 3}, {"formation", {{"slots", next}}}, {"transition_s", 10}, {"assign", "ids"}}});
-  const core::Mission m = core::ParseMission(d);
+  std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/missions/permutation_20.json");
+  ASSERT_TRUE(in) << "missions/permutation_20.json";
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const core::Mission m = core::ParseMissionText(text);
+  ASSERT_EQ(m.AgentIds().size(), 21U);
   ASSERT_GE(m.warnings.size(), 1U);
   const Flight f = Fly(m);
   ExpectKeptApart(f, m, 10, "20-agent permutation");
