@@ -90,7 +90,8 @@ void State(const std::uint8_t* d, std::size_t n) {
   idl::AgentState in;
   if (!FromWire(d, n, in)) return;
   const auto s = sd::FromIdl(in);
-  const bool valid = in.role() <= idl::ROLE_FOLLOWER && in.status() <= idl::STATUS_DONE;
+  const bool valid = in.role() <= idl::ROLE_FOLLOWER && in.status() <= idl::STATUS_DONE &&
+                     in.safety_neighbor_id() >= -1 && in.safety_neighbor_id() <= 65535;
   Check(s.has_value() == valid);
   if (!s) return;
   Check(Wire(sd::ToIdl(*s, in.mission_id(), in.stamp_ns())) == Wire(in));
