@@ -172,6 +172,7 @@ void HostedAgent::ApplyMission(const idl::MissionSpec& spec) {
   mission_id_ = m.mission_id;
   phase_ns_ = core_->role() == AgentRole::kFollower ? period_ns_ / 2 : 0;
   frame_ = 0;
+  neighbor_step_ = 0;
   ready_ = false;
   mission_ = std::move(m);
   announce_now_ = true;

@@ -67,7 +67,8 @@ bool AgentRunner::Impl::KeepBatch(const idl::HostStates& b, const eprosima::fast
     ++batches_malformed_;
     return false;
   }
-  RemoteHost& h = opt_.mode == dds::Mode::kLockstep ? lockstep_remote_[b.seq()][b.host()] : remote_hosts_[b.host()];
+  RemoteHost& h = opt_.mode == dds::Mode::kLockstep ? lockstep_remote_[{b.mission_id(), b.seq()}][b.host()]
+                                                    : remote_hosts_[b.host()];
   h.mission_id = b.mission_id();
   h.agents.clear();
   for (const idl::NeighborState& n : b.agents()) {
@@ -138,7 +139,7 @@ std::size_t AgentRunner::Impl::AgentsFlyingAvoidance(std::uint64_t mission_id) c
 }
 
 void AgentRunner::Impl::AddLockstepSample(std::uint64_t mission_id, const core::AgentSample& s) {
-  std::vector<core::AgentSample>& own = lockstep_own_[s.seq];
+  std::vector<core::AgentSample>& own = lockstep_own_[{mission_id, s.seq}];
   own.push_back(s);
   if (own.size() < AgentsFlyingAvoidance(mission_id)) return;
   // Every agent of the host ran this frame: one batch of their samples.
@@ -155,14 +156,22 @@ void AgentRunner::Impl::AddLockstepSample(std::uint64_t mission_id, const core::
 }
 
 void AgentRunner::Impl::ForgetLockstepSteps() {
-  std::uint64_t keep_from = std::numeric_limits<std::uint64_t>::max();
+  // Per mission flown with avoidance, the earliest step a hosted agent still waits for; the
+  // steps before it and other missions' steps go. No batch of a mission can come before this
+  // host's agents apply it: the clock starts only once every agent is ready (has the mission).
+  std::map<std::uint64_t, std::uint64_t> keep_from;
   for (const auto& a : agents_) {
-    if (a->FliesAvoidance()) keep_from = std::min(keep_from, a->neighbor_step_);
+    if (!a->FliesAvoidance()) continue;
+    auto [it, fresh] = keep_from.emplace(a->mission_id_, a->neighbor_step_);
+    if (!fresh) it->second = std::min(it->second, a->neighbor_step_);
   }
-  if (keep_from == std::numeric_limits<std::uint64_t>::max()) return;
-  lockstep_own_.erase(lockstep_own_.begin(), lockstep_own_.lower_bound(keep_from));
+  auto stale = [&](const MissionStep& k) {
+    const auto it = keep_from.find(k.first);
+    return it == keep_from.end() || k.second < it->second;
+  };
+  std::erase_if(lockstep_own_, [&](const auto& e) { return stale(e.first); });
   std::lock_guard<std::mutex> lock(mu_);
-  lockstep_remote_.erase(lockstep_remote_.begin(), lockstep_remote_.lower_bound(keep_from));
+  std::erase_if(lockstep_remote_, [&](const auto& e) { return stale(e.first); });
 }
 
 bool HostedAgent::CollectLockstepNeighbors(std::uint64_t step, std::size_t& have, std::size_t& want) {
@@ -170,12 +179,12 @@ bool HostedAgent::CollectLockstepNeighbors(std::uint64_t step, std::size_t& have
   frame_neighbors_.clear();
   want = mission_->mission.AgentIds().size();
   have = 0;
-  const auto own = host_.lockstep_own_.find(step);
+  const auto own = host_.lockstep_own_.find({mission_id_, step});
   if (own == host_.lockstep_own_.end() || own->second.size() < host_.AgentsFlyingAvoidance(mission_id_)) return false;
   frame_neighbors_ = own->second;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
-    if (const auto it = host_.lockstep_remote_.find(step); it != host_.lockstep_remote_.end()) {
+    if (const auto it = host_.lockstep_remote_.find({mission_id_, step}); it != host_.lockstep_remote_.end()) {
       for (const auto& [key, h] : it->second) {
         if (h.mission_id == mission_id_)
           frame_neighbors_.insert(frame_neighbors_.end(), h.agents.begin(), h.agents.end());

@@ -334,16 +334,18 @@ struct AgentRunner::Impl {
     std::vector<core::AgentSample> agents;
   };
   std::map<std::uint64_t, RemoteHost> remote_hosts_;
-  /// Lockstep: the remote hosts' batches by step, then host.
-  std::map<std::uint64_t, std::map<std::uint64_t, RemoteHost>> lockstep_remote_;
+  /// Lockstep: the remote hosts' batches by (mission id, step), then host.
+  using MissionStep = std::pair<std::uint64_t, std::uint64_t>;
+  std::map<MissionStep, std::map<std::uint64_t, RemoteHost>> lockstep_remote_;
   std::map<eprosima::fastrtps::rtps::InstanceHandle_t, std::uint64_t> batch_hosts_;
   std::uint64_t batches_received_ = 0, batches_malformed_ = 0;
   // Control thread.
   std::uint64_t host_key_ = 0;             ///< this process's key on swarm/host_states
   std::string exchange_error_;             ///< why there is no exchange ("" while there is one)
   std::vector<core::AgentSample> remote_;  ///< this wake's remote agents (of the flown mission)
-  /// Lockstep: this host's agents' samples by step (their batch is written once all are in).
-  std::map<std::uint64_t, std::vector<core::AgentSample>> lockstep_own_;
+  /// Lockstep: this host's agents' samples by (mission id, step); their batch is written once
+  /// all are in.
+  std::map<MissionStep, std::vector<core::AgentSample>> lockstep_own_;
   idl::HostStates batch_out_;
   std::uint32_t batch_seq_ = 0;
 
