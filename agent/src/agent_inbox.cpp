@@ -274,6 +274,11 @@ void HostedAgent::SlewMissionClock(std::int64_t now_mono) {
   next_clock_ns_ = now_mono + kClockRefreshNs;
   const auto e = host_.timesync_->Estimate(mission_->issuer);
   if (!e) return;  // a new issuer not answered yet: stay on the last estimate
+  // An estimate much less certain than the one in use (a burst of slow exchanges on a loaded
+  // host: every exchange in the filter's window slow) does not move mission time: its error
+  // bound allows more than the slew it would cause. ClockOffsets saw followers slewed 10-30 ms
+  // off their leader so, at 2 ms/s, after a correct start.
+  if (clock_ && e->error_bound_ns > std::max<std::int64_t>(2 * clock_->error_bound_ns, kSlewTrustNs)) return;
   // The clocks read after the estimate (its lock may have been held), at one instant.
   const dds::ClockPair now = dds::ReadClockPair();
   const std::int64_t target = now.mono_ns + (mission_->start_time_ns - (now.real_ns + e->offset_ns));

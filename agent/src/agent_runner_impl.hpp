@@ -222,6 +222,9 @@ struct HostedAgent {
   static constexpr std::int64_t kMaxSlewNs = 2'000'000;       ///< per refresh (1 s): 0.2 %
   static constexpr std::int64_t kClockRetryNs = 100'000'000;  ///< a waiting mission's re-check
   static constexpr std::int64_t kClockRefreshNs = 1'000'000'000;
+  /// A refreshed estimate is followed if its error bound is at most this, or twice the bound
+  /// of the estimate in use.
+  static constexpr std::int64_t kSlewTrustNs = 1'000'000;
   std::optional<idl::MissionSpec> awaiting_clock_;  ///< the mission that waits for its clock
   dds::ClockState clock_state_ = dds::ClockState::kUnused;
   std::optional<core::ClockOffsetEstimate> clock_;  ///< the estimate the mission clock is on
