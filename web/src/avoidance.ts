@@ -6,6 +6,7 @@
 // agent's command, or a fence face held it, at that sample. And the mission's
 // `safety.geofence` box with the edges the scene draws. Pure logic, no DOM.
 
+import { missionEventData } from './json';
 import type { JsonObject, Vec3 } from './mission';
 import type { AgentTelemetry } from './telemetry';
 
@@ -51,16 +52,8 @@ export class AvoidanceState {
    * are ignored.
    */
   apply(data: string | Any, missionId: string | null): boolean {
-    let d: Any = data;
-    if (typeof data === 'string') {
-      try {
-        d = JSON.parse(data);
-      } catch {
-        return false;
-      }
-    }
-    if (!d || typeof d !== 'object' || typeof d.agent !== 'number') return false;
-    if (missionId && typeof d.mission_id === 'string' && d.mission_id !== missionId) return false;
+    const d: Any = missionEventData(data, missionId);
+    if (!d || typeof d.agent !== 'number') return false;
     if (d.released === true) return this.episodes.delete(d.agent);
     const withId = typeof d.with === 'number' ? d.with : null;
     const fence = d.fence === true;

@@ -31,3 +31,23 @@ export function prettyJson(v: unknown, indent = '  ', level = 0): string {
   }
   return `{\n${entries.map(([k, x]) => `${pad}${JSON.stringify(k)}: ${prettyJson(x, indent, level + 1)}`).join(',\n')}\n${end}}`;
 }
+
+/**
+ * The data of an SSE event of mission `missionId` (a JSON string or an object): the object, or
+ * null when it is malformed or of another mission (a `mission_id` that differs).
+ */
+// eslint-disable-next-line @typescript-eslint/no-explicit-any
+export function missionEventData(data: unknown, missionId: string | null): any | null {
+  let d: unknown = data;
+  if (typeof data === 'string') {
+    try {
+      d = JSON.parse(data);
+    } catch {
+      return null;
+    }
+  }
+  if (!d || typeof d !== 'object') return null;
+  const m = (d as { mission_id?: unknown }).mission_id;
+  if (missionId && typeof m === 'string' && m !== missionId) return null;
+  return d;
+}

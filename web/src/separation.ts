@@ -3,6 +3,7 @@
 // same event with "cleared": true closes it; and the closest approach of a finished mission
 // (its metrics' `separation`). Pure logic, no DOM.
 
+import { missionEventData } from './json';
 import { fmt } from './dom';
 import type { SeparationPair } from './scene';
 
@@ -21,16 +22,8 @@ export class SeparationPairs {
    * when the set of pairs changed. Malformed data and other missions' events are ignored.
    */
   apply(data: string | Any, missionId: string | null): boolean {
-    let d: Any = data;
-    if (typeof data === 'string') {
-      try {
-        d = JSON.parse(data);
-      } catch {
-        return false;
-      }
-    }
-    if (!d || typeof d !== 'object' || typeof d.a !== 'number' || typeof d.b !== 'number') return false;
-    if (missionId && typeof d.mission_id === 'string' && d.mission_id !== missionId) return false;
+    const d: Any = missionEventData(data, missionId);
+    if (!d || typeof d.a !== 'number' || typeof d.b !== 'number') return false;
     const key = `${Math.min(d.a, d.b)}-${Math.max(d.a, d.b)}`;
     if (d.cleared === true) return this.pairs.delete(key);
     this.pairs.set(key, {
