@@ -191,6 +191,7 @@ void Health(Bytes& b) {
   h.leader_id = b.Get<std::int32_t>();
   h.mission_id = b.Get<std::uint64_t>();
   h.mission_name = b.String();
+  h.mission_revision = b.Get<std::uint32_t>();
   h.mission_time_s = b.Get<double>();
   h.stamp_ns = b.Get<std::int64_t>();
   h.ready = (b.Get<std::uint8_t>() & 1) != 0;

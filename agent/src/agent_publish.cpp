@@ -58,6 +58,7 @@ dds::AgentHealth HostedAgent::Health() const {
   h.status = core_->status();
   h.leader_id = core_->role() == AgentRole::kFollower ? core_->leader_id() : -1;
   h.mission_id = awaiting_clock_ ? awaiting_clock_->mission_id() : mission_id_;
+  h.mission_revision = awaiting_clock_ ? awaiting_clock_->revision() : core_->revision();
   h.mission_time_s = opt_.mode == dds::Mode::kRealtime && mission_
                          ? static_cast<double>(dds::MonoNs() - mono0_ns_) * 1e-9
                          : core_->time_s();

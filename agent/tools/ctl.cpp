@@ -471,6 +471,7 @@ int RunWatch(const Common& c, double duration_s, bool json) {
                           {"leader_id", h.leader_id},
                           {"mission_id", h.mission_id},
                           {"mission", h.mission_name},
+                          {"mission_revision", h.mission_revision},
                           {"controller", h.controller},
                           {"mission_time_s", h.mission_time_s},
                           {"ready", h.ready},

@@ -299,6 +299,7 @@ idl::AgentAnnounce ToIdl(const AgentHealth& h) {
   a.leader_id(h.leader_id);
   a.mission_id(h.mission_id);
   a.mission_name(h.mission_name);
+  a.mission_revision(h.mission_revision);
   a.mission_time_s(h.mission_time_s);
   a.stamp_ns(h.stamp_ns);
   a.ready(h.ready);
@@ -348,6 +349,7 @@ std::optional<AgentHealth> FromIdl(const idl::AgentAnnounce& a) {
   h.leader_id = a.leader_id();
   h.mission_id = a.mission_id();
   h.mission_name = a.mission_name();
+  h.mission_revision = a.mission_revision();
   h.mission_time_s = a.mission_time_s();
   h.stamp_ns = a.stamp_ns();
   h.ready = a.ready();

@@ -123,6 +123,7 @@ json MissionService::Agents() {
                      {"leader_id", h.leader_id},
                      {"mission_id", h.mission_id != 0 ? json(std::to_string(h.mission_id)) : json(nullptr)},
                      {"mission_name", h.mission_name},
+                     {"mission_revision", h.mission_revision},
                      {"mission_time_s", h.mission_time_s}};
       dds::AddHealthCounters(j["health"], h);
     } else {

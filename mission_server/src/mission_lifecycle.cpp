@@ -290,6 +290,36 @@ std::vector<int> MissionService::AnnouncingFlyingLocked(const Tracker& t, std::i
   return flying;
 }
 
+void MissionService::ServeBehindAgentsLocked(Tracker& t, std::int64_t mono_ns) {
+  // swarm/mission is reliable and transient local, and yet once one host of two never received
+  // a formation change's revision (ServerAvoidance, docs/testing.md): its agents flew the old
+  // slots, and nothing said so. Agents announce the revision they fly; one that still announces
+  // an older one a while after the revision went out is served it again, at growing intervals
+  // (an agent that rejects the revision says why in its last_error: it is not served forever).
+  if (t.msg.revision == 0 || transport_ == nullptr || mono_ns < t.serve_again_mono_ns) return;
+  if (mono_ns - t.revision_published_mono_ns < kServeAgainAfterNs) return;
+  std::vector<int> behind;
+  for (const int id : t.rec.agent_ids) {
+    auto it = agents_.find(id);
+    if (it == agents_.end() || !it->second->health || !AliveLocked(*it->second, mono_ns)) continue;
+    const dds::AgentHealth& h = *it->second->health;
+    // An announce written after the revision had time to arrive, that names an older one.
+    if (h.mission_id == t.msg.mission_id && h.mission_revision < t.msg.revision &&
+        it->second->last_announce_mono - t.revision_published_mono_ns >= kServeAgainAfterNs) {
+      behind.push_back(id);
+    }
+  }
+  if (behind.empty()) return;
+  t.serve_again_interval_ns =
+      std::min(2 * std::max(t.serve_again_interval_ns, kServeAgainAfterNs / 2), kServeAgainMaxIntervalNs);
+  t.serve_again_mono_ns = mono_ns + t.serve_again_interval_ns;
+  ++missions_served_again_;
+  spdlog::warn("mission {}: agents {} announce an older revision than {}, published {:.1f} s ago: publishing it again",
+               t.rec.id, IdList(behind), t.msg.revision,
+               static_cast<double>(mono_ns - t.revision_published_mono_ns) * 1e-9);
+  transport_->PublishMission(t.msg);
+}
+
 std::string MissionService::ClockNotesLocked(const Tracker& t) const {
   std::string notes;
   for (const int id : t.rec.agent_ids) {
@@ -423,6 +453,7 @@ void MissionService::Tick(std::int64_t real_ns, std::int64_t mono_ns) {
         break;
       }
     }
+    ServeBehindAgentsLocked(t, mono_ns);
     // Followers waiting for a leader that fell silent.
     t.scratch.clear();
     t.metrics->Flush(false, t.scratch);

@@ -86,6 +86,9 @@ json MissionService::ChangeFormation(const std::string& id, std::string_view bod
     t.stream->Publish(e);
   }
   if (transport_ != nullptr) transport_->PublishMission(t.msg);
+  t.revision_published_mono_ns = MonoNs();
+  t.serve_again_mono_ns = 0;
+  t.serve_again_interval_ns = 0;
   spdlog::info("mission {} revision {}: formation change at {:.3f} s over {:.3f} s (requested at {:.3f} s)", id,
                revision, ev.at_s, ev.transition_s, now_s);
   return change;

@@ -85,6 +85,9 @@ std::string MissionService::PrometheusText() {
            qos_incompatible_.load());
   w.Metric("swarm_missions_dispatched_total", "counter", "Missions handed to the agents since the server started.",
            missions_started_);
+  w.Metric("swarm_mission_served_again_total", "counter",
+           "Times the active mission was published again because a live agent of it announced an older revision.",
+           missions_served_again_);
   if (active_ && active_->recorder) {
     w.Metric("swarm_flightlog_bytes", "gauge", "Bytes written to the active mission's flight log.",
              active_->recorder->bytes_written());

@@ -31,6 +31,10 @@ using nlohmann::json;
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr double kBatchSlack_s = 0.01;      // a batch waits this long past its window for late samples
 constexpr double kLastSampleWait_s = 0.25;  // past the duration: how long an agent's last sample is waited for
+// An agent announcing an older revision this long after it was published is served it again
+// (ServeBehindAgentsLocked), at intervals doubling up to the second constant.
+constexpr std::int64_t kServeAgainAfterNs = 1'000'000'000;
+constexpr std::int64_t kServeAgainMaxIntervalNs = 16'000'000'000;
 
 inline std::int64_t Ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
 inline double Seconds(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
@@ -80,6 +84,9 @@ struct MissionService::Tracker {
   std::int64_t last_sample_real_ns = 0;
   std::int64_t recover_deadline_real_ns = 0;
   bool got_sample = false;
+  std::int64_t revision_published_mono_ns = 0;  ///< when msg.revision was last written
+  std::int64_t serve_again_mono_ns = 0;         ///< ServeBehindAgentsLocked: not before then
+  std::int64_t serve_again_interval_ns = 0;     ///< and its current interval
   std::vector<ProcessedSample> scratch;
   std::vector<core::SeparationEpisode> episodes;  ///< scratch of PublishSeparation
   AvoidanceWatch avoidance;                       ///< its agents' safety filters (docs/server.md)

@@ -258,6 +258,7 @@ TEST(ConvertHealth, RoundTrips) {
   h.leader_id = 3;
   h.mission_id = 99;
   h.mission_name = "m";
+  h.mission_revision = 7;
   h.mission_time_s = 12.25;
   h.stamp_ns = 123;
   h.ready = true;

@@ -442,5 +442,63 @@ TEST(MissionService, AFormationChangePublishesTheNextRevision) {
   s.Stop();
 }
 
+// A live agent of the mission that still announces an older revision a second after a
+// formation change went out (its host never received the sample: seen once in ServerAvoidance)
+// is served the mission again, at growing intervals; once it announces the revision, no more.
+TEST(MissionService, AnAgentThatAnnouncesAnOlderRevisionIsServedItAgain) {
+  const ServiceOptions o = Options("serve_again");
+  fs::remove_all(o.data_dir);
+  FakeTransport fake;
+  MissionService s(o);
+  s.SetTransport(&fake);
+  s.Start();
+  Announce(s, 0);
+  Announce(s, 1);
+  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 2; }));
+  json mission = json::parse(Hover(8.0));
+  mission["formation"] = {{"slots", {{{"id", 1}, {"offset_m", {-2, 0}}}}}};
+  const std::string id = s.Submit(mission.dump())["id"];
+  ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
+  const dds::MissionMessage m = *fake.Last();
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint32_t> revision{0};
+  std::thread leader([&] { FlyLeader(s, m, 0.0, 8.05, &stop); });
+  std::thread follower([&] {
+    while (!stop.load()) {
+      dds::AgentHealth h = testannounce::Flying(1, core::AgentRole::kFollower, m.mission_id);
+      h.mission_revision = revision.load();
+      s.OnAnnounce(h);
+      std::this_thread::sleep_for(100ms);
+    }
+  });
+  auto served_again = [&] {
+    const std::string text = s.PrometheusText();
+    const std::string key = "\nswarm_mission_served_again_total ";
+    const auto at = text.find(key);
+    return at == std::string::npos ? -1 : std::stoi(text.substr(at + key.size()));
+  };
+  const bool running = WaitFor([&] { return s.GetMission(id).value("mission_time_s", 0.0) > 0.5; }, 5.0);
+  EXPECT_TRUE(running);
+  if (running) {
+    const json change = {{"formation", {{"slots", {{{"id", 1}, {"offset_m", {0, 2}}}}}}}, {"transition_s", 2}};
+    EXPECT_EQ(s.ChangeFormation(id, change.dump())["revision"], 1);
+    EXPECT_EQ(fake.Count(), 2u);
+    EXPECT_EQ(served_again(), 0);
+    std::this_thread::sleep_for(700ms);  // within a second of the publication: not yet
+    EXPECT_EQ(fake.Count(), 2u);
+    EXPECT_TRUE(WaitFor([&] { return fake.Count() == 3; }, 2.0)) << "not served again";
+    EXPECT_EQ(fake.Last()->revision, 1u);
+    EXPECT_EQ(served_again(), 1);
+    revision.store(1);  // it got it
+    std::this_thread::sleep_for(2500ms);
+    EXPECT_EQ(fake.Count(), 3u) << "served again to an agent that announces the revision";
+    EXPECT_EQ(served_again(), 1);
+  }
+  stop.store(true);
+  leader.join();
+  follower.join();
+  s.Stop();
+}
+
 }  // namespace
 }  // namespace swarm::server

@@ -36,6 +36,7 @@ struct AgentHealth {
   int leader_id = -1;
   std::uint64_t mission_id = 0;  ///< 0: no mission
   std::string mission_name;
+  std::uint32_t mission_revision = 0;  ///< the revision of mission_id it flies (0: as submitted)
   double mission_time_s = 0.0;
   std::int64_t stamp_ns = 0;         ///< CLOCK_REALTIME when written
   bool ready = false;                ///< lockstep: holds the mission and waits for frames

@@ -168,6 +168,9 @@ class MissionService {
   std::shared_ptr<TelemetryStream> StreamLocked(const std::string& mission_id);
   /// Mission agents alive that announce flying this mission (status flying, its DDS id).
   std::vector<int> AnnouncingFlyingLocked(const Tracker& t, std::int64_t mono_ns) const;
+  /// Serves the mission again when a live agent of it announces an older revision than the
+  /// one published a while ago (docs/server.md "Revisions").
+  void ServeBehindAgentsLocked(Tracker& t, std::int64_t mono_ns);
   /// "; agent N did not fly it: its clock ..." for each agent of `t` that announces it waits
   /// for or refuses the mission for its clock (docs/agents.md "Clocks"); "" if none.
   std::string ClockNotesLocked(const Tracker& t) const;
@@ -236,6 +239,7 @@ class MissionService {
   std::uint64_t batches_ = 0;
   std::uint64_t dropped_clients_closed_ = 0;  ///< of streams already closed
   std::uint64_t missions_started_ = 0;
+  std::uint64_t missions_served_again_ = 0;  ///< re-publications to agents behind its revision
   std::uint64_t separation_violations_ = 0;  ///< episodes of a pair closer than the minimum
   std::uint64_t avoidance_episodes_ = 0;     ///< episodes of an agent's safety filter (all missions)
 
