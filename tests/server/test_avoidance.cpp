@@ -110,6 +110,16 @@ TEST(ServerAvoidance, ACrossingChangeOverRestKeepsTwentyFiveAgentsApart) {
   const std::string during = Get(*c, "/metrics").text;
   std::printf("agents engaged at t = %.1f s: %g\n", at_s + 3.0, Scrape(during, "swarm_avoidance_agents_engaged"));
   EXPECT_GE(Scrape(during, "swarm_avoidance_agents_engaged"), 2.0) << during;
+  // Every agent announces the revision it flies (the server serves it again to one behind).
+  const Reply listed = Get(*c, "/api/v1/agents");
+  ASSERT_EQ(listed.status, 200) << listed.text;
+  int on_revision_1 = 0;
+  for (const json& a : listed.body["agents"]) {
+    if (a.contains("health") && a["health"].value("mission_revision", -1) == 1) ++on_revision_1;
+  }
+  std::printf("agents announcing revision 1: %d of %d; served again %g times\n", on_revision_1, 2 * kPairs + 1,
+              Scrape(during, "swarm_mission_served_again_total"));
+  EXPECT_EQ(on_revision_1, 2 * kPairs + 1) << listed.text.substr(0, 2000);
 
   const json done = WaitMission(
       server, id, [](const json& j) { return j["status"] != "running" && j["status"] != "pending"; }, 60.0);
