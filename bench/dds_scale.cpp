@@ -13,6 +13,8 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
+#include <map>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -119,6 +121,31 @@ void StartAgents(test::Swarm& swarm, const std::vector<int>& ids, int per_proces
   }
 }
 
+/// Mission time 0 on CLOCK_REALTIME as an agent's samples place it (stamp minus mission time:
+/// plus its publish latency), the earliest of each whole second of mission time from t = 3 s.
+std::map<int, double> MissionOriginsNs(const std::vector<agent::RecordRow>& rows) {
+  std::map<int, double> by_second;
+  for (const auto& r : rows) {
+    if (r.s.t_s < 3.0 || r.stamp_ns == 0) continue;
+    const double origin = static_cast<double>(r.stamp_ns) - r.s.t_s * 1e9;
+    const auto [it, fresh] = by_second.emplace(static_cast<int>(r.s.t_s), origin);
+    if (!fresh) it->second = std::min(it->second, origin);
+  }
+  return by_second;
+}
+
+/// The largest disagreement of a follower's mission clock with its leader's, in any second:
+/// each agent slews mission time toward its issuer's clock (docs/agents.md "Clocks"), and a
+/// follower whose mission time runs ahead of its leader's sees the leader's samples older.
+double ClockSpreadMs(const std::map<int, double>& leader, const std::map<int, double>& follower) {
+  double worst = 0.0;
+  for (const auto& [sec, origin] : follower) {
+    const auto it = leader.find(sec);
+    if (it != leader.end()) worst = std::max(worst, std::abs(origin - it->second) * 1e-6);
+  }
+  return worst;
+}
+
 nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, const std::vector<std::string>& args,
                       bool avoidance) {
   // One directory per domain: two runs side by side (a variant against a baseline) keep apart.
@@ -138,6 +165,8 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
   swarm.StopAll(10.0);
 
   const auto L = agent::ReadRecord(swarm.Record(m.leader_id));
+  const auto leader_origin = MissionOriginsNs(L);
+  double clock_spread_ms = 0.0;
   double cpu_sum = 0, cpu_max = 0, worst_rms = 0, loop_max_ms = 0;
   std::uint64_t wakes = 0, overruns = 0, misses = 0, dds_missed = 0, losses = 0;
   std::uint64_t steps = 0, active_steps = 0, infeasible = 0, neighbors = 0;
@@ -163,9 +192,10 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
     p50.push_back(st["latency_us"]["p50"].get<double>());
     p99.push_back(st["latency_us"]["p99"].get<double>());
     const core::SlotSpec* slot = m.SlotOf(id);
+    const auto rows = agent::ReadRecord(swarm.Record(id));
+    clock_spread_ms = std::max(clock_spread_ms, ClockSpreadMs(leader_origin, MissionOriginsNs(rows)));
     // In the mission's frame ("reference": the slot turns with the reference yaw).
-    const auto e =
-        test::FormationErrors(agent::ReadRecord(swarm.Record(id)), L, m, *slot, m.steady_from_s, m.duration_s);
+    const auto e = test::FormationErrors(rows, L, m, *slot, m.steady_from_s, m.duration_s);
     worst_rms = std::max(worst_rms, e.empty() ? 1e9 : test::Rms(e));
   }
   std::sort(p50.begin(), p50.end());
@@ -193,6 +223,7 @@ nlohmann::json RunOne(int n, int per_process, double duration_s, int domain, con
       {"latency_p50_us_median", p50.empty() ? 0.0 : p50[p50.size() / 2]},
       {"latency_p99_us_max", p99.empty() ? 0.0 : *std::max_element(p99.begin(), p99.end())},
       {"formation_rms_worst_mm", worst_rms * 1e3},
+      {"mission_clock_spread_ms", clock_spread_ms},
       {"avoidance", avoidance},
       {"safety_active_step_pct", steps ? 100.0 * static_cast<double>(active_steps) / static_cast<double>(steps) : 0.0},
       {"safety_infeasible_steps", infeasible},
@@ -271,6 +302,8 @@ int main(int argc, char** argv) {
         r["loop_work_max_ms"].get<double>(), r["leader_losses"].get<unsigned long long>(),
         r["latency_p50_us_median"].get<double>(), r["latency_p99_us_max"].get<double>(),
         r["formation_rms_worst_mm"].get<double>());
+    std::printf("  mission clocks: a follower's at most %.2f ms from its leader's (any second from t = 3 s)\n",
+                r["mission_clock_spread_ms"].get<double>());
     if (avoidance) {
       std::printf(
           "  avoidance: %.2f %% of the steps with an active constraint, %llu infeasible steps, %.1f neighbours "
