@@ -35,6 +35,7 @@ add_library(swarm_server_lib STATIC
   src/service.cpp
   src/mission_lifecycle.cpp
   src/storage_guard.cpp
+  src/retention.cpp
   src/telemetry_streams.cpp
   src/mission_requests.cpp
   src/mission_revisions.cpp

@@ -44,6 +44,7 @@ json MissionService::ListMissions(std::optional<MissionStatus> status, std::int6
 json MissionService::GetMission(const std::string& id) {
   const std::optional<MissionRecord> rec = registry_->Get(id);
   if (!rec) throw ApiError(404, "not_found", "no mission with id '" + id + "'", "url.id");
+  if (rec->pruned_ns != 0) ThrowPruned(*rec);
   json j;
   json history = json::array();
   std::string started_at;

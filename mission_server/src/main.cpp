@@ -113,6 +113,17 @@ int ServerMain(int argc, char** argv) {
                  "how often the data directory is checked for space and writability (docs/server.md)")
       ->check(CLI::Range(0.05, 3600.0))
       ->capture_default_str();
+  app.add_option("--retain-missions", svc.retain_missions,
+                 "retention: keep at most this many finished missions, pruning the earliest finished (flight log "
+                 "and registry row; a tombstone answers 410); 0: no bound. Off by default (docs/server.md "
+                 "\"Retention\")")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 40))
+      ->capture_default_str();
+  std::string retain_bytes = "0";
+  app.add_option("--retain-bytes", retain_bytes,
+                 "retention: prune the earliest finished missions while the data directory holds more than this "
+                 "(bytes, or with a suffix K, M, G, T: 500M, 2G); 0: no bound. Off by default")
+      ->capture_default_str();
   app.add_option("--max-body-bytes", http.max_body_bytes, "largest accepted request body (larger: 413)")
       ->check(CLI::Range(std::size_t{1024}, std::size_t{64} << 20))
       ->capture_default_str();
@@ -131,6 +142,15 @@ int ServerMain(int argc, char** argv) {
   app.add_flag("--no-dds", no_dds, "run without DDS (registry, replay and API only; no mission can be flown)");
   app.set_version_flag("--version", kVersion);
   if (auto rc = dds::ParseCommandLine(app, argc, argv)) return *rc;
+  if (const auto b = server::ParseByteSize(retain_bytes)) {
+    svc.retain_bytes = *b;
+  } else {
+    std::fprintf(stderr,
+                 "swarm_server: --retain-bytes: expected a byte count, optionally with a suffix K, M, G or T "
+                 "(e.g. 500M, 2G), found \"%s\"\n",
+                 retain_bytes.c_str());
+    return 2;
+  }
   if (!token_file.empty()) {
     std::ifstream in(token_file);
     std::getline(in, http.token);

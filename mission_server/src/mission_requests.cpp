@@ -81,6 +81,7 @@ json MissionService::Submit(std::string_view body) {
 json MissionService::Abort(const std::string& id) {
   const std::optional<MissionRecord> rec = registry_->Get(id);
   if (!rec) throw ApiError(404, "not_found", "no mission with id '" + id + "'", "url.id");
+  if (rec->pruned_ns != 0) ThrowPruned(*rec);
   std::lock_guard<std::mutex> lock(mu_);
   const std::int64_t now = RealNs();
   if (active_ && active_->rec.id == id) {

@@ -16,6 +16,7 @@ using namespace service_detail;
 json MissionService::ChangeFormation(const std::string& id, std::string_view body) {
   const std::optional<MissionRecord> rec = registry_->Get(id);
   if (!rec) throw ApiError(404, "not_found", "no mission with id '" + id + "'", "url.id");
+  if (rec->pruned_ns != 0) ThrowPruned(*rec);
   json request;
   try {
     request = json::parse(body);

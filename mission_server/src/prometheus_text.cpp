@@ -13,6 +13,8 @@ using namespace service_detail;
 
 std::string MissionService::PrometheusText() {
   const auto counts = registry_->CountByStatus();
+  const std::uint64_t data_dir_bytes = DataDirBytes();
+  const std::int64_t tombstones = registry_->TombstoneCount();
   std::ostringstream o;
   prometheus::Writer w(o);
   w.Family("swarm_missions", "gauge", "Missions in the registry by status.");
@@ -131,6 +133,14 @@ std::string MissionService::PrometheusText() {
   w.Metric("swarm_storage_deferred_writes", "gauge", "Registry writes waiting for the data directory to be writable.",
            deferred_.size());
   w.Metric("swarm_storage_failures_total", "counter", "Times the data directory stopped taking writes.", failures);
+  w.Metric("swarm_data_dir_bytes", "gauge", "Bytes of the files in the data directory (registry and flight logs).",
+           data_dir_bytes);
+  w.Metric("swarm_missions_pruned_total", "counter",
+           "Finished missions pruned by the retention policy (--retain-missions, --retain-bytes) since the server "
+           "started.",
+           pruned_total_.load());
+  w.Metric("swarm_missions_pruned", "gauge", "Pruned missions in the registry (tombstones, all runs of the server).",
+           tombstones);
   (void)rej_total;
   return o.str();
 }

@@ -60,7 +60,7 @@ namespace {
 
 // Migration i takes the database from version i to i + 1. Never edit one that has shipped:
 // append a new one and bump Registry::kSchemaVersion.
-constexpr std::array<const char*, 2> kMigrations{
+constexpr std::array<const char*, 3> kMigrations{
     R"sql(
 CREATE TABLE missions (
   seq            INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -96,12 +96,20 @@ CREATE TABLE mission_revisions (
   change_json TEXT NOT NULL
 );
 CREATE INDEX revisions_by_mission ON mission_revisions(mission_seq);
+)sql",
+    // 2 -> 3: retention (docs/server.md "Retention"): a pruned mission keeps its row as a
+    // tombstone (pruned_ns != 0) without its history, revisions, mission and metrics.
+    R"sql(
+ALTER TABLE missions ADD COLUMN pruned_ns INTEGER NOT NULL DEFAULT 0;
+CREATE INDEX missions_by_end ON missions(pruned_ns, ended_ns, seq);
 )sql"};
 static_assert(kMigrations.size() == Registry::kSchemaVersion);
 
 constexpr const char* kColumns =
     "seq, id, name, status, mission_json, agent_ids, duration_s, dds_mission_id, created_ns, start_ns, ended_ns, "
-    "reason, metrics_json, revision";
+    "reason, metrics_json, revision, pruned_ns";
+
+constexpr const char* kFinalList = "('completed', 'aborted', 'failed', 'interrupted')";
 
 }  // namespace
 
@@ -233,6 +241,7 @@ struct Registry::Impl {
     r.reason = s.Text(11);
     r.metrics_json = s.Text(12);
     r.revision = static_cast<std::uint32_t>(s.Int(13));
+    r.pruned_ns = s.Int(14);
     return r;
   }
 
@@ -332,6 +341,7 @@ void Registry::SetStatus(const std::string& id, MissionStatus st, std::int64_t a
     Impl::Stmt h(*impl_, "INSERT INTO status_history(mission_seq, status, at_ns, reason) VALUES (?, ?, ?, ?)");
     h.Bind(1, seq).Bind(2, ToString(st)).Bind(3, at_ns).Bind(4, reason).Run();
   });
+  if (IsFinal(st)) finals_.fetch_add(1);
 }
 
 std::optional<MissionRecord> Registry::Get(const std::string& id) const {
@@ -347,20 +357,21 @@ Registry::Page Registry::List(std::optional<MissionStatus> status, std::int64_t 
   Page page;
   if (status) {
     {
-      Impl::Stmt c(*impl_, "SELECT COUNT(*) FROM missions WHERE status = ?");
+      Impl::Stmt c(*impl_, "SELECT COUNT(*) FROM missions WHERE status = ? AND pruned_ns = 0");
       c.Bind(1, ToString(*status));
       if (c.Step()) page.total = c.Int(0);
     }
     Impl::Stmt s(*impl_, std::string("SELECT ") + kColumns +
-                             " FROM missions WHERE status = ? ORDER BY seq DESC LIMIT ? OFFSET ?");
+                             " FROM missions WHERE status = ? AND pruned_ns = 0 ORDER BY seq DESC LIMIT ? OFFSET ?");
     s.Bind(1, ToString(*status)).Bind(2, limit).Bind(3, offset);
     while (s.Step()) page.items.push_back(Impl::Row(s));
   } else {
     {
-      Impl::Stmt c(*impl_, "SELECT COUNT(*) FROM missions");
+      Impl::Stmt c(*impl_, "SELECT COUNT(*) FROM missions WHERE pruned_ns = 0");
       if (c.Step()) page.total = c.Int(0);
     }
-    Impl::Stmt s(*impl_, std::string("SELECT ") + kColumns + " FROM missions ORDER BY seq DESC LIMIT ? OFFSET ?");
+    Impl::Stmt s(*impl_, std::string("SELECT ") + kColumns +
+                             " FROM missions WHERE pruned_ns = 0 ORDER BY seq DESC LIMIT ? OFFSET ?");
     s.Bind(1, limit).Bind(2, offset);
     while (s.Step()) page.items.push_back(Impl::Row(s));
   }
@@ -427,11 +438,57 @@ std::map<MissionStatus, std::int64_t> Registry::CountByStatus() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
   std::map<MissionStatus, std::int64_t> out;
   for (const MissionStatus m : kAllMissionStatuses) out[m] = 0;
-  Impl::Stmt s(*impl_, "SELECT status, COUNT(*) FROM missions GROUP BY status");
+  Impl::Stmt s(*impl_, "SELECT status, COUNT(*) FROM missions WHERE pruned_ns = 0 GROUP BY status");
   while (s.Step()) {
     if (auto st = ParseMissionStatus(s.Text(0))) out[*st] = s.Int(1);
   }
   return out;
+}
+
+std::vector<std::string> Registry::FinishedOldestFirst() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<std::string> out;
+  Impl::Stmt s(*impl_, std::string("SELECT id FROM missions WHERE pruned_ns = 0 AND status IN ") + kFinalList +
+                           " ORDER BY ended_ns ASC, seq ASC");
+  while (s.Step()) out.push_back(s.Text(0));
+  return out;
+}
+
+std::vector<std::string> Registry::Tombstone(const std::vector<std::string>& ids, std::int64_t at_ns) {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<std::string> done;
+  impl_->Transaction([&] {
+    done.clear();
+    for (const std::string& id : ids) {
+      std::int64_t seq = 0;
+      {
+        Impl::Stmt s(
+            *impl_, std::string("SELECT seq FROM missions WHERE id = ? AND pruned_ns = 0 AND status IN ") + kFinalList);
+        s.Bind(1, id);
+        if (!s.Step()) continue;  // gone, already a tombstone, or not finished: never pruned
+        seq = s.Int(0);
+      }
+      Impl::Stmt u(*impl_, "UPDATE missions SET pruned_ns = ?, mission_json = '', metrics_json = '' WHERE seq = ?");
+      u.Bind(1, at_ns).Bind(2, seq).Run();
+      Impl::Stmt h(*impl_, "DELETE FROM status_history WHERE mission_seq = ?");
+      h.Bind(1, seq).Run();
+      Impl::Stmt r(*impl_, "DELETE FROM mission_revisions WHERE mission_seq = ?");
+      r.Bind(1, seq).Run();
+      done.push_back(id);
+    }
+  });
+  return done;
+}
+
+void Registry::Checkpoint() {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  sqlite3_wal_checkpoint_v2(impl_->db, nullptr, SQLITE_CHECKPOINT_TRUNCATE, nullptr, nullptr);
+}
+
+std::int64_t Registry::TombstoneCount() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  Impl::Stmt s(*impl_, "SELECT COUNT(*) FROM missions WHERE pruned_ns != 0");
+  return s.Step() ? s.Int(0) : 0;
 }
 
 int Registry::schema_version() const {

@@ -107,6 +107,13 @@ void MissionService::Start() {
     std::lock_guard<std::mutex> lock(mu_);
     Recover();
   }
+  // Retention (retention.cpp): finish a prune a crash cut short, then one pass before serving.
+  try {
+    FinishInterruptedPrunes();
+    Prune(true);
+  } catch (const std::exception& e) {
+    spdlog::error("retention: {}", e.what());
+  }
   next_live_mono_ns_ = MonoNs();
   worker_ = std::thread([this] { Run(); });
   probe_thread_ = std::thread([this] { ProbeLoop(); });
@@ -176,6 +183,14 @@ void MissionService::Run() {
       spdlog::error("service worker: {}", e.what());  // e.g. the registry's disk is full; keep serving
     }
     batch.clear();
+    // A mission reached a final status: a retention pass (outside mu_: it deletes files).
+    if (RetentionOn() && registry_->finals() != prune_seen_finals_) {
+      try {
+        Prune(false);
+      } catch (const std::exception& e) {
+        spdlog::error("retention: {}", e.what());
+      }
+    }
   }
 }
 

@@ -70,6 +70,7 @@ MissionService::MissionTelemetry MissionService::OpenMissionTelemetry(const std:
                                                                       std::optional<std::uint64_t> last_event_id) {
   const std::optional<MissionRecord> rec = registry_->Get(id);
   if (!rec) throw ApiError(404, "not_found", "no mission with id '" + id + "'", "url.id");
+  if (rec->pruned_ns != 0) ThrowPruned(*rec);
   MissionTelemetry out;
   out.mission_id = id;
   std::lock_guard<std::mutex> lock(mu_);
@@ -104,6 +105,7 @@ std::shared_ptr<Subscription> MissionService::OpenLiveTelemetry(std::optional<st
 fs::path MissionService::LogFile(const std::string& id) {
   const std::optional<MissionRecord> rec = registry_->Get(id);
   if (!rec) throw ApiError(404, "not_found", "no mission with id '" + id + "'", "url.id");
+  if (rec->pruned_ns != 0) ThrowPruned(*rec);
   std::error_code ec;
   const fs::path p = LogPathOf(id);
   if (!fs::exists(p, ec)) {

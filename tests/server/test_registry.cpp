@@ -1,5 +1,6 @@
 // The mission registry (SQLite): durable inserts, ids never reused, status history, paging
-// and filters, recovery queries, schema version and migration refusal.
+// and filters, recovery queries, schema version and migration refusal, tombstones of the
+// retention policy, and its --retain-bytes sizes.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
@@ -7,6 +8,7 @@
 #include <string>
 
 #include "swarm/server/registry.hpp"
+#include "swarm/server/service.hpp"
 
 namespace swarm::server {
 namespace {
@@ -167,12 +169,60 @@ INSERT INTO missions(id, name, status, mission_json, agent_ids, duration_s, crea
     sqlite3_close(h);
   }
   Registry r(db);
-  EXPECT_EQ(r.schema_version(), 2);
+  EXPECT_EQ(r.schema_version(), Registry::kSchemaVersion);
   const auto got = r.Get("m-000001");
   ASSERT_TRUE(got);
   EXPECT_EQ(got->name, "old");
   EXPECT_EQ(got->revision, 0u);
   EXPECT_TRUE(r.Revisions("m-000001").empty());
+}
+
+TEST(Registry, TombstonesOnlyFinishedMissionsAndHidesThem) {
+  Registry r(FreshDb("tombstone"));
+  const MissionRecord a = r.Insert("a", R"({"version":1})", {0}, 5.0, 100);
+  const MissionRecord b = r.Insert("b", R"({"version":1})", {0}, 5.0, 200);
+  const MissionRecord c = r.Insert("c", R"({"version":1})", {0}, 5.0, 300);
+  const MissionRecord d = r.Insert("d", R"({"version":1})", {0}, 5.0, 400);
+  r.SetStatus(b.id, MissionStatus::kCompleted, 500, "", R"({"m":1})");
+  r.SetStatus(a.id, MissionStatus::kFailed, 600, "no agents");
+  r.SetStatus(c.id, MissionStatus::kRunning, 700, "started");
+  EXPECT_EQ(r.finals(), 2u);
+  // The earliest finished first (b ended before a), a running or pending one never.
+  EXPECT_EQ(r.FinishedOldestFirst(), (std::vector<std::string>{b.id, a.id}));
+  EXPECT_EQ(r.Tombstone({b.id, c.id, d.id, "m-000099"}, 900), std::vector<std::string>{b.id});
+  EXPECT_TRUE(r.Tombstone({b.id}, 901).empty());  // already one
+  const auto got = r.Get(b.id);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->pruned_ns, 900);
+  EXPECT_EQ(got->status, MissionStatus::kCompleted);
+  EXPECT_EQ(got->name, "b");
+  EXPECT_EQ(got->mission_json, "");
+  EXPECT_EQ(got->metrics_json, "");
+  EXPECT_TRUE(r.History(b.id).empty());
+  EXPECT_EQ(r.Get(c.id)->pruned_ns, 0);
+  EXPECT_EQ(r.FinishedOldestFirst(), std::vector<std::string>{a.id});
+  EXPECT_EQ(r.TombstoneCount(), 1);
+  const Registry::Page all = r.List(std::nullopt, 50, 0);
+  EXPECT_EQ(all.total, 3);
+  EXPECT_EQ(all.items.size(), 3u);
+  EXPECT_EQ(r.List(MissionStatus::kCompleted, 50, 0).total, 0);
+  EXPECT_EQ(r.CountByStatus().at(MissionStatus::kCompleted), 0);
+  EXPECT_EQ(r.CountByStatus().at(MissionStatus::kFailed), 1);
+  r.Checkpoint();
+}
+
+TEST(Retention, ParsesByteSizes) {
+  EXPECT_EQ(ParseByteSize("0"), 0u);
+  EXPECT_EQ(ParseByteSize("1048576"), 1048576u);
+  EXPECT_EQ(ParseByteSize("500M"), 500ull << 20);
+  EXPECT_EQ(ParseByteSize("2G"), 2ull << 30);
+  EXPECT_EQ(ParseByteSize("2g"), 2ull << 30);
+  EXPECT_EQ(ParseByteSize("3KiB"), 3ull << 10);
+  EXPECT_EQ(ParseByteSize("1TB"), 1ull << 40);
+  EXPECT_EQ(ParseByteSize("7B"), 7u);
+  for (const char* bad : {"", "M", "-5", "1.5G", "12Q", "5 M", "5MM", "99999999999999999999", "20000000000T"}) {
+    EXPECT_FALSE(ParseByteSize(bad)) << bad;
+  }
 }
 
 TEST(Registry, StatusNames) {

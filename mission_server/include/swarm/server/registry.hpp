@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -45,6 +46,10 @@ struct MissionRecord {
   std::string reason;                ///< of the last status change
   std::string metrics_json;          ///< final metrics (metrics.json schema); "" until known
   std::uint32_t revision = 0;        ///< of mission_json: 0 as submitted, +1 per formation change
+  /// When the retention policy pruned it (docs/server.md "Retention"); 0: not pruned. A
+  /// pruned mission is a tombstone: its id, name, status, times and reason are kept, its
+  /// mission, metrics, history, revisions and flight log are gone.
+  std::int64_t pruned_ns = 0;
 };
 
 /// A formation change in flight (docs/missions.md "Revisions"): the revision it made, when it
@@ -81,7 +86,7 @@ class RegistryError : public std::runtime_error {
 
 class Registry {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   /// Opens or creates the database file and migrates it to kSchemaVersion. Throws
   /// RegistryError (also for a database written by a newer server).
@@ -111,14 +116,31 @@ class Registry {
     std::vector<MissionRecord> items;  ///< newest first
     std::int64_t total = 0;            ///< matching missions in all pages
   };
-  /// One page, newest first; `status` filters.
+  /// One page, newest first; `status` filters. Tombstones (pruned missions) are not listed.
   [[nodiscard]] Page List(std::optional<MissionStatus> status, std::int64_t limit, std::int64_t offset) const;
   [[nodiscard]] std::vector<StatusChange> History(const std::string& id) const;
   /// Pending and running missions, oldest first.
   [[nodiscard]] std::vector<MissionRecord> Unfinished() const;
   /// The oldest pending mission not dispatched yet (the head of the queue), if any.
   [[nodiscard]] std::optional<MissionRecord> NextPending() const;
+  /// Missions by status, tombstones not counted.
   [[nodiscard]] std::map<MissionStatus, std::int64_t> CountByStatus() const;
+
+  // ---- retention (docs/server.md "Retention") ----
+  /// The ids of the finished missions that are not tombstones, the earliest finished first
+  /// (ended_ns, then submission order).
+  [[nodiscard]] std::vector<std::string> FinishedOldestFirst() const;
+  /// Makes tombstones of these missions in one durable transaction: pruned_ns = at_ns, their
+  /// mission, metrics, history and revisions deleted. Only finished missions that are not
+  /// tombstones yet are changed (a pending or running one never is); returns their ids.
+  std::vector<std::string> Tombstone(const std::vector<std::string>& ids, std::int64_t at_ns);
+  [[nodiscard]] std::int64_t TombstoneCount() const;
+  /// Copies the write-ahead log into the database file and truncates it (best effort: a
+  /// reader in the way leaves it for the next time).
+  void Checkpoint();
+  /// Final statuses stored since the registry was opened (SetStatus): the retention pass
+  /// looks at the registry again when this changes.
+  [[nodiscard]] std::uint64_t finals() const { return finals_.load(); }
   [[nodiscard]] int schema_version() const;
   [[nodiscard]] const std::filesystem::path& file() const { return file_; }
 
@@ -126,6 +148,7 @@ class Registry {
   struct Impl;
   std::filesystem::path file_;
   std::unique_ptr<Impl> impl_;
+  std::atomic<std::uint64_t> finals_{0};
 };
 
 /// "m-000001" for seq 1.

@@ -54,7 +54,17 @@ struct ServiceOptions {
   std::string producer = "swarm_server";
   double storage_probe_s = 1.0;                             ///< how often the data directory is checked (storage.hpp)
   std::uint64_t min_free_bytes = std::uint64_t{256} << 10;  ///< less free space: the storage is "full"
+  /// Retention (docs/server.md "Retention"): keep at most this many finished missions that are
+  /// not pruned; 0: no bound on the count.
+  std::int64_t retain_missions = 0;
+  /// Retention: prune finished missions while the data directory holds more than this many
+  /// bytes (DataDirBytes); 0: no bound on the size.
+  std::uint64_t retain_bytes = 0;
 };
+
+/// "500M", "2G", "1048576": a byte count with an optional suffix K, M, G or T (powers of 1024,
+/// case-insensitive, an optional trailing "B" or "iB"). nullopt: not such a count.
+std::optional<std::uint64_t> ParseByteSize(std::string_view text);
 
 /// What the service needs from the DDS side (swarm::server::DdsBridge; a fake in tests).
 class Transport {
@@ -132,6 +142,10 @@ class MissionService {
   [[nodiscard]] Registry& registry() { return *registry_; }
   /// The data directory's health: the last probe, or the last failed registry write.
   [[nodiscard]] StorageStatus Storage() const;
+  /// Bytes of the files in the data directory (registry and flight logs), recursively.
+  [[nodiscard]] std::uint64_t DataDirBytes() const;
+  /// Missions pruned by the retention policy since the server started.
+  [[nodiscard]] std::uint64_t pruned_total() const { return pruned_total_.load(); }
 
  private:
   struct Tracker;
@@ -183,6 +197,18 @@ class MissionService {
   void SetStorage(StorageStatus st, bool from_probe);
   void ProbeLoop();
   [[noreturn]] void ThrowStorageError(const StorageStatus& st, const std::string& doing) const;
+  // Retention (retention.cpp).
+  [[nodiscard]] bool RetentionOn() const { return opt_.retain_missions > 0 || opt_.retain_bytes > 0; }
+  /// Deletes the flight logs of tombstones left by a prune a crash cut short.
+  void FinishInterruptedPrunes();
+  /// One retention pass: the earliest finished missions become tombstones, then lose their
+  /// flight logs, until both bounds hold. `at_start`: says what it will remove first.
+  void Prune(bool at_start);
+  /// One round of Prune; `announce`: log what it will remove before it does. Returns the
+  /// missions pruned.
+  std::size_t PruneRound(bool announce);
+  /// A pruned mission: 410 "pruned" (docs/api.md).
+  [[noreturn]] void ThrowPruned(const MissionRecord& rec) const;
 
   ServiceOptions opt_;
   std::unique_ptr<Registry> registry_;
@@ -250,6 +276,10 @@ class MissionService {
   std::int64_t next_deferred_try_mono_ns_ = 0;
   std::condition_variable probe_cv_;
   std::thread probe_thread_;
+
+  // Retention (the worker's, and Start's before the worker runs).
+  std::atomic<std::uint64_t> pruned_total_{0};
+  std::uint64_t prune_seen_finals_ = 0;  ///< registry_->finals() at the last pass
 
   std::atomic<bool> stop_{false};
   bool started_ = false;
