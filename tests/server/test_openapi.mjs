@@ -8,7 +8,8 @@
 //  3. every documented operation is requested, each at least once with a success and once
 //     with a client error, flying two missions (one completed, one aborted), and every
 //     response (status, media type, required headers, body; SSE events one by one) validates
-//     against the schema the document gives it.
+//     against the schema the document gives it; with --retain-missions 1 the completed one is
+//     pruned at the end, and its 410s are checked too.
 // Command line: node test_openapi.mjs --server BIN --agent BIN --web-dir DIR --web-src DIR
 //               --source DIR --artifacts DIR --domain N [--timeout-s S]
 import fs from 'node:fs';
@@ -33,7 +34,8 @@ runTest('openapi', async (o) => {
   const swarm = await startSwarm(o, {
     ids: [0, 1],
     token: TOKEN,
-    serverArgs: ['--heartbeat-s', '0.5', '--max-body-bytes', '65536', '--agent-timeout-s', '3', '--start-delay-s', '1'],
+    serverArgs: ['--heartbeat-s', '0.5', '--max-body-bytes', '65536', '--agent-timeout-s', '3', '--start-delay-s', '1',
+      '--retain-missions', '1'],
   });
   const base = swarm.base;
 
@@ -195,6 +197,15 @@ runTest('openapi', async (o) => {
   await post(`/api/v1/missions/${b}/abort?x=1`, undefined).then((r) => assert(r.status === 400, 'abort with a parameter: 400'));
   await post(`/api/v1/missions/${b}/abort`, undefined).then((r) => assert(r.status === 200, `abort: 200, got ${r.status}`));
   await post(`/api/v1/missions/${b}/abort`, undefined).then((r) => assert(json(r).error.code === 'not_abortable', 'abort twice: not_abortable'));
+
+  // Retention (--retain-missions 1): with b finished too, a (the earliest finished) is pruned.
+  await waitFor(`mission ${a} to be pruned`, async () => (await fetch(`${base}/api/v1/missions/${a}`)).status === 410,
+    { timeout: 10000, interval: 100 });
+  await call('GET', `/api/v1/missions/${a}`, { expect: 410 }).then((r) => assert(json(r).error.code === 'pruned', 'a pruned mission: pruned'));
+  await call('GET', `/api/v1/missions/${a}/log`, { expect: 410 });
+  await call('GET', `/api/v1/missions/${a}/telemetry`, { expect: 410 });
+  await post(`/api/v1/missions/${a}/abort`, undefined).then((r) => assert(r.status === 410, `abort a pruned mission: 410, got ${r.status}`));
+  await post(`/api/v1/missions/${a}/formation`, JSON.stringify({ formation: slots(0, 2) })).then((r) => assert(r.status === 410, `formation change of a pruned mission: 410, got ${r.status}`));
 
   fs.writeFileSync(path.join(o.artifacts, 'responses.txt'), responses.join('\n') + '\n');
   assert(problems.length === 0, `${problems.length} responses differ from the document:\n  ${problems.join('\n  ')}`);
