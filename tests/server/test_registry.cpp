@@ -174,6 +174,8 @@ INSERT INTO missions(id, name, status, mission_json, agent_ids, duration_s, crea
   ASSERT_TRUE(got);
   EXPECT_EQ(got->name, "old");
   EXPECT_EQ(got->revision, 0u);
+  EXPECT_EQ(got->pruned_ns, 0);  // version 3: not a tombstone
+  EXPECT_EQ(r.FinishedOldestFirst(), std::vector<std::string>{"m-000001"});
   EXPECT_TRUE(r.Revisions("m-000001").empty());
 }
 
