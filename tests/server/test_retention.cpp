@@ -356,6 +356,13 @@ TEST(ServerRetention, NeverPrunesARunningOrQueuedMission) {
   EXPECT_EQ(Get(*c, "/api/v1/missions/" + a).status, 200);  // D running: A is the one finished mission
   ASSERT_EQ(PostJson(*c, "/api/v1/missions/" + d + "/abort", "").status, 200);
   EXPECT_EQ(WaitHttpStatus(s, a, 410, 5.0), 410);
+  // The tombstone is committed before the log is deleted and the counter counts it: wait for
+  // the count.
+  std::string pruned;
+  for (int i = 0; i < 100 && pruned != "3"; ++i, SleepS(0.05)) {
+    pruned = Metric(Get(*c, "/metrics").text, "swarm_missions_pruned_total");
+  }
+  EXPECT_EQ(pruned, "3");
   EXPECT_FALSE(fs::exists(dir + "/data/logs/" + a + ".swarmlog"));
   const Reply log = Get(*c, "/api/v1/missions/" + a + "/log");
   EXPECT_EQ(log.status, 410);
@@ -365,7 +372,7 @@ TEST(ServerRetention, NeverPrunesARunningOrQueuedMission) {
   const Reply list = Get(*c, "/api/v1/missions");
   ASSERT_EQ(list.status, 200);
   EXPECT_EQ(list.body["total"], 1);
-  EXPECT_EQ(Metric(Get(*c, "/metrics").text, "swarm_missions_pruned_total"), "3");
+  EXPECT_EQ(Metric(Get(*c, "/metrics").text, "swarm_missions_pruned"), "3");
 }
 
 }  // namespace
