@@ -77,6 +77,7 @@ void HttpApi::Impl::ServeLog(Ctx& c) {
         truncated = flightlog::WriteMcap(log, body, mcap).truncated;
       }
     } catch (const std::exception& e) {
+      svc.LogFile(id);  // pruned (410) since it was looked up: say so, not 500
       throw ApiError(500, "corrupt_flight_log", std::string("cannot read the flight log: ") + e.what(), "url.id");
     }
     c.res.status = 200;
@@ -87,9 +88,13 @@ void HttpApi::Impl::ServeLog(Ctx& c) {
   }
   std::error_code ec;
   const auto size = static_cast<std::size_t>(fs::file_size(log, ec));
-  if (ec) throw ApiError(500, "internal", "cannot stat the flight log: " + ec.message(), "url.id");
   auto in = std::make_shared<std::ifstream>(log, std::ios::binary);
-  if (!*in) throw ApiError(500, "internal", "cannot open the flight log", "url.id");
+  if (ec || !*in) {
+    svc.LogFile(id);  // pruned (410) since it was looked up: say so, not 500
+    throw ApiError(500, "internal",
+                   ec ? "cannot stat the flight log: " + ec.message() : std::string("cannot open the flight log"),
+                   "url.id");
+  }
   c.res.status = 200;
   c.res.set_header("Content-Disposition", "attachment; filename=\"" + id + ".swarmlog\"");
   c.res.set_content_provider(size, "application/x-protobuf",
