@@ -117,18 +117,18 @@ void MissionService::FinishInterruptedPrunes() {
   std::vector<fs::path> files;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) files.push_back(it->path());
   for (const fs::path& p : files) {
-    std::string name = p.filename().string();
+    const std::string name = p.filename().string();
     const std::size_t at = name.find(kLogSuffix);
     if (at == std::string::npos) continue;  // <id>.swarmlog or <id>.swarmlog.tmp
     const std::optional<MissionRecord> rec = registry_->Get(name.substr(0, at));
     if (!rec || rec->pruned_ns == 0) continue;
     const std::uint64_t n = SizeOr0(p);
-    std::error_code rec_ec;
-    if (fs::remove(p, rec_ec)) {
+    std::error_code rm_ec;
+    if (fs::remove(p, rm_ec)) {
       ++removed;
       bytes += n;
-    } else if (rec_ec) {
-      spdlog::error("retention: cannot delete {} of pruned mission {}: {}", p.string(), rec->id, rec_ec.message());
+    } else if (rm_ec) {
+      spdlog::error("retention: cannot delete {} of pruned mission {}: {}", p.string(), rec->id, rm_ec.message());
     }
   }
   if (removed > 0) {
