@@ -5,7 +5,9 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 
 #include "http_internal.hpp"
 #include "swarm/server/time_util.hpp"
@@ -177,11 +179,25 @@ int HttpApi::Bind() {
   return impl_->port;
 }
 
-bool HttpApi::Run() { return impl_->server.listen_after_bind(); }
+bool HttpApi::Run() {
+  impl_->in_run.store(true);
+  // A stop asked for before the server's loop runs (a SIGTERM just after the port file was
+  // written) is kept: httplib's stop() only ends a loop that already runs.
+  const bool ok = impl_->stopping.load() || impl_->server.listen_after_bind();
+  impl_->run_done.store(true);
+  return ok;
+}
 
 void HttpApi::Stop() {
   if (!impl_) return;
   impl_->stopping.store(true);
+  if (impl_->in_run.load()) {
+    // Run() may be between its check of `stopping` and the loop's start: wait for either.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!impl_->server.is_running() && !impl_->run_done.load() && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
   if (impl_->server.is_running()) impl_->server.stop();
 }
 

@@ -87,6 +87,8 @@ struct HttpApi::Impl {
   std::vector<http_detail::Route> routes;
   int port = -1;
   std::atomic<bool> stopping{false};
+  std::atomic<bool> in_run{false};    ///< Run() was called (HttpApi::Stop)
+  std::atomic<bool> run_done{false};  ///< and returned
   std::atomic<int> sse_clients{0};
   std::atomic<std::uint64_t> sse_sessions{0};
   std::mutex stats_mu;

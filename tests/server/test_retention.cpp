@@ -82,10 +82,8 @@ std::vector<std::string> ServerArgv(const std::string& dir, const std::vector<st
 void Populate(const std::string& dir) {
   {
     Server s(dir, 0, {"--no-dds"});
-    // Answered once before the SIGTERM: a server stopped between writing its port file and
-    // entering its HTTP loop does not stop (HttpApi::Stop sees no running server).
-    auto c = s.Client();
-    ASSERT_EQ(Get(*c, "/api/v1/health").status, 200);
+    // Stopped right after its port file: a SIGTERM before its HTTP loop runs stops it too
+    // (HttpApi::Run keeps a stop asked for before the loop; once failed with exit 137 here).
     ASSERT_EQ(s.Stop(), 0);
   }
   Db db(dir + "/data/registry.sqlite3");
