@@ -20,6 +20,7 @@ add_library(swarm_agent_lib STATIC
   src/agent_lockstep.cpp
   src/agent_publish.cpp
   src/agent_neighbors.cpp
+  src/ros2_publisher.cpp
   src/state_publisher.cpp
   src/id_list.cpp
 )

@@ -1,4 +1,5 @@
 add_subdirectory(flightlog)
 if(SWARM_BUILD_DDS)
   add_subdirectory(dds)
+  add_subdirectory(ros2)
 endif()

@@ -272,12 +272,13 @@ EOF
 # its lockstep acks and its clock offset requests; the server and swarm_ctl write missions,
 # commands, the clock and the answers to those requests (docs/agents.md "Clocks").
 # A host's identity: the same for a set of agents (each one's state topic; the shared topics
-# once).
+# once). The ROS 2 topics an agent writes with --ros2 are granted too.
 AGENT_SUB="swarm/agent/*/state swarm/announce swarm/mission swarm/command swarm/clock swarm/timesync/response swarm/host_states"
 agent_pub() {
   local id out=""
-  for id in "$@"; do out+="swarm/agent/$id/state "; done
-  echo "${out}swarm/announce swarm/clock_ack swarm/timesync/request swarm/host_states"
+  # With --ros2 also its ROS 2 topics (docs/ros2.md): each agent's pose and odom, and tf.
+  for id in "$@"; do out+="swarm/agent/$id/state rt/swarm/agent_$id/pose rt/swarm/agent_$id/odom "; done
+  echo "${out}swarm/announce swarm/clock_ack swarm/timesync/request swarm/host_states rt/tf"
 }
 for id in "${IDS[@]}"; do
   identity "agent$id"

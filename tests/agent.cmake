@@ -2,7 +2,7 @@
 # (integration; each test on its own DDS domain id, 50-69 and 72-75, so parallel runs cannot collide).
 if(TARGET swarm::dds)
   swarm_add_gtest(test_agent_convert LABEL unit
-    SOURCES agent/test_convert.cpp
+    SOURCES agent/test_convert.cpp agent/test_ros2.cpp
     LIBS swarm::dds swarm::agent_record)
   # Two in-process participants on DDS domain 74: the clock offset exchange (docs/agents.md "Clocks").
   swarm_add_gtest(test_agent_timesync LABEL integration TIMEOUT 60 COST ${SWARM_COST_LIGHT}
@@ -18,5 +18,10 @@ if(TARGET swarm::dds)
               agent/test_leader_kill_prediction.cpp agent/test_hosts.cpp agent/test_avoidance.cpp
       LIBS swarm::dds swarm::agent_record swarm::simlib)
     add_dependencies(test_agent_integration swarm_agent swarm_ctl)
+    # One host with --ros2 on DDS domain 78, read with the ROS 2 types (docs/ros2.md).
+    swarm_add_gtest(test_agent_ros2 LABEL integration TIMEOUT 120 COST ${SWARM_COST_LIGHT}
+      SOURCES agent/test_ros2_topics.cpp
+      LIBS swarm::dds swarm::agent_record swarm::simlib)
+    add_dependencies(test_agent_ros2 swarm_agent swarm_ctl)
   endif()
 endif()

@@ -1,5 +1,6 @@
 // The host's participant and the endpoints its agents share, fanned out to each of them;
 // each hosted agent's own state writer.
+#include <cmath>
 #include <cstdlib>
 #include <string_view>
 
@@ -199,12 +200,24 @@ AgentRunner::Impl::Impl(const AgentOptions& o)
     // write can block for seconds under loss (docs/reliability.md), and even the
     // asynchronous announce writer's write() takes the writer's lock that its sending
     // thread holds while a send blocks.
+    if (o.ros2) {
+      ros2_ = std::make_unique<Ros2Publisher>(*participant_, ids_, o.ros2_rate_hz);
+      spdlog::info("{}: ROS 2 topics on at {:.0f} Hz: rt/swarm/agent_<id>/pose, .../odom, {} (docs/ros2.md)", Label(),
+                   o.ros2_rate_hz, dds::ros2::kTfTopic);
+    }
     publisher_ = std::make_unique<StatePublisher>(
         period_ns_, agents_.size(), static_cast<std::size_t>(o.publish_queue),
         [this](std::size_t slot, idl::AgentState& s) {
           HostedAgent& a = *agents_[slot];
           const bool ok = a.state_writer_->Write(s);
           if (!ok && a.log_write_fail_()) spdlog::warn("agent {}: state write failed", a.opt_.agent_id);
+          if (ros2_) {
+            if (const auto x = dds::FromIdl(s)) {
+              // On the issuer's clock: mission time 0 plus the sample's mission time.
+              const std::int64_t origin = a.ros2_origin_ns_.load(std::memory_order_relaxed);
+              ros2_->OnState(slot, *x, origin != 0 ? origin + std::llround(x->t_s * 1e9) : s.stamp_ns());
+            }
+          }
           return ok;
         },
         [this](std::size_t, idl::AgentAnnounce& a) { return announce_writer_->Write(a); },
@@ -232,6 +245,7 @@ AgentRunner::Impl::~Impl() {
   // The publisher thread writes through the writers: it stops (after writing what it holds)
   // before they go.
   publisher_.reset();
+  ros2_.reset();  // after the publisher thread that writes through it
   // Readers first (their listeners reach the agents), then the agents with their state
   // writers, then the shared writers and the participant.
   leader_readers_.clear();

@@ -32,6 +32,7 @@ void HostedAgent::Publish(const AgentSample& s) {
   // Real time: handed to the publisher thread (latest sample wins), `stamp` is the hand-off.
   // Lockstep writes synchronously on the loop thread: the frame's sample is written before
   // its ack, exactly as the lockstep equivalence with swarm_sim was established.
+  if (host_.ros2_) ros2_origin_ns_.store(mission_ ? mission_->start_time_ns : 0, std::memory_order_relaxed);
   if (host_.publisher_) {
     host_.publisher_->OfferState(slot_, out_state_, /*wake=*/false);  // the host wakes it once per iteration
   } else if (!state_writer_->Write(out_state_) && log_write_fail_()) {

@@ -53,6 +53,10 @@ void Validate(const AgentOptions& o) {
     bad("--max-clock-offset-ms must be in (0, 3600000]");
   }
   if (o.dds.domain_id < 0 || o.dds.domain_id > 232) bad("--domain must be in [0, 232]");
+  if (o.ros2 && o.mode == dds::Mode::kLockstep) bad("--ros2 publishes in real time only: not with --mode lockstep");
+  if (!std::isfinite(o.ros2_rate_hz) || o.ros2_rate_hz <= 0.0 || o.ros2_rate_hz > o.rate_hz) {
+    bad("--ros2-rate-hz must be in (0, --rate-hz]");
+  }
 }
 
 core::AgentConfig HostedAgent::ConfigFor(const core::Mission* /*m*/) const {

@@ -31,6 +31,7 @@
 #include <utility>
 #include <vector>
 
+#include "ros2_publisher.hpp"
 #include "swarm/agent/agent_runner.hpp"
 #include "swarm/agent/record.hpp"
 #include "swarm/agent/state_publisher.hpp"
@@ -246,6 +247,9 @@ struct HostedAgent {
   std::uint64_t frame_ = 0;  // next lockstep frame
   std::int64_t last_announce_ns_ = 0;
   std::optional<SampleRecorder> recorder_;
+  /// --ros2: the mission's time 0 on its issuer's clock (0: none), for the publisher thread's
+  /// ROS 2 stamps (set where the sample is handed over).
+  std::atomic<std::int64_t> ros2_origin_ns_{0};
   idl::AgentState out_state_{};
 
   // Health.
@@ -372,6 +376,7 @@ struct AgentRunner::Impl {
   /// Real-time mode: writes the states and announces off the control thread (lockstep writes
   /// them on it).
   std::unique_ptr<StatePublisher> publisher_;
+  std::unique_ptr<Ros2Publisher> ros2_;  ///< --ros2 (real time): written by the publisher thread
   /// Real-time mode: the clock offset exchange with missions' issuers, for every agent of the
   /// host (docs/agents.md "Clocks").
   std::unique_ptr<dds::TimesyncClient> timesync_;

@@ -150,6 +150,12 @@ int AgentMain(int argc, char** argv) {
                  "(docs/agents.md \"Clocks\")")
       ->check(CLI::Range(0.001, 3.6e6))
       ->capture_default_str();
+  app.add_flag("--ros2", o.ros2,
+               "real time: also publish ROS 2 topics: rt/swarm/agent_<id>/pose and odom per agent, rt/tf per "
+               "process (docs/ros2.md)");
+  app.add_option("--ros2-rate-hz", o.ros2_rate_hz, "rate of the ROS 2 topics [Hz], at most --rate-hz")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
   int rt_priority = 0;
   int nice_value = 0;
   app.add_option("--nice", nice_value,

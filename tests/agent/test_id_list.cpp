@@ -85,5 +85,25 @@ TEST(AgentHostOptions, PathsTakeTheAgentIdAndAHostNeedsThem) {
   EXPECT_NO_THROW(Validate(o));
 }
 
+TEST(AgentHostOptions, Ros2OptionsAreCheckedAndNamed) {
+  auto error_of = [](const AgentOptions& o) -> std::string {
+    try {
+      Validate(o);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  AgentOptions o;
+  o.ros2 = true;
+  EXPECT_EQ(error_of(o), "");
+  o.ros2_rate_hz = 150.0;  // above --rate-hz 100
+  EXPECT_EQ(error_of(o), "--ros2-rate-hz must be in (0, --rate-hz]");
+  o.ros2_rate_hz = 100.0;
+  EXPECT_EQ(error_of(o), "");
+  o.mode = dds::Mode::kLockstep;
+  EXPECT_EQ(error_of(o), "--ros2 publishes in real time only: not with --mode lockstep");
+}
+
 }  // namespace
 }  // namespace swarm::agent

@@ -207,9 +207,13 @@ TEST(MakePkiHosts, HostGrantsAndBadArguments) {
   const std::string host = ReadText(dir + "/pki/h1/permissions.xml");
   const std::string agent = ReadText(dir + "/pki/agent0/permissions.xml");
   EXPECT_NE(
-      host.find("<publish>\n          <topics><topic>swarm/agent/3/state</topic><topic>swarm/agent/5/state</topic>"
-                "<topic>swarm/agent/6/state</topic><topic>swarm/announce</topic><topic>swarm/clock_ack</topic>"
-                "<topic>swarm/timesync/request</topic><topic>swarm/host_states</topic></topics>\n        </publish>"),
+      host.find(
+          "<publish>\n          <topics>"
+          "<topic>swarm/agent/3/state</topic><topic>rt/swarm/agent_3/pose</topic><topic>rt/swarm/agent_3/odom</topic>"
+          "<topic>swarm/agent/5/state</topic><topic>rt/swarm/agent_5/pose</topic><topic>rt/swarm/agent_5/odom</topic>"
+          "<topic>swarm/agent/6/state</topic><topic>rt/swarm/agent_6/pose</topic><topic>rt/swarm/agent_6/odom</topic>"
+          "<topic>swarm/announce</topic><topic>swarm/clock_ack</topic><topic>swarm/timesync/request</topic>"
+          "<topic>swarm/host_states</topic><topic>rt/tf</topic></topics>\n        </publish>"),
       std::string::npos)
       << host;
   EXPECT_NE(host.find("<subject_name>CN=h1,O=quadswarm</subject_name>"), std::string::npos) << host;

@@ -52,6 +52,10 @@ struct AgentOptions {
   /// CPU). With several agents the path must hold "{id}", replaced by each agent's id.
   std::string record_path;
   std::string stats_path;
+  /// Real time: also publish each agent's state as ROS 2 messages (docs/ros2.md): pose, odom
+  /// and the host's tf, at ros2_rate_hz (at most rate_hz; samples are taken on mission time).
+  bool ros2 = false;
+  double ros2_rate_hz = 50.0;
   dds::ParticipantOptions dds{};
 };
 
