@@ -18,3 +18,7 @@ swarm_add_server_bench(swarm_bench_server_load server_load.cpp)
 # Ingest: N agents in hosts flying a grid mission submitted over REST, SSE clients on it;
 # states published against states in the flight log.
 swarm_add_server_bench(swarm_bench_server_ingest server_ingest.cpp)
+
+# Soak (issue 32): missions cycled for an hour with host kills and a server restart; server and
+# host RSS, fds, threads and the data directory's size sampled (docs/reliability.md "Soak").
+swarm_add_server_bench(swarm_bench_soak soak.cpp)
