@@ -346,7 +346,7 @@ std::string TickLabel(double v, double step) {
 
 std::string Svg(const std::vector<Panel>& panels, double t_end_min, const std::vector<double>& kills_min,
                 const std::vector<double>& restarts_min, const std::string& title) {
-  const int cols = 2, pw = 440, ph = 210, ml = 60, mr = 15, mt = 28, mb = 36, top = 40;
+  const int cols = 2, pw = 440, ph = 210, ml = 60, mr = 15, mt = 40, mb = 36, top = 40;
   const int rows = static_cast<int>((panels.size() + cols - 1) / cols);
   const int W = cols * pw, H = top + rows * ph + 20;
   std::ostringstream o;
@@ -437,8 +437,8 @@ std::string Svg(const std::vector<Panel>& panels, double t_end_min, const std::v
       }
       flush();
       if (p.series.size() > 1) {
-        o << "<line x1=\"" << legend_x << "\" y1=\"" << y1 + 10 << "\" x2=\"" << legend_x + 14 << "\" y2=\"" << y1 + 10
-          << "\" stroke=\"" << s.color << "\" stroke-width=\"2\"/><text x=\"" << legend_x + 18 << "\" y=\"" << y1 + 14
+        o << "<line x1=\"" << legend_x << "\" y1=\"" << y1 - 8 << "\" x2=\"" << legend_x + 14 << "\" y2=\"" << y1 - 8
+          << "\" stroke=\"" << s.color << "\" stroke-width=\"2\"/><text x=\"" << legend_x + 18 << "\" y=\"" << y1 - 4
           << "\">" << s.label << "</text>\n";
         legend_x += 24 + static_cast<int>(s.label.size()) * 6;
       }
@@ -930,8 +930,12 @@ int Run(int argc, char** argv) {
     }
     return v;
   };
-  const double ref_from = warmup_s, ref_to = warmup_s + std::max(60.0, 3.0 * sample_every_s);
-  const double end_from = t_run_s - std::max(60.0, 3.0 * sample_every_s);
+  // The windows compared: a minute (at least 3 samples), shorter in a run too short for two
+  // of them after the warm-up.
+  const double win_s =
+      std::min(std::max(60.0, 3.0 * sample_every_s), std::max(sample_every_s, (t_run_s - warmup_s) / 3.0));
+  const double ref_from = warmup_s, ref_to = warmup_s + win_s;
+  const double end_from = t_run_s - win_s;
   auto ref_of = [&](auto get) { return Median(window(ref_from, ref_to, get)); };
   auto end_of = [&](auto get) { return Median(window(std::max(end_from, ref_to), 1e18, get)); };
   auto peak_after = [&](auto get) {
@@ -958,7 +962,7 @@ int Run(int argc, char** argv) {
       if (last < ref_to) continue;
       std::vector<double> v;
       for (const Row* r : rs) {
-        if (r->t_s >= std::max(last - std::max(60.0, 3.0 * sample_every_s), ref_to)) v.push_back(srv_rss(*r));
+        if (r->t_s >= std::max(last - win_s, ref_to)) v.push_back(srv_rss(*r));
       }
       const double m = Median(v);
       if (std::isfinite(m)) srv_end_rss = std::isfinite(srv_end_rss) ? std::max(srv_end_rss, m) : m;
@@ -1016,9 +1020,10 @@ int Run(int argc, char** argv) {
   auto pct = [](double a, double b) {
     return std::isfinite(a) && std::isfinite(b) && a > 0 ? Fmt("%+.1f %%", 100.0 * (b - a) / a) : std::string("-");
   };
-  const std::string wlabel = Fmt("%.1f", warmup_s / 60.0);
-  md << "| quantity | minute after " << wlabel << " min | last minute (" << Fmt("%.1f", t_run_s / 60.0)
-     << " min) | change |\n|---|---:|---:|---:|\n";
+  md << "Medians over t = " << Fmt("%.2f", ref_from / 60.0) << "-" << Fmt("%.2f", ref_to / 60.0)
+     << " min (after the warm-up) and t = " << Fmt("%.2f", std::max(end_from, ref_to) / 60.0) << "-"
+     << Fmt("%.2f", t_run_s / 60.0) << " min (the end); peaks: the largest sample after the warm-up.\n\n";
+  md << "| quantity | after the warm-up | end | change |\n|---|---:|---:|---:|\n";
   auto row_md = [&](const std::string& q, double a, double b, const char* f) {
     md << "| " << q << " | " << (std::isfinite(a) ? Fmt(f, a) : "-") << " | " << (std::isfinite(b) ? Fmt(f, b) : "-")
        << " | " << pct(a, b) << " |\n";
