@@ -1,7 +1,7 @@
 // Soak benchmark of the mission server (issue 32, item 2; not a ctest): a real swarm_server and
 // N real agents in hosts of K (swarm_agent --ids) cycle grid missions over REST back to back
-// for --duration-min, while every --kill-every-s a random host gets kill -9 and is restarted
-// with the same agent ids after --kill-pause-s, and once, at --server-restart-at-min, the
+// for --duration-min, while every --kill-every-s (the first half a period in) a random host gets
+// kill -9 and is restarted with the same agent ids after --kill-pause-s, and once, at --server-restart-at-min, the
 // server gets kill -9 and is restarted on the same data dir and port (docs/server.md
 // "Recovery"). Every --sample-every-s it samples, from /proc, the server's and each host's
 // VmRSS, open fds (entries of /proc/PID/fd) and threads (Threads: of /proc/PID/status), the
@@ -288,7 +288,7 @@ struct MissionRec {
   std::string status, reason;
   double samples = 0.0, expected = 0.0;
   double log_bytes = 0.0;
-  int host_kills = 0;  ///< host kills while it was pending or running
+  int host_outages = 0;  ///< hosts down at its submission + hosts killed while it was pending or running
   bool server_restart = false;
   bool aborted_by_bench = false;
 };
@@ -574,7 +574,7 @@ int Run(int argc, char** argv) {
     }
     samples_csv << "\n";
     missions_csv << "id,submitted_s,ended_s,status,samples_recorded,samples_expected,recorded_pct,log_bytes,"
-                    "host_kills_during,server_restart_during,aborted_by_bench,reason\n";
+                    "host_outages_during,server_restart_during,aborted_by_bench,reason\n";
     events_csv << "t_s,event,detail\n";
   }
   auto event = [&](double t, const std::string& what, const std::string& detail) {
@@ -635,8 +635,18 @@ int Run(int argc, char** argv) {
     const auto t_end = at(duration_s);
     const auto t_drain_end = at(duration_s + mission_s + 90.0);
     auto next_sample = t0;
-    auto next_kill = kill_every_s > 0.0 ? at(kill_every_s) : Clock::time_point::max();
     const bool want_restart = restart_at_min >= 0.0 && restart_at_min * 60.0 < duration_s;
+    // Host kills at (k + 1/2) periods, so that with round figures (a kill every 180 s, the
+    // restart at 30 min) they fall between server restarts; one due within 20 s of the server's
+    // restart waits until 20 s after it.
+    const double restart_s = restart_at_min * 60.0;
+    int kill_k = 0;
+    auto kill_due = [&](int k) {
+      double due = (k + 0.5) * kill_every_s;
+      if (want_restart && std::fabs(due - restart_s) < 20.0) due = restart_s + 20.0;
+      return at(due);
+    };
+    auto next_kill = kill_every_s > 0.0 ? kill_due(0) : Clock::time_point::max();
     const auto restart_at = want_restart ? at(restart_at_min * 60.0) : Clock::time_point::max();
     bool restarted = false;
     // Cumulative samples received: the counter restarts with the server.
@@ -670,7 +680,7 @@ int Run(int argc, char** argv) {
       missions_csv << m.id << "," << Fmt("%.1f", m.submitted_s) << "," << Fmt("%.1f", m.ended_s) << "," << m.status
                    << "," << Fmt("%.0f", m.samples) << "," << Fmt("%.0f", m.expected) << ","
                    << Fmt("%.2f", m.expected > 0 ? 100.0 * m.samples / m.expected : 0.0) << ","
-                   << Fmt("%.0f", m.log_bytes) << "," << m.host_kills << "," << (m.server_restart ? 1 : 0) << ","
+                   << Fmt("%.0f", m.log_bytes) << "," << m.host_outages << "," << (m.server_restart ? 1 : 0) << ","
                    << (m.aborted_by_bench ? 1 : 0) << ",\"" << reason << "\"\n";
       missions_csv.flush();
       missions.push_back(m);
@@ -805,8 +815,7 @@ int Run(int argc, char** argv) {
         break;
       }
       if (now >= next_kill && now < t_end) {
-        next_kill =
-            next_kill + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kill_every_s));
+        next_kill = kill_due(++kill_k);
         std::vector<std::size_t> up;
         for (std::size_t h = 0; h < nh; ++h) {
           if (host_up[h]) up.push_back(h);
@@ -822,7 +831,7 @@ int Run(int argc, char** argv) {
               now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kill_pause_s));
           ++host_kills;
           kills_min.push_back(t / 60.0);
-          if (cur) ++cur->host_kills;
+          if (cur) ++cur->host_outages;
           event(t, "host_kill",
                 "host " + std::to_string(host_ids[h].front()) + " pid " + std::to_string(pid) +
                     (cur ? " during " + cur->id : ""));
@@ -891,6 +900,7 @@ int Run(int argc, char** argv) {
           m.id = r.body["id"].get<std::string>();
           m.submitted_s = t;
           m.expected = expected_per_mission;
+          for (std::size_t h = 0; h < nh; ++h) m.host_outages += host_up[h] ? 0 : 1;
           cur = m;
           next_poll = now + std::chrono::seconds(2);
         } else {
