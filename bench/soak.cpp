@@ -344,6 +344,22 @@ std::string TickLabel(double v, double step) {
   return Fmt(("%." + std::to_string(dec) + "f").c_str(), v);
 }
 
+std::string XmlEscape(const std::string& in) {
+  std::string out;
+  for (const char c : in) {
+    if (c == '&') {
+      out += "&amp;";
+    } else if (c == '<') {
+      out += "&lt;";
+    } else if (c == '>') {
+      out += "&gt;";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 std::string Svg(const std::vector<Panel>& panels, double t_end_min, const std::vector<double>& kills_min,
                 const std::vector<double>& restarts_min, const std::string& title) {
   const int cols = 2, pw = 440, ph = 210, ml = 60, mr = 15, mt = 40, mb = 36, top = 40;
@@ -353,7 +369,8 @@ std::string Svg(const std::vector<Panel>& panels, double t_end_min, const std::v
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" viewBox=\"0 0 " << W
     << " " << H << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
   o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << W / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">" << title << "</text>\n";
+  o << "<text x=\"" << W / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">" << XmlEscape(title)
+    << "</text>\n";
   o << "<text x=\"" << W / 2
     << "\" y=\"33\" text-anchor=\"middle\" fill=\"#555\">grey dashes: host kill -9; red "
        "dashes: server kill -9 and restart</text>\n";
@@ -456,7 +473,7 @@ int Run(int argc, char** argv) {
          mission_s = 30.0, warmup_min = 10.0, server_pause_s = 2.0;
   int agents = 200, per_host = 50, domain = -1;
   unsigned seed = 0;
-  std::string out_dir, server_args_text;
+  std::string out_dir, server_args_text, label;
   app.add_option("--duration-min", duration_min, "how long missions are cycled (minutes)")
       ->check(CLI::Range(0.5, 10000.0))
       ->capture_default_str();
@@ -491,6 +508,7 @@ int Run(int argc, char** argv) {
   app.add_option("--server-args", server_args_text,
                  "more swarm_server options, one string (e.g. \"--retain-bytes 2G\")");
   app.add_option("--domain", domain, "DDS domain id (default: a free one in 100-229)")->check(CLI::Range(0, 232));
+  app.add_option("--label", label, "a note for the plot's title and the summary (e.g. \"short validation run\")");
   app.add_option("--seed", seed, "seed of the host choice (default: from the clock)");
   CLI11_PARSE(app, argc, argv);
   if (seed == 0) seed = static_cast<unsigned>(std::time(nullptr));
@@ -1066,9 +1084,9 @@ int Run(int argc, char** argv) {
 
   // The plot.
   std::vector<Panel> panels;
-  auto series = [&](const std::string& label, const std::string& color, auto get) {
+  auto series = [&](const std::string& name, const std::string& color, auto get) {
     Series s;
-    s.label = label;
+    s.label = name;
     s.color = color;
     for (const auto& r : rows) {
       s.x.push_back(r.t_s / 60.0);
@@ -1112,7 +1130,8 @@ int Run(int argc, char** argv) {
   }
   const std::string title = "swarm_bench_soak " + UtcNow("%Y-%m-%d") + ": " + std::to_string(agents) + " agents in " +
                             std::to_string(nh) + " hosts, " + Fmt("%.0f", mission_s) + " s missions, " +
-                            Fmt("%.1f", t_run_s / 60.0) + " min, host kill every " + Fmt("%.0f", kill_every_s) + " s";
+                            Fmt("%.1f", t_run_s / 60.0) + " min, host kill every " + Fmt("%.0f", kill_every_s) + " s" +
+                            (label.empty() ? "" : " (" + label + ")");
   std::ofstream(out_dir + "/soak.svg") << Svg(panels, t_run_s / 60.0, kills_min, restarts_min, title);
 
   // The summary.
@@ -1130,6 +1149,7 @@ int Run(int argc, char** argv) {
   params["mission_s"] = mission_s;
   params["warmup_min_used"] = warmup_s / 60.0;
   params["server_args"] = server_args_text;
+  params["label"] = label;
   params["domain"] = domain;
   params["seed"] = seed;
   s["parameters"] = params;
