@@ -180,6 +180,12 @@ double Metric(const std::string& text, const std::string& name) {
   return std::strtod(text.c_str() + p + name.size() + 2, nullptr);
 }
 
+/// A mission's (or an agent's) "status", "?" if the body has none (not polled yet, or not an object).
+std::string StatusOf(const json& mission) {
+  if (!mission.is_object() || !mission.contains("status") || !mission["status"].is_string()) return "?";
+  return mission["status"].get<std::string>();
+}
+
 /// swarm_server on 127.0.0.1: first on a free port (--port 0 --port-file), after a kill -9 on
 /// the same port and data dir.
 class SoakServer {
@@ -253,7 +259,7 @@ bool AgentsAlive(const SoakServer& s, const std::vector<int>& ids, double timeou
     if (r.status == 200 && r.body.is_object() && r.body.contains("agents")) {
       std::set<int> alive;
       for (const auto& a : r.body["agents"]) {
-        if (a.contains("id") && a["id"].is_number_integer() && a.value("status", std::string()) != "lost")
+        if (a.is_object() && a.contains("id") && a["id"].is_number_integer() && StatusOf(a) != "lost")
           alive.insert(a["id"].get<int>());
       }
       bool all = true;
@@ -681,7 +687,7 @@ int Run(int argc, char** argv) {
     auto finish_mission = [&](const json& body, double t) {
       MissionRec m = *cur;
       m.ended_s = t;
-      m.status = body.value("status", std::string("?"));
+      m.status = StatusOf(body);
       m.reason = body.contains("reason") && body["reason"].is_string() ? body["reason"].get<std::string>() : "";
       m.samples = SumSamples(body);
       if (body.contains("log") && body["log"].is_object() && body["log"].contains("bytes") &&
@@ -795,8 +801,7 @@ int Run(int argc, char** argv) {
       if (now >= t_end && !cur) break;
       if (now >= t_drain_end) {
         event(t, "drain_timeout",
-              "mission " + cur->id + " still " + cur_body.value("status", std::string("?")) +
-                  " at the end; left unfinished");
+              "mission " + cur->id + " still " + StatusOf(cur_body) + " at the end; left unfinished");
         break;
       }
       // The server died on its own: a finding; the run stops.
@@ -895,7 +900,7 @@ int Run(int argc, char** argv) {
         const Reply r = Get(*client, "/api/v1/missions/" + cur->id);
         if (r.status == 200 && r.body.is_object()) {
           cur_body = r.body;
-          const std::string st = r.body.value("status", std::string("?"));
+          const std::string st = StatusOf(r.body);
           if (st != "pending" && st != "running") {
             finish_mission(r.body, t);
             next_submit = now;
@@ -913,7 +918,7 @@ int Run(int argc, char** argv) {
       }
       if (!cur && now < t_end && now >= next_submit) {
         const Reply r = PostJson(*client, "/api/v1/missions", mission_text);
-        if (r.status == 201 && r.body.is_object() && r.body.contains("id")) {
+        if (r.status == 201 && r.body.is_object() && r.body.contains("id") && r.body["id"].is_string()) {
           MissionRec m;
           m.id = r.body["id"].get<std::string>();
           m.submitted_s = t;
@@ -938,7 +943,7 @@ int Run(int argc, char** argv) {
     if (cur) {
       MissionRec m = *cur;
       m.status = "unfinished";
-      m.reason = "still " + cur_body.value("status", std::string("?")) + " when the run ended";
+      m.reason = "still " + StatusOf(cur_body) + " when the run ended";
       missions.push_back(m);
     }
     std::printf("stopping %zu hosts and the server ...\n", nh);
