@@ -66,6 +66,9 @@ swarm_add_gtest(test_mission LABEL unit
   SOURCES core/test_mission.cpp core/test_mission_invalid.cpp core/test_mission_frame.cpp core/test_trajectory.cpp
           core/test_mission_events.cpp core/test_mission_revision.cpp core/test_mission_schema_enums.cpp
   LIBS swarm::core swarm::test_support)
+swarm_add_gtest(test_util LABEL unit
+  SOURCES util/test_log_histogram.cpp
+  LIBS swarm::util)
 swarm_add_gtest(test_mission_presets LABEL unit
   SOURCES core/test_mission_presets.cpp
   LIBS swarm::core swarm::test_support)

@@ -27,7 +27,6 @@ HostedAgent::HostedAgent(Host& host, const AgentOptions& o, std::size_t slot)
       period_ns_(host.period_ns_),
       in_{host.mu_, host.cv_},
       mono0_ns_(host.boot_mono_ns_) {
-  in_.latency_ns.reserve(1 << 16);
   core_.emplace(o.agent_id, o.start_m, ConfigFor(nullptr));
   if (!o.record_path.empty()) recorder_.emplace(o.record_path);
   dds::EndpointEvents wev;

@@ -43,9 +43,7 @@ void HostedAgent::OnLeaderSampleLocked(const idl::AgentState& st, const std::opt
     ++in_.leader_malformed;
     return;
   }
-  if (st.stamp_ns() > 0 && in_.latency_ns.size() < in_.latency_ns.capacity()) {
-    in_.latency_ns.push_back(recv_ns - st.stamp_ns());
-  }
+  if (st.stamp_ns() > 0) in_.latency_ns.Add(recv_ns - st.stamp_ns());
   LeaderMsg m{*s, st.mission_id(), st.stamp_ns()};
   if (lockstep) {
     in_.lockstep_samples[s->seq] = m;

@@ -117,18 +117,12 @@ void HostedAgent::Announce() {
 void HostedAgent::WriteStats() {
   if (opt_.stats_path.empty()) return;
   const dds::AgentHealth h = Health();
-  std::vector<std::int64_t> lat;
+  util::LogHistogram lat;
   {
     std::lock_guard<std::mutex> lock(in_.mu);
     lat = in_.latency_ns;
   }
-  std::sort(lat.begin(), lat.end());
-  auto pct = [&](double p) -> double {
-    if (lat.empty()) return 0.0;
-    const auto i = static_cast<std::size_t>(
-        std::min<double>(static_cast<double>(lat.size() - 1), std::floor(p * static_cast<double>(lat.size()))));
-    return static_cast<double>(lat[i]) * 1e-3;
-  };
+  auto pct = [&](double p) -> double { return lat.Quantile(p) * 1e-3; };
   const double wall = static_cast<double>(dds::MonoNs() - host_.boot_mono_ns_) * 1e-9;
   const StatePublisher::Stats p = host_.publisher_ ? host_.publisher_->stats(slot_) : StatePublisher::Stats{};
   const double host_cpu_s = util::ProcessCpuSeconds() - host_.boot_cpu_s_;
@@ -168,11 +162,11 @@ void HostedAgent::WriteStats() {
       {"mission_revision", core_ ? core_->revision() : 0u},
       {"lockstep_frames", h.lockstep_frame},
       {"latency_us",
-       {{"samples", lat.size()},
+       {{"samples", lat.count()},
         {"p50", pct(0.5)},
         {"p90", pct(0.9)},
         {"p99", pct(0.99)},
-        {"max", lat.empty() ? 0.0 : static_cast<double>(lat.back()) * 1e-3}}},
+        {"max", static_cast<double>(lat.max()) * 1e-3}}},
   };
   {
     // The host's neighbour exchange (docs/agents.md "Neighbours").

@@ -40,6 +40,7 @@
 #include "swarm/dds/convert.hpp"
 #include "swarm/dds/endpoint.hpp"
 #include "swarm/dds/timesync.hpp"
+#include "swarm/util/log_histogram.hpp"
 
 namespace swarm::agent {
 namespace detail {
@@ -202,8 +203,8 @@ struct HostedAgent {
     std::map<int, Announced> announced;
     std::vector<std::pair<int, Announced>> announces;
     std::uint32_t qos_incompatible = 0;
-    std::vector<Event> events;  ///< logged by the loop thread
-    std::vector<std::int64_t> latency_ns;
+    std::vector<Event> events;      ///< logged by the loop thread
+    util::LogHistogram latency_ns;  ///< leader sample receive minus write stamp (fixed memory)
   } in_;
   std::atomic<int> current_leader_{-1};  // the leader whose samples the listeners keep
   /// Liveliness of the leader's state topic: the count of leader samples received when the
