@@ -1,5 +1,5 @@
 # Agent tests (tests/agent/): IDL<->core conversions and the publish hand-off (unit) and multi-process DDS runs
-# (integration; each test on its own DDS domain id, 50-69 and 72-75, so parallel runs cannot collide).
+# (integration; each test on its own DDS domain id, 50-69 and 72-78, so parallel runs cannot collide).
 if(TARGET swarm::dds)
   swarm_add_gtest(test_agent_convert LABEL unit
     SOURCES agent/test_convert.cpp agent/test_ros2.cpp

@@ -55,8 +55,8 @@ if(TARGET swarm::server)
   add_dependencies(test_server_avoidance swarm_server swarm_agent)
 
   # Retention (--retain-missions, --retain-bytes): kill -9 mid-prune, 410 of a pruned mission,
-  # never a running or queued one. Its one agent test picks a free DDS domain in 170-179 itself.
-  swarm_add_gtest(test_server_retention LABEL integration TIMEOUT 180 COST ${SWARM_COST_LIGHT}
+  # never a running or queued one. Its one agent test takes the DDS domain ctest allocates.
+  swarm_add_gtest(test_server_retention LABEL integration TIMEOUT 180 COST ${SWARM_COST_LIGHT} DDS_DOMAIN
     SOURCES server/test_retention.cpp
     LIBS swarm::server_http SQLite::SQLite3)
   add_dependencies(test_server_retention swarm_server swarm_agent)

@@ -2,7 +2,7 @@
 // registry and real HTTP: kill -9 in the middle of pruning hundreds of missions, three times,
 // leaves the registry and the flight logs consistent, and the next start finishes the prune;
 // --retain-bytes bounds the data directory; bad values of the flags are refused naming them;
-// no policy (the default) prunes nothing; and, with one real agent (DDS domain in 170-179),
+// no policy (the default) prunes nothing; and, with one real agent (on the DDS domain ctest allocates),
 // a running or queued mission is never pruned while the finished ones around it are, each
 // pruned one answering 410.
 #include <gtest/gtest.h>
@@ -287,13 +287,9 @@ TEST(ServerRetention, RetainBytesBoundsTheDataDirectory) {
   EXPECT_EQ(Get(*c, "/api/v1/missions/" + IdOf(pruned + 1)).status, 200);
 }
 
-/// A free DDS domain of the ones this test may use (170-179).
-int FreeDomain() {
-  for (int d = 170; d < 180; ++d) {
-    if (ParticipantsOn(d, 1.0) == 0) return d;
-  }
-  return 179;
-}
+/// The DDS domain ctest allocated to this test (the dds_domain resource, as for every server
+/// test: docs/testing.md "What tests never share"), or a free one outside ctest.
+int FreeDomain() { return TestDomain(0); }
 
 std::string Hover(double duration_s) {
   return json{{"version", 1},
