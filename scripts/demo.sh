@@ -143,13 +143,13 @@ echo "demo: swarm_server pid ${pids[0]} on $base (DDS domain $domain; log $out/s
 for ((first = 0; first < agents; first += per_process)); do
   last=$((first + per_process - 1 < agents - 1 ? first + per_process - 1 : agents - 1))
   if ((first == last)); then
-    "$agent_bin" --id "$first" --domain "$domain" >"$out/agent$first.log" 2>&1 &
+    "$agent_bin" --id "$first" --domain "$domain" --ros2 >"$out/agent$first.log" 2>&1 &
   else
-    "$agent_bin" --ids "$first-$last" --domain "$domain" >"$out/agent$first-$last.log" 2>&1 &
+    "$agent_bin" --ids "$first-$last" --domain "$domain" --ros2 >"$out/agent$first-$last.log" 2>&1 &
   fi
   pids+=($!)
 done
-echo "demo: $agents agents, ids 0..$((agents - 1)), in $((${#pids[@]} - 1)) processes of up to $per_process (logs $out/agent*.log)"
+echo "demo: $agents agents, ids 0..$((agents - 1)), in $((${#pids[@]} - 1)) processes of up to $per_process (logs $out/agent*.log); ROS 2 topics on (docs/ros2.md): ROS_DOMAIN_ID=$domain ros2 topic list"
 
 # Wait until the server sees every agent alive.
 alive=0
