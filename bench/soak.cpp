@@ -212,18 +212,7 @@ class SoakServer {
     argv.push_back("info");
     for (const auto& a : extra_) argv.push_back(a);
     proc_ = std::make_unique<Proc>(argv, dir_ + "/server.log");
-    const auto until = Clock::now() + std::chrono::seconds(30);
-    while (Clock::now() < until) {
-      if (!proc_->Running()) throw std::runtime_error("swarm_server exited at start; see " + proc_->log());
-      std::ifstream in(port_file);
-      int p = 0;
-      if (in >> p && p > 0) {
-        port_ = p;
-        return;
-      }
-      SleepS(0.05);
-    }
-    throw std::runtime_error("swarm_server did not write its port file in 30 s; see " + proc_->log());
+    port_ = WaitForPortFile(*proc_, port_file, 30.0);
   }
   void Kill9() {
     proc_->Signal(SIGKILL);

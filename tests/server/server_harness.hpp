@@ -149,6 +149,21 @@ class Proc : public testproc::Child {
       : Child(argv, log_path, {.append_log = true, .stop_grace_s = 3.0}) {}
 };
 
+/// Waits until a started swarm_server has written its port file and returns the port; throws
+/// naming the log if it exits first or does not write it within `timeout_s`.
+inline int WaitForPortFile(Proc& proc, const std::string& port_file, double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < until) {
+    if (!proc.Running()) throw std::runtime_error("swarm_server exited at start; see " + proc.log());
+    std::ifstream in(port_file);
+    int p = 0;
+    if (in >> p && p > 0) return p;
+    SleepS(0.02);
+  }
+  throw std::runtime_error("swarm_server did not write its port file in " +
+                           std::to_string(static_cast<int>(timeout_s)) + " s; see " + proc.log());
+}
+
 /// swarm_server on 127.0.0.1 and a free port.
 class Server {
  public:
@@ -166,18 +181,7 @@ class Server {
                                      "info"};
     argv.insert(argv.end(), extra_.begin(), extra_.end());
     proc_ = std::make_unique<Proc>(argv, dir_ + "/" + tag + ".log");
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < until) {
-      if (!proc_->Running()) throw std::runtime_error("swarm_server exited at start; see " + proc_->log());
-      std::ifstream in(port_file);
-      int p = 0;
-      if (in >> p && p > 0) {
-        port_ = p;
-        return;
-      }
-      SleepS(0.02);
-    }
-    throw std::runtime_error("swarm_server did not write its port file; see " + proc_->log());
+    port_ = WaitForPortFile(*proc_, port_file, 20.0);
   }
   /// kill -9.
   void Kill9() {

@@ -129,6 +129,17 @@ struct StartedService {
   MissionService s;
 };
 
+/// Announces agents 0 and 1 and submits a hover of `duration_s` with agent 1 in a slot 2 m
+/// behind the leader; returns the mission's id.
+std::string SubmitLeaderAndFollower(MissionService& s, double duration_s) {
+  Announce(s, 0);
+  Announce(s, 1);
+  EXPECT_TRUE(WaitFor([&] { return s.Agents().size() == 2; }));
+  json mission = json::parse(Hover(duration_s));
+  mission["formation"] = {{"slots", {{{"id", 1}, {"offset_m", {-2, 0}}}}}};
+  return s.Submit(mission.dump())["id"];
+}
+
 // A crossing swap with collision avoidance on is accepted, and the answer names what the
 // parser warned of (the pair, the time, the event), as swarm_sim validate prints it.
 TEST(MissionService, SubmitCarriesTheParsersWarnings) {
@@ -380,18 +391,10 @@ TEST(MissionService, ARestartedServiceResumesOrInterrupts) {
 }
 
 TEST(MissionService, AFormationChangePublishesTheNextRevision) {
-  const ServiceOptions o = Options("revision");
-  fs::remove_all(o.data_dir);
-  FakeTransport fake;
-  MissionService s(o);
-  s.SetTransport(&fake);
-  s.Start();
-  Announce(s, 0);
-  Announce(s, 1);
-  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 2; }));
-  json mission = json::parse(Hover(6.0));
-  mission["formation"] = {{"slots", {{{"id", 1}, {"offset_m", {-2, 0}}}}}};
-  const std::string id = s.Submit(mission.dump())["id"];
+  StartedService svc("revision");
+  MissionService& s = svc.s;
+  FakeTransport& fake = svc.fake;
+  const std::string id = SubmitLeaderAndFollower(s, 6.0);
   const json change = {{"formation", {{"slots", {{{"id", 1}, {"offset_m", {0, 2}}}}}}}, {"transition_s", 2}};
   auto status_of = [&](const std::string& body) {
     try {
@@ -446,18 +449,10 @@ TEST(MissionService, AFormationChangePublishesTheNextRevision) {
 // formation change went out (its host never received the sample: seen once in ServerAvoidance)
 // is served the mission again, at growing intervals; once it announces the revision, no more.
 TEST(MissionService, AnAgentThatAnnouncesAnOlderRevisionIsServedItAgain) {
-  const ServiceOptions o = Options("serve_again");
-  fs::remove_all(o.data_dir);
-  FakeTransport fake;
-  MissionService s(o);
-  s.SetTransport(&fake);
-  s.Start();
-  Announce(s, 0);
-  Announce(s, 1);
-  ASSERT_TRUE(WaitFor([&] { return s.Agents().size() == 2; }));
-  json mission = json::parse(Hover(8.0));
-  mission["formation"] = {{"slots", {{{"id", 1}, {"offset_m", {-2, 0}}}}}};
-  const std::string id = s.Submit(mission.dump())["id"];
+  StartedService svc("serve_again");
+  MissionService& s = svc.s;
+  FakeTransport& fake = svc.fake;
+  const std::string id = SubmitLeaderAndFollower(s, 8.0);
   ASSERT_TRUE(WaitFor([&] { return fake.Count() == 1; }));
   const dds::MissionMessage m = *fake.Last();
   std::atomic<bool> stop{false};
